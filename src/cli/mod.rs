@@ -1,0 +1,92 @@
+//! The command line: `scribe` alone opens the console; subcommands run each stage headless.
+//! Exit codes: 0 ok, 1 runtime failure, 2 bad input.
+
+mod profile_cmd;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::command::{CommandError, CommandResult};
+use crate::profile::{Profile, SIM_PROFILE_NAME};
+
+/// scribe: teach a robot arm to write Chinese characters by observation, and keep the writing
+/// right while a person moves the board. Without a command it opens the teaching console on
+/// the simulated profile.
+#[derive(Debug, Parser)]
+#[command(name = "scribe", version, about, long_about = None)]
+pub struct Cli {
+    /// Profile (YAML) to use; default: the embedded profiles/sim.yaml (everything simulated).
+    #[arg(long, global = true, value_name = "FILE")]
+    pub profile: Option<PathBuf>,
+    /// Log file (tracing, filter from RUST_LOG); default: <session.record_dir>/scribe.log for
+    /// the console and live commands, none otherwise.
+    #[arg(long, global = true, value_name = "FILE")]
+    pub log: Option<PathBuf>,
+    /// What to do; without one, the teaching console opens.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Open the teaching console (the default).
+    Console,
+    /// Check and print profiles.
+    #[command(subcommand)]
+    Profile(profile_cmd::ProfileCommand),
+}
+
+impl Command {
+    /// Whether the command logs to `<record_dir>/scribe.log` when `--log` is not given.
+    fn logs_by_default(&self) -> bool {
+        matches!(self, Command::Console)
+    }
+}
+
+/// What every command gets: the resolved profile and where it came from.
+#[derive(Debug, Clone)]
+pub struct Context {
+    /// The profile in force.
+    pub profile: Profile,
+    /// Its file name, or the embedded default's name.
+    pub profile_name: String,
+}
+
+impl Context {
+    /// Loads the profile named on the command line, or the embedded default.
+    pub fn load(path: Option<&std::path::Path>) -> Result<Self, CommandError> {
+        match path {
+            Some(p) => Ok(Self {
+                profile: Profile::load(p).map_err(CommandError::input)?,
+                profile_name: p.display().to_string(),
+            }),
+            None => Ok(Self { profile: Profile::sim(), profile_name: SIM_PROFILE_NAME.to_string() }),
+        }
+    }
+}
+
+/// Runs the parsed command line; the binary maps the error to its exit code.
+pub fn run(cli: Cli) -> CommandResult {
+    let command = cli.command.unwrap_or(Command::Console);
+    // `profile check FILE` loads its own file; everything else uses --profile.
+    if let Command::Profile(p) = &command {
+        return profile_cmd::run(p);
+    }
+    let ctx = Context::load(cli.profile.as_deref())?;
+    let log_path = match (&cli.log, command.logs_by_default()) {
+        (Some(p), _) => Some(p.clone()),
+        (None, true) => Some(ctx.profile.session.record_dir.join("scribe.log")),
+        (None, false) => None,
+    };
+    let _guard = match log_path {
+        Some(p) => Some(crate::logging::init_file(&p).map_err(CommandError::runtime)?),
+        None => None,
+    };
+    tracing::info!(profile = %ctx.profile_name, "scribe starting");
+    match command {
+        Command::Console => crate::tui::run_console(&ctx),
+        Command::Profile(_) => Ok(()),
+    }
+}

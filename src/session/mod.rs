@@ -1,0 +1,1 @@
+//! The live writing session: plan, control loop, tracker and arm tasks, safety states, recording.

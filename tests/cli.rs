@@ -1,0 +1,65 @@
+//! The binary's command line: help, profile check, exit codes and error format.
+
+use std::process::Command;
+
+fn scribe() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_scribe"))
+}
+
+fn manifest_dir() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn help_lists_subcommands() {
+    let out = scribe().arg("--help").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for cmd in ["console", "profile"] {
+        assert!(text.contains(cmd), "--help lacks {cmd}:\n{text}");
+    }
+}
+
+#[test]
+fn profile_check_accepts_both_shipped_profiles_from_any_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["sim.yaml", "elite-ec66.yaml"] {
+        let path = manifest_dir().join("profiles").join(name);
+        let out = scribe().current_dir(dir.path()).args(["profile", "check"]).arg(&path).output().unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains("alpha_y: 25"), "{text}");
+    }
+    // Without a file: the embedded default.
+    let out = scribe().current_dir(dir.path()).args(["profile", "check"]).output().unwrap();
+    assert!(out.status.success());
+}
+
+#[test]
+fn bad_profile_exits_2_with_location() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("x.yaml");
+    std::fs::write(&path, "dmp:\n  alpha_y: -3\n").unwrap();
+    let out = scribe().args(["profile", "check"]).arg(&path).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains("x.yaml:2:3: dmp.alpha_y: must be > 0, got -3"), "{err}");
+}
+
+#[test]
+fn missing_profile_exits_2() {
+    let out = scribe().args(["--profile", "/nonexistent/p.yaml", "console"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.starts_with("error: cannot read profile"), "{err}");
+}
+
+#[test]
+fn console_without_terminal_points_to_headless_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = scribe().current_dir(dir.path()).arg("console").output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("scribe write"), "{err}");
+}
