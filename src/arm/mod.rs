@@ -4,6 +4,9 @@
 //! Units: joints in radians (the Elite EC wire protocol uses degrees; clients convert at the
 //! boundary), positions in base-frame millimetres.
 
+pub mod kinematics;
+pub mod limits;
+
 use std::future::Future;
 use std::time::Instant;
 
@@ -73,6 +76,9 @@ pub enum ArmError {
     /// The arm faulted while moving (alarm, e-stop, collision, stale state).
     #[error("arm fault: {0}")]
     Fault(String),
+    /// A setpoint broke a safety limit; it was not sent and streaming was stopped.
+    #[error("safety limit: {0}")]
+    Limit(#[from] limits::LimitViolation),
 }
 
 /// An arm the live session can drive. Implemented by the simulated arm and the Elite EC client;
