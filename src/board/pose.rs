@@ -1,0 +1,212 @@
+//! Timestamped board pose estimates (`base_from_board`, mm), their velocity, constant-velocity
+//! prediction, and the tracker's pose filter (none or alpha-beta on position and rotation).
+//!
+//! Frames: `base` is the robot base (mm), `board` the writing surface (mm, z into the board).
+//! Velocities are expressed in the base frame: `linear_velocity_mm_s` is the velocity of the
+//! board origin, `angular_velocity_rad_s` the board's rotation rate (rotation vector per second).
+//! Times are session-clock seconds.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::profile::{FilterKind, TrackingConfig};
+
+/// One pose measurement of the board (a camera frame), as the tracker receives it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PoseMeasurement {
+    /// Measured board pose in the base frame (mm).
+    pub base_from_board: Isometry3<f64>,
+    /// Session-clock time at which the image was taken, s (not when it arrived).
+    pub stamp_s: f64,
+}
+
+/// The tracker's latest belief about the board, as published to the control loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoardEstimate {
+    /// Board pose in the base frame at `stamp_s` (translation in mm).
+    pub base_from_board: Isometry3<f64>,
+    /// Velocity of the board origin, base frame, mm/s.
+    pub linear_velocity_mm_s: Vector3<f64>,
+    /// Rotation rate of the board, base frame, rad/s (rotation vector per second).
+    pub angular_velocity_rad_s: Vector3<f64>,
+    /// Session-clock time of the measurement this estimate describes, s.
+    pub stamp_s: f64,
+    /// Whether the tracker has a fix (false before the first measurement).
+    pub tracked: bool,
+}
+
+impl BoardEstimate {
+    /// An estimate without a fix: the nominal pose, at rest, stamped at `stamp_s`.
+    pub fn untracked(base_from_board: Isometry3<f64>, stamp_s: f64) -> Self {
+        Self {
+            base_from_board,
+            linear_velocity_mm_s: Vector3::zeros(),
+            angular_velocity_rad_s: Vector3::zeros(),
+            stamp_s,
+            tracked: false,
+        }
+    }
+
+    /// A perfect, motionless estimate (tests, `perfect` tracking).
+    pub fn exact(base_from_board: Isometry3<f64>, stamp_s: f64) -> Self {
+        Self { tracked: true, ..Self::untracked(base_from_board, stamp_s) }
+    }
+
+    /// The pose predicted to session time `at_s` with constant linear and angular velocity.
+    pub fn predict(&self, at_s: f64) -> Isometry3<f64> {
+        let dt = at_s - self.stamp_s;
+        let t = self.base_from_board.translation.vector + self.linear_velocity_mm_s * dt;
+        let r = UnitQuaternion::from_scaled_axis(self.angular_velocity_rad_s * dt)
+            * self.base_from_board.rotation;
+        Isometry3::from_parts(Translation3::from(t), r)
+    }
+
+    /// Age of the estimate at session time `now_s`, s.
+    pub fn age_s(&self, now_s: f64) -> f64 {
+        now_s - self.stamp_s
+    }
+
+    /// Board origin speed, mm/s.
+    pub fn speed_mm_s(&self) -> f64 {
+        self.linear_velocity_mm_s.norm()
+    }
+
+    /// Board rotation rate, degrees/s.
+    pub fn rate_deg_s(&self) -> f64 {
+        self.angular_velocity_rad_s.norm().to_degrees()
+    }
+}
+
+/// The tracker's filter: turns measurements into estimates (profile `tracking.filter`).
+#[derive(Debug, Clone)]
+pub struct PoseFilter {
+    kind: FilterKind,
+    alpha: f64,
+    beta: f64,
+    state: Option<BoardEstimate>,
+}
+
+impl PoseFilter {
+    /// A filter configured from the profile's `tracking` section.
+    pub fn new(cfg: &TrackingConfig) -> Self {
+        Self { kind: cfg.filter, alpha: cfg.alpha, beta: cfg.beta, state: None }
+    }
+
+    /// The current estimate, if any measurement was seen.
+    pub fn estimate(&self) -> Option<BoardEstimate> {
+        self.state
+    }
+
+    /// Forgets the state (after tracking was lost: the next measurement starts afresh).
+    pub fn reset(&mut self) {
+        self.state = None;
+    }
+
+    /// Folds in one measurement and returns the new estimate. Out-of-order or non-finite
+    /// measurements are ignored (the previous estimate is returned).
+    pub fn update(&mut self, m: &PoseMeasurement) -> Option<BoardEstimate> {
+        let finite = m.stamp_s.is_finite()
+            && m.base_from_board.translation.vector.iter().all(|v| v.is_finite())
+            && m.base_from_board.rotation.coords.iter().all(|v| v.is_finite());
+        if !finite {
+            return self.state;
+        }
+        let Some(prev) = self.state else {
+            self.state = Some(BoardEstimate::exact(m.base_from_board, m.stamp_s));
+            return self.state;
+        };
+        let dt = m.stamp_s - prev.stamp_s;
+        if dt <= 0.0 {
+            return self.state;
+        }
+        let next = match self.kind {
+            FilterKind::None => {
+                let dp = m.base_from_board.translation.vector - prev.base_from_board.translation.vector;
+                let dr = (m.base_from_board.rotation * prev.base_from_board.rotation.inverse()).scaled_axis();
+                BoardEstimate {
+                    base_from_board: m.base_from_board,
+                    linear_velocity_mm_s: dp / dt,
+                    angular_velocity_rad_s: dr / dt,
+                    stamp_s: m.stamp_s,
+                    tracked: true,
+                }
+            }
+            FilterKind::AlphaBeta => {
+                let predicted = prev.predict(m.stamp_s);
+                let rp = m.base_from_board.translation.vector - predicted.translation.vector;
+                let rr = (m.base_from_board.rotation * predicted.rotation.inverse()).scaled_axis();
+                let t = predicted.translation.vector + rp * self.alpha;
+                let r = UnitQuaternion::from_scaled_axis(rr * self.alpha) * predicted.rotation;
+                BoardEstimate {
+                    base_from_board: Isometry3::from_parts(Translation3::from(t), r),
+                    linear_velocity_mm_s: prev.linear_velocity_mm_s + rp * (self.beta / dt),
+                    angular_velocity_rad_s: prev.angular_velocity_rad_s + rr * (self.beta / dt),
+                    stamp_s: m.stamp_s,
+                    tracked: true,
+                }
+            }
+        };
+        self.state = Some(next);
+        self.state
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn moving(t: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(10.0 + 30.0 * t, -5.0 * t, 50.0),
+            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, 0.4 * t)),
+        )
+    }
+
+    fn cfg(filter: FilterKind) -> TrackingConfig {
+        TrackingConfig { filter, ..TrackingConfig::default() }
+    }
+
+    #[test]
+    fn predict_extrapolates_constant_velocity() {
+        let e = BoardEstimate {
+            base_from_board: Isometry3::identity(),
+            linear_velocity_mm_s: Vector3::new(10.0, 0.0, 0.0),
+            angular_velocity_rad_s: Vector3::new(0.0, 0.0, 1.0),
+            stamp_s: 1.0,
+            tracked: true,
+        };
+        let p = e.predict(1.5);
+        assert!((p.translation.vector - Vector3::new(5.0, 0.0, 0.0)).norm() < 1e-12);
+        assert!((p.rotation.angle() - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn both_filters_lock_onto_a_constant_velocity_motion() {
+        for kind in [FilterKind::None, FilterKind::AlphaBeta] {
+            let mut f = PoseFilter::new(&cfg(kind));
+            for i in 0..90 {
+                let t = i as f64 / 30.0;
+                f.update(&PoseMeasurement { base_from_board: moving(t), stamp_s: t });
+            }
+            let e = f.estimate().unwrap();
+            assert!((e.linear_velocity_mm_s - Vector3::new(30.0, -5.0, 0.0)).norm() < 1e-3, "{kind:?} {e:?}");
+            assert!((e.angular_velocity_rad_s - Vector3::new(0.0, 0.0, 0.4)).norm() < 1e-4, "{kind:?}");
+            let ahead = e.predict(3.1);
+            let truth = moving(3.1);
+            assert!((ahead.translation.vector - truth.translation.vector).norm() < 1e-3, "{kind:?}");
+            assert!(ahead.rotation.angle_to(&truth.rotation) < 1e-5, "{kind:?}");
+        }
+    }
+
+    #[test]
+    fn stale_and_non_finite_measurements_are_ignored() {
+        let mut f = PoseFilter::new(&cfg(FilterKind::AlphaBeta));
+        f.update(&PoseMeasurement { base_from_board: moving(1.0), stamp_s: 1.0 });
+        let before = f.estimate();
+        f.update(&PoseMeasurement { base_from_board: moving(0.5), stamp_s: 0.5 });
+        let mut bad = moving(2.0);
+        bad.translation.vector.x = f64::NAN;
+        f.update(&PoseMeasurement { base_from_board: bad, stamp_s: 2.0 });
+        assert_eq!(f.estimate(), before);
+    }
+}
