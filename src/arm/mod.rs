@@ -4,6 +4,7 @@
 //! Units: joints in radians (the Elite EC wire protocol uses degrees; clients convert at the
 //! boundary), positions in base-frame millimetres.
 
+pub mod elite_ec;
 pub mod kinematics;
 pub mod limits;
 
