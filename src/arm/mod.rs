@@ -4,6 +4,8 @@
 //! Units: joints in radians (the Elite EC wire protocol uses degrees; clients convert at the
 //! boundary), positions in base-frame millimetres.
 
+pub mod sim;
+
 use std::future::Future;
 use std::time::Instant;
 
