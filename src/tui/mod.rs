@@ -98,3 +98,5 @@ fn event_loop(terminal: &mut ratatui::DefaultTerminal, app: &mut app::App) -> st
 }
 #[cfg(test)]
 mod keymap_tests;
+#[cfg(test)]
+mod tests;

@@ -251,8 +251,15 @@ impl Teach {
             self.message = Some("no character typed".into());
             return;
         };
-        match crate::strokes::reference::render_named_char(ch, self.params.work_size_px) {
-            Ok(img) => self.set_glyph(Source::Character(ch.to_string()), DynamicImage::ImageLuma8(img), profile),
+        let Some(dir) = crate::strokes::reference::find_data_dir() else {
+            self.message = Some("no reference data found (set SCRIBE_HANZI_DATA to the hanzi data folder)".into());
+            return;
+        };
+        match crate::strokes::reference::load_char(&dir, ch) {
+            Ok(c) => {
+                let img = crate::strokes::reference::render_char(&c, self.params.work_size_px);
+                self.set_glyph(Source::Character(ch.to_string()), DynamicImage::ImageLuma8(img), profile)
+            }
             Err(e) => self.message = Some(format!("cannot render {ch}: {e}")),
         }
     }
@@ -442,7 +449,7 @@ impl Teach {
                     self.message = Some("move the cursor point inside the stroke first (, and .)".into());
                     return;
                 }
-                Edit::Split { stroke: i, at: self.point }
+                Edit::Split { stroke: i, at_px: self.strokes[i].points_px[self.point] }
             }
             Action::Merge if i + 1 < n => Edit::Merge { first: i, second: i + 1 },
             Action::Merge => {

@@ -1,0 +1,270 @@
+//! Console tests without a terminal: key handling, state transitions, rendering to a
+//! `TestBackend` (snapshots and style checks).
+
+use std::sync::{Arc, Mutex};
+
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use ratatui::style::Color;
+
+use super::action::{Action, Screen};
+use super::app::{App, Confirm, Modal};
+use super::live_view::{LiveLink, LiveSnapshot, LiveView};
+use super::theme::Theme;
+use crate::cli::Context;
+use crate::dmp::skill::Skill;
+use crate::profile::Profile;
+
+/// Calls the fake session received, shared with the test.
+#[derive(Default)]
+struct Calls {
+    log: Vec<&'static str>,
+}
+
+struct FakeLink {
+    calls: Arc<Mutex<Calls>>,
+    snap: LiveSnapshot,
+}
+
+impl LiveLink for FakeLink {
+    fn pause(&mut self) -> Result<(), String> {
+        self.calls.lock().unwrap().log.push("pause");
+        Ok(())
+    }
+    fn resume(&mut self) -> Result<(), String> {
+        self.calls.lock().unwrap().log.push("resume");
+        Ok(())
+    }
+    fn abort(&mut self) -> Result<(), String> {
+        self.calls.lock().unwrap().log.push("abort");
+        self.snap.armed = false;
+        Ok(())
+    }
+    fn emergency_stop(&mut self) {
+        self.calls.lock().unwrap().log.push("estop");
+        self.snap.armed = false;
+    }
+    fn poll(&mut self) -> (Vec<String>, LiveSnapshot) {
+        (Vec::new(), self.snap.clone())
+    }
+    fn shutdown(&mut self) {
+        self.calls.lock().unwrap().log.push("shutdown");
+    }
+}
+
+static CALLS: Mutex<Option<Arc<Mutex<Calls>>>> = Mutex::new(None);
+
+fn fake_start(_p: &Profile, skill: Skill) -> Result<Box<dyn LiveLink>, String> {
+    let calls = CALLS.lock().unwrap().clone().ok_or("no calls")?;
+    calls.lock().unwrap().log.push("start");
+    let snap = LiveSnapshot {
+        state: "Writing".into(),
+        armed: true,
+        stroke: (0, skill.strokes.len()),
+        ..LiveSnapshot::default()
+    };
+    Ok(Box::new(FakeLink { calls, snap }))
+}
+
+fn ctx() -> Context {
+    let mut profile = Profile::sim();
+    profile.session.record_dir = std::env::temp_dir().join(format!("scribe-tui-test-{}", std::process::id()));
+    Context { profile, profile_name: "profiles/sim.yaml (embedded)".into() }
+}
+
+fn app() -> (App, Arc<Mutex<Calls>>) {
+    let calls = Arc::new(Mutex::new(Calls::default()));
+    *CALLS.lock().unwrap() = Some(calls.clone());
+    let mut app = App::new(&ctx(), Theme { color: true });
+    app.live = LiveView::with_starter(fake_start);
+    (app, calls)
+}
+
+fn key(c: char) -> KeyEvent {
+    KeyEvent::new(KeyCode::Char(c), if c.is_uppercase() { KeyModifiers::SHIFT } else { KeyModifiers::NONE })
+}
+
+fn render(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| super::draw(f, app)).unwrap();
+    t
+}
+
+fn screen_text(t: &Terminal<TestBackend>) -> String {
+    let buf = t.backend().buffer();
+    let mut out = String::new();
+    for y in 0..buf.area.height {
+        for x in 0..buf.area.width {
+            out.push_str(buf[(x, y)].symbol());
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn starts_on_the_glyph_screen_with_the_demo_extracted() {
+    let (app, _) = app();
+    assert_eq!(app.screen, Screen::Glyph);
+    assert!(app.teach.stroke_count() > 0, "the demo glyph gives strokes");
+}
+
+#[test]
+fn digits_and_tab_switch_screens() {
+    let (mut app, _) = app();
+    app.handle_key(key('3'));
+    assert_eq!(app.screen, Screen::Gains);
+    app.handle_key(key('2'));
+    assert_eq!(app.screen, Screen::Strokes);
+    app.handle_key(KeyEvent::from(KeyCode::BackTab));
+    assert_eq!(app.screen, Screen::Glyph);
+}
+
+#[test]
+fn q_quits_when_disarmed() {
+    let (mut app, calls) = app();
+    app.handle_key(key('q'));
+    assert!(app.should_quit);
+    assert!(!calls.lock().unwrap().log.contains(&"estop"));
+}
+
+#[test]
+fn help_opens_and_closes_and_swallows_other_keys() {
+    let (mut app, _) = app();
+    app.handle_key(key('?'));
+    assert_eq!(app.modal, Some(Modal::Help));
+    app.handle_key(key('3'));
+    assert_eq!(app.screen, Screen::Glyph, "keys do not leak through the help overlay");
+    app.handle_key(KeyEvent::from(KeyCode::Esc));
+    assert_eq!(app.modal, None);
+}
+
+#[test]
+fn arming_asks_first_and_cancel_does_not_start() {
+    let (mut app, calls) = app();
+    app.handle_key(key('4'));
+    app.handle_key(key('a'));
+    assert_eq!(app.modal, Some(Modal::Confirm(Confirm::Arm)));
+    app.handle_key(KeyEvent::from(KeyCode::Esc));
+    assert_eq!(app.modal, None);
+    assert!(calls.lock().unwrap().log.is_empty(), "nothing starts without the confirmation");
+    assert!(!app.live.is_armed());
+}
+
+#[test]
+fn arm_confirm_starts_and_space_stops_without_confirmation() {
+    let (mut app, calls) = app();
+    app.handle_key(key('4'));
+    app.handle_key(key('a'));
+    app.handle_key(KeyEvent::from(KeyCode::Enter));
+    assert!(app.live.is_armed());
+    assert_eq!(calls.lock().unwrap().log, vec!["start"]);
+    app.handle_key(key('?'));
+    app.handle_key(key(' '));
+    assert_eq!(calls.lock().unwrap().log, vec!["start", "estop"], "Space stops even with help open");
+    assert!(!app.live.is_armed());
+}
+
+#[test]
+fn ctrl_c_is_an_emergency_stop() {
+    let (mut app, calls) = app();
+    app.apply(Action::Show(Screen::Live));
+    app.apply(Action::Arm);
+    app.apply(Action::Confirm);
+    app.handle_key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL));
+    assert_eq!(calls.lock().unwrap().log.last(), Some(&"estop"));
+}
+
+#[test]
+fn quit_while_armed_asks_then_stops_safely() {
+    let (mut app, calls) = app();
+    app.apply(Action::Show(Screen::Live));
+    app.apply(Action::Arm);
+    app.apply(Action::Confirm);
+    app.handle_key(key('q'));
+    assert_eq!(app.modal, Some(Modal::Confirm(Confirm::QuitWhileArmed)));
+    assert!(!app.should_quit);
+    app.handle_key(KeyEvent::from(KeyCode::Enter));
+    assert!(app.should_quit);
+    assert_eq!(calls.lock().unwrap().log.last(), Some(&"shutdown"));
+}
+
+#[test]
+fn pause_resume_abort_reach_the_session() {
+    let (mut app, calls) = app();
+    app.apply(Action::Show(Screen::Live));
+    app.apply(Action::Arm);
+    app.apply(Action::Confirm);
+    app.handle_key(key('p'));
+    app.handle_key(key('r'));
+    app.handle_key(key('x'));
+    assert_eq!(calls.lock().unwrap().log, vec!["start", "pause", "resume", "abort"]);
+}
+
+#[test]
+fn reverse_then_undo_restores_the_stroke() {
+    let (mut app, _) = app();
+    app.apply(Action::Show(Screen::Strokes));
+    app.apply(Action::LastDecision);
+    app.apply(Action::Down); // stroke 2
+    let before = app.teach.strokes()[1].points_px.clone();
+    app.handle_key(key('r'));
+    let after = app.teach.strokes()[1].points_px.clone();
+    assert_eq!(after.first(), before.last());
+    app.handle_key(key('u'));
+    assert_eq!(app.teach.strokes()[1].points_px, before);
+    app.handle_key(KeyEvent::new(KeyCode::Char('r'), KeyModifiers::CONTROL));
+    assert_eq!(app.teach.strokes()[1].points_px, after, "redo re-applies the reversal");
+}
+
+#[test]
+fn changing_a_gain_refits_the_stroke() {
+    let (mut app, _) = app();
+    app.apply(Action::Show(Screen::Gains));
+    let before = app.teach.gains_model();
+    assert!(!before.repro.is_empty(), "entering the gains screen fits the strokes");
+    app.apply(Action::Down);
+    app.apply(Action::Down);
+    app.apply(Action::Down); // basis_count
+    app.apply(Action::Left);
+    let after = app.teach.gains_model();
+    assert_ne!(before.params[3], after.params[3]);
+    assert_ne!(before.metrics, after.metrics, "metrics follow the new fit");
+}
+
+#[test]
+fn every_screen_renders_at_120x40_and_small_terminals_get_a_message() {
+    let (mut app, _) = app();
+    for s in Screen::ALL {
+        app.apply(Action::Show(s));
+        let text = screen_text(&render(&app, 120, 40));
+        assert!(text.contains("DISARMED"), "{s:?}:\n{text}");
+        assert!(text.contains(s.title()), "{s:?}");
+    }
+    let text = screen_text(&render(&app, 60, 20));
+    assert!(text.contains("terminal too small"), "{text}");
+}
+
+#[test]
+fn armed_badge_uses_the_alarm_colour() {
+    let (mut app, _) = app();
+    app.apply(Action::Show(Screen::Live));
+    app.apply(Action::Arm);
+    app.apply(Action::Confirm);
+    app.tick();
+    let t = render(&app, 120, 40);
+    let buf = t.backend().buffer();
+    let text = screen_text(&t);
+    let row = text.lines().position(|l| l.contains(" ARMED ")).expect("ARMED shown");
+    let col = text.lines().nth(row).unwrap().chars().position(|c| c == 'A').unwrap() as u16;
+    assert_eq!(buf[(col, row as u16)].bg, Color::Red);
+}
+
+#[test]
+fn no_color_uses_reverse_video_instead() {
+    let t = Theme { color: false };
+    assert_eq!(t.alarm().bg, None);
+    assert!(t.alarm().add_modifier.contains(ratatui::style::Modifier::REVERSED));
+    assert!(t.selected().add_modifier.contains(ratatui::style::Modifier::REVERSED));
+}
