@@ -254,10 +254,11 @@ impl EliteEc {
             }
             Err(e) => tracing::info!("positiveKinematic not available: {e}"),
         }
-        // 8. Monitor state.
+        // 8. Monitor state: a packet sent after all of the above.
+        let mark = self.monitor.as_ref().map(Monitor::packets).unwrap_or(0);
         let until = Instant::now() + self.cfg.rpc_timeout.max(Duration::from_millis(500));
         loop {
-            if self.latest_packet().is_some() {
+            if self.monitor.as_ref().is_some_and(|m| m.packets() > mark) {
                 break;
             }
             if let Some(e) = self.monitor.as_ref().and_then(Monitor::error) {
