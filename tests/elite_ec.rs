@@ -391,7 +391,7 @@ async fn golden_monitor_packet_from_the_emulator() {
     let p = MonitorPacket {
         timestamp_ms: 1_700_000_000_000,
         joints_deg: [1.0, -2.0, 3.0, -4.0, 5.0, -6.0, 0.0, 0.0],
-        tcp_pose: [100.0, -450.0, 200.0, 3.14, 0.0, 1.57],
+        tcp_pose: [100.0, -450.0, 200.0, 3.0, 0.0, 1.5],
         robot_state: 3,
         servo_ready: 1,
         can_motor_run: 1,
