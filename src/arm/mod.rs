@@ -7,6 +7,7 @@
 pub mod elite_ec;
 pub mod kinematics;
 pub mod limits;
+pub mod sim;
 
 use std::future::Future;
 use std::time::Instant;
