@@ -118,3 +118,4 @@ session:
   seed: 1                      # random seed of the simulation
   record_dir: runs             # session logs, reports and the log file go here
   auto_resume: false           # after a hold the operator resumes explicitly
+  sim_arm_lag_ms: 8              # first-order lag of the in-process simulated arm (robot.kind: sim)

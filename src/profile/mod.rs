@@ -467,6 +467,8 @@ pub struct SessionConfig {
     pub record_dir: PathBuf,
     /// Resume automatically after a hold once tracking is back.
     pub auto_resume: bool,
+    /// Time constant of the in-process simulated arm's first-order lag (`robot.kind: sim`), ms.
+    pub sim_arm_lag_ms: f64,
 }
 
 impl Default for RobotConfig {
@@ -626,6 +628,7 @@ impl Default for SessionConfig {
             seed: 1,
             record_dir: PathBuf::from("runs"),
             auto_resume: true,
+            sim_arm_lag_ms: 8.0,
         }
     }
 }

@@ -232,6 +232,7 @@ pub fn validate(p: &Profile) -> Vec<Violation> {
     let s = &p.session;
     c.non_negative("session.disturbance_max_rate_deg_s", s.disturbance_max_rate_deg_s);
     c.non_negative("session.disturbance_max_speed_mm_s", s.disturbance_max_speed_mm_s);
+    c.range("session.sim_arm_lag_ms", s.sim_arm_lag_ms, 0.0, 1000.0);
     if s.disturbance == super::DisturbanceKind::Replay && s.disturbance_file.is_none() {
         c.fail("session.disturbance_file", "is required when session.disturbance is replay".into());
     }

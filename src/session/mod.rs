@@ -7,5 +7,7 @@
 //! - [`safety`]: the states and transitions.
 //! - [`record`]: the session log (JSON lines), report and replay.
 
+pub mod control;
 pub mod plan;
+pub mod record;
 pub mod safety;

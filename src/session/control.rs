@@ -1,0 +1,459 @@
+//! One control tick: the latest board estimate (predicted to the command time) → plan / DMP
+//! step → base-frame pen pose (tool ⟂ board) → inverse kinematics → limits → setpoint.
+//!
+//! [`Controller::tick`] is pure computation with no I/O and no blocking: the live control
+//! thread and the simulated-clock runner both call it once per period. Two generalisation modes
+//! (`session.mode`):
+//! - `board`: the stroke DMP is integrated in board coordinates (identity frame) and the point
+//!   is mapped through the current `base_from_board`: exact in the board frame.
+//! - `paper`: the paper's eqs 6–9: the DMP runs in the nominal board plane (fixed in the base
+//!   frame), its goal moved by R, t and its forcing term by s·R, with R, t the board's in-plane
+//!   motion from its nominal pose as measured now (s = 1 for a rigid board). Pen height and tool
+//!   orientation still follow the current board.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::plan::{Plan, SegmentKind};
+use super::safety::{HoldCause, Safety, SafetyEvent, SafetyState, StopCause, Transition};
+use crate::arm::JointsRad;
+use crate::arm::kinematics::Kinematics;
+use crate::arm::limits::Limits;
+use crate::board::BoardEstimate;
+use crate::dmp::{DmpState, Frame, Skill};
+use crate::profile::{Profile, SessionMode};
+
+/// The arm's feedback as the control loop sees it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmFeedback {
+    /// Measured joints, rad.
+    pub joints_rad: JointsRad,
+    /// Measured flange pose, base frame (mm).
+    pub base_from_flange: Isometry3<f64>,
+    /// Age of the state when the tick read it, s.
+    pub age_s: f64,
+    /// Fault the arm reports, if any.
+    pub fault: Option<String>,
+}
+
+/// An operator command for the control loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OperatorCommand {
+    /// Arm (shows what will move; nothing moves yet).
+    Arm,
+    /// Start writing (from armed; waits for tracking).
+    Start,
+    /// Pause: the pen lifts and the plan freezes.
+    Pause,
+    /// Resume after a hold.
+    Resume,
+    /// Abort / e-stop: stop now.
+    Abort,
+    /// Ctrl-C: lift the pen, then stop.
+    Interrupt,
+}
+
+/// Whether the pen is meant to be on the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PenState {
+    /// Pressed onto the board (writing).
+    Down,
+    /// Moving between surface and lift height.
+    Moving,
+    /// Above the board.
+    Up,
+}
+
+/// What one tick computed (the recorder's line, minus the runner's timing fields).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TickOutcome {
+    /// Session time of the tick, s.
+    pub t_s: f64,
+    /// The joints to send, if the arm is to move.
+    pub setpoint_rad: Option<JointsRad>,
+    /// The commanded pen tip, base frame (mm).
+    pub tool_base_mm: Option<[f64; 3]>,
+    /// The commanded pen tip, board frame (mm; z into the board).
+    pub target_board_mm: [f64; 3],
+    /// The board pose used for this tick (predicted or not), base frame.
+    pub used_base_from_board: Isometry3<f64>,
+    /// The segment of the plan.
+    pub segment: Option<SegmentKind>,
+    /// Pen state.
+    pub pen: PenState,
+    /// Safety state after the tick.
+    pub state: SafetyState,
+    /// Transitions during this tick.
+    pub transitions: Vec<Transition>,
+}
+
+/// Errors setting up a controller.
+#[derive(Debug, thiserror::Error)]
+pub enum ControlError {
+    /// The skill has a stroke the loop cannot run (wrong dimension).
+    #[error("stroke {0}: the DMP must be 2-D (board x, y)")]
+    Dimension(usize),
+    /// A frame could not be built.
+    #[error("DMP frame: {0}")]
+    Dmp(#[from] crate::dmp::DmpError),
+}
+
+/// The control loop's state between ticks.
+pub struct Controller {
+    skill: Skill,
+    plan: Plan,
+    mode: SessionMode,
+    predict: bool,
+    lookahead_s: f64,
+    period_s: f64,
+    loss_timeout_s: f64,
+    max_speed_mm_s: f64,
+    max_rate_deg_s: f64,
+    /// Tool yaw about the board normal, chosen to match the arm's start orientation.
+    board_from_tool_rot: UnitQuaternion<f64>,
+    nominal_base_from_board: Isometry3<f64>,
+    kin: Kinematics,
+    limits: Limits,
+    last_joints: JointsRad,
+    safety: Safety,
+    start_requested: bool,
+    pending_stop: Option<(StopCause, f64)>,
+    segment: usize,
+    segment_t_s: f64,
+    dmp_state: Option<DmpState>,
+    identity2: Frame,
+    /// 0 = pen where the plan says, 1 = fully lifted by a hold.
+    hold_lift: f64,
+    /// Last commanded board point (for holds: lift from here), board mm.
+    last_board_mm: [f64; 3],
+}
+
+impl std::fmt::Debug for Controller {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Controller")
+            .field("mode", &self.mode)
+            .field("segment", &self.segment)
+            .field("state", self.safety.state())
+            .finish_non_exhaustive()
+    }
+}
+
+fn smooth(x: f64) -> f64 {
+    super::plan::min_jerk(x)
+}
+
+impl Controller {
+    /// A controller for `skill` with `plan`, starting from joints `start_joints` (rad).
+    /// `kin` must carry the pen as its TCP (`Kinematics::with_tool(pen.tool_offset_mm)`).
+    pub fn new(
+        profile: &Profile,
+        skill: Skill,
+        plan: Plan,
+        kin: Kinematics,
+        start_joints: JointsRad,
+    ) -> Result<Self, ControlError> {
+        for (i, s) in skill.strokes.iter().enumerate() {
+            if s.dmp.dim() != 2 {
+                return Err(ControlError::Dimension(i));
+            }
+        }
+        let period_s = profile.control_period_s();
+        let start_board_mm = plan.segments.first().map_or([0.0; 3], |s| s.from_board_mm);
+        let nominal = profile.board.base_from_board.isometry();
+        // Keep the tool's yaw about the board normal where the arm starts (least wrist motion).
+        let start_tcp = kin.fk(&start_joints);
+        let rel = nominal.rotation.inverse() * start_tcp.rotation;
+        let x = rel * Vector3::x();
+        let yaw = x.y.atan2(x.x);
+        let mut limits = Limits::new(profile.robot.limits.clone(), period_s);
+        limits.start_from(&(start_tcp * Point3::origin()), &start_joints);
+        Ok(Self {
+            skill,
+            plan,
+            mode: profile.session.mode,
+            predict: profile.tracking.predict,
+            lookahead_s: period_s,
+            period_s,
+            loss_timeout_s: profile.tracking.loss_timeout_ms / 1000.0,
+            max_speed_mm_s: profile.tracking.max_board_speed_mm_s,
+            max_rate_deg_s: profile.tracking.max_board_rate_deg_s,
+            board_from_tool_rot: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+            nominal_base_from_board: nominal,
+            kin,
+            limits,
+            last_joints: start_joints,
+            safety: Safety::new(profile.session.auto_resume),
+            start_requested: false,
+            pending_stop: None,
+            segment: 0,
+            segment_t_s: 0.0,
+            dmp_state: None,
+            identity2: Frame::identity(2),
+            hold_lift: 0.0,
+            last_board_mm: start_board_mm,
+        })
+    }
+
+    /// Extra time the board estimate is predicted beyond the command time, s (the arm's lag).
+    pub fn set_lookahead_s(&mut self, lookahead_s: f64) {
+        self.lookahead_s = self.period_s + lookahead_s.max(0.0);
+    }
+
+    /// The safety state.
+    pub fn state(&self) -> &SafetyState {
+        self.safety.state()
+    }
+
+    /// The plan being followed.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    /// The skill being written.
+    pub fn skill(&self) -> &Skill {
+        &self.skill
+    }
+
+    /// The current segment index.
+    pub fn segment_index(&self) -> usize {
+        self.segment
+    }
+
+    fn event(&mut self, t_s: f64, e: SafetyEvent, out: &mut Vec<Transition>) {
+        if let Ok(Some(tr)) = self.safety.handle(t_s, e) {
+            tracing::info!(t_s, from = tr.from.name(), to = ?tr.to, "safety transition");
+            out.push(tr);
+        }
+    }
+
+    fn stop(&mut self, t_s: f64, cause: StopCause, out: &mut Vec<Transition>) {
+        self.event(t_s, SafetyEvent::Stop(cause), out);
+    }
+
+    /// Runs one tick at session time `t_s` with the latest estimate, arm feedback and operator
+    /// commands. Never blocks; allocation is limited to the DMP frame and the transitions list.
+    pub fn tick(
+        &mut self,
+        t_s: f64,
+        estimate: &BoardEstimate,
+        arm: Option<&ArmFeedback>,
+        commands: &[OperatorCommand],
+    ) -> TickOutcome {
+        let mut tr = Vec::new();
+        for c in commands {
+            match c {
+                OperatorCommand::Arm => self.event(t_s, SafetyEvent::Arm, &mut tr),
+                OperatorCommand::Start => self.start_requested = true,
+                OperatorCommand::Pause => self.event(t_s, SafetyEvent::Hold(HoldCause::Operator), &mut tr),
+                OperatorCommand::Resume => self.event(t_s, SafetyEvent::OperatorResume, &mut tr),
+                OperatorCommand::Abort => self.stop(t_s, StopCause::Abort, &mut tr),
+                OperatorCommand::Interrupt => {
+                    if self.pending_stop.is_none() && !self.safety.state().is_stopped() {
+                        self.pending_stop = Some((StopCause::Interrupted, t_s));
+                    }
+                }
+            }
+        }
+        if let Some(fault) = arm.and_then(|a| a.fault.clone()) {
+            self.stop(t_s, StopCause::ArmFault(fault), &mut tr);
+        }
+
+        // Tracking health.
+        let age_s = if estimate.tracked { estimate.age_s(t_s) } else { f64::INFINITY };
+        let tracking_hold = if age_s > self.loss_timeout_s {
+            Some(HoldCause::TrackingLost { age_ms: if age_s.is_finite() { age_s * 1000.0 } else { -1.0 } })
+        } else if estimate.speed_mm_s() > self.max_speed_mm_s || estimate.rate_deg_s() > self.max_rate_deg_s {
+            Some(HoldCause::BoardTooFast {
+                speed_mm_s: estimate.speed_mm_s(),
+                rate_deg_s: estimate.rate_deg_s(),
+            })
+        } else {
+            None
+        };
+        if self.start_requested
+            && matches!(self.safety.state(), SafetyState::Armed)
+            && tracking_hold.is_none()
+        {
+            self.start_requested = false;
+            self.event(t_s, SafetyEvent::Start, &mut tr);
+        }
+        if matches!(self.safety.state(), SafetyState::Writing | SafetyState::Holding { .. }) {
+            match &tracking_hold {
+                Some(c) => self.event(t_s, SafetyEvent::Hold(c.clone()), &mut tr),
+                None => self.event(t_s, SafetyEvent::TrackingOk, &mut tr),
+            }
+        }
+
+        let state = self.safety.state().clone();
+        let holding = matches!(state, SafetyState::Holding { .. }) || self.pending_stop.is_some();
+        let pose = if holding || !self.predict {
+            estimate.base_from_board
+        } else {
+            estimate.predict(t_s + self.lookahead_s)
+        };
+
+        // Pen lift of holds: up while holding, down again before the plan continues.
+        let lift_rate = self.period_s / self.plan.lift_time_s;
+        let moving = matches!(state, SafetyState::Writing | SafetyState::Holding { .. });
+        if moving {
+            if holding {
+                self.hold_lift = (self.hold_lift + lift_rate).min(1.0);
+            } else {
+                self.hold_lift = (self.hold_lift - lift_rate).max(0.0);
+            }
+        }
+        if let Some((cause, _)) = self.pending_stop.clone()
+            && (self.hold_lift >= 1.0 || !moving)
+        {
+            self.pending_stop = None;
+            self.stop(t_s, cause, &mut tr);
+        }
+
+        let advance = matches!(self.safety.state(), SafetyState::Writing) && self.hold_lift == 0.0;
+        let (mut board_pt, seg_kind) = match self.advance_plan(advance, &pose, arm) {
+            Ok(v) => v,
+            Err(e) => {
+                self.stop(t_s, StopCause::LimitViolation(format!("DMP step failed: {e}")), &mut tr);
+                (self.last_board_mm, None)
+            }
+        };
+        if seg_kind.is_none() && matches!(self.safety.state(), SafetyState::Writing) {
+            self.stop(t_s, StopCause::Completed, &mut tr);
+        }
+        // Hold overlay: lift to lift height (never push the pen lower than planned).
+        let lift_z = -self.plan.lift_height_mm;
+        if self.hold_lift > 0.0 && board_pt[2] > lift_z {
+            board_pt[2] += (lift_z - board_pt[2]) * smooth(self.hold_lift);
+        }
+
+        let state = self.safety.state().clone();
+        let pen = if board_pt[2] >= self.plan.write_z_mm - 1e-9 {
+            PenState::Down
+        } else if board_pt[2] <= lift_z + 1e-9 {
+            PenState::Up
+        } else {
+            PenState::Moving
+        };
+        let mut out = TickOutcome {
+            t_s,
+            setpoint_rad: None,
+            tool_base_mm: None,
+            target_board_mm: board_pt,
+            used_base_from_board: pose,
+            segment: seg_kind,
+            pen,
+            state: state.clone(),
+            transitions: Vec::new(),
+        };
+        if matches!(state, SafetyState::Writing | SafetyState::Holding { .. }) {
+            let tcp = Isometry3::from_parts(
+                Translation3::from((pose * Point3::from(board_pt)).coords),
+                pose.rotation * self.board_from_tool_rot,
+            );
+            let tool = tcp * Point3::origin();
+            out.tool_base_mm = Some([tool.x, tool.y, tool.z]);
+            match self.kin.ik(&tcp, &self.last_joints) {
+                Err(e) => {
+                    self.stop(t_s, StopCause::LimitViolation(format!("no inverse kinematics: {e}")), &mut tr)
+                }
+                Ok(q) => match self.limits.check(&tool, &q) {
+                    Err(v) => self.stop(t_s, StopCause::LimitViolation(v.to_string()), &mut tr),
+                    Ok(()) => {
+                        self.last_joints = q;
+                        self.last_board_mm = board_pt;
+                        out.setpoint_rad = Some(q);
+                    }
+                },
+            }
+        }
+        out.state = self.safety.state().clone();
+        out.transitions = tr;
+        out
+    }
+
+    /// The board point of the plan now (advancing one period if `advance`).
+    fn advance_plan(
+        &mut self,
+        advance: bool,
+        pose: &Isometry3<f64>,
+        arm: Option<&ArmFeedback>,
+    ) -> Result<([f64; 3], Option<SegmentKind>), crate::dmp::DmpError> {
+        loop {
+            let Some(seg) = self.plan.segments.get(self.segment).copied() else {
+                return Ok((self.last_board_mm, None));
+            };
+            match seg.kind {
+                SegmentKind::Stroke { stroke } => {
+                    let s = &self.skill.strokes[stroke];
+                    let z = seg.from_board_mm[2];
+                    let paper_frame = match self.mode {
+                        SessionMode::Board => None,
+                        SessionMode::Paper => Some(self.paper_frame(pose)?),
+                    };
+                    let frame = paper_frame.as_ref().unwrap_or(&self.identity2);
+                    if self.dmp_state.is_none() {
+                        self.dmp_state = Some(s.dmp.initial_state_in(frame)?);
+                    }
+                    let Some(state) = self.dmp_state.as_mut() else { unreachable!() };
+                    if advance {
+                        if s.dmp.is_done(state) {
+                            self.dmp_state = None;
+                            self.segment += 1;
+                            self.segment_t_s = 0.0;
+                            continue;
+                        }
+                        let measured = arm.map(|a| {
+                            let tip = self.kin.flange_from_tcp;
+                            let p = match self.mode {
+                                SessionMode::Board => {
+                                    pose.inverse() * (a.base_from_flange * tip) * Point3::origin()
+                                }
+                                SessionMode::Paper => {
+                                    self.nominal_base_from_board.inverse()
+                                        * (a.base_from_flange * tip)
+                                        * Point3::origin()
+                                }
+                            };
+                            [p.x, p.y]
+                        });
+                        s.dmp.step(state, self.period_s, frame, measured.as_ref().map(|m| &m[..]))?;
+                    }
+                    let y = state.position();
+                    let pt = match self.mode {
+                        SessionMode::Board => [y[0], y[1], z],
+                        SessionMode::Paper => {
+                            // The DMP point lives in the nominal board plane; express it on the
+                            // current board and set the pen height there.
+                            let base = self.nominal_base_from_board * Point3::new(y[0], y[1], 0.0);
+                            let b = pose.inverse() * base;
+                            [b.x, b.y, z]
+                        }
+                    };
+                    return Ok((pt, Some(seg.kind)));
+                }
+                _ => {
+                    if advance {
+                        if self.segment_t_s >= seg.duration_s {
+                            self.segment += 1;
+                            self.segment_t_s = 0.0;
+                            continue;
+                        }
+                        self.segment_t_s = (self.segment_t_s + self.period_s).min(seg.duration_s);
+                    }
+                    return Ok((seg.line_point(self.segment_t_s), Some(seg.kind)));
+                }
+            }
+        }
+    }
+
+    /// The paper's R, t: the board's in-plane motion from its nominal pose, as a 2-D frame.
+    fn paper_frame(&self, pose: &Isometry3<f64>) -> Result<Frame, crate::dmp::DmpError> {
+        let rel = self.nominal_base_from_board.inverse() * pose;
+        let x = rel.rotation * Vector3::x();
+        let theta = x.y.atan2(x.x);
+        let t = rel.translation.vector;
+        Frame::from_angle_2d(theta, [t.x, t.y], 1.0)
+    }
+}
