@@ -1,6 +1,8 @@
 //! The command line: `scribe` alone opens the console; subcommands run each stage headless.
 //! Exit codes: 0 ok, 1 runtime failure, 2 bad input.
 
+pub mod bench_strokes;
+pub mod extract;
 mod profile_cmd;
 
 use std::path::PathBuf;
@@ -36,6 +38,11 @@ pub enum Command {
     /// Check and print profiles.
     #[command(subcommand)]
     Profile(profile_cmd::ProfileCommand),
+    /// Extract ordered, directed strokes from a glyph image.
+    Extract(extract::Args),
+    /// Benchmarks of the real code paths.
+    #[command(subcommand)]
+    Bench(bench_strokes::BenchCommand),
 }
 
 impl Command {
@@ -88,5 +95,7 @@ pub fn run(cli: Cli) -> CommandResult {
     match command {
         Command::Console => crate::tui::run_console(&ctx),
         Command::Profile(_) => Ok(()),
+        Command::Extract(a) => extract::run(&a, &ctx),
+        Command::Bench(b) => bench_strokes::run_bench(&b, &ctx),
     }
 }

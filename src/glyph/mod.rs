@@ -1,2 +1,206 @@
 //! Glyph images: load any raster, convert to grayscale, binarize (Otsu or adaptive), crop,
-//! remove specks, fill pinholes, thin to a one-pixel skeleton. Coordinates are `image` px.
+//! remove specks, fill pinholes, thin to a one-pixel skeleton. Coordinates are `image` px
+//! (x right, y down) of the input image, or `work` px of the cropped, scaled glyph; the
+//! [`Similarity`] `image_from_work` maps one to the other.
+
+mod binarize;
+mod clean;
+mod distance;
+mod load;
+pub mod thin;
+
+pub use binarize::{adaptive_mask, otsu_threshold};
+pub use clean::{fill_pinholes, remove_specks};
+pub use distance::distance_transform;
+pub use load::{load_bytes, load_file};
+pub use thin::thin;
+
+use image::{DynamicImage, GrayImage};
+use serde::{Deserialize, Serialize};
+
+use crate::profile::{ExtractionConfig, ThresholdMode};
+
+/// Why a glyph image cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum GlyphError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The bytes are not an image the decoder understands, or the image is truncated.
+    #[error("cannot decode the image: {0}")]
+    Decode(#[from] image::ImageError),
+    /// The image has no pixels.
+    #[error("the image has zero size ({width}x{height})")]
+    ZeroSize {
+        /// Width, px.
+        width: u32,
+        /// Height, px.
+        height: u32,
+    },
+    /// The image is larger than `extraction.max_pixels`.
+    #[error(
+        "the image is {width}x{height} = {pixels} px, more than the limit of {limit} px (extraction.max_pixels)"
+    )]
+    TooLarge {
+        /// Width, px.
+        width: u32,
+        /// Height, px.
+        height: u32,
+        /// width × height.
+        pixels: u64,
+        /// The profile limit.
+        limit: u64,
+    },
+    /// Nothing dark enough to be ink was found.
+    #[error("no ink found in the image (blank, or too little contrast)")]
+    NoInk,
+    /// Nearly everything is ink: no background to separate the glyph from.
+    #[error("the image is nearly all ink ({percent:.0} % of the pixels): no background")]
+    AllInk {
+        /// Share of ink pixels, %.
+        percent: f64,
+    },
+}
+
+/// A binary image: `1` = ink, `0` = background, row-major.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Bitmap {
+    /// Width, px.
+    pub width: usize,
+    /// Height, px.
+    pub height: usize,
+    /// `width × height` values, 0 or 1.
+    pub data: Vec<u8>,
+}
+
+impl Bitmap {
+    /// An all-background bitmap.
+    pub fn new(width: usize, height: usize) -> Self {
+        Self { width, height, data: vec![0; width * height] }
+    }
+
+    /// Whether (x, y) is inside and ink.
+    #[inline]
+    pub fn get(&self, x: i32, y: i32) -> bool {
+        x >= 0
+            && y >= 0
+            && (x as usize) < self.width
+            && (y as usize) < self.height
+            && self.data[y as usize * self.width + x as usize] != 0
+    }
+
+    /// Sets (x, y) (must be inside).
+    #[inline]
+    pub fn set(&mut self, x: usize, y: usize, v: bool) {
+        self.data[y * self.width + x] = v as u8;
+    }
+
+    /// Number of ink pixels.
+    pub fn count(&self) -> usize {
+        self.data.iter().filter(|&&v| v != 0).count()
+    }
+
+    /// As a gray image, ink black on white.
+    pub fn to_gray(&self) -> GrayImage {
+        GrayImage::from_fn(self.width as u32, self.height as u32, |x, y| {
+            image::Luma([if self.data[y as usize * self.width + x as usize] != 0 { 0 } else { 255 }])
+        })
+    }
+}
+
+/// `image = scale · work + offset` (the same scale on both axes), px.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Similarity {
+    /// image px per work px.
+    pub scale: f64,
+    /// Offset of the work origin in image px, x.
+    pub tx: f64,
+    /// Offset of the work origin in image px, y.
+    pub ty: f64,
+}
+
+impl Similarity {
+    /// Maps a work-frame point (pixel centre coordinates) to the image frame.
+    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        [self.scale * p[0] + self.tx, self.scale * p[1] + self.ty]
+    }
+}
+
+/// A prepared glyph at work size: its binary image, skeleton and local half width.
+#[derive(Debug, Clone)]
+pub struct Glyph {
+    /// Input image width, px.
+    pub image_width: u32,
+    /// Input image height, px.
+    pub image_height: u32,
+    /// Ink bounding box in the input image, `[x0, y0, x1, y1]` px (x1, y1 exclusive).
+    pub ink_bbox_px: [u32; 4],
+    /// Binary glyph at work size (cropped, scaled, cleaned).
+    pub binary: Bitmap,
+    /// One-pixel 8-connected skeleton of `binary`, work px.
+    pub skeleton: Bitmap,
+    /// Distance of each ink pixel to the background (≈ half the local stroke width), work px.
+    pub distance: Vec<f32>,
+    /// Maps work px to input image px.
+    pub image_from_work: Similarity,
+}
+
+/// Luma of any image; 16-bit and float images are reduced to 8 bits.
+pub fn to_gray(img: &DynamicImage) -> GrayImage {
+    match img {
+        DynamicImage::ImageLuma8(g) => g.clone(),
+        other => other.to_luma8(),
+    }
+}
+
+/// The whole preparation: gray → binary (profile threshold) → ink box → crop with margin and scale
+/// to work size → specks and pinholes → skeleton and distance transform.
+pub fn prepare(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Glyph, GlyphError> {
+    let (w, h) = (img.width(), img.height());
+    if w == 0 || h == 0 {
+        return Err(GlyphError::ZeroSize { width: w, height: h });
+    }
+    let pixels = w as u64 * h as u64;
+    if pixels > cfg.max_pixels {
+        return Err(GlyphError::TooLarge { width: w, height: h, pixels, limit: cfg.max_pixels });
+    }
+    let gray = to_gray(img);
+    // Ink mask at input resolution.
+    let mask = match cfg.threshold {
+        ThresholdMode::Otsu => {
+            let t = otsu_threshold(&gray).ok_or(GlyphError::NoInk)?;
+            threshold_mask(&gray, t)
+        }
+        ThresholdMode::Fixed => threshold_mask(&gray, cfg.fixed_threshold),
+        ThresholdMode::Adaptive => {
+            if otsu_threshold(&gray).is_none() {
+                return Err(GlyphError::NoInk);
+            }
+            adaptive_mask(&gray, cfg.adaptive_window_px.max(3), cfg.adaptive_offset)
+        }
+    };
+    let ink = mask.count();
+    if ink == 0 {
+        return Err(GlyphError::NoInk);
+    }
+    let share = ink as f64 / pixels as f64;
+    if share > 0.9 {
+        return Err(GlyphError::AllInk { percent: share * 100.0 });
+    }
+    clean::crop_scale(&mask, cfg)
+}
+
+/// Ink (1) where gray ≤ t.
+fn threshold_mask(gray: &GrayImage, t: u8) -> Bitmap {
+    let (w, h) = (gray.width() as usize, gray.height() as usize);
+    Bitmap { width: w, height: h, data: gray.as_raw().iter().map(|&g| (g <= t) as u8).collect() }
+}
+
+#[cfg(test)]
+mod tests;

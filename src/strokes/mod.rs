@@ -1,2 +1,203 @@
 //! Strokes from a skeleton: basic-stroke tracing with the direction vector (paper §III-A),
 //! connection into strokes (§III-B), writing order, the decision log, operator edits, scoring.
+//!
+//! Pipeline of [`extract_image`]: [`crate::glyph::prepare`] (binary, skeleton, distance at work
+//! size) → [`graph::SkeletonGraph`] (junction clusters merged, spurs pruned, small rings cut,
+//! corners split) → [`trace::trace`] (basic strokes, D = (v, h) by Table I) →
+//! [`connect::connect`] (折, hooks, dots; writing direction) → [`order::order`] (writing order).
+//! Every decision is recorded in [`Decision`]s. Output points are in the INPUT image's pixel
+//! frame (x right, y down), one point per pixel or so, in writing direction.
+
+pub mod connect;
+pub mod decision;
+pub mod edit;
+pub mod graph;
+pub mod order;
+pub mod reference;
+pub mod score;
+pub mod trace;
+
+use std::path::Path;
+
+use image::{DynamicImage, GrayImage};
+use serde::{Deserialize, Serialize};
+
+pub use decision::{Decision, Stage};
+pub use trace::{BasicStroke, StopReason};
+
+use crate::glyph::{self, GlyphError, Similarity};
+use crate::profile::ExtractionConfig;
+
+/// Why a stroke extraction failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExtractError {
+    /// The image could not be loaded or has no usable glyph.
+    #[error(transparent)]
+    Glyph(#[from] GlyphError),
+    /// The glyph has ink but its skeleton gave no stroke.
+    #[error("no stroke found in the glyph")]
+    NoStrokes,
+}
+
+/// One basic stroke as used in a stroke: its id and whether it runs backwards.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BasicRef {
+    /// Index into [`Extraction::basic_strokes`].
+    pub basic: usize,
+    /// Whether its traced pixels are used in reverse order.
+    pub reversed: bool,
+}
+
+/// A stroke, as written: points in writing direction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Stroke {
+    /// Centre line, input image px (x right, y down), about one point per pixel, pen-down first.
+    pub points_px: Vec<[f64; 2]>,
+    /// Local stroke width at each point, input image px.
+    pub width_px: Vec<f64>,
+    /// The basic strokes it is made of, in writing order (empty after some edits).
+    pub basic: Vec<BasicRef>,
+    /// Short description of its shape: `dot`, `line`, `折`, `钩`, `折钩`, `edited`.
+    pub kind: String,
+}
+
+impl Stroke {
+    /// Length along the centre line, image px.
+    pub fn length_px(&self) -> f64 {
+        polyline_length(&self.points_px)
+    }
+}
+
+/// The result of an extraction, with everything the console shows about how it was reached.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Extraction {
+    /// Input image width, px.
+    pub image_width: u32,
+    /// Input image height, px.
+    pub image_height: u32,
+    /// Strokes in writing order.
+    pub strokes: Vec<Stroke>,
+    /// The traced basic strokes (§III-A), in tracing order.
+    pub basic_strokes: Vec<BasicStroke>,
+    /// Every decision: tracing, connection, direction, order.
+    pub decisions: Vec<Decision>,
+    /// Maps work px (the binary and skeleton images) to input image px.
+    pub image_from_work: Similarity,
+    /// Ink bounding box in the input image, `[x0, y0, x1, y1]` px.
+    pub ink_bbox_px: [u32; 4],
+    /// Binary glyph at work size (ink black on white).
+    #[serde(skip)]
+    pub binary: Option<GrayImage>,
+    /// Skeleton at work size (ink black on white).
+    #[serde(skip)]
+    pub skeleton: Option<GrayImage>,
+}
+
+impl Extraction {
+    /// Bounding box of all stroke points, `[x_min, y_min, x_max, y_max]`, input image px.
+    pub fn bbox_px(&self) -> [f64; 4] {
+        let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+        for p in self.strokes.iter().flat_map(|s| s.points_px.iter()) {
+            b[0] = b[0].min(p[0]);
+            b[1] = b[1].min(p[1]);
+            b[2] = b[2].max(p[0]);
+            b[3] = b[3].max(p[1]);
+        }
+        if !b[0].is_finite() {
+            return [0.0; 4];
+        }
+        b
+    }
+
+    /// The `scribe extract --json` document.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "image": {"width": self.image_width, "height": self.image_height},
+            "strokes": self.strokes.iter().map(|s| serde_json::json!({
+                "points": s.points_px, "width": s.width_px})).collect::<Vec<_>>(),
+            "basic_strokes": self.basic_strokes,
+            "decisions": self.decisions,
+        })
+    }
+}
+
+/// Extracts ordered, directed strokes from a glyph image (dark ink on a light background).
+pub fn extract_image(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Extraction, ExtractError> {
+    let g = glyph::prepare(img, cfg)?;
+    extract_glyph(&g, cfg, true)
+}
+
+/// Loads an image file (header checked first) and extracts its strokes.
+pub fn extract_file(path: &Path, cfg: &ExtractionConfig) -> Result<Extraction, ExtractError> {
+    let img = glyph::load_file(path, cfg.max_pixels)?;
+    extract_image(&img, cfg)
+}
+
+/// Extraction from a prepared glyph; `images` keeps the binary and skeleton images.
+pub fn extract_glyph(
+    g: &glyph::Glyph,
+    cfg: &ExtractionConfig,
+    images: bool,
+) -> Result<Extraction, ExtractError> {
+    let mut decisions = Vec::new();
+    let graph = graph::SkeletonGraph::build(&g.skeleton, &g.distance, cfg, &mut decisions);
+    let basics = trace::trace(&graph, &g.distance, &g.image_from_work, &mut decisions);
+    if basics.is_empty() {
+        return Err(ExtractError::NoStrokes);
+    }
+    let strokes = connect::connect(&graph, &basics, cfg, &mut decisions);
+    let strokes = order::order(strokes, &basics, cfg, &mut decisions);
+    Ok(Extraction {
+        image_width: g.image_width,
+        image_height: g.image_height,
+        strokes,
+        basic_strokes: basics,
+        decisions,
+        image_from_work: g.image_from_work,
+        ink_bbox_px: g.ink_bbox_px,
+        binary: images.then(|| g.binary.to_gray()),
+        skeleton: images.then(|| g.skeleton.to_gray()),
+    })
+}
+
+/// Length of a polyline, in its own units.
+pub fn polyline_length(p: &[[f64; 2]]) -> f64 {
+    p.windows(2).map(|w| dist(w[0], w[1])).sum()
+}
+
+/// Euclidean distance.
+#[inline]
+pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Resamples a polyline (with a value per point) to a spacing of about `step` along its length;
+/// keeps both ends.
+pub fn resample_step(p: &[[f64; 2]], vals: &[f64], step: f64) -> (Vec<[f64; 2]>, Vec<f64>) {
+    if p.len() < 2 {
+        return (p.to_vec(), vals.to_vec());
+    }
+    let len = polyline_length(p);
+    let n = ((len / step).round() as usize).max(1);
+    let mut cum = Vec::with_capacity(p.len());
+    cum.push(0.0);
+    for w in p.windows(2) {
+        let l = cum.last().copied().unwrap_or(0.0) + dist(w[0], w[1]);
+        cum.push(l);
+    }
+    let mut out = Vec::with_capacity(n + 1);
+    let mut out_v = Vec::with_capacity(n + 1);
+    let mut j = 0;
+    for k in 0..=n {
+        let s = len * k as f64 / n as f64;
+        while j + 2 < p.len() && cum[j + 1] < s {
+            j += 1;
+        }
+        let seg = cum[j + 1] - cum[j];
+        let t = if seg > 0.0 { ((s - cum[j]) / seg).clamp(0.0, 1.0) } else { 0.0 };
+        out.push([p[j][0] + t * (p[j + 1][0] - p[j][0]), p[j][1] + t * (p[j + 1][1] - p[j][1])]);
+        let (a, b) = (vals.get(j).copied().unwrap_or(0.0), vals.get(j + 1).copied().unwrap_or(0.0));
+        out_v.push(a + t * (b - a));
+    }
+    (out, out_v)
+}

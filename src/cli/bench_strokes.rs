@@ -1,0 +1,173 @@
+//! `scribe bench strokes --data DIR [--size 256] [--json] [--limit N]`: renders every reference
+//! character's outlines, extracts its strokes and scores them against the reference medians
+//! (strokes-benchmark.md §4.2), overall, per stroke-count bucket and for a held-out split
+//! (every 5th character, never used for tuning); measures extraction throughput on one thread.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::{Args as ClapArgs, Subcommand};
+use image::DynamicImage;
+
+use super::Context;
+use crate::command::{CommandError, CommandResult};
+use crate::strokes::reference::{list_chars, load_char, render_char};
+use crate::strokes::score::{CharScore, Summary, score_char, summarize};
+
+/// `scribe bench ...` subcommands of the stroke extractor.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Stroke extraction against the reference medians.
+    Strokes(Args),
+}
+
+/// Runs a bench subcommand.
+pub fn run_bench(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
+    match cmd {
+        BenchCommand::Strokes(a) => run(a, ctx),
+    }
+}
+
+/// Arguments of `scribe bench strokes`.
+#[derive(Debug, ClapArgs)]
+pub struct Args {
+    /// Reference data folder (chars/<hex>.json, set.txt), e.g. ../shared/data/hanzi.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Render size S, px (τ = 0.05·S).
+    #[arg(long, default_value_t = 256)]
+    pub size: u32,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Only the first N characters.
+    #[arg(long)]
+    pub limit: Option<usize>,
+    /// Also print each character's line.
+    #[arg(long)]
+    pub verbose: bool,
+}
+
+const BUCKETS: [(usize, usize, &str); 5] =
+    [(1, 3, "1-3"), (4, 6, "4-6"), (7, 9, "7-9"), (10, 13, "10-13"), (14, 99, "14+")];
+
+/// Runs `scribe bench strokes`.
+pub fn run(args: &Args, ctx: &Context) -> CommandResult {
+    let cfg = &ctx.profile.extraction;
+    let mut chars = list_chars(&args.data).map_err(CommandError::input)?;
+    if let Some(n) = args.limit {
+        chars.truncate(n);
+    }
+    if chars.is_empty() {
+        return Err(CommandError::input(format!("no characters in {}", args.data.display())));
+    }
+    let tau = 0.05 * args.size as f64;
+    let mut scores: Vec<(char, usize, CharScore)> = Vec::new();
+    let mut failures = 0usize;
+    let mut extract_s = 0.0f64;
+    let total = chars.len();
+    let mut err = std::io::stderr();
+    for (i, &ch) in chars.iter().enumerate() {
+        let rc = load_char(&args.data, ch).map_err(CommandError::input)?;
+        let img = DynamicImage::ImageLuma8(render_char(&rc, args.size));
+        let gt = rc.medians_px(args.size);
+        let t0 = Instant::now();
+        let res = crate::strokes::extract_image(&img, cfg);
+        extract_s += t0.elapsed().as_secs_f64();
+        let pred: Vec<Vec<[f64; 2]>> = match res {
+            Ok(ex) => ex.strokes.into_iter().map(|s| s.points_px).collect(),
+            Err(_) => {
+                failures += 1;
+                Vec::new()
+            }
+        };
+        let s = score_char(&pred, &gt, tau);
+        if args.verbose {
+            let _ = writeln!(
+                err,
+                "{ch} U+{:04X} gt {} pred {} matched {} dir {} order {}/{}{}",
+                ch as u32,
+                s.n_gt,
+                s.n_pred,
+                s.matched,
+                s.direction_ok,
+                s.order_ok,
+                s.order_pairs,
+                if s.perfect { " perfect" } else { "" }
+            );
+        }
+        scores.push((ch, i, s));
+        if (i + 1) % 25 == 0 || i + 1 == total {
+            let done = (i + 1) * 30 / total;
+            let _ =
+                write!(err, "\r[{}{}] {}/{} chars", "#".repeat(done), ".".repeat(30 - done), i + 1, total);
+            let _ = err.flush();
+        }
+    }
+    let _ = writeln!(err);
+    let all: Vec<&CharScore> = scores.iter().map(|s| &s.2).collect();
+    let held: Vec<&CharScore> = scores.iter().filter(|s| s.1 % 5 == 4).map(|s| &s.2).collect();
+    let tune: Vec<&CharScore> = scores.iter().filter(|s| s.1 % 5 != 4).map(|s| &s.2).collect();
+    let glyphs_per_s = total as f64 / extract_s.max(1e-9);
+    let buckets: Vec<(&str, Summary)> = BUCKETS
+        .iter()
+        .map(|&(lo, hi, name)| {
+            let v: Vec<&CharScore> = all.iter().copied().filter(|s| s.n_gt >= lo && s.n_gt <= hi).collect();
+            (name, summarize(&v))
+        })
+        .collect();
+    let s_all = summarize(&all);
+    let s_held = summarize(&held);
+    let s_tune = summarize(&tune);
+    if args.json {
+        let doc = serde_json::json!({
+            "size": args.size, "tau_px": tau, "chars": total, "failures": failures,
+            "glyphs_per_s": glyphs_per_s, "all": s_all, "tuning_split": s_tune, "held_out": s_held,
+            "buckets": buckets.iter().map(|(n, s)| serde_json::json!({"strokes": n, "summary": s})).collect::<Vec<_>>(),
+        });
+        println!("{doc}");
+        return Ok(());
+    }
+    println!(
+        "stroke extraction: {total} characters at {} px, τ = {tau:.1} px, {failures} extraction failures",
+        args.size
+    );
+    println!("{}", header());
+    println!("{}", row("all", &s_all));
+    println!("{}", row("tuning 4/5", &s_tune));
+    println!("{}", row("held-out 1/5", &s_held));
+    for (n, s) in &buckets {
+        println!("{}", row(&format!("strokes {n}"), s));
+    }
+    println!(
+        "throughput: {glyphs_per_s:.0} glyphs/s (extraction only, one thread, {:.3} ms per glyph)",
+        1000.0 * extract_s / total as f64
+    );
+    Ok(())
+}
+
+fn header() -> String {
+    format!(
+        "{:<14} {:>5} {:>7} {:>6} {:>6} {:>6} {:>7} {:>7} {:>7} {:>7} {:>6} {:>6}",
+        "set", "chars", "count=", "prec", "recall", "f1", "dir", "order", "ord=", "perfect", "mean", "p95"
+    )
+}
+
+fn row(name: &str, s: &Summary) -> String {
+    format!(
+        "{:<14} {:>5} {:>7.3} {:>6.3} {:>6.3} {:>6.3} {:>7.3} {:>7.3} {:>7.3} {:>7.3} {:>6.2} {:>6.2}",
+        name,
+        s.chars,
+        s.count_exact,
+        s.precision,
+        s.recall,
+        s.f1,
+        s.direction_acc,
+        s.order_pair_acc,
+        s.order_exact,
+        s.char_perfect,
+        s.dist_mean_px,
+        s.dist_p95_px
+    )
+}

@@ -1,0 +1,69 @@
+//! Binarization: Otsu's global threshold and a local-mean (adaptive) threshold for uneven light.
+
+use image::GrayImage;
+
+use super::Bitmap;
+
+/// Otsu's threshold: ink is gray ≤ the returned level. `None` when the image has (almost) no
+/// contrast (range below 24 gray levels), i.e. there is nothing to separate.
+pub fn otsu_threshold(gray: &GrayImage) -> Option<u8> {
+    let mut hist = [0u64; 256];
+    for &g in gray.as_raw() {
+        hist[g as usize] += 1;
+    }
+    let lo = hist.iter().position(|&c| c > 0)?;
+    let hi = 255 - hist.iter().rev().position(|&c| c > 0)?;
+    if hi - lo < 24 {
+        return None;
+    }
+    let total: u64 = hist.iter().sum();
+    let sum_all: f64 = hist.iter().enumerate().map(|(i, &c)| i as f64 * c as f64).sum();
+    let (mut w0, mut sum0) = (0.0f64, 0.0f64);
+    let (mut best, mut best_t) = (-1.0f64, lo);
+    for (t, &c) in hist.iter().enumerate().take(hi) {
+        w0 += c as f64;
+        sum0 += t as f64 * c as f64;
+        let w1 = total as f64 - w0;
+        if w0 == 0.0 || w1 == 0.0 {
+            continue;
+        }
+        let m0 = sum0 / w0;
+        let m1 = (sum_all - sum0) / w1;
+        let between = w0 * w1 * (m0 - m1) * (m0 - m1);
+        if between > best {
+            best = between;
+            best_t = t;
+        }
+    }
+    Some(best_t as u8)
+}
+
+/// Local-mean threshold: a pixel is ink when it is darker than the mean of the
+/// `window × window` square around it by more than `offset` gray levels (summed-area table).
+pub fn adaptive_mask(gray: &GrayImage, window: u32, offset: f64) -> Bitmap {
+    let (w, h) = (gray.width() as usize, gray.height() as usize);
+    let raw = gray.as_raw();
+    let mut sat = vec![0u64; (w + 1) * (h + 1)];
+    for y in 0..h {
+        let mut row = 0u64;
+        for x in 0..w {
+            row += raw[y * w + x] as u64;
+            sat[(y + 1) * (w + 1) + x + 1] = sat[y * (w + 1) + x + 1] + row;
+        }
+    }
+    let r = (window / 2) as usize;
+    let mut out = Bitmap::new(w, h);
+    for y in 0..h {
+        let (y0, y1) = (y.saturating_sub(r), (y + r + 1).min(h));
+        for x in 0..w {
+            let (x0, x1) = (x.saturating_sub(r), (x + r + 1).min(w));
+            let s = sat[y1 * (w + 1) + x1] + sat[y0 * (w + 1) + x0]
+                - sat[y0 * (w + 1) + x1]
+                - sat[y1 * (w + 1) + x0];
+            let n = ((y1 - y0) * (x1 - x0)) as f64;
+            let mean = s as f64 / n;
+            out.data[y * w + x] = ((raw[y * w + x] as f64) < mean - offset) as u8;
+        }
+    }
+    out
+}

@@ -1,0 +1,166 @@
+//! Connected components (specks, pinholes) and the crop-and-scale to work size.
+
+use super::{Bitmap, Glyph, GlyphError, Similarity, distance_transform, thin};
+use crate::profile::ExtractionConfig;
+
+/// Labels the connected components of pixels equal to `value` (8- or 4-connected); returns the
+/// label per pixel (`u32::MAX` for other pixels) and each component's area and whether it
+/// touches the image border.
+fn components(b: &Bitmap, value: u8, conn8: bool) -> (Vec<u32>, Vec<(u32, bool)>) {
+    let (w, h) = (b.width, b.height);
+    let mut labels = vec![u32::MAX; w * h];
+    let mut comps = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..w * h {
+        if b.data[start] != value || labels[start] != u32::MAX {
+            continue;
+        }
+        let id = comps.len() as u32;
+        labels[start] = id;
+        stack.push(start);
+        let (mut area, mut border) = (0u32, false);
+        while let Some(i) = stack.pop() {
+            area += 1;
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            if x == 0 || y == 0 || x as usize == w - 1 || y as usize == h - 1 {
+                border = true;
+            }
+            for (dx, dy) in NEIGH8 {
+                if !conn8 && dx != 0 && dy != 0 {
+                    continue;
+                }
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if b.data[j] == value && labels[j] == u32::MAX {
+                    labels[j] = id;
+                    stack.push(j);
+                }
+            }
+        }
+        comps.push((area, border));
+    }
+    (labels, comps)
+}
+
+const NEIGH8: [(i64, i64); 8] = [(0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1)];
+
+/// Removes 8-connected ink blobs smaller than `min_area` px².
+pub fn remove_specks(b: &mut Bitmap, min_area: u32) {
+    let (labels, comps) = components(b, 1, true);
+    for (i, l) in labels.iter().enumerate() {
+        if *l != u32::MAX && comps[*l as usize].0 < min_area {
+            b.data[i] = 0;
+        }
+    }
+}
+
+/// Fills 4-connected background holes smaller than `max_area` px² that do not touch the border.
+pub fn fill_pinholes(b: &mut Bitmap, max_area: u32) {
+    let (labels, comps) = components(b, 0, false);
+    for (i, l) in labels.iter().enumerate() {
+        if *l != u32::MAX {
+            let (area, border) = comps[*l as usize];
+            if !border && area < max_area {
+                b.data[i] = 1;
+            }
+        }
+    }
+}
+
+/// From the ink mask at input resolution: drop specks relative to the total ink, find the ink box,
+/// crop it with the margin and scale its longer side to `work_size_px`, clean, thin, measure.
+pub(super) fn crop_scale(mask: &Bitmap, cfg: &ExtractionConfig) -> Result<Glyph, GlyphError> {
+    let mut mask = mask.clone();
+    let ink = mask.count() as u32;
+    // Specks at input resolution: tiny against the glyph (0.1 % of the ink), at least 3 px.
+    remove_specks(&mut mask, (ink / 1000).max(3));
+    let (w, h) = (mask.width, mask.height);
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0usize, 0usize);
+    for y in 0..h {
+        let row = &mask.data[y * w..(y + 1) * w];
+        if let Some(first) = row.iter().position(|&v| v != 0) {
+            let last = w - 1 - row.iter().rev().position(|&v| v != 0).unwrap_or(0);
+            x0 = x0.min(first);
+            x1 = x1.max(last + 1);
+            y0 = y0.min(y);
+            y1 = y1.max(y + 1);
+        }
+    }
+    if x0 == usize::MAX {
+        return Err(GlyphError::NoInk);
+    }
+    let side = (x1 - x0).max(y1 - y0) as f64;
+    let work = cfg.work_size_px.max(8) as f64;
+    let margin = cfg.crop_margin_px as f64;
+    // image px per work px
+    let scale = side / work;
+    let ww = ((x1 - x0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
+    let wh = ((y1 - y0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
+    // work pixel centre (i + 0.5) ↦ image coordinate (x0 + (i + 0.5 - margin)·scale)
+    let image_from_work =
+        Similarity { scale, tx: x0 as f64 - margin * scale, ty: y0 as f64 - margin * scale };
+    let mut binary = Bitmap::new(ww, wh);
+    if scale > 1.0 {
+        // Downsampling: area average over the source box.
+        for j in 0..wh {
+            let sy0 = image_from_work.ty + j as f64 * scale;
+            let (ya, yb) = clamp_range(sy0, sy0 + scale, h);
+            for i in 0..ww {
+                let sx0 = image_from_work.tx + i as f64 * scale;
+                let (xa, xb) = clamp_range(sx0, sx0 + scale, w);
+                if ya >= yb || xa >= xb {
+                    continue;
+                }
+                let mut s = 0u32;
+                for y in ya..yb {
+                    s += mask.data[y * w + xa..y * w + xb].iter().map(|&v| v as u32).sum::<u32>();
+                }
+                let n = ((yb - ya) * (xb - xa)) as u32;
+                binary.data[j * ww + i] = (2 * s >= n) as u8;
+            }
+        }
+    } else {
+        // Upsampling: bilinear of the mask, threshold one half.
+        for j in 0..wh {
+            let sy = image_from_work.ty + (j as f64 + 0.5) * scale - 0.5;
+            for i in 0..ww {
+                let sx = image_from_work.tx + (i as f64 + 0.5) * scale - 0.5;
+                binary.data[j * ww + i] = (bilinear(&mask, sx, sy) >= 0.5) as u8;
+            }
+        }
+    }
+    remove_specks(&mut binary, cfg.speck_area_px);
+    fill_pinholes(&mut binary, cfg.pinhole_area_px);
+    if binary.count() == 0 {
+        return Err(GlyphError::NoInk);
+    }
+    let distance = distance_transform(&binary);
+    let skeleton = thin(&binary);
+    Ok(Glyph {
+        image_width: w as u32,
+        image_height: h as u32,
+        ink_bbox_px: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
+        binary,
+        skeleton,
+        distance,
+        image_from_work,
+    })
+}
+
+fn clamp_range(a: f64, b: f64, n: usize) -> (usize, usize) {
+    let a = a.round().max(0.0) as usize;
+    let b = (b.round().max(0.0) as usize).min(n);
+    (a.min(n), b)
+}
+
+fn bilinear(b: &Bitmap, x: f64, y: f64) -> f64 {
+    let (fx, fy) = (x.floor(), y.floor());
+    let (ax, ay) = (x - fx, y - fy);
+    let (ix, iy) = (fx as i32, fy as i32);
+    let v = |xx: i32, yy: i32| if b.get(xx, yy) { 1.0 } else { 0.0 };
+    (1.0 - ay) * ((1.0 - ax) * v(ix, iy) + ax * v(ix + 1, iy))
+        + ay * ((1.0 - ax) * v(ix, iy + 1) + ax * v(ix + 1, iy + 1))
+}

@@ -1,0 +1,119 @@
+//! Zhang-Suen thinning (1984) to a one-pixel, 8-connected skeleton, driven by a frontier of
+//! candidate pixels and a 256-entry lookup table per sub-iteration; followed by removal of the
+//! redundant corner pixels of 4-connected staircases, so every line pixel has two neighbours.
+//!
+//! Neighbour code: bit 0 = N (above), then clockwise: NE, E, SE, S, SW, W, NW (bit 7) — the
+//! paper's P1..P8.
+
+use super::Bitmap;
+
+/// Offsets of P1..P8 (N, NE, E, SE, S, SW, W, NW) as (dx, dy), y down.
+pub const NEIGHBOURS: [(i32, i32); 8] =
+    [(0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1)];
+
+const fn zs_lut(step: usize) -> [bool; 256] {
+    let mut lut = [false; 256];
+    let mut code = 0usize;
+    while code < 256 {
+        let b = (code as u32).count_ones();
+        let mut a = 0;
+        let mut i = 0;
+        while i < 8 {
+            if (code >> i) & 1 == 0 && (code >> ((i + 1) % 8)) & 1 == 1 {
+                a += 1;
+            }
+            i += 1;
+        }
+        let (n, e, s, w) = (code & 1, (code >> 2) & 1, (code >> 4) & 1, (code >> 6) & 1);
+        let cond =
+            if step == 0 { n * e * s == 0 && e * s * w == 0 } else { n * e * w == 0 && n * s * w == 0 };
+        lut[code] = b >= 2 && b <= 6 && a == 1 && cond;
+        code += 1;
+    }
+    lut
+}
+
+const LUT: [[bool; 256]; 2] = [zs_lut(0), zs_lut(1)];
+
+/// Thins `b` to a one-pixel-wide 8-connected skeleton (same size).
+pub fn thin(b: &Bitmap) -> Bitmap {
+    let (w, h) = (b.width, b.height);
+    let pw = w + 2;
+    let mut img = vec![0u8; pw * (h + 2)];
+    for y in 0..h {
+        img[(y + 1) * pw + 1..(y + 1) * pw + 1 + w].copy_from_slice(&b.data[y * w..(y + 1) * w]);
+    }
+    let offs: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dy as isize * pw as isize + dx as isize);
+    let code = |img: &[u8], i: usize| -> usize {
+        let mut c = 0usize;
+        for (k, o) in offs.iter().enumerate() {
+            c |= (img[(i as isize + o) as usize] as usize) << k;
+        }
+        c
+    };
+    let mut stamp = vec![0u32; img.len()];
+    let mut stamp_gen = 1u32;
+    let mut cand: Vec<usize> = Vec::new();
+    for y in 1..=h {
+        for x in 1..=w {
+            let i = y * pw + x;
+            if img[i] != 0 && code(&img, i) != 255 {
+                cand.push(i);
+            }
+        }
+    }
+    let mut del = Vec::new();
+    let mut next = Vec::new();
+    let mut idle = 0;
+    let mut step = 0;
+    while idle < 2 && !cand.is_empty() {
+        del.clear();
+        for &i in &cand {
+            if LUT[step][code(&img, i)] {
+                del.push(i);
+            }
+        }
+        for &i in &del {
+            img[i] = 0;
+        }
+        idle = if del.is_empty() { idle + 1 } else { 0 };
+        stamp_gen += 1;
+        next.clear();
+        for &i in cand.iter().chain(del.iter()) {
+            if img[i] != 0 && stamp[i] != stamp_gen {
+                stamp[i] = stamp_gen;
+                next.push(i);
+            }
+            if img[i] == 0 {
+                for o in offs {
+                    let j = (i as isize + o) as usize;
+                    if img[j] != 0 && stamp[j] != stamp_gen {
+                        stamp[j] = stamp_gen;
+                        next.push(j);
+                    }
+                }
+            }
+        }
+        std::mem::swap(&mut cand, &mut next);
+        step ^= 1;
+    }
+    // Staircase corners: a pixel whose only two neighbours are perpendicular 4-neighbours
+    // (N+E, E+S, S+W, W+N) is redundant for 8-connectivity.
+    for y in 1..=h {
+        for x in 1..=w {
+            let i = y * pw + x;
+            if img[i] == 0 {
+                continue;
+            }
+            let c = code(&img, i);
+            if c == 0b0000_0101 || c == 0b0001_0100 || c == 0b0101_0000 || c == 0b0100_0001 {
+                img[i] = 0;
+            }
+        }
+    }
+    let mut out = Bitmap::new(w, h);
+    for y in 0..h {
+        out.data[y * w..(y + 1) * w].copy_from_slice(&img[(y + 1) * pw + 1..(y + 1) * pw + 1 + w]);
+    }
+    out
+}

@@ -1,0 +1,336 @@
+//! Connection, paper §III-B: basic strokes whose ends coincide are joined into strokes. A turn
+//! of up to `join_max_turn_deg` at a shared corner or junction makes a turning stroke (折, 弯);
+//! a short basic stroke (below `hook_ratio` of the median length) that touches another one is a
+//! hook: its points are ordered away from the stroke it touches (reversed if needed) and it is
+//! appended at the end; a basic stroke that touches nothing stays alone (a dot, or a plain line).
+//! Then each stroke gets its writing direction: a hook goes last; otherwise the paper's rule,
+//! top-to-bottom for vertical-ish pieces and left-to-right for horizontal-ish ones, except that a
+//! flat rising/falling diagonal (提 or a flat 撇) starts at its thicker end.
+
+use super::decision::{Decision, Stage};
+use super::graph::{NodeKind, SkeletonGraph, angle_between};
+use super::trace::BasicStroke;
+use super::{BasicRef, Stroke, dist, resample_step};
+use crate::profile::ExtractionConfig;
+
+/// One end of a basic stroke.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct EndRef {
+    basic: usize,
+    /// false = first traced pixel, true = last.
+    last: bool,
+}
+
+/// Outward unit direction at one end of a basic stroke (pointing out of the stroke), measured
+/// over about `reach` px.
+fn out_dir(b: &BasicStroke, last: bool, reach: f64) -> [f64; 2] {
+    let p = &b.pixels;
+    let n = p.len();
+    if n < 2 {
+        return [0.0, 0.0];
+    }
+    let k = (reach.round() as usize).clamp(1, n - 1);
+    let (tip, inner) = if last { (p[n - 1], p[n - 1 - k]) } else { (p[0], p[k]) };
+    [(tip[0] - inner[0]) as f64, (tip[1] - inner[1]) as f64]
+}
+
+fn end_node(b: &BasicStroke, last: bool) -> usize {
+    if last { b.end_node } else { b.start_node }
+}
+
+/// Joins basic strokes into strokes and gives each its writing direction (not yet ordered).
+pub fn connect(
+    g: &SkeletonGraph,
+    basics: &[BasicStroke],
+    cfg: &ExtractionConfig,
+    log: &mut Vec<Decision>,
+) -> Vec<Stroke> {
+    let mut lens: Vec<f64> = basics.iter().map(|b| b.length).collect();
+    lens.sort_by(f64::total_cmp);
+    let median = lens.get(lens.len() / 2).copied().unwrap_or(1.0).max(1.0);
+    let hook_len = cfg.hook_ratio * median;
+    let reach = (2.0 * g.median_radius).max(3.0);
+    let scale = basics.first().map(|b| px_scale(b)).unwrap_or(1.0);
+    // Candidate joins: two ends at the same corner or junction node.
+    let mut cands: Vec<(f64, EndRef, EndRef, usize)> = Vec::new();
+    for n in 0..g.nodes.len() {
+        if !g.nodes[n].alive || !matches!(g.nodes[n].kind, NodeKind::Corner | NodeKind::Junction) {
+            continue;
+        }
+        let ends: Vec<EndRef> = basics
+            .iter()
+            .flat_map(|b| {
+                [false, true]
+                    .into_iter()
+                    .filter(move |&l| end_node(b, l) == n && b.pixels.len() > 1)
+                    .map(move |l| EndRef { basic: b.id, last: l })
+            })
+            .collect();
+        for i in 0..ends.len() {
+            for j in i + 1..ends.len() {
+                let (a, b) = (ends[i], ends[j]);
+                if a.basic == b.basic {
+                    continue;
+                }
+                let oa = out_dir(&basics[a.basic], a.last, reach);
+                let ob = out_dir(&basics[b.basic], b.last, reach);
+                let turn = angle_between(oa, [-ob[0], -ob[1]]);
+                cands.push((turn, a, b, n));
+            }
+        }
+    }
+    cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut parent: Vec<usize> = (0..basics.len()).collect();
+    fn find(p: &mut [usize], x: usize) -> usize {
+        let mut r = x;
+        while p[r] != r {
+            r = p[r];
+        }
+        let mut y = x;
+        while p[y] != r {
+            let nx = p[y];
+            p[y] = r;
+            y = nx;
+        }
+        r
+    }
+    // link[basic][end] = (other basic, other end, turn)
+    let mut link: Vec<[Option<(EndRef, f64)>; 2]> = vec![[None, None]; basics.len()];
+    for (turn, a, b, n) in cands {
+        if link[a.basic][a.last as usize].is_some() || link[b.basic][b.last as usize].is_some() {
+            continue;
+        }
+        let (la, lb) = (basics[a.basic].length, basics[b.basic].length);
+        let hook = la.min(lb) < hook_len;
+        let ok = turn <= cfg.join_max_turn_deg || hook;
+        let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
+        if !ok {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_turn",
+                    vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                    format!(
+                        "B{} and B{} meet at N{n} but turn {turn:.0}° (> {:.0}°) and neither is short: kept apart",
+                        a.basic, b.basic, cfg.join_max_turn_deg
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
+        }
+        let (ra, rb) = (find(&mut parent, a.basic), find(&mut parent, b.basic));
+        if ra == rb {
+            continue;
+        }
+        parent[ra] = rb;
+        link[a.basic][a.last as usize] = Some((b, turn));
+        link[b.basic][b.last as usize] = Some((a, turn));
+        let what = if hook {
+            let s = if la < lb { a.basic } else { b.basic };
+            format!(
+                "B{s} is {:.2} of the median length and touches the other: joined as a hook",
+                la.min(lb) / median
+            )
+        } else if turn >= 30.0 {
+            "join as 折".to_string()
+        } else {
+            "join as one smooth stroke".to_string()
+        };
+        log.push(
+            Decision::new(
+                Stage::Connect,
+                if hook { "join_hook" } else { "join_turn" },
+                vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                format!(
+                    "{} of B{} meets the {} of B{} at {} N{n} within {:.1} px, turn {turn:.0}°: {what}",
+                    if a.last { "end" } else { "start" },
+                    a.basic,
+                    if b.last { "end" } else { "start" },
+                    b.basic,
+                    if g.nodes[n].kind == NodeKind::Junction { "junction" } else { "corner" },
+                    g.nodes[n].radius * scale,
+                ),
+            )
+            .at(at_px)
+            .distance(g.nodes[n].radius * scale)
+            .angle(turn),
+        );
+    }
+    // Walk the chains.
+    let mut used = vec![false; basics.len()];
+    let mut strokes = Vec::new();
+    let order: Vec<usize> = (0..basics.len())
+        .filter(|&i| link[i][0].is_none() || link[i][1].is_none())
+        .chain(0..basics.len())
+        .collect();
+    for s in order {
+        if used[s] {
+            continue;
+        }
+        // Start from the free end.
+        let mut chain: Vec<BasicRef> = Vec::new();
+        let mut turns: Vec<f64> = Vec::new();
+        let mut cur = s;
+        let mut reversed = link[s][0].is_some() && link[s][1].is_none();
+        loop {
+            used[cur] = true;
+            chain.push(BasicRef { basic: cur, reversed });
+            // Leaving through the end opposite to where we came in.
+            let exit_last = !reversed;
+            match link[cur][exit_last as usize] {
+                Some((next, turn)) if !used[next.basic] => {
+                    turns.push(turn);
+                    reversed = next.last; // entering at its last pixel: walk it backwards
+                    cur = next.basic;
+                }
+                _ => break,
+            }
+        }
+        strokes.push(orient(chain, turns, basics, hook_len, strokes.len(), log));
+    }
+    strokes
+}
+
+fn px_scale(b: &BasicStroke) -> f64 {
+    if b.points_px.len() >= 2 && b.pixels.len() >= 2 {
+        let dp = dist(b.points_px[0], b.points_px[b.points_px.len() - 1]);
+        let (p, q) = (b.pixels[0], b.pixels[b.pixels.len() - 1]);
+        let dw = (((p[0] - q[0]).pow(2) + (p[1] - q[1]).pow(2)) as f64).sqrt();
+        if dw > 0.0 {
+            return dp / dw;
+        }
+    }
+    1.0
+}
+
+/// Whether a single piece, run from `a` to `b` with widths `wa`, `wb`, goes the writing way.
+pub fn forward_piece(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> bool {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    if dx.abs() >= dy.abs() {
+        if dx * dy < 0.0 && dy.abs() > 0.27 * dx.abs() {
+            // 提 (rising, starts bottom-left) or flat 撇 (falling left, starts top-right): both
+            // start at the thick end.
+            if wa > 1.15 * wb {
+                return true;
+            }
+            if wb > 1.15 * wa {
+                return false;
+            }
+        }
+        dx > 0.0
+    } else {
+        dy > 0.0
+    }
+}
+
+fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let mut p = b.points_px.clone();
+    let mut w = b.width_px.clone();
+    if reversed {
+        p.reverse();
+        w.reverse();
+    }
+    (p, w)
+}
+
+fn mean_width(w: &[f64], head: bool) -> f64 {
+    let n = w.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let k = (n / 4).max(1);
+    let s: &[f64] = if head { &w[..k] } else { &w[n - k..] };
+    s.iter().sum::<f64>() / s.len() as f64
+}
+
+/// Chooses the writing direction of a chain and builds the stroke.
+fn orient(
+    mut chain: Vec<BasicRef>,
+    mut turns: Vec<f64>,
+    basics: &[BasicStroke],
+    hook_len: f64,
+    sid: usize,
+    log: &mut Vec<Decision>,
+) -> Stroke {
+    let is_hook = |r: &BasicRef, turn: Option<&f64>| {
+        basics[r.basic].length < hook_len && turn.is_some_and(|&t| t > 60.0)
+    };
+    let n = chain.len();
+    let hook_last = n >= 2 && is_hook(&chain[n - 1], turns.last());
+    let hook_first = n >= 2 && is_hook(&chain[0], turns.first());
+    let names = chain.iter().map(|r| format!("B{}", r.basic)).collect::<Vec<_>>();
+    let (flip, rule, why) = if hook_last != hook_first {
+        (
+            hook_first,
+            "hook_last",
+            format!("the hook B{} goes last", if hook_first { chain[0].basic } else { chain[n - 1].basic }),
+        )
+    } else {
+        let mut score = 0.0;
+        for r in &chain {
+            let b = &basics[r.basic];
+            let (p, w) = piece_points(b, r.reversed);
+            if p.len() < 2 {
+                continue;
+            }
+            let fw = forward_piece(p[0], p[p.len() - 1], mean_width(&w, true), mean_width(&w, false));
+            score += if fw { b.length.max(1.0) } else { -b.length.max(1.0) };
+        }
+        (
+            score < 0.0,
+            "top_down_left_right",
+            "pieces run top-to-bottom / left-to-right (a flat diagonal from its thick end)".to_string(),
+        )
+    };
+    if flip {
+        chain.reverse();
+        for r in &mut chain {
+            r.reversed = !r.reversed;
+        }
+        turns.reverse();
+    }
+    let mut pts: Vec<[f64; 2]> = Vec::new();
+    let mut wid: Vec<f64> = Vec::new();
+    for r in &chain {
+        let (p, w) = piece_points(&basics[r.basic], r.reversed);
+        for (q, v) in p.into_iter().zip(w) {
+            if pts.last().is_some_and(|&l| dist(l, q) < 1e-9) {
+                continue;
+            }
+            pts.push(q);
+            wid.push(v);
+        }
+    }
+    let (points_px, width_px) = if pts.len() >= 2 { resample_step(&pts, &wid, 1.0) } else { (pts, wid) };
+    let len: f64 = chain.iter().map(|r| basics[r.basic].length).sum();
+    let kind = if chain.len() == 1 {
+        if len < hook_len { "dot" } else { "line" }
+    } else {
+        let hook = is_hook(&chain[chain.len() - 1], turns.last());
+        let bend = turns.iter().any(|&t| t >= 30.0);
+        match (bend, hook) {
+            (_, true) if chain.len() > 2 => "折钩",
+            (_, true) => "钩",
+            (true, false) => "折",
+            (false, false) => "line",
+        }
+    };
+    log.push(Decision::new(
+        Stage::Direction,
+        rule,
+        names,
+        format!(
+            "S{sid} ({kind}, {}): {why}; starts at ({:.0}, {:.0})",
+            chain
+                .iter()
+                .map(|r| format!("B{}{}", r.basic, if r.reversed { "↺" } else { "" }))
+                .collect::<Vec<_>>()
+                .join("+"),
+            points_px.first().map(|p| p[0]).unwrap_or(0.0),
+            points_px.first().map(|p| p[1]).unwrap_or(0.0)
+        ),
+    ));
+    Stroke { points_px, width_px, basic: chain, kind: kind.to_string() }
+}

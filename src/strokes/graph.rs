@@ -1,0 +1,605 @@
+//! The skeleton as a graph: nodes are end points, junction clusters and corners; edges are the
+//! pixel chains between them. Clean-up fixes what thinning gets wrong (strokes-benchmark §3):
+//! spurs are pruned (and their junctions dissolved, re-merging the two remaining branches),
+//! junctions closer than about a stroke width are merged (an X-crossing that thinning split into
+//! two T-junctions becomes one), small rings from holes are cut, and edges are split at sharp
+//! corners so every edge is a nearly straight or smoothly curved piece. Coordinates: work px.
+
+use crate::glyph::Bitmap;
+use crate::glyph::thin::NEIGHBOURS;
+use crate::profile::ExtractionConfig;
+
+use super::decision::{Decision, Stage};
+
+/// Turn (degrees) over about half a stroke width above which an edge is split at a corner.
+pub const CORNER_TURN_DEG: f64 = 50.0;
+
+/// What a node is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodeKind {
+    /// A line end (one edge).
+    End,
+    /// Three or more edges meet.
+    Junction,
+    /// Two edges meet at a sharp turn (split point), or the start of a closed ring.
+    Corner,
+    /// A lone skeleton pixel (a tiny dot).
+    Isolated,
+}
+
+/// A graph node.
+#[derive(Debug, Clone)]
+pub struct Node {
+    /// Its kind.
+    pub kind: NodeKind,
+    /// Skeleton pixels that belong to it, work px.
+    pub pixels: Vec<[i32; 2]>,
+    /// Centre, work px.
+    pub centre: [f64; 2],
+    /// Half stroke width at the node (largest distance-transform value of its pixels), work px.
+    pub radius: f64,
+    /// Incident edge ids.
+    pub edges: Vec<usize>,
+    /// False once merged away or removed.
+    pub alive: bool,
+}
+
+/// A graph edge: the pixel chain from node `a` to node `b`.
+#[derive(Debug, Clone)]
+pub struct Edge {
+    /// Start node.
+    pub a: usize,
+    /// End node.
+    pub b: usize,
+    /// Pixels from the `a` side to the `b` side, work px, 8-connected.
+    pub pixels: Vec<[i32; 2]>,
+    /// False once removed or merged into another edge.
+    pub alive: bool,
+}
+
+/// The cleaned skeleton graph.
+#[derive(Debug, Clone, Default)]
+pub struct SkeletonGraph {
+    /// Nodes (some dead).
+    pub nodes: Vec<Node>,
+    /// Edges (some dead).
+    pub edges: Vec<Edge>,
+    /// Median half width over the skeleton, work px.
+    pub median_radius: f64,
+    /// Row length of the work image, px.
+    pub work_width: usize,
+}
+
+fn at(d: &[f32], w: usize, p: [i32; 2]) -> f64 {
+    d[p[1] as usize * w + p[0] as usize] as f64
+}
+
+/// Pixel chain length (sum of steps), px.
+pub fn chain_length(p: &[[i32; 2]]) -> f64 {
+    p.windows(2)
+        .map(|w| if w[0][0] != w[1][0] && w[0][1] != w[1][1] { std::f64::consts::SQRT_2 } else { 1.0 })
+        .sum()
+}
+
+/// 8-connected steps from `a` to `b` (excluding `a`, including `b`).
+pub fn line_steps(a: [i32; 2], b: [i32; 2]) -> Vec<[i32; 2]> {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let n = dx.abs().max(dy.abs());
+    (1..=n)
+        .map(|k| {
+            [
+                a[0] + (dx as f64 * k as f64 / n as f64).round() as i32,
+                a[1] + (dy as f64 * k as f64 / n as f64).round() as i32,
+            ]
+        })
+        .collect()
+}
+
+impl SkeletonGraph {
+    /// Builds and cleans the graph of `skel`, using `dist` (half widths) for the scale of every
+    /// clean-up rule; records each clean-up in `log`.
+    pub fn build(skel: &Bitmap, dist: &[f32], cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> Self {
+        let mut g = Self::raw(skel, dist);
+        g.work_width = skel.width;
+        let mut radii: Vec<f64> = Vec::new();
+        for (i, &v) in skel.data.iter().enumerate() {
+            if v != 0 {
+                radii.push(dist[i] as f64);
+            }
+        }
+        radii.sort_by(f64::total_cmp);
+        g.median_radius = radii.get(radii.len() / 2).copied().unwrap_or(1.0).max(1.0);
+        for _ in 0..4 {
+            let a = g.prune_spurs(dist, skel.width, cfg, log);
+            let b = g.merge_junctions(cfg, log);
+            let c = g.cut_rings(log);
+            if !(a || b || c) {
+                break;
+            }
+        }
+        g.split_corners(log);
+        g
+    }
+
+    /// The graph straight from the skeleton pixels.
+    fn raw(skel: &Bitmap, dist: &[f32]) -> Self {
+        let (w, h) = (skel.width, skel.height);
+        let idx = |p: [i32; 2]| p[1] as usize * w + p[0] as usize;
+        let neigh = |p: [i32; 2]| {
+            NEIGHBOURS.iter().map(move |&(dx, dy)| [p[0] + dx, p[1] + dy]).filter(|q| skel.get(q[0], q[1]))
+        };
+        let mut deg = vec![0u8; w * h];
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                if skel.get(x, y) {
+                    deg[idx([x, y])] = neigh([x, y]).count() as u8;
+                }
+            }
+        }
+        let mut node_of = vec![usize::MAX; w * h];
+        let mut g = SkeletonGraph::default();
+        // Junction clusters and ends.
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                let p = [x, y];
+                if !skel.get(x, y) || node_of[idx(p)] != usize::MAX {
+                    continue;
+                }
+                let d = deg[idx(p)];
+                if d == 2 {
+                    continue;
+                }
+                let id = g.nodes.len();
+                let mut pixels = vec![p];
+                node_of[idx(p)] = id;
+                let kind = match d {
+                    0 => NodeKind::Isolated,
+                    1 => NodeKind::End,
+                    _ => {
+                        let mut k = 0;
+                        while k < pixels.len() {
+                            let q = pixels[k];
+                            for r in neigh(q) {
+                                if deg[idx(r)] >= 3 && node_of[idx(r)] == usize::MAX {
+                                    node_of[idx(r)] = id;
+                                    pixels.push(r);
+                                }
+                            }
+                            k += 1;
+                        }
+                        NodeKind::Junction
+                    }
+                };
+                g.nodes.push(make_node(kind, pixels, dist, w));
+            }
+        }
+        // Chains.
+        let mut visited = vec![false; w * h];
+        let mut direct: Vec<(usize, usize)> = Vec::new();
+        for n in 0..g.nodes.len() {
+            let pix = g.nodes[n].pixels.clone();
+            for q in pix {
+                for r in neigh(q).collect::<Vec<_>>() {
+                    let rn = node_of[idx(r)];
+                    if rn == n {
+                        continue;
+                    }
+                    if rn != usize::MAX {
+                        let key = (idx(q).min(idx(r)), idx(q).max(idx(r)));
+                        if !direct.contains(&key) {
+                            direct.push(key);
+                            g.add_edge(n, rn, vec![q, r]);
+                        }
+                        continue;
+                    }
+                    if visited[idx(r)] {
+                        continue;
+                    }
+                    let mut chain = vec![q, r];
+                    visited[idx(r)] = true;
+                    let (mut prev, mut cur) = (q, r);
+                    let end = loop {
+                        let next = neigh(cur).find(|&s| {
+                            s != prev && s != q && (node_of[idx(s)] != usize::MAX || !visited[idx(s)])
+                        });
+                        match next {
+                            None => break None,
+                            Some(s) => {
+                                chain.push(s);
+                                if node_of[idx(s)] != usize::MAX {
+                                    break Some(node_of[idx(s)]);
+                                }
+                                visited[idx(s)] = true;
+                                prev = cur;
+                                cur = s;
+                            }
+                        }
+                    };
+                    match end {
+                        Some(m) => g.add_edge(n, m, chain),
+                        // A chain that runs back to its own start cluster through `q`.
+                        None => g.add_edge(n, n, chain),
+                    };
+                }
+            }
+        }
+        // Closed rings without any node: start a corner node at their first pixel.
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                let p = [x, y];
+                if !skel.get(x, y) || visited[idx(p)] || node_of[idx(p)] != usize::MAX {
+                    continue;
+                }
+                let id = g.nodes.len();
+                node_of[idx(p)] = id;
+                g.nodes.push(make_node(NodeKind::Corner, vec![p], dist, w));
+                let mut chain = vec![p];
+                let (mut prev, mut cur) = (p, p);
+                while let Some(s) = neigh(cur).find(|&s| s != prev && !visited[idx(s)] && s != p) {
+                    visited[idx(s)] = true;
+                    chain.push(s);
+                    prev = cur;
+                    cur = s;
+                }
+                chain.push(p);
+                visited[idx(p)] = true;
+                g.add_edge(id, id, chain);
+            }
+        }
+        g
+    }
+
+    fn add_edge(&mut self, a: usize, b: usize, pixels: Vec<[i32; 2]>) -> usize {
+        let id = self.edges.len();
+        self.edges.push(Edge { a, b, pixels, alive: true });
+        self.nodes[a].edges.push(id);
+        if b != a {
+            self.nodes[b].edges.push(id);
+        } else {
+            self.nodes[a].edges.push(id);
+        }
+        id
+    }
+
+    fn remove_edge(&mut self, e: usize) {
+        self.edges[e].alive = false;
+        let (a, b) = (self.edges[e].a, self.edges[e].b);
+        self.nodes[a].edges.retain(|&x| x != e);
+        self.nodes[b].edges.retain(|&x| x != e);
+    }
+
+    /// Pixels of edge `e` oriented to start at node `n`.
+    pub fn oriented(&self, e: usize, from: usize) -> Vec<[i32; 2]> {
+        let ed = &self.edges[e];
+        if ed.a == from { ed.pixels.clone() } else { ed.pixels.iter().rev().copied().collect() }
+    }
+
+    /// The other node of edge `e`.
+    pub fn other(&self, e: usize, n: usize) -> usize {
+        if self.edges[e].a == n { self.edges[e].b } else { self.edges[e].a }
+    }
+
+    /// Width scale at a node: its diameter, at least the median stroke width, work px.
+    fn node_width(&self, n: usize) -> f64 {
+        (2.0 * self.nodes[n].radius).max(2.0 * self.median_radius * 0.75)
+    }
+
+    /// Removes short branches ending in an end point at a junction (spurs) and dissolves
+    /// junctions left with two edges. Returns whether anything changed.
+    fn prune_spurs(
+        &mut self,
+        dist: &[f32],
+        w: usize,
+        cfg: &ExtractionConfig,
+        log: &mut Vec<Decision>,
+    ) -> bool {
+        let mut changed = false;
+        let mut spurs = Vec::new();
+        for (e, ed) in self.edges.iter().enumerate() {
+            if !ed.alive || ed.a == ed.b {
+                continue;
+            }
+            for (j, t) in [(ed.a, ed.b), (ed.b, ed.a)] {
+                if self.nodes[j].kind == NodeKind::Junction && self.nodes[t].kind == NodeKind::End {
+                    let tip = self.nodes[t].centre;
+                    let c = self.nodes[j].centre;
+                    let len = ((tip[0] - c[0]).powi(2) + (tip[1] - c[1]).powi(2)).sqrt();
+                    let limit = cfg.spur_length_ratio * self.node_width(j);
+                    // A spur stays inside the blob of its junction: its tip is still thick.
+                    if len < limit {
+                        let tip_r = at(dist, w, self.nodes[t].pixels[0]);
+                        spurs.push((e, j, t, len, limit, tip_r));
+                    }
+                }
+            }
+        }
+        // Shortest first; a junction keeps at least two branches.
+        spurs.sort_by(|a, b| a.3.total_cmp(&b.3));
+        for (e, j, t, len, limit, _) in spurs {
+            if !self.edges[e].alive || self.nodes[j].edges.len() < 3 {
+                continue;
+            }
+            self.remove_edge(e);
+            self.nodes[t].alive = false;
+            changed = true;
+            log.push(
+                Decision::new(
+                    Stage::Skeleton,
+                    "spur_pruned",
+                    vec![format!("N{j}")],
+                    format!("branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px: pruned as a spur"),
+                )
+                .distance(len),
+            );
+        }
+        for n in 0..self.nodes.len() {
+            if self.nodes[n].alive
+                && self.nodes[n].kind == NodeKind::Junction
+                && self.nodes[n].edges.len() == 2
+            {
+                self.dissolve(n);
+                changed = true;
+            }
+        }
+        changed
+    }
+
+    /// Joins the two edges of a node into one, through the node centre.
+    fn dissolve(&mut self, n: usize) {
+        let (e1, e2) = (self.nodes[n].edges[0], self.nodes[n].edges[1]);
+        if e1 == e2 {
+            // A ring through this node only: keep it, the node becomes its corner.
+            self.nodes[n].kind = NodeKind::Corner;
+            return;
+        }
+        let a = self.other(e1, n);
+        let b = self.other(e2, n);
+        let mut p1: Vec<[i32; 2]> = self.oriented(e1, a);
+        let p2 = self.oriented(e2, n);
+        let c = self.nodes[n].centre;
+        let ci = [c[0].round() as i32, c[1].round() as i32];
+        if let (Some(&last), Some(&first)) = (p1.last(), p2.first()) {
+            let mut bridge = line_steps(last, ci);
+            bridge.extend(line_steps(ci, first));
+            bridge.pop();
+            p1.extend(bridge.into_iter().filter(|&q| q != last));
+        }
+        p1.extend(p2);
+        p1.dedup();
+        self.remove_edge(e1);
+        self.remove_edge(e2);
+        self.nodes[n].alive = false;
+        self.add_edge(a, b, p1);
+    }
+
+    /// Contracts edges between two junctions shorter than `junction_merge_ratio` × stroke width.
+    fn merge_junctions(&mut self, cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> bool {
+        let mut changed = false;
+        loop {
+            let mut best: Option<(usize, f64, f64)> = None;
+            for (e, ed) in self.edges.iter().enumerate() {
+                if !ed.alive || ed.a == ed.b {
+                    continue;
+                }
+                let (na, nb) = (&self.nodes[ed.a], &self.nodes[ed.b]);
+                if na.kind != NodeKind::Junction || nb.kind != NodeKind::Junction {
+                    continue;
+                }
+                let len = chain_length(&ed.pixels);
+                let limit = cfg.junction_merge_ratio * 0.5 * (self.node_width(ed.a) + self.node_width(ed.b));
+                if len < limit && best.is_none_or(|b| len < b.1) {
+                    best = Some((e, len, limit));
+                }
+            }
+            let Some((e, len, limit)) = best else { break };
+            let (a, b) = (self.edges[e].a, self.edges[e].b);
+            let mid = self.edges[e].pixels.clone();
+            self.remove_edge(e);
+            let moved: Vec<usize> = self.nodes[b].edges.clone();
+            for m in moved {
+                let ed = &mut self.edges[m];
+                if ed.a == b {
+                    ed.a = a;
+                }
+                if ed.b == b {
+                    ed.b = a;
+                }
+                self.nodes[a].edges.push(m);
+            }
+            let bp = std::mem::take(&mut self.nodes[b].pixels);
+            self.nodes[b].alive = false;
+            self.nodes[b].edges.clear();
+            let rb = self.nodes[b].radius;
+            let na = &mut self.nodes[a];
+            na.pixels.extend(bp);
+            na.pixels.extend(mid);
+            na.radius = na.radius.max(rb);
+            let na = &mut self.nodes[a];
+            let n = na.pixels.len() as f64;
+            na.centre = [
+                na.pixels.iter().map(|p| p[0] as f64).sum::<f64>() / n,
+                na.pixels.iter().map(|p| p[1] as f64).sum::<f64>() / n,
+            ];
+            changed = true;
+            log.push(
+                Decision::new(
+                    Stage::Skeleton,
+                    "junctions_merged",
+                    vec![format!("N{a}"), format!("N{b}")],
+                    format!(
+                        "junctions N{a} and N{b} are {len:.1} px apart, less than {limit:.1} px (about a stroke width): merged into one crossing"
+                    ),
+                )
+                .distance(len),
+            );
+        }
+        changed
+    }
+
+    /// Cuts small rings: a loop edge, or two parallel edges between the same two nodes, whose
+    /// perimeter is under six stroke widths (a hole that was not filled). Returns whether
+    /// anything changed.
+    fn cut_rings(&mut self, log: &mut Vec<Decision>) -> bool {
+        let mut changed = false;
+        for n in 0..self.nodes.len() {
+            if !self.nodes[n].alive {
+                continue;
+            }
+            let limit = 6.0 * self.node_width(n);
+            let edges = self.nodes[n].edges.clone();
+            for (i, &e1) in edges.iter().enumerate() {
+                if !self.edges[e1].alive {
+                    continue;
+                }
+                let l1 = chain_length(&self.edges[e1].pixels);
+                if self.edges[e1].a == self.edges[e1].b
+                    && self.nodes[n].kind == NodeKind::Junction
+                    && l1 < limit
+                {
+                    self.remove_edge(e1);
+                    changed = true;
+                    log.push(Decision::new(
+                        Stage::Skeleton,
+                        "ring_cut",
+                        vec![format!("N{n}")],
+                        format!("small ring of {l1:.1} px at N{n}: removed (a hole in the ink)"),
+                    ));
+                    continue;
+                }
+                for &e2 in &edges[i + 1..] {
+                    if e2 == e1 || !self.edges[e2].alive || !self.edges[e1].alive {
+                        continue;
+                    }
+                    let (a1, b1, a2, b2) =
+                        (self.edges[e1].a, self.edges[e1].b, self.edges[e2].a, self.edges[e2].b);
+                    if a1 == b1 || !((a1 == a2 && b1 == b2) || (a1 == b2 && b1 == a2)) {
+                        continue;
+                    }
+                    let l2 = chain_length(&self.edges[e2].pixels);
+                    if l1 + l2 < limit {
+                        let drop = if l1 >= l2 { e1 } else { e2 };
+                        self.remove_edge(drop);
+                        changed = true;
+                        log.push(Decision::new(
+                            Stage::Skeleton,
+                            "ring_cut",
+                            vec![format!("N{a1}"), format!("N{b1}")],
+                            format!(
+                                "small ring of {:.1} px between N{a1} and N{b1}: longer side removed",
+                                l1 + l2
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        for n in 0..self.nodes.len() {
+            if self.nodes[n].alive && self.nodes[n].kind == NodeKind::Junction {
+                match self.nodes[n].edges.len() {
+                    2 => self.dissolve(n),
+                    1 => self.nodes[n].kind = NodeKind::End,
+                    _ => {}
+                }
+            }
+        }
+        changed
+    }
+
+    /// Splits edges at sharp corners (turn above [`CORNER_TURN_DEG`] over about half a stroke
+    /// width on each side), adding a corner node there.
+    fn split_corners(&mut self, log: &mut Vec<Decision>) {
+        let l = (self.median_radius.round() as usize).clamp(3, 8);
+        let mut e = 0;
+        while e < self.edges.len() {
+            if !self.edges[e].alive {
+                e += 1;
+                continue;
+            }
+            let p = &self.edges[e].pixels;
+            let n = p.len();
+            let mut best: Option<(usize, f64)> = None;
+            if n > 2 * l {
+                for i in l..n - l {
+                    let t = turn_deg(p[i - l], p[i], p[i + l]);
+                    if t > CORNER_TURN_DEG && best.is_none_or(|b| t > b.1) {
+                        best = Some((i, t));
+                    }
+                }
+            }
+            if let Some((i, t)) = best {
+                // Refine: the pixel farthest from the chord between the two arms.
+                let (a, b) = (self.edges[e].a, self.edges[e].b);
+                let pix = self.edges[e].pixels.clone();
+                let i = refine_corner(&pix, i, l);
+                let id = self.nodes.len();
+                let mut node = make_node_r(NodeKind::Corner, vec![pix[i]], 0.0);
+                node.radius = self.median_radius;
+                self.nodes.push(node);
+                self.remove_edge(e);
+                self.add_edge(a, id, pix[..=i].to_vec());
+                self.add_edge(id, b, pix[i..].to_vec());
+                log.push(
+                    Decision::new(
+                        Stage::Skeleton,
+                        "corner_split",
+                        vec![format!("N{id}")],
+                        format!(
+                            "the skeleton turns {t:.0}° at ({}, {}): split there (corner N{id})",
+                            pix[i][0], pix[i][1]
+                        ),
+                    )
+                    .angle(t),
+                );
+                // Re-examine both halves (the new edges are at the end of the list).
+            }
+            e += 1;
+        }
+    }
+}
+
+fn refine_corner(p: &[[i32; 2]], i: usize, l: usize) -> usize {
+    let lo = i.saturating_sub(l);
+    let hi = (i + l).min(p.len() - 1);
+    let (a, b) = (p[lo], p[hi]);
+    let (dx, dy) = ((b[0] - a[0]) as f64, (b[1] - a[1]) as f64);
+    let norm = (dx * dx + dy * dy).sqrt().max(1e-9);
+    let mut best = (i, -1.0);
+    for (k, q) in p.iter().enumerate().take(hi).skip(lo + 1) {
+        let d = ((q[0] - a[0]) as f64 * dy - (q[1] - a[1]) as f64 * dx).abs() / norm;
+        if d > best.1 {
+            best = (k, d);
+        }
+    }
+    best.0.clamp(1, p.len() - 2)
+}
+
+/// Turn angle at `b` between `a→b` and `b→c`, degrees (0 = straight on).
+pub fn turn_deg(a: [i32; 2], b: [i32; 2], c: [i32; 2]) -> f64 {
+    let u = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
+    let v = [(c[0] - b[0]) as f64, (c[1] - b[1]) as f64];
+    angle_between(u, v)
+}
+
+/// Angle between two vectors, degrees in [0, 180].
+pub fn angle_between(u: [f64; 2], v: [f64; 2]) -> f64 {
+    let nu = (u[0] * u[0] + u[1] * u[1]).sqrt();
+    let nv = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    if nu == 0.0 || nv == 0.0 {
+        return 0.0;
+    }
+    ((u[0] * v[0] + u[1] * v[1]) / (nu * nv)).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn make_node(kind: NodeKind, pixels: Vec<[i32; 2]>, dist: &[f32], w: usize) -> Node {
+    let r = pixels.iter().map(|&p| at(dist, w, p)).fold(0.0, f64::max);
+    make_node_r(kind, pixels, r)
+}
+
+fn make_node_r(kind: NodeKind, pixels: Vec<[i32; 2]>, radius: f64) -> Node {
+    let n = pixels.len().max(1) as f64;
+    let centre = [
+        pixels.iter().map(|p| p[0] as f64).sum::<f64>() / n,
+        pixels.iter().map(|p| p[1] as f64).sum::<f64>() / n,
+    ];
+    Node { kind, pixels, centre, radius, edges: Vec::new(), alive: true }
+}

@@ -1,0 +1,218 @@
+//! Reference characters (hanzi-writer-data, Arphic Public License, see assets/ARPHICPL.TXT):
+//! loading `chars/<hex>.json`, rendering the union of the stroke outlines (M/L/Q/C/Z paths,
+//! non-zero fill, no anti-aliasing) and the medians in image px: `px = x·S/1024`,
+//! `py = (900 − y)·S/1024` for an S × S image (y down).
+
+use std::path::{Path, PathBuf};
+
+use image::GrayImage;
+use serde::Deserialize;
+
+/// The demo glyph's data (中, U+4E2D), embedded.
+const DEMO_JSON: &str = include_str!("../../assets/4e2d.json");
+
+/// Why a reference character cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum RefError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// File.
+        path: PathBuf,
+        /// Cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not valid reference JSON.
+    #[error("{path}: {source}")]
+    Json {
+        /// File.
+        path: PathBuf,
+        /// Cause.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A stroke outline has a syntax error.
+    #[error("bad outline path in stroke {stroke}: {msg}")]
+    Path {
+        /// Stroke index.
+        stroke: usize,
+        /// What is wrong.
+        msg: String,
+    },
+    /// strokes and medians disagree.
+    #[error("{0} outlines but {1} medians")]
+    Mismatch(usize, usize),
+}
+
+#[derive(Deserialize)]
+struct RawChar {
+    strokes: Vec<String>,
+    medians: Vec<Vec<[f64; 2]>>,
+}
+
+/// One reference character: outlines and medians in the data frame (1024 units, y up).
+#[derive(Debug, Clone)]
+pub struct RefChar {
+    /// The character.
+    pub ch: char,
+    /// Stroke outlines as SVG path data, in stroke order.
+    pub outlines: Vec<String>,
+    /// Stroke medians (writing direction), data units.
+    pub medians: Vec<Vec<[f64; 2]>>,
+}
+
+impl RefChar {
+    /// Parses a reference JSON document.
+    pub fn from_json(ch: char, text: &str, path: &Path) -> Result<Self, RefError> {
+        let raw: RawChar =
+            serde_json::from_str(text).map_err(|source| RefError::Json { path: path.into(), source })?;
+        if raw.strokes.len() != raw.medians.len() {
+            return Err(RefError::Mismatch(raw.strokes.len(), raw.medians.len()));
+        }
+        Ok(Self { ch, outlines: raw.strokes, medians: raw.medians })
+    }
+
+    /// The medians in image px of an S × S render (y down), in stroke order.
+    pub fn medians_px(&self, size: u32) -> Vec<Vec<[f64; 2]>> {
+        let s = size as f64 / 1024.0;
+        self.medians.iter().map(|m| m.iter().map(|p| [p[0] * s, (900.0 - p[1]) * s]).collect()).collect()
+    }
+}
+
+/// Loads `<data_dir>/chars/<hex code point>.json`.
+pub fn load_char(data_dir: &Path, ch: char) -> Result<RefChar, RefError> {
+    let path = data_dir.join("chars").join(format!("{:x}.json", ch as u32));
+    let text =
+        std::fs::read_to_string(&path).map_err(|source| RefError::Io { path: path.clone(), source })?;
+    RefChar::from_json(ch, &text, &path)
+}
+
+/// The characters of a data folder: `set.txt` if present, else every `chars/*.json`, sorted.
+pub fn list_chars(data_dir: &Path) -> Result<Vec<char>, RefError> {
+    let set = data_dir.join("set.txt");
+    if let Ok(text) = std::fs::read_to_string(&set) {
+        return Ok(text.chars().filter(|c| !c.is_whitespace()).collect());
+    }
+    let dir = data_dir.join("chars");
+    let rd = std::fs::read_dir(&dir).map_err(|source| RefError::Io { path: dir.clone(), source })?;
+    let mut out: Vec<char> = rd
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            let hex = name.strip_suffix(".json")?;
+            char::from_u32(u32::from_str_radix(hex, 16).ok()?)
+        })
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+/// Parses M/L/Q/C/Z path data into a tiny-skia path builder (data units, y up).
+fn add_path(pb: &mut tiny_skia::PathBuilder, d: &str, stroke: usize) -> Result<(), RefError> {
+    let err = |msg: String| RefError::Path { stroke, msg };
+    let mut toks: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for c in d.chars() {
+        if c.is_ascii_alphabetic() {
+            if !cur.is_empty() {
+                toks.push(std::mem::take(&mut cur));
+            }
+            toks.push(c.to_string());
+        } else if c.is_whitespace() || c == ',' {
+            if !cur.is_empty() {
+                toks.push(std::mem::take(&mut cur));
+            }
+        } else if c == '-' && !cur.is_empty() && !cur.ends_with('e') {
+            toks.push(std::mem::take(&mut cur));
+            cur.push(c);
+        } else {
+            cur.push(c);
+        }
+    }
+    if !cur.is_empty() {
+        toks.push(cur);
+    }
+    let mut i = 0;
+    let mut cmd = ' ';
+    let num = |i: &mut usize| -> Result<f32, RefError> {
+        let t = toks.get(*i).ok_or_else(|| err("missing number".into()))?;
+        *i += 1;
+        t.parse::<f32>().map_err(|_| err(format!("not a number: {t:?}")))
+    };
+    while i < toks.len() {
+        if let Some(c) = toks[i].chars().next().filter(|c| c.is_ascii_alphabetic()) {
+            cmd = c;
+            i += 1;
+            if c == 'Z' || c == 'z' {
+                pb.close();
+                continue;
+            }
+        }
+        match cmd {
+            'M' => {
+                let (x, y) = (num(&mut i)?, num(&mut i)?);
+                pb.move_to(x, y);
+                cmd = 'L';
+            }
+            'L' => {
+                let (x, y) = (num(&mut i)?, num(&mut i)?);
+                pb.line_to(x, y);
+            }
+            'Q' => {
+                let (x1, y1, x, y) = (num(&mut i)?, num(&mut i)?, num(&mut i)?, num(&mut i)?);
+                pb.quad_to(x1, y1, x, y);
+            }
+            'C' => {
+                let v = [num(&mut i)?, num(&mut i)?, num(&mut i)?, num(&mut i)?, num(&mut i)?, num(&mut i)?];
+                pb.cubic_to(v[0], v[1], v[2], v[3], v[4], v[5]);
+            }
+            other => return Err(err(format!("unsupported command {other:?}"))),
+        }
+    }
+    Ok(())
+}
+
+/// Renders the union of the character's outlines at `size` × `size` px, black ink on white,
+/// non-zero fill, no anti-aliasing. Outlines that fail to parse are skipped.
+pub fn render_char(c: &RefChar, size: u32) -> GrayImage {
+    let size = size.max(1);
+    let mut out = GrayImage::from_pixel(size, size, image::Luma([255]));
+    let Some(mut pm) = tiny_skia::Pixmap::new(size, size) else { return out };
+    let mut paint = tiny_skia::Paint::default();
+    paint.set_color_rgba8(0, 0, 0, 255);
+    paint.anti_alias = false;
+    let s = size as f32 / 1024.0;
+    let t = tiny_skia::Transform::from_row(s, 0.0, 0.0, -s, 0.0, 900.0 * s);
+    for (k, d) in c.outlines.iter().enumerate() {
+        let mut pb = tiny_skia::PathBuilder::new();
+        if add_path(&mut pb, d, k).is_err() {
+            continue;
+        }
+        if let Some(path) = pb.finish() {
+            pm.fill_path(&path, &paint, tiny_skia::FillRule::Winding, t, None);
+        }
+    }
+    for (i, px) in pm.pixels().iter().enumerate() {
+        if px.alpha() >= 128 {
+            let (x, y) = (i as u32 % size, i as u32 / size);
+            out.put_pixel(x, y, image::Luma([0]));
+        }
+    }
+    out
+}
+
+/// The embedded demo character 中 (U+4E2D).
+pub fn demo_char() -> RefChar {
+    // The embedded asset is known-good; an empty character is the fallback should it ever not be.
+    RefChar::from_json('中', DEMO_JSON, Path::new("assets/4e2d.json")).unwrap_or(RefChar {
+        ch: '中',
+        outlines: Vec::new(),
+        medians: Vec::new(),
+    })
+}
+
+/// The demo glyph 中 rendered at the default work size (256 px), black on white.
+pub fn demo_glyph() -> GrayImage {
+    render_char(&demo_char(), crate::profile::ExtractionConfig::default().work_size_px)
+}

@@ -1,0 +1,334 @@
+//! Basic-stroke tracing, paper §III-A. From an unvisited end point (top-left first) the tracer
+//! walks the skeleton pixel by pixel, updating the direction vector D = (v, h) by Table I for
+//! every step (v > 0 down, h > 0 right). Where the skeleton branches it searches the neighbouring
+//! branches in the order of their alignment with D (Fig. 6: aligned first, never backwards) and
+//! takes the best one within [`ALIGN_MAX_DEG`], consuming its pixels; so a trace crosses an
+//! intersection straight on. It stops when no unconsumed, aligned continuation is found.
+//! Pixels are work px; the output points are mapped to input image px.
+
+use serde::{Deserialize, Serialize};
+
+use super::decision::{Decision, Stage};
+use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length, line_steps};
+use crate::glyph::Similarity;
+
+/// Largest angle between D and a branch for the trace to continue into it, degrees. Fig. 6
+/// never searches backwards; beyond 45° a branch is another basic stroke.
+pub const ALIGN_MAX_DEG: f64 = 45.0;
+
+/// Table I: the update of D = (v, h) for the neighbour P_x found (x = 1..8: P1 above P0, then
+/// clockwise). Returns (Δv, Δh).
+pub const fn table_i(x: usize) -> (i32, i32) {
+    match x {
+        1 => (-1, 0),
+        2 => (-1, 1),
+        3 => (0, 1),
+        4 => (1, 1),
+        5 => (1, 0),
+        6 => (1, -1),
+        7 => (0, -1),
+        8 => (-1, -1),
+        _ => (0, 0),
+    }
+}
+
+/// Which neighbour P_x (1..8) a unit step (dx, dy) reaches (y down); 0 if not a unit step.
+pub const fn neighbour_index(dx: i32, dy: i32) -> usize {
+    match (dx, dy) {
+        (0, -1) => 1,
+        (1, -1) => 2,
+        (1, 0) => 3,
+        (1, 1) => 4,
+        (0, 1) => 5,
+        (-1, 1) => 6,
+        (-1, 0) => 7,
+        (-1, -1) => 8,
+        _ => 0,
+    }
+}
+
+/// Fig. 6 as we read it: the neighbours P_x to search for direction vector D, most aligned first,
+/// only those strictly less than 90° from D (never backwards). D = (0, 0) searches all eight.
+pub fn search_order(d: (i32, i32)) -> Vec<usize> {
+    let (v, h) = d;
+    let mut xs: Vec<(usize, f64)> = (1..=8)
+        .filter_map(|x| {
+            let (dv, dh) = table_i(x);
+            if v == 0 && h == 0 {
+                return Some((x, 0.0));
+            }
+            let dot = (dv * v + dh * h) as f64;
+            if dot <= 0.0 {
+                return None;
+            }
+            let cos = dot / (((dv * dv + dh * dh) as f64).sqrt() * ((v * v + h * h) as f64).sqrt());
+            Some((x, -cos))
+        })
+        .collect();
+    xs.sort_by(|a, b| a.1.total_cmp(&b.1));
+    xs.into_iter().map(|(x, _)| x).collect()
+}
+
+/// Why a trace ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "reason")]
+pub enum StopReason {
+    /// Reached a line end.
+    EndPoint,
+    /// At a junction or corner, no unconsumed branch within the alignment limit of D.
+    NoAlignedBranch {
+        /// Angle of the best unconsumed branch to D, degrees (None: all consumed).
+        best_angle_deg: Option<f64>,
+    },
+    /// A lone pixel.
+    Isolated,
+}
+
+/// A basic stroke: a nearly straight piece traced with one direction vector.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BasicStroke {
+    /// Index in the extraction's basic strokes (`B<id>` in the log).
+    pub id: usize,
+    /// Traced skeleton pixels in tracing order, work px.
+    pub pixels: Vec<[i32; 2]>,
+    /// The same points in input image px.
+    pub points_px: Vec<[f64; 2]>,
+    /// Stroke width at each pixel, input image px.
+    pub width_px: Vec<f64>,
+    /// D = (v, h) after each step (one entry per pixel; the first is (0, 0)).
+    pub d_history: Vec<[i32; 2]>,
+    /// Graph node where the trace started.
+    pub start_node: usize,
+    /// Graph node where it ended.
+    pub end_node: usize,
+    /// Why it ended.
+    pub stop: StopReason,
+    /// Length, work px.
+    pub length: f64,
+}
+
+/// Traces all basic strokes of the graph; every alive edge ends up in exactly one.
+pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
+    let w = infer_width(g, dist);
+    let mut consumed = vec![false; g.edges.len()];
+    let mut out: Vec<BasicStroke> = Vec::new();
+    // End points, top-left first (raster order: top row first, then left).
+    let mut ends: Vec<usize> = (0..g.nodes.len())
+        .filter(|&n| g.nodes[n].alive && matches!(g.nodes[n].kind, NodeKind::End | NodeKind::Isolated))
+        .collect();
+    ends.sort_by_key(|&n| {
+        let p = g.nodes[n].pixels[0];
+        (p[1], p[0])
+    });
+    for &n in &ends {
+        if g.nodes[n].kind == NodeKind::Isolated {
+            let p = g.nodes[n].pixels[0];
+            let id = out.len();
+            out.push(finish(id, vec![p], vec![[0, 0]], n, n, StopReason::Isolated, dist, w, t));
+            log.push(Decision::new(
+                Stage::Trace,
+                "isolated",
+                vec![format!("B{id}")],
+                format!("B{id}: a lone pixel, a dot"),
+            ));
+            continue;
+        }
+        let Some(&e) = g.nodes[n].edges.iter().find(|&&e| !consumed[e]) else { continue };
+        let b = trace_one(g, n, e, &mut consumed, out.len(), dist, w, t, log);
+        out.push(b);
+    }
+    // Whatever is left (edges between junctions, rings): start at the top-left free edge end.
+    loop {
+        let mut best: Option<(usize, usize, (i32, i32))> = None;
+        for (e, ed) in g.edges.iter().enumerate() {
+            if !ed.alive || consumed[e] {
+                continue;
+            }
+            for (n, p) in [(ed.a, ed.pixels[0]), (ed.b, *ed.pixels.last().unwrap_or(&ed.pixels[0]))] {
+                let key = (p[1], p[0]);
+                if best.is_none_or(|b| key < b.2) {
+                    best = Some((e, n, key));
+                }
+            }
+        }
+        let Some((e, n, _)) = best else { break };
+        let b = trace_one(g, n, e, &mut consumed, out.len(), dist, w, t, log);
+        out.push(b);
+    }
+    out
+}
+
+fn infer_width(g: &SkeletonGraph, _dist: &[f32]) -> usize {
+    // Width of the work image is needed to index `dist`; the graph keeps no image, so the caller's
+    // distance buffer length and the node pixels bound it. The skeleton width is stored per node.
+    g.width_hint()
+}
+
+impl SkeletonGraph {
+    /// Row length of the work image the graph was built from (px).
+    pub fn width_hint(&self) -> usize {
+        self.work_width
+    }
+}
+
+/// Direction of edge `e` leaving node `n`: from the node centre to the edge pixel about a stroke
+/// width away (work px).
+fn leave_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
+    let p = g.oriented(e, n);
+    let reach = (2.0 * g.median_radius).max(4.0);
+    let c = g.nodes[n].centre;
+    let mut acc = 0.0;
+    let mut target = *p.last().unwrap_or(&p[0]);
+    for w in p.windows(2) {
+        acc += if w[0][0] != w[1][0] && w[0][1] != w[1][1] { std::f64::consts::SQRT_2 } else { 1.0 };
+        if acc >= reach {
+            target = w[1];
+            break;
+        }
+    }
+    [target[0] as f64 - c[0], target[1] as f64 - c[1]]
+}
+
+#[allow(clippy::too_many_arguments)]
+fn trace_one(
+    g: &SkeletonGraph,
+    start: usize,
+    first_edge: usize,
+    consumed: &mut [bool],
+    id: usize,
+    dist: &[f32],
+    w: usize,
+    t: &Similarity,
+    log: &mut Vec<Decision>,
+) -> BasicStroke {
+    let mut pixels: Vec<[i32; 2]> = Vec::new();
+    let mut hist: Vec<[i32; 2]> = Vec::new();
+    let mut d = (0i32, 0i32);
+    let mut node = start;
+    let mut edge = first_edge;
+    let mut crossings = 0;
+    let stop = loop {
+        consumed[edge] = true;
+        let p = g.oriented(edge, node);
+        let mut steps: Vec<[i32; 2]> = Vec::new();
+        if let Some(&last) = pixels.last() {
+            // Through the node: last pixel → node centre → first pixel of the branch.
+            let c = g.nodes[node].centre;
+            let ci = [c[0].round() as i32, c[1].round() as i32];
+            if g.nodes[node].kind == NodeKind::Junction {
+                steps.extend(line_steps(last, ci));
+                let from = *steps.last().unwrap_or(&last);
+                steps.extend(line_steps(from, p[0]));
+            } else {
+                steps.extend(line_steps(last, p[0]));
+            }
+            steps.extend(p.iter().skip(1).copied());
+        } else {
+            pixels.push(p[0]);
+            hist.push([0, 0]);
+            steps.extend(p.iter().skip(1).copied());
+        }
+        for q in steps {
+            let Some(&last) = pixels.last() else { break };
+            if q == last {
+                continue;
+            }
+            let x = neighbour_index(q[0] - last[0], q[1] - last[1]);
+            let (dv, dh) = table_i(x);
+            d = (d.0 + dv, d.1 + dh);
+            pixels.push(q);
+            hist.push([d.0, d.1]);
+        }
+        let far = g.other(edge, node);
+        let kind = g.nodes[far].kind;
+        if matches!(kind, NodeKind::End | NodeKind::Isolated) {
+            node = far;
+            break StopReason::EndPoint;
+        }
+        // Fig. 6 at the branch point: unconsumed branches, most aligned with D first.
+        let dv = [d.1 as f64, d.0 as f64];
+        let mut cands: Vec<(usize, f64)> = g.nodes[far]
+            .edges
+            .iter()
+            .filter(|&&e| !consumed[e] && g.edges[e].alive)
+            .map(|&e| (e, angle_between(dv, leave_dir(g, e, far))))
+            .collect();
+        cands.sort_by(|a, b| a.1.total_cmp(&b.1));
+        node = far;
+        match cands.first() {
+            Some(&(e, a)) if a < ALIGN_MAX_DEG => {
+                crossings += 1;
+                let cpx = t.apply([g.nodes[far].centre[0] + 0.5, g.nodes[far].centre[1] + 0.5]);
+                log.push(
+                    Decision::new(
+                        Stage::Trace,
+                        "cross_straight",
+                        vec![format!("B{id}"), format!("N{far}")],
+                        format!(
+                            "B{id} reaches {} N{far} with D = ({}, {}); the branch {a:.0}° from D continues it straight on",
+                            if kind == NodeKind::Junction { "junction" } else { "corner" },
+                            d.0,
+                            d.1
+                        ),
+                    )
+                    .at(cpx)
+                    .angle(a),
+                );
+                edge = e;
+            }
+            Some(&(_, a)) => break StopReason::NoAlignedBranch { best_angle_deg: Some(a) },
+            None => break StopReason::NoAlignedBranch { best_angle_deg: None },
+        }
+    };
+    let b = finish(id, pixels, hist, start, node, stop, dist, w, t);
+    let why = match &b.stop {
+        StopReason::EndPoint => "reached a line end".to_string(),
+        StopReason::NoAlignedBranch { best_angle_deg: Some(a) } => {
+            format!("no branch within {ALIGN_MAX_DEG:.0}° of D (best {a:.0}°)")
+        }
+        StopReason::NoAlignedBranch { best_angle_deg: None } => "every branch was already traced".to_string(),
+        StopReason::Isolated => "lone pixel".to_string(),
+    };
+    let dl = b.d_history.last().copied().unwrap_or([0, 0]);
+    log.push(
+        Decision::new(
+            Stage::Trace,
+            "basic_stroke",
+            vec![format!("B{id}")],
+            format!(
+                "B{id}: {} px from ({}, {}), final D = ({}, {}), {crossings} crossing(s); stopped: {why}",
+                b.pixels.len(),
+                b.pixels[0][0],
+                b.pixels[0][1],
+                dl[0],
+                dl[1]
+            ),
+        )
+        .distance(b.length * t.scale),
+    );
+    b
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    id: usize,
+    pixels: Vec<[i32; 2]>,
+    d_history: Vec<[i32; 2]>,
+    start_node: usize,
+    end_node: usize,
+    stop: StopReason,
+    dist: &[f32],
+    w: usize,
+    t: &Similarity,
+) -> BasicStroke {
+    let points_px = pixels.iter().map(|p| t.apply([p[0] as f64 + 0.5, p[1] as f64 + 0.5])).collect();
+    let width_px = pixels
+        .iter()
+        .map(|p| {
+            let i = p[1] as usize * w + p[0] as usize;
+            2.0 * dist.get(i).copied().unwrap_or(0.5).max(0.5) as f64 * t.scale
+        })
+        .collect();
+    let length = chain_length(&pixels);
+    BasicStroke { id, pixels, points_px, width_px, d_history, start_node, end_node, stop, length }
+}
