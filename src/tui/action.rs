@@ -82,6 +82,8 @@ pub enum Action {
     MoveLater,
     /// Strokes: delete the selected stroke.
     Delete,
+    /// Strokes: join the basic strokes of the decision at the cursor into one stroke.
+    Rejoin,
     /// Strokes: move the cursor point along the selected stroke, backwards.
     PointBack,
     /// Strokes: move the cursor point along the selected stroke, forwards.

@@ -113,6 +113,7 @@ pub const BINDINGS: &[Binding] = &[
     Binding { keys: &[k('K')], scope: On(Strokes), action: Action::MoveEarlier, help: "write the stroke earlier" },
     Binding { keys: &[k('J')], scope: On(Strokes), action: Action::MoveLater, help: "write the stroke later" },
     Binding { keys: &[k('d')], scope: On(Strokes), action: Action::Delete, help: "delete the stroke" },
+    Binding { keys: &[k('e')], scope: On(Strokes), action: Action::Rejoin, help: "join this decision's basic strokes into one stroke" },
     Binding { keys: &[k('u')], scope: Global, action: Action::Undo, help: "undo the last correction" },
     Binding { keys: &[ctrl('r'), k('U')], scope: Global, action: Action::Redo, help: "redo" },
     Binding { keys: &[k('w')], scope: Global, action: Action::SaveTeach, help: "save the teach file" },

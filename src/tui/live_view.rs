@@ -61,7 +61,7 @@ pub trait LiveLink: Send {
 }
 
 /// Starts a session for a skill; the real one is `session::live`, tests inject their own.
-pub type LiveStarter = fn(&Profile, Skill) -> Result<Box<dyn LiveLink>, String>;
+pub type LiveStarter = Box<dyn Fn(&Profile, Skill) -> Result<Box<dyn LiveLink>, String> + Send>;
 
 /// The Live screen's state.
 #[derive(Default)]
@@ -104,7 +104,7 @@ impl LiveView {
         if let Some(mut old) = self.link.take() {
             old.shutdown();
         }
-        let starter = self.starter.ok_or("no session back-end is available")?;
+        let starter = self.starter.as_ref().ok_or("no session back-end is available")?;
         let link = starter(profile, skill)?;
         self.link = Some(link);
         self.snapshot = LiveSnapshot { armed: true, state: "Armed".into(), ..LiveSnapshot::default() };

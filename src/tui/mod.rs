@@ -10,6 +10,7 @@ pub mod app;
 pub mod keymap;
 pub mod live_view;
 pub mod screens;
+pub mod session_link;
 pub mod teach;
 pub mod theme;
 pub mod widgets;
@@ -70,7 +71,7 @@ pub fn run_console(ctx: &Context) -> CommandResult {
         .map_err(|e| CommandError::runtime(ConsoleError::Io(e)))?;
     let _enter = runtime.enter();
     let mut app = app::App::new(ctx, theme::Theme::from_env());
-    app.live = live_view::LiveView::with_starter(crate::session::console::start);
+    app.live = live_view::LiveView::with_starter(Box::new(session_link::start));
     // ratatui::init installs a panic hook that restores the terminal; restore runs on every exit.
     let mut terminal = ratatui::init();
     let result = event_loop(&mut terminal, &mut app);

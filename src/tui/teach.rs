@@ -251,7 +251,7 @@ impl Teach {
             self.message = Some("no character typed".into());
             return;
         };
-        let Some(dir) = crate::strokes::reference::find_data_dir() else {
+        let Some(dir) = find_data_dir() else {
             self.message = Some("no reference data found (set SCRIBE_HANZI_DATA to the hanzi data folder)".into());
             return;
         };
@@ -397,6 +397,7 @@ impl Teach {
             (Screen::Strokes, Action::Split | Action::Merge | Action::Reverse | Action::MoveEarlier | Action::MoveLater | Action::Delete) => {
                 self.correction(action, profile)
             }
+            (Screen::Strokes, Action::Rejoin) => self.rejoin(profile),
             (Screen::Gains, Action::Up) => self.gain_sel = self.gain_sel.saturating_sub(1),
             (Screen::Gains, Action::Down) => self.gain_sel = (self.gain_sel + 1).min(GAINS.len() - 1),
             (Screen::Gains, Action::Left | Action::Right) => {
@@ -473,6 +474,48 @@ impl Teach {
             self.cursor = (self.cursor + 1).min(self.row_count().saturating_sub(1));
         }
         self.message = Some(format!("correction: {label} ({} strokes)", self.strokes.len()));
+    }
+
+    /// Joins the basic strokes named by the decision at the cursor into one stroke, each oriented
+    /// so that it continues from the end of the one before.
+    fn rejoin(&mut self, profile: &Profile) {
+        let Some(x) = &self.extraction else { return };
+        let Some(d) = x.decisions.get(self.cursor) else {
+            self.message = Some("put the cursor on a decision that names basic strokes (B…)".into());
+            return;
+        };
+        let ids: Vec<usize> = d
+            .subjects
+            .iter()
+            .filter_map(|s| s.strip_prefix('B').and_then(|n| n.parse().ok()))
+            .filter(|b: &usize| *b < x.basic_strokes.len())
+            .collect();
+        if ids.len() < 2 {
+            self.message = Some("this decision names fewer than two basic strokes".into());
+            return;
+        }
+        let ends = |b: usize, rev: bool| {
+            let p = &x.basic_strokes[b].points_px;
+            let (a, z) = (p.first().copied().unwrap_or_default(), p.last().copied().unwrap_or_default());
+            if rev { (z, a) } else { (a, z) }
+        };
+        let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+        // Orient the first part towards the second, then each next part away from the previous end.
+        let (s1, e1) = ends(ids[1], false);
+        let (a0, z0) = ends(ids[0], false);
+        let first_rev = d2(a0, s1).min(d2(a0, e1)) < d2(z0, s1).min(d2(z0, e1));
+        let mut parts = vec![crate::strokes::BasicRef { basic: ids[0], reversed: first_rev }];
+        let mut tail = ends(ids[0], first_rev).1;
+        for &b in &ids[1..] {
+            let (a, z) = ends(b, false);
+            let rev = d2(z, tail) < d2(a, tail);
+            tail = ends(b, rev).1;
+            parts.push(crate::strokes::BasicRef { basic: b, reversed: rev });
+        }
+        let at = self.strokes.iter().position(|s| s.basic.iter().any(|r| r.basic == ids[0])).unwrap_or(0);
+        let label = ids.iter().map(|b| format!("B{b}")).collect::<Vec<_>>().join("+");
+        self.edit(Edit::Rejoin { parts, at }, profile);
+        self.message = Some(format!("rejoined {label} into one stroke ({} strokes)", self.strokes.len()));
     }
 
     fn save_teach(&mut self) {
@@ -578,9 +621,9 @@ impl Teach {
     pub fn glyph_model(&self) -> GlyphModel {
         let (w, h) = self.original.as_ref().map_or((1, 1), |i| (i.width().max(1), i.height().max(1)));
         let ink = match (self.view, &self.extraction, &self.original) {
-            (GlyphView::Original, _, Some(img)) => dark_pixels(&crate::glyph::to_gray(img), None),
-            (GlyphView::Binary, Some(x), _) => x.binary.as_ref().map(|b| dark_pixels(b, Some(x))).unwrap_or_default(),
-            (GlyphView::Skeleton, Some(x), _) => x.skeleton.as_ref().map(|b| dark_pixels(b, Some(x))).unwrap_or_default(),
+            (GlyphView::Original, _, Some(img)) => dark_pixels(&crate::glyph::to_gray(img), None, 8000),
+            (GlyphView::Binary, Some(x), _) => x.binary.as_ref().map(|b| dark_pixels(b, Some(x), 8000)).unwrap_or_default(),
+            (GlyphView::Skeleton, Some(x), _) => x.skeleton.as_ref().map(|b| dark_pixels(b, Some(x), 8000)).unwrap_or_default(),
             _ => Vec::new(),
         };
         let mut summary = vec![format!("image {w}×{h} px")];
@@ -609,7 +652,8 @@ impl Teach {
     /// The strokes screen's view model.
     pub fn strokes_model(&self) -> StrokesModel {
         let Some(x) = &self.extraction else { return StrokesModel::default() };
-        let ink = x.binary.as_ref().map(|b| dark_pixels(b, Some(x))).unwrap_or_default();
+        // Sparse ink, so the highlighted strokes stand out.
+        let ink = x.binary.as_ref().map(|b| dark_pixels(b, Some(x), 1500)).unwrap_or_default();
         let mut rows: Vec<String> = x
             .decisions
             .iter()
@@ -721,11 +765,11 @@ fn square_bounds(w: f64, h: f64) -> [f64; 4] {
     [(w - s) / 2.0, (h - s) / 2.0, (w + s) / 2.0, (h + s) / 2.0]
 }
 
-/// Dark pixels of a gray image (at most ~8000, evenly subsampled), mapped to input image px
+/// Dark pixels of a gray image (at most about `max`, evenly subsampled), mapped to input image px
 /// through the extraction's work transform when given.
-fn dark_pixels(img: &image::GrayImage, work: Option<&Extraction>) -> Vec<(f64, f64)> {
+fn dark_pixels(img: &image::GrayImage, work: Option<&Extraction>, max: usize) -> Vec<(f64, f64)> {
     let dark = img.pixels().filter(|p| p.0[0] < 128).count();
-    let stride = (dark / 8000).max(1);
+    let stride = (dark / max.max(1)).max(1);
     let mut out = Vec::with_capacity(dark / stride + 1);
     let mut k = 0usize;
     for (x, y, p) in img.enumerate_pixels() {
@@ -741,4 +785,18 @@ fn dark_pixels(img: &image::GrayImage, work: Option<&Extraction>) -> Vec<(f64, f
         }
     }
     out
+}
+
+/// The reference data folder (`chars/<hex>.json`): `SCRIBE_HANZI_DATA`, else the shared data
+/// beside the checkout (`../shared/data/hanzi`), else the test fixtures of the checkout.
+pub fn find_data_dir() -> Option<PathBuf> {
+    let mut candidates: Vec<PathBuf> = Vec::new();
+    if let Some(p) = std::env::var_os("SCRIBE_HANZI_DATA") {
+        candidates.push(PathBuf::from(p));
+    }
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    candidates.push(PathBuf::from("../shared/data/hanzi"));
+    candidates.push(manifest.join("../shared/data/hanzi"));
+    candidates.push(manifest.join("tests/fixtures/hanzi"));
+    candidates.into_iter().find(|p| p.join("chars").is_dir())
 }

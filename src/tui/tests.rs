@@ -53,10 +53,7 @@ impl LiveLink for FakeLink {
     }
 }
 
-static CALLS: Mutex<Option<Arc<Mutex<Calls>>>> = Mutex::new(None);
-
-fn fake_start(_p: &Profile, skill: Skill) -> Result<Box<dyn LiveLink>, String> {
-    let calls = CALLS.lock().unwrap().clone().ok_or("no calls")?;
+fn fake_start(calls: Arc<Mutex<Calls>>, skill: Skill) -> Result<Box<dyn LiveLink>, String> {
     calls.lock().unwrap().log.push("start");
     let snap = LiveSnapshot {
         state: "Writing".into(),
@@ -75,9 +72,9 @@ fn ctx() -> Context {
 
 fn app() -> (App, Arc<Mutex<Calls>>) {
     let calls = Arc::new(Mutex::new(Calls::default()));
-    *CALLS.lock().unwrap() = Some(calls.clone());
     let mut app = App::new(&ctx(), Theme { color: true });
-    app.live = LiveView::with_starter(fake_start);
+    let c = calls.clone();
+    app.live = LiveView::with_starter(Box::new(move |_p: &Profile, skill: Skill| fake_start(c.clone(), skill)));
     (app, calls)
 }
 

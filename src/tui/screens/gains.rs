@@ -36,12 +36,12 @@ fn series(data: &[[f64; 3]], axis: usize) -> Vec<(f64, f64)> {
     data.iter().map(|s| (s[0], s[axis])).collect()
 }
 
-fn bounds(values: impl Iterator<Item = f64>) -> [f64; 2] {
+fn bounds(values: impl Iterator<Item = f64>, pad_min: f64) -> [f64; 2] {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if !lo.is_finite() {
         return [0.0, 1.0];
     }
-    let pad = ((hi - lo) * 0.05).max(0.5);
+    let pad = ((hi - lo) * 0.05).max(pad_min);
     [lo - pad, hi + pad]
 }
 
@@ -53,8 +53,9 @@ fn chart(f: &mut Frame, area: Rect, title: &str, m: &GainsModel, axis: usize, t:
         Dataset::default().name("demo").marker(Marker::Braille).graph_type(GraphType::Line).style(Style::new().fg(c1)).data(&demo),
         Dataset::default().name("dmp").marker(Marker::Braille).graph_type(GraphType::Line).style(Style::new().fg(c2)).data(&repro),
     ];
-    let tb = bounds(m.demo.iter().chain(&m.repro).map(|s| s[0]));
-    let yb = bounds(m.demo.iter().chain(&m.repro).map(|s| s[axis]));
+    let tb = bounds(m.demo.iter().chain(&m.repro).map(|s| s[0]), 0.0);
+    let tb = [tb[0].max(0.0), tb[1].max(tb[0] + 1e-3)];
+    let yb = bounds(m.demo.iter().chain(&m.repro).map(|s| s[axis]), 0.5);
     let ch = Chart::new(data)
         .block(Block::bordered().title(title.to_string()).border_style(t.dim()))
         .x_axis(Axis::default().bounds(tb).labels([format!("{:.2}", tb[0]), format!("{:.2} s", tb[1])]).style(t.dim()))
