@@ -1,6 +1,9 @@
 //! The command line: `scribe` alone opens the console; subcommands run each stage headless.
 //! Exit codes: 0 ok, 1 runtime failure, 2 bad input.
 
+mod bench;
+mod bench_dmp;
+mod fit;
 mod profile_cmd;
 
 use std::path::PathBuf;
@@ -36,6 +39,11 @@ pub enum Command {
     /// Check and print profiles.
     #[command(subcommand)]
     Profile(profile_cmd::ProfileCommand),
+    /// Fit a character's stroke DMPs from STROKES.json and save the skill (YAML).
+    Fit(fit::Args),
+    /// Benchmarks of the real code paths.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 impl Command {
@@ -88,5 +96,7 @@ pub fn run(cli: Cli) -> CommandResult {
     match command {
         Command::Console => crate::tui::run_console(&ctx),
         Command::Profile(_) => Ok(()),
+        Command::Fit(args) => fit::run(&args, &ctx),
+        Command::Bench(b) => bench::run(&b, &ctx),
     }
 }

@@ -57,53 +57,96 @@ impl Basis {
         self.centres.is_empty()
     }
 
-    /// Normalised activations ψ_i(x)/Σψ(x) into `out` (length N, zeros where skipped); returns
-    /// the index range `lo..hi` outside which all entries are zero. `scratch` is N long.
-    pub fn activations(&self, x: f64, out: &mut [f64]) -> (usize, usize) {
+    #[inline]
+    fn arg(&self, i: usize, x: f64) -> f64 {
+        let d = x - self.centres[i];
+        -self.widths[i] * d * d
+    }
+
+    /// The index of the largest log-activation at `x` and its value. The log-activations are
+    /// unimodal in i (centres decrease, widths grow as 1/c²), so a binary search for x among the
+    /// centres and a short hill-climb find it.
+    #[inline]
+    fn peak(&self, x: f64) -> (usize, f64) {
         let n = self.len();
-        let mut amax = f64::NEG_INFINITY;
-        for i in 0..n {
-            let d = x - self.centres[i];
-            let a = -self.widths[i] * d * d;
-            out[i] = a;
-            if a > amax {
-                amax = a;
-            }
-        }
-        let (mut lo, mut hi, mut sum) = (n, 0, 0.0);
-        for (i, o) in out.iter_mut().enumerate().take(n) {
-            let d = *o - amax;
-            if d < LOG_CUTOFF {
-                *o = 0.0;
+        let mut j = self.centres.partition_point(|&c| c > x).min(n - 1);
+        let mut aj = self.arg(j, x);
+        while j > 0 {
+            let a = self.arg(j - 1, x);
+            if a > aj {
+                j -= 1;
+                aj = a;
             } else {
-                let e = d.exp();
-                *o = e;
-                sum += e;
-                lo = lo.min(i);
-                hi = i + 1;
+                break;
             }
         }
-        // sum ≥ 1 (the largest term is e^0), so the division is safe.
+        while j + 1 < n {
+            let a = self.arg(j + 1, x);
+            if a > aj {
+                j += 1;
+                aj = a;
+            } else {
+                break;
+            }
+        }
+        (j, aj)
+    }
+
+    /// The index range `lo..hi` of terms within [`LOG_CUTOFF`] of the peak, with the peak.
+    #[inline]
+    fn window(&self, x: f64) -> (usize, usize, f64) {
+        let (j, amax) = self.peak(x);
+        let mut lo = j;
+        while lo > 0 && self.arg(lo - 1, x) - amax >= LOG_CUTOFF {
+            lo -= 1;
+        }
+        let mut hi = j + 1;
+        while hi < self.len() && self.arg(hi, x) - amax >= LOG_CUTOFF {
+            hi += 1;
+        }
+        (lo, hi, amax)
+    }
+
+    /// Normalised activations ψ_i(x)/Σψ(x) into `out` (length N, zeros outside the returned
+    /// index range `lo..hi`).
+    pub fn activations(&self, x: f64, out: &mut [f64]) -> (usize, usize) {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        if self.is_empty() {
+            return (0, 0);
+        }
+        let (lo, hi, amax) = self.window(x);
+        let mut sum = 0.0;
+        for i in lo..hi {
+            let e = (self.arg(i, x) - amax).exp();
+            out[i] = e;
+            sum += e;
+        }
+        // The peak term is e^0 = 1, so sum ≥ 1.
         for o in &mut out[lo..hi] {
             *o /= sum;
         }
         (lo, hi)
     }
 
-    /// f0(x) = x·Σψ_i w_i/Σψ_i for `dim` axes, weights basis-major (`w[i*dim + d]`), into `out`.
-    /// `scratch` must be N long. Allocation-free; used by the live step.
-    pub fn forcing(&self, x: f64, weights: &[f64], dim: usize, scratch: &mut [f64], out: &mut [f64]) {
-        let (lo, hi) = self.activations(x, scratch);
-        for o in out.iter_mut() {
-            *o = 0.0;
+    /// f0(x) = x·Σψ_i w_i/Σψ_i for `dim` axes, weights basis-major (`w[i*dim + d]`, N·dim long),
+    /// into `out` (dim long). Allocation-free; used by the live step.
+    #[inline]
+    pub fn forcing(&self, x: f64, weights: &[f64], dim: usize, out: &mut [f64]) {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        if self.is_empty() {
+            return;
         }
+        let (lo, hi, amax) = self.window(x);
+        let mut sum = 0.0;
         for i in lo..hi {
-            let a = scratch[i] * x;
-            let w = &weights[i * dim..(i + 1) * dim];
-            for d in 0..dim {
-                out[d] += a * w[d];
+            let e = (self.arg(i, x) - amax).exp();
+            sum += e;
+            for (o, w) in out.iter_mut().zip(&weights[i * dim..(i + 1) * dim]) {
+                *o += e * w;
             }
         }
+        let scale = x / sum;
+        out.iter_mut().for_each(|o| *o *= scale);
     }
 }
 
@@ -123,11 +166,20 @@ mod tests {
     fn activations_sum_to_one_everywhere() {
         let b = Basis::new(50, 4.605170186, 0.8).unwrap();
         let mut out = vec![0.0; 50];
+        let w: Vec<f64> = (0..50).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut f = [0.0];
         for k in 0..=100 {
             let x = k as f64 / 100.0;
             b.activations(x, &mut out);
             let s: f64 = out.iter().sum();
             assert!((s - 1.0).abs() < 1e-12, "x={x} sum={s}");
+            // Against the full, untruncated sum.
+            let psi: Vec<f64> = (0..50).map(|i| (-b.widths[i] * (x - b.centres[i]).powi(2)).exp()).collect();
+            let full = x * psi.iter().zip(&w).map(|(p, w)| p * w).sum::<f64>() / psi.iter().sum::<f64>();
+            b.forcing(x, &w, 1, &mut f);
+            if psi.iter().sum::<f64>() > 1e-200 {
+                assert!((f[0] - full).abs() < 1e-13, "x={x}: {} vs {full}", f[0]);
+            }
         }
     }
 

@@ -115,7 +115,9 @@ impl Demo {
                         got: r.len(),
                     });
                 }
-                check_finite(r, &format!("demo {what}"))?;
+                if !r.iter().all(|v| v.is_finite()) {
+                    return Err(DmpError::NonFinite { what: format!("demo {what}") });
+                }
             }
         }
         check_finite(&self.t_s, "demo times")?;

@@ -196,6 +196,10 @@ impl Dmp {
         check_finite(&self.goal_mm, "goal")?;
         check_finite(&self.basis.centres, "basis centres")?;
         check_finite(&self.basis.widths, "basis widths")?;
+        if self.basis.centres.windows(2).any(|c| c[1] >= c[0]) || self.basis.widths.iter().any(|w| *w <= 0.0)
+        {
+            return Err(DmpError::Config("basis centres must decrease strictly and widths be > 0".into()));
+        }
         for (v, what) in [
             (self.tau_s, "tau_s"),
             (self.alpha_y, "alpha_y"),

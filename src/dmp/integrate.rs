@@ -34,7 +34,6 @@ pub struct DmpState {
     t: f64,
     tau_eff: f64,
     // scratch
-    act: Vec<f64>,
     f_x0: Vec<f64>,
     f_cached_at: f64,
     f_mid: Vec<f64>,
@@ -54,7 +53,6 @@ impl DmpState {
             x: 1.0,
             t: 0.0,
             tau_eff: dmp.tau_s,
-            act: vec![0.0; dmp.basis.len()],
             f_x0: vec![0.0; d],
             f_cached_at: f64::NAN,
             f_mid: vec![0.0; d],
@@ -152,10 +150,39 @@ impl Dmp {
         Ok(DmpState::new(self, position_mm.to_vec()))
     }
 
+    /// Resets `state` to the demo start mapped into `frame`, at rest, phase 1, clock 0, reusing its
+    /// buffers (no allocation).
+    pub fn reset_state(&self, state: &mut DmpState, frame: &Frame) -> Result<(), DmpError> {
+        self.check_frame(frame)?;
+        self.check_state(state)?;
+        frame.apply_into(&self.start_mm, &mut state.y);
+        state.v.iter_mut().for_each(|v| *v = 0.0);
+        state.x = 1.0;
+        state.t = 0.0;
+        state.tau_eff = self.tau_s;
+        state.f_cached_at = f64::NAN;
+        Ok(())
+    }
+
     /// Whether the stroke's time has run: the phase has reached e^−α_x (the end of the demo).
     /// The position then is within the fit error of the goal and converges to it.
     pub fn is_done(&self, state: &DmpState) -> bool {
         state.x <= (-self.alpha_x).exp() * (1.0 + 1e-9)
+    }
+
+    /// Shapes the step relies on (cheap; the fields are public, so checked on every call).
+    fn check_state(&self, state: &DmpState) -> Result<(), DmpError> {
+        let nb = self.basis.centres.len();
+        if self.basis.widths.len() != nb
+            || self.weights.len() != nb * self.dim
+            || self.goal_mm.len() != self.dim
+        {
+            return Err(DmpError::Config("DMP basis, weights and goal shapes disagree".into()));
+        }
+        if state.y.len() != self.dim || state.f_x0.len() != self.dim {
+            return Err(DmpError::Dimension { what: "state".into(), expected: self.dim, got: state.y.len() });
+        }
+        Ok(())
     }
 
     fn check_frame(&self, frame: &Frame) -> Result<(), DmpError> {
@@ -179,9 +206,7 @@ impl Dmp {
             return Err(DmpError::Step(format!("dt must be in (0, {MAX_DT_S}] s, got {dt_s}")));
         }
         self.check_frame(frame)?;
-        if state.y.len() != self.dim || state.act.len() != self.basis.len() {
-            return Err(DmpError::Dimension { what: "state".into(), expected: self.dim, got: state.y.len() });
-        }
+        self.check_state(state)?;
         let mut coupling = 1.0;
         if let Some(m) = measured {
             if m.len() != self.dim {
@@ -223,7 +248,7 @@ impl Dmp {
     #[inline]
     fn forcing_at_x0(&self, state: &mut DmpState) {
         if state.f_cached_at != state.x {
-            self.basis.forcing(state.x, &self.weights, self.dim, &mut state.act, &mut state.f_x0);
+            self.basis.forcing(state.x, &self.weights, self.dim, &mut state.f_x0);
             state.f_cached_at = state.x;
         }
     }
@@ -234,8 +259,8 @@ impl Dmp {
         let x0 = s.x;
         let (xm, x1) = (x0 * e_half, x0 * e_full);
         self.forcing_at_x0(s);
-        self.basis.forcing(xm, &self.weights, dim, &mut s.act, &mut s.f_mid);
-        self.basis.forcing(x1, &self.weights, dim, &mut s.act, &mut s.f_end);
+        self.basis.forcing(xm, &self.weights, dim, &mut s.f_mid);
+        self.basis.forcing(x1, &self.weights, dim, &mut s.f_end);
         frame.linear_into(&s.f_x0, &mut s.lf0);
         frame.linear_into(&s.f_mid, &mut s.lfm);
         frame.linear_into(&s.f_end, &mut s.lf1);

@@ -165,6 +165,37 @@ impl StrokeSkill {
         Ok(StrokeSkill { duration_s: dmp.duration_s(), dmp, demo_path_mm })
     }
 
+    /// Reproduction errors (RMSE, max, end; mm) of the DMP against `demo_path_mm`, whose samples
+    /// are equally spaced in time over `duration_s` (as built by [`Demo::from_path_mm`]).
+    pub fn reproduction_errors(&self) -> Result<(f64, f64, f64), DmpError> {
+        let n = self.demo_path_mm.len();
+        if self.dmp.dim != 2 {
+            return Err(DmpError::Dimension { what: "stroke DMP".into(), expected: 2, got: self.dmp.dim });
+        }
+        if n < 2 {
+            return Err(DmpError::ZeroDuration);
+        }
+        let times: Vec<f64> = (0..n).map(|k| self.duration_s * k as f64 / (n - 1) as f64).collect();
+        let rollout = self.dmp.rollout_at(&times, &super::Frame::identity(self.dmp.dim))?;
+        let (mut sum, mut max, mut last) = (0.0, 0.0f64, 0.0);
+        for (k, p) in self.demo_path_mm.iter().enumerate() {
+            let q = rollout.point(k);
+            let e = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt();
+            sum += e * e;
+            max = max.max(e);
+            last = e;
+        }
+        Ok(((sum / n as f64).sqrt(), max, last))
+    }
+
+    /// Length of the demo path, mm.
+    pub fn length_mm(&self) -> f64 {
+        self.demo_path_mm
+            .windows(2)
+            .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+            .sum()
+    }
+
     /// Stroke start, board mm.
     pub fn start_mm(&self) -> [f64; 2] {
         first_two(&self.dmp.start_mm)

@@ -1,0 +1,21 @@
+//! `scribe bench ...`: benchmarks of the real code paths, one subcommand per module.
+
+use clap::Subcommand;
+
+use super::{Context, bench_dmp};
+use crate::command::CommandResult;
+
+/// Benchmark subcommands.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// DMP fit time, stepping speed (RK4, Euler) and accuracy on the shared demo stroke, with the
+    /// Python peers (movement_primitives, pydmps) side by side.
+    Dmp(bench_dmp::Args),
+}
+
+/// Runs a benchmark subcommand.
+pub fn run(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
+    match cmd {
+        BenchCommand::Dmp(args) => bench_dmp::run(args, ctx),
+    }
+}
