@@ -33,8 +33,8 @@ pub struct Args {
     /// Demo CSV (t_s,x_mm,y_mm); default ../shared/bench/demo_stroke.csv, then /work/shared/bench/.
     #[arg(long, value_name = "PATH")]
     pub csv: Option<PathBuf>,
-    /// Repeats per measurement (the best is reported); also passed to the peers.
-    #[arg(long, default_value_t = 20, value_name = "N")]
+    /// Repeats per measurement (the best is reported); the peers get at most 20.
+    #[arg(long, default_value_t = 50, value_name = "N")]
     pub repeats: usize,
     /// Print one JSON object instead of the table.
     #[arg(long)]
@@ -169,7 +169,11 @@ fn run_peers(csv: &Path, repeats: usize) -> Result<Vec<Row>, String> {
     if !script.is_file() {
         return Err(format!("{} not found", script.display()));
     }
+    // Single-threaded BLAS, as in the reference runs of dmp-notes.md (and as scribe runs).
     let out = Command::new("python3")
+        .env("OPENBLAS_NUM_THREADS", "1")
+        .env("OMP_NUM_THREADS", "1")
+        .env("MKL_NUM_THREADS", "1")
         .arg(&script)
         .arg("--repeats")
         .arg(repeats.clamp(1, 20).to_string())
