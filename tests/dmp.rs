@@ -502,3 +502,63 @@ fn demo_from_path_has_the_writing_speed_and_rests_at_the_ends() {
     let r = tune::refit(&demo, &cfg()).unwrap();
     assert!(r.rmse_mm < 0.1, "{}", r.rmse_mm);
 }
+
+fn scribe() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_scribe"))
+}
+
+#[test]
+fn cli_fit_prints_errors_and_writes_a_loadable_skill() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("strokes.json");
+    std::fs::write(
+        &input,
+        r#"{"image":{"width":100,"height":100},"character":"二","strokes":[
+            {"points":[[20,30],[50,31],[80,30]],"width":[6,7,6]},
+            {"points":[[10,70],[50,72],[90,70]]}],"extra":1}"#,
+    )
+    .unwrap();
+    let out_path = dir.path().join("skill.yaml");
+    let out = scribe().arg("fit").arg(&input).arg("-o").arg(&out_path).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("RMSE mm") && text.contains("wrote"), "{text}");
+    let skill = Skill::load_yaml(&out_path).unwrap();
+    assert_eq!(skill.strokes.len(), 2);
+    assert_eq!(skill.character.as_deref(), Some("二"));
+    // The glyph fills the writing box inside the margin (sim: 80 mm box, 5 mm margin).
+    let xs: Vec<f64> = skill.strokes.iter().flat_map(|s| s.demo_path_mm.iter().map(|p| p[0])).collect();
+    let (lo, hi) = xs.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!((lo - 5.0).abs() < 1e-6 && (hi - 75.0).abs() < 1e-6, "{lo} {hi}");
+
+    let png = dir.path().join("glyph.png");
+    std::fs::write(&png, b"not really").unwrap();
+    let out = scribe().arg("fit").arg(&png).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("extraction"));
+
+    std::fs::write(&input, r#"{"image":{"width":100,"height":100},"strokes":[{"points":[[1,2],"x"]}]}"#)
+        .unwrap();
+    let out = scribe().arg("fit").arg(&input).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("strokes[0].points"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn cli_bench_dmp_runs_on_the_demo_without_peers() {
+    let csv = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/demo_stroke.csv");
+    let out = scribe()
+        .args(["bench", "dmp", "--csv", csv, "--repeats", "1", "--no-peers", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rmse = v["scribe"][0]["rmse_mm"].as_f64().unwrap();
+    assert!(rmse < 0.05, "{rmse}");
+    let missing = scribe().args(["bench", "dmp", "--csv", "/nonexistent.csv"]).output().unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+}

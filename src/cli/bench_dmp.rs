@@ -24,8 +24,10 @@ const BASIS: usize = 50;
 const DEFAULT_CSV: &str = "../shared/bench/demo_stroke.csv";
 /// Fallback location of the demo CSV.
 const FALLBACK_CSV: &str = "/work/shared/bench/demo_stroke.csv";
-/// Steps per measurement of the live step loop.
+/// Steps of the live step loop in total.
 const LOOP_STEPS: usize = 1_000_000;
+/// Strokes per timed chunk of the live step loop.
+const CHUNK_STROKES: usize = 20;
 
 /// Arguments of `scribe bench dmp`.
 #[derive(Debug, clap::Args)]
@@ -39,6 +41,9 @@ pub struct Args {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Do not run the Python peers.
+    #[arg(long)]
+    pub no_peers: bool,
 }
 
 /// One implementation's figures.
@@ -115,15 +120,17 @@ fn best_of<T>(repeats: usize, mut f: impl FnMut() -> T) -> (f64, T) {
     (best, out.unwrap_or_else(|| unreachable!()))
 }
 
-/// Steps/s of the live path: reset, one stroke of `Dmp::step` calls at `dt`, repeated.
-fn step_loop_rate(dmp: &Dmp, dt: f64, stroke_steps: usize, repeats: usize) -> Result<f64, CommandError> {
+/// Steps/s of the live path: reset, one stroke of `Dmp::step` calls at `dt`, repeated for about
+/// [`LOOP_STEPS`] steps in chunks of [`CHUNK_STROKES`] strokes; the best chunk is reported (as
+/// for every other figure: best of repeats).
+fn step_loop_rate(dmp: &Dmp, dt: f64, stroke_steps: usize) -> Result<f64, CommandError> {
     let frame = Frame::identity(dmp.dim());
     let mut state = dmp.initial_state();
-    let strokes = (LOOP_STEPS / stroke_steps.max(1)).max(1);
+    let chunks = (LOOP_STEPS / (stroke_steps.max(1) * CHUNK_STROKES)).max(1);
     let mut best = f64::INFINITY;
-    for _ in 0..repeats.clamp(1, 5) {
+    for _ in 0..chunks {
         let t0 = Instant::now();
-        for _ in 0..strokes {
+        for _ in 0..CHUNK_STROKES {
             dmp.reset_state(&mut state, &frame).map_err(CommandError::runtime)?;
             for _ in 0..stroke_steps {
                 dmp.step(&mut state, dt, &frame, None).map_err(CommandError::runtime)?;
@@ -132,7 +139,15 @@ fn step_loop_rate(dmp: &Dmp, dt: f64, stroke_steps: usize, repeats: usize) -> Re
         }
         best = best.min(t0.elapsed().as_secs_f64());
     }
-    Ok((strokes * stroke_steps) as f64 / best)
+    Ok((CHUNK_STROKES * stroke_steps) as f64 / best)
+}
+
+/// Fits for about 0.2 s first, so the timed runs do not include the CPU's ramp-up.
+fn warm_up(demo: &Demo, cfg: &DmpConfig) {
+    let t0 = Instant::now();
+    while t0.elapsed().as_secs_f64() < 0.2 {
+        std::hint::black_box(Dmp::fit(demo, cfg).ok());
+    }
 }
 
 fn measure(
@@ -142,13 +157,14 @@ fn measure(
     repeats: usize,
     name: &str,
 ) -> Result<(Row, f64), CommandError> {
+    warm_up(demo, cfg);
     let (fit_s, dmp) = best_of(repeats, || Dmp::fit(demo, cfg));
     let dmp = dmp.map_err(CommandError::runtime)?;
     let frame = Frame::identity(dmp.dim());
     let (rollout_s, rollout) = best_of(repeats, || dmp.rollout(dt, &frame));
     let steps = rollout.map_err(CommandError::runtime)?.len();
     let rep = tune::reproduce(dmp.clone(), demo).map_err(CommandError::runtime)?;
-    let live = step_loop_rate(&dmp, dt, demo.len() - 1, repeats)?;
+    let live = step_loop_rate(&dmp, dt, demo.len() - 1)?;
     let row = Row {
         name: name.to_string(),
         fit_s: Some(fit_s),
@@ -241,7 +257,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         args.repeats,
         "scribe euler",
     )?;
-    let peers = run_peers(&csv, args.repeats);
+    let peers = if args.no_peers { Err("--no-peers".to_string()) } else { run_peers(&csv, args.repeats) };
 
     let peer_rows: &[Row] = peers.as_deref().unwrap_or(&[]);
     let best_peer_steps = peer_rows
