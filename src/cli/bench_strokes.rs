@@ -7,27 +7,13 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use clap::{Args as ClapArgs, Subcommand};
+use clap::Args as ClapArgs;
 use image::DynamicImage;
 
 use super::Context;
 use crate::command::{CommandError, CommandResult};
 use crate::strokes::reference::{list_chars, load_char, render_char};
 use crate::strokes::score::{CharScore, Summary, score_char, summarize};
-
-/// `scribe bench ...` subcommands of the stroke extractor.
-#[derive(Debug, Subcommand)]
-pub enum BenchCommand {
-    /// Stroke extraction against the reference medians.
-    Strokes(Args),
-}
-
-/// Runs a bench subcommand.
-pub fn run_bench(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
-    match cmd {
-        BenchCommand::Strokes(a) => run(a, ctx),
-    }
-}
 
 /// Arguments of `scribe bench strokes`.
 #[derive(Debug, ClapArgs)]

@@ -1,8 +1,11 @@
 //! The command line: `scribe` alone opens the console; subcommands run each stage headless.
 //! Exit codes: 0 ok, 1 runtime failure, 2 bad input.
 
+mod bench;
+mod bench_dmp;
 pub mod bench_strokes;
 pub mod extract;
+mod fit;
 mod profile_cmd;
 
 use std::path::PathBuf;
@@ -40,9 +43,11 @@ pub enum Command {
     Profile(profile_cmd::ProfileCommand),
     /// Extract ordered, directed strokes from a glyph image.
     Extract(extract::Args),
+    /// Fit a character's stroke DMPs from STROKES.json and save the skill (YAML).
+    Fit(fit::Args),
     /// Benchmarks of the real code paths.
     #[command(subcommand)]
-    Bench(bench_strokes::BenchCommand),
+    Bench(bench::BenchCommand),
 }
 
 impl Command {
@@ -96,6 +101,7 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Console => crate::tui::run_console(&ctx),
         Command::Profile(_) => Ok(()),
         Command::Extract(a) => extract::run(&a, &ctx),
-        Command::Bench(b) => bench_strokes::run_bench(&b, &ctx),
+        Command::Fit(args) => fit::run(&args, &ctx),
+        Command::Bench(b) => bench::run(&b, &ctx),
     }
 }
