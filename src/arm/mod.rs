@@ -8,6 +8,7 @@ pub mod elite_ec;
 pub mod kinematics;
 pub mod limits;
 pub mod sim;
+pub mod ticker;
 
 use std::future::Future;
 use std::time::Instant;
@@ -80,7 +81,13 @@ pub enum ArmError {
     Fault(String),
     /// A setpoint broke a safety limit; it was not sent and streaming was stopped.
     #[error("safety limit: {0}")]
-    Limit(#[from] limits::LimitViolation),
+    Limit(limits::LimitViolation),
+}
+
+impl From<limits::LimitViolation> for ArmError {
+    fn from(v: limits::LimitViolation) -> Self {
+        ArmError::Limit(v)
+    }
 }
 
 /// An arm the live session can drive. Implemented by the simulated arm and the Elite EC client;

@@ -1,6 +1,9 @@
 //! The command line: `scribe` alone opens the console; subcommands run each stage headless.
 //! Exit codes: 0 ok, 1 runtime failure, 2 bad input.
 
+mod bench;
+mod bench_arm;
+mod emulate;
 mod profile_cmd;
 
 use std::path::PathBuf;
@@ -36,6 +39,12 @@ pub enum Command {
     /// Check and print profiles.
     #[command(subcommand)]
     Profile(profile_cmd::ProfileCommand),
+    /// Run a controller emulator (loopback by default).
+    #[command(subcommand)]
+    Emulate(emulate::EmulateCommand),
+    /// Benchmark a real code path and print the figures.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 impl Command {
@@ -88,5 +97,7 @@ pub fn run(cli: Cli) -> CommandResult {
     match command {
         Command::Console => crate::tui::run_console(&ctx),
         Command::Profile(_) => Ok(()),
+        Command::Emulate(e) => emulate::run(&e),
+        Command::Bench(b) => bench::run(&b, &ctx),
     }
 }
