@@ -7,6 +7,7 @@
 pub mod elite_ec;
 pub mod kinematics;
 pub mod limits;
+pub mod rt;
 pub mod sim;
 pub mod ticker;
 

@@ -13,6 +13,7 @@ use super::Context;
 use crate::arm::elite_ec::{EliteEc, EliteEcConfig, Emulator, EmulatorConfig, EmulatorHandle};
 use crate::arm::kinematics::Kinematics;
 use crate::arm::limits::{Limited, Limits};
+use crate::arm::rt::make_current_thread_realtime;
 use crate::arm::ticker::Ticker;
 use crate::arm::{Arm, ArmError};
 use crate::command::{CommandError, CommandResult};
@@ -29,6 +30,9 @@ pub struct Args {
     /// Streaming rate, Hz (default: the profile's robot.control_rate_hz).
     #[arg(long)]
     pub rate_hz: Option<f64>,
+    /// Run the client and emulator threads on the normal scheduler instead of SCHED_FIFO.
+    #[arg(long)]
+    pub no_realtime: bool,
 }
 
 /// Percentile `p` (0..100) of sorted values.
@@ -49,14 +53,18 @@ fn summary(mut v: Vec<f64>) -> (f64, f64, f64) {
 pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let robot = ctx.profile.robot.clone();
     let rate = args.rate_hz.unwrap_or(robot.control_rate_hz);
-    if !(rate.is_finite() && (1.0..=500.0).contains(&rate)) || !(args.seconds > 0.0 && args.seconds <= 600.0) {
+    if !((1.0..=500.0).contains(&rate) && args.seconds > 0.0 && args.seconds <= 600.0) {
         return Err(CommandError::input("--rate-hz must be 1..500 and --seconds 0..600"));
     }
     // The emulator on its own thread.
     let (tx, rx) = std::sync::mpsc::channel::<Result<EmulatorHandle, String>>();
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let model = robot.model;
+    let realtime = !args.no_realtime;
     let emu_thread = std::thread::spawn(move || {
+        if realtime && let Err(e) = make_current_thread_realtime(40) {
+            eprintln!("emulator thread stays on the normal scheduler: {e}");
+        }
         let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
             Ok(rt) => rt,
             Err(e) => {
@@ -76,26 +84,32 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
             }
         });
     });
-    let handle = rx
-        .recv()
-        .map_err(CommandError::runtime)?
-        .map_err(CommandError::runtime)?;
-    let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(CommandError::runtime)?;
-    let result = rt.block_on(bench(args, ctx, rate, &handle));
+    let handle = rx.recv().map_err(CommandError::runtime)?.map_err(CommandError::runtime)?;
+    let sched = if !realtime {
+        "normal scheduler (--no-realtime)".to_string()
+    } else {
+        match make_current_thread_realtime(50) {
+            Ok(()) => "SCHED_FIFO".to_string(),
+            Err(e) => format!("normal scheduler (SCHED_FIFO refused: {e})"),
+        }
+    };
+    let rt =
+        tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(CommandError::runtime)?;
+    let result = rt.block_on(bench(args, ctx, rate, &handle, &sched));
     drop(handle);
     let _ = stop_tx.send(());
     let _ = emu_thread.join();
     result
 }
 
-async fn bench(args: &Args, ctx: &Context, rate: f64, h: &EmulatorHandle) -> CommandResult {
+async fn bench(args: &Args, ctx: &Context, rate: f64, h: &EmulatorHandle, sched: &str) -> CommandResult {
     let robot = &ctx.profile.robot;
     let kin = Kinematics::for_robot(robot).map_err(CommandError::input)?;
     let cfg = EliteEcConfig::with_addrs(robot, h.control_addr().to_string(), h.monitor_addr().to_string());
     let mut arm = EliteEc::new(cfg, kin.clone());
     let info = arm.connect().await.map_err(CommandError::runtime)?;
     println!(
-        "scribe bench arm: Elite EC client vs the in-process emulator on loopback ({}, {})",
+        "scribe bench arm: Elite EC client vs the in-process emulator on loopback ({}, {}); client thread: {sched}",
         info.model,
         info.version.as_deref().unwrap_or("?")
     );
@@ -166,8 +180,12 @@ async fn bench(args: &Args, ctx: &Context, rate: f64, h: &EmulatorHandle) -> Com
         i32::from(robot.tt_response_enable)
     );
     let verdict = if j99 <= 1.0 { "met" } else { "MISSED" };
-    println!("  tick jitter (lateness vs the tick's slot): p50 {j50:.3} ms, p99 {j99:.3} ms, max {jmax:.3} ms; target p99 <= 1 ms: {verdict}");
-    println!("  time to send one setpoint: p50 {s50:.3} ms, p99 {s99:.3} ms, max {smax:.3} ms; missed ticks {missed}");
+    println!(
+        "  tick jitter (lateness vs the tick's slot): p50 {j50:.3} ms, p99 {j99:.3} ms, max {jmax:.3} ms; target p99 <= 1 ms: {verdict}"
+    );
+    println!(
+        "  time to send one setpoint: p50 {s50:.3} ms, p99 {s99:.3} ms, max {smax:.3} ms; missed ticks {missed}"
+    );
     let t_ms = period.as_secs_f64() * 1e3;
     println!(
         "  controller buffer (emulator FIFO): max depth {} points ({:.0} ms at t = {t_ms:.0} ms), underruns {}, {} received, {} played; client estimate max {depth_max:.1} points",
