@@ -2,8 +2,10 @@
 //! Exit codes: 0 ok, 1 runtime failure, 2 bad input.
 
 mod bench;
+mod bench_arm;
 mod bench_dmp;
 pub mod bench_strokes;
+mod emulate;
 pub mod extract;
 mod fit;
 mod profile_cmd;
@@ -45,7 +47,10 @@ pub enum Command {
     Extract(extract::Args),
     /// Fit a character's stroke DMPs from STROKES.json and save the skill (YAML).
     Fit(fit::Args),
-    /// Benchmarks of the real code paths.
+    /// Run a controller emulator (loopback by default).
+    #[command(subcommand)]
+    Emulate(emulate::EmulateCommand),
+    /// Benchmark a real code path and print the figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
 }
@@ -102,6 +107,7 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Profile(_) => Ok(()),
         Command::Extract(a) => extract::run(&a, &ctx),
         Command::Fit(args) => fit::run(&args, &ctx),
+        Command::Emulate(e) => emulate::run(&e),
         Command::Bench(b) => bench::run(&b, &ctx),
     }
 }
