@@ -47,6 +47,12 @@ pub struct Args {
     /// Also print each character's line.
     #[arg(long)]
     pub verbose: bool,
+    /// Only these characters (e.g. `--chars 中十永`); with `--verbose` every decision is printed.
+    #[arg(long)]
+    pub chars: Option<String>,
+    /// Write each character's extracted strokes as `<DIR>/<hex>.png` (see `scribe extract --png`).
+    #[arg(long, value_name = "DIR")]
+    pub dump: Option<PathBuf>,
 }
 
 const BUCKETS: [(usize, usize, &str); 5] =
@@ -56,6 +62,9 @@ const BUCKETS: [(usize, usize, &str); 5] =
 pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let cfg = &ctx.profile.extraction;
     let mut chars = list_chars(&args.data).map_err(CommandError::input)?;
+    if let Some(only) = &args.chars {
+        chars = only.chars().filter(|c| !c.is_whitespace()).collect();
+    }
     if let Some(n) = args.limit {
         chars.truncate(n);
     }
@@ -76,7 +85,18 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         let res = crate::strokes::extract_image(&img, cfg);
         extract_s += t0.elapsed().as_secs_f64();
         let pred: Vec<Vec<[f64; 2]>> = match res {
-            Ok(ex) => ex.strokes.into_iter().map(|s| s.points_px).collect(),
+            Ok(ex) => {
+                if args.verbose && args.chars.is_some() {
+                    for d in &ex.decisions {
+                        let _ = writeln!(err, "  [{:?}] {}", d.stage, d.text);
+                    }
+                }
+                if let Some(dir) = &args.dump {
+                    let png = super::extract::draw_strokes(&img.to_luma8(), &ex.strokes);
+                    png.save(dir.join(format!("{:x}.png", ch as u32))).map_err(CommandError::runtime)?;
+                }
+                ex.strokes.into_iter().map(|s| s.points_px).collect()
+            }
             Err(_) => {
                 failures += 1;
                 Vec::new()

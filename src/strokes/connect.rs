@@ -80,6 +80,19 @@ pub fn connect(
         }
     }
     cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let natural: Vec<bool> = basics
+        .iter()
+        .map(|b| {
+            let p = &b.points_px;
+            p.len() < 2
+                || forward_piece(
+                    p[0],
+                    p[p.len() - 1],
+                    mean_width(&b.width_px, true),
+                    mean_width(&b.width_px, false),
+                )
+        })
+        .collect();
     let mut parent: Vec<usize> = (0..basics.len()).collect();
     fn find(p: &mut [usize], x: usize) -> usize {
         let mut r = x;
@@ -101,9 +114,61 @@ pub fn connect(
             continue;
         }
         let (la, lb) = (basics[a.basic].length, basics[b.basic].length);
-        let hook = la.min(lb) < hook_len;
-        let ok = turn <= cfg.join_max_turn_deg || hook;
+        // A hook: much shorter than the basic strokes (the paper), or than the stroke it turns
+        // back from (a sharp turn onto a short piece).
+        let hook = la.min(lb) < hook_len || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb));
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
+        // Both pieces keep their natural writing direction in the joined stroke: A then B, or
+        // B then A. A hook only needs the long piece to run into the joint.
+        let (na, nb) = (natural[a.basic], natural[b.basic]);
+        let a_then_b = na == a.last && nb == !b.last;
+        let b_then_a = nb == b.last && na == !a.last;
+        let natural_ok =
+            if hook { if la < lb { nb == b.last } else { na == a.last } } else { a_then_b || b_then_a };
+        if !natural_ok {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_direction",
+                    vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                    format!(
+                        "B{} and B{} meet at N{n} (turn {turn:.0}°) but one would be written against its direction: kept apart",
+                        a.basic, b.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
+        }
+        // A counter-clockwise turn (down then right, 竖折) where a stroke end overshot the other
+        // (a pruned spur) is two strokes meeting at a frame corner (口), not one turning stroke.
+        if !hook && turn > 45.0 {
+            let (first, second) = if a_then_b { (a, b) } else { (b, a) };
+            let fin = out_dir(&basics[first.basic], first.last, reach);
+            let so = out_dir(&basics[second.basic], second.last, reach);
+            let cross = fin[0] * -so[1] - fin[1] * -so[0];
+            let c = g.nodes[n].centre;
+            let near_spur =
+                g.spur_sites.iter().any(|s| dist(*s, c) < 1.5 * g.nodes[n].radius.max(g.median_radius));
+            if cross < 0.0 && near_spur {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_join_overlap",
+                        vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                        format!(
+                            "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise where one overshoots the other: two strokes",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
+        }
+        let ok = turn <= cfg.join_max_turn_deg || hook;
         if !ok {
             log.push(
                 Decision::new(
@@ -188,7 +253,7 @@ pub fn connect(
                 _ => break,
             }
         }
-        strokes.push(orient(chain, turns, basics, hook_len, strokes.len(), log));
+        strokes.push(orient(chain, turns, basics, hook_len, cfg.hook_ratio, strokes.len(), log));
     }
     strokes
 }
@@ -251,15 +316,18 @@ fn orient(
     mut turns: Vec<f64>,
     basics: &[BasicStroke],
     hook_len: f64,
+    hook_ratio: f64,
     sid: usize,
     log: &mut Vec<Decision>,
 ) -> Stroke {
-    let is_hook = |r: &BasicRef, turn: Option<&f64>| {
-        basics[r.basic].length < hook_len && turn.is_some_and(|&t| t > 60.0)
+    let is_hook = |r: &BasicRef, nb: &BasicRef, turn: Option<&f64>| {
+        let (l, ln) = (basics[r.basic].length, basics[nb.basic].length);
+        let t = turn.copied().unwrap_or(0.0);
+        (l < hook_len && t > 60.0) || (t > 60.0 && l < hook_ratio * ln)
     };
     let n = chain.len();
-    let hook_last = n >= 2 && is_hook(&chain[n - 1], turns.last());
-    let hook_first = n >= 2 && is_hook(&chain[0], turns.first());
+    let hook_last = n >= 2 && is_hook(&chain[n - 1], &chain[n - 2], turns.last());
+    let hook_first = n >= 2 && is_hook(&chain[0], &chain[1], turns.first());
     let names = chain.iter().map(|r| format!("B{}", r.basic)).collect::<Vec<_>>();
     let (flip, rule, why) = if hook_last != hook_first {
         (
@@ -308,7 +376,7 @@ fn orient(
     let kind = if chain.len() == 1 {
         if len < hook_len { "dot" } else { "line" }
     } else {
-        let hook = is_hook(&chain[chain.len() - 1], turns.last());
+        let hook = is_hook(&chain[chain.len() - 1], &chain[chain.len() - 2], turns.last());
         let bend = turns.iter().any(|&t| t >= 30.0);
         match (bend, hook) {
             (_, true) if chain.len() > 2 => "折钩",

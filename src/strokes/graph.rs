@@ -68,6 +68,8 @@ pub struct SkeletonGraph {
     pub median_radius: f64,
     /// Row length of the work image, px.
     pub work_width: usize,
+    /// Junction centres where a spur was pruned (a stroke end overshooting another), work px.
+    pub spur_sites: Vec<[f64; 2]>,
 }
 
 fn at(d: &[f32], w: usize, p: [i32; 2]) -> f64 {
@@ -321,6 +323,7 @@ impl SkeletonGraph {
             }
             self.remove_edge(e);
             self.nodes[t].alive = false;
+            self.spur_sites.push(self.nodes[j].centre);
             changed = true;
             log.push(
                 Decision::new(

@@ -43,7 +43,9 @@ fn seg_intersect(p1: [f64; 2], p2: [f64; 2], q1: [f64; 2], q2: [f64; 2]) -> bool
     let d2 = cross(q1, q2, p2);
     let d3 = cross(p1, p2, q1);
     let d4 = cross(p1, p2, q2);
-    (d1 * d2 < 0.0) && (d3 * d4 < 0.0)
+    // Touching at a vertex counts (traces through a junction share its centre); collinear does not.
+    let degenerate = d1 == 0.0 && d2 == 0.0;
+    !degenerate && (d1 * d2 <= 0.0) && (d3 * d4 <= 0.0)
 }
 
 /// Local direction of `s` around point index `i`.
