@@ -78,18 +78,53 @@ impl BoardEstimate {
 }
 
 /// The tracker's filter: turns measurements into estimates (profile `tracking.filter`).
+///
+/// `alpha-beta` runs on the position of the board origin and on the rotation (the residual
+/// rotation vector), in the base frame. With `tracking.still_memory_frames` > 0 its gains adapt:
+/// after a maneuver they restart at `alpha`, `beta` and then follow the growing-memory
+/// least-squares gains α_k = 2(2k−1)/(k(k+1)), β_k = 6/(k(k+1)) (never above `alpha`, `beta`)
+/// up to k = `still_memory_frames`, so a still board is averaged over many frames while a
+/// moving one is followed with the fast gains. A maneuver is a residual beyond
+/// `maneuver_sigma` times the expected noise, in translation or rotation; the gains stay fast
+/// while the estimated speed or rate is above `still_speed_mm_s` / `still_rate_deg_s`.
 #[derive(Debug, Clone)]
 pub struct PoseFilter {
     kind: FilterKind,
     alpha: f64,
     beta: f64,
+    memory_frames: u32,
+    maneuver_mm: f64,
+    maneuver_rad: f64,
+    still_speed_mm_s: f64,
+    still_rate_rad_s: f64,
+    /// Frames since the last maneuver (growing-memory index).
+    k: u32,
     state: Option<BoardEstimate>,
+}
+
+/// Growing-memory least-squares gains of frame `k` (k ≥ 1).
+fn growing_memory_gains(k: u32) -> (f64, f64) {
+    let k = f64::from(k.max(1));
+    (2.0 * (2.0 * k - 1.0) / (k * (k + 1.0)), 6.0 / (k * (k + 1.0)))
 }
 
 impl PoseFilter {
     /// A filter configured from the profile's `tracking` section.
     pub fn new(cfg: &TrackingConfig) -> Self {
-        Self { kind: cfg.filter, alpha: cfg.alpha, beta: cfg.beta, state: None }
+        // The residual norm of 3 axes of noise sigma: about sqrt(3)·sigma on average.
+        let k3 = cfg.maneuver_sigma * 3f64.sqrt();
+        Self {
+            kind: cfg.filter,
+            alpha: cfg.alpha,
+            beta: cfg.beta,
+            memory_frames: cfg.still_memory_frames,
+            maneuver_mm: k3 * cfg.expected_noise_mm,
+            maneuver_rad: k3 * cfg.expected_noise_deg.to_radians(),
+            still_speed_mm_s: cfg.still_speed_mm_s,
+            still_rate_rad_s: cfg.still_rate_deg_s.to_radians(),
+            k: 0,
+            state: None,
+        }
     }
 
     /// The current estimate, if any measurement was seen.
@@ -100,6 +135,27 @@ impl PoseFilter {
     /// Forgets the state (after tracking was lost: the next measurement starts afresh).
     pub fn reset(&mut self) {
         self.state = None;
+        self.k = 0;
+    }
+
+    /// The gains for this update given the residual norms (mm, rad).
+    fn gains(&mut self, residual_mm: f64, residual_rad: f64, prev: &BoardEstimate) -> (f64, f64) {
+        if self.memory_frames == 0 {
+            return (self.alpha, self.beta);
+        }
+        let moving = prev.speed_mm_s() > self.still_speed_mm_s
+            || prev.angular_velocity_rad_s.norm() > self.still_rate_rad_s;
+        if moving || residual_mm > self.maneuver_mm || residual_rad > self.maneuver_rad {
+            self.k = 0;
+        }
+        if self.k == 0 {
+            // A maneuver (or the first update): the fast gains; memory grows from here.
+            self.k = 4;
+            return (self.alpha, self.beta);
+        }
+        let (a, b) = growing_memory_gains(self.k);
+        self.k = (self.k + 1).min(self.memory_frames.max(4));
+        (a.min(self.alpha), b.min(self.beta))
     }
 
     /// Folds in one measurement and returns the new estimate. Out-of-order or non-finite
@@ -135,12 +191,13 @@ impl PoseFilter {
                 let predicted = prev.predict(m.stamp_s);
                 let rp = m.base_from_board.translation.vector - predicted.translation.vector;
                 let rr = (m.base_from_board.rotation * predicted.rotation.inverse()).scaled_axis();
-                let t = predicted.translation.vector + rp * self.alpha;
-                let r = UnitQuaternion::from_scaled_axis(rr * self.alpha) * predicted.rotation;
+                let (alpha, beta) = self.gains(rp.norm(), rr.norm(), &prev);
+                let t = predicted.translation.vector + rp * alpha;
+                let r = UnitQuaternion::from_scaled_axis(rr * alpha) * predicted.rotation;
                 BoardEstimate {
                     base_from_board: Isometry3::from_parts(Translation3::from(t), r),
-                    linear_velocity_mm_s: prev.linear_velocity_mm_s + rp * (self.beta / dt),
-                    angular_velocity_rad_s: prev.angular_velocity_rad_s + rr * (self.beta / dt),
+                    linear_velocity_mm_s: prev.linear_velocity_mm_s + rp * (beta / dt),
+                    angular_velocity_rad_s: prev.angular_velocity_rad_s + rr * (beta / dt),
                     stamp_s: m.stamp_s,
                     tracked: true,
                 }
@@ -184,18 +241,50 @@ mod tests {
     fn both_filters_lock_onto_a_constant_velocity_motion() {
         for kind in [FilterKind::None, FilterKind::AlphaBeta] {
             let mut f = PoseFilter::new(&cfg(kind));
-            for i in 0..90 {
+            for i in 0..300 {
                 let t = i as f64 / 30.0;
                 f.update(&PoseMeasurement { base_from_board: moving(t), stamp_s: t });
             }
             let e = f.estimate().unwrap();
             assert!((e.linear_velocity_mm_s - Vector3::new(30.0, -5.0, 0.0)).norm() < 1e-3, "{kind:?} {e:?}");
             assert!((e.angular_velocity_rad_s - Vector3::new(0.0, 0.0, 0.4)).norm() < 1e-4, "{kind:?}");
-            let ahead = e.predict(3.1);
-            let truth = moving(3.1);
+            let ahead = e.predict(10.1);
+            let truth = moving(10.1);
             assert!((ahead.translation.vector - truth.translation.vector).norm() < 1e-3, "{kind:?}");
             assert!(ahead.rotation.angle_to(&truth.rotation) < 1e-5, "{kind:?}");
         }
+    }
+
+    #[test]
+    fn adaptive_gains_average_a_still_board_and_follow_a_moving_one() {
+        let cfg = TrackingConfig::default();
+        let mut rng = fastrand::Rng::with_seed(3);
+        let mut noisy = |t: f64, go: bool| {
+            let mut p = if go { moving(t - 10.0) } else { moving(0.0) };
+            p.translation.vector += Vector3::new(rng.f64() - 0.5, rng.f64() - 0.5, rng.f64() - 0.5) * 0.6;
+            PoseMeasurement { base_from_board: p, stamp_s: t }
+        };
+        let mut f = PoseFilter::new(&cfg);
+        let mut fixed = PoseFilter::new(&TrackingConfig { still_memory_frames: 0, ..cfg.clone() });
+        let (mut e_adapt, mut e_fixed) = (0.0, 0.0);
+        for i in 0..300 {
+            let m = noisy(i as f64 / 30.0, false);
+            f.update(&m);
+            fixed.update(&m);
+            if i > 60 {
+                let truth = moving(0.0).translation.vector;
+                e_adapt += (f.estimate().unwrap().base_from_board.translation.vector - truth).norm_squared();
+                e_fixed +=
+                    (fixed.estimate().unwrap().base_from_board.translation.vector - truth).norm_squared();
+            }
+        }
+        assert!(e_adapt < 0.3 * e_fixed, "still board: adaptive {e_adapt} vs fixed {e_fixed}");
+        // Now the board moves at 30 mm/s: the estimate follows within a few frames.
+        for i in 300..400 {
+            f.update(&noisy(i as f64 / 30.0, true));
+        }
+        let e = f.estimate().unwrap();
+        assert!((e.linear_velocity_mm_s.x - 30.0).abs() < 5.0, "{e:?}");
     }
 
     #[test]

@@ -113,7 +113,7 @@ impl Script {
         }
         self.current = None;
         let motion = self.motion_for(ctx)?;
-        let duration_s = 0.4 + 0.6 * self.rng.f64();
+        let duration_s = 0.6 + 0.9 * self.rng.f64();
         let fraction = 0.4 + 0.6 * self.rng.f64();
         let g = match motion {
             Motion::Rotate => {
@@ -429,7 +429,7 @@ impl Tracker {
 
     /// The estimate to publish (untracked nominal pose before the first fix).
     pub fn estimate(&self) -> BoardEstimate {
-        self.filter.estimate().unwrap_or_else(|| BoardEstimate::untracked(self.nominal, f64::NEG_INFINITY))
+        self.filter.estimate().unwrap_or_else(|| BoardEstimate::untracked(self.nominal, 0.0))
     }
 }
 

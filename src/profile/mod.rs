@@ -323,6 +323,21 @@ pub struct TrackingConfig {
     pub max_reprojection_px: f64,
     /// Fewest markers for a pose.
     pub min_markers: u32,
+    /// Adaptive memory of the alpha-beta filter, frames: while the board is still, the gains
+    /// shrink frame by frame (growing-memory least squares) down to those of this many frames;
+    /// a maneuver restarts them at `alpha`, `beta`. 0 = fixed gains `alpha`, `beta`.
+    pub still_memory_frames: u32,
+    /// A residual beyond this many expected noise sigmas (translation or rotation) is a
+    /// maneuver: the filter's gains restart at `alpha`, `beta`.
+    pub maneuver_sigma: f64,
+    /// The board counts as still (the adaptive memory may grow) below this estimated speed, mm/s.
+    pub still_speed_mm_s: f64,
+    /// The board counts as still below this estimated rotation rate, degrees/s.
+    pub still_rate_deg_s: f64,
+    /// Expected measurement noise of a board pose, translation (1 sigma per axis), mm.
+    pub expected_noise_mm: f64,
+    /// Expected measurement noise of a board pose, rotation (1 sigma per axis), degrees.
+    pub expected_noise_deg: f64,
 }
 
 /// DMP integrator.
@@ -573,6 +588,12 @@ impl Default for TrackingConfig {
             max_board_rate_deg_s: 90.0,
             max_reprojection_px: 2.0,
             min_markers: 2,
+            still_memory_frames: 40,
+            maneuver_sigma: 4.5,
+            still_speed_mm_s: 10.0,
+            still_rate_deg_s: 5.0,
+            expected_noise_mm: 0.2,
+            expected_noise_deg: 0.1,
         }
     }
 }

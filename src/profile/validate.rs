@@ -187,6 +187,14 @@ pub fn validate(p: &Profile) -> Vec<Violation> {
     c.positive("tracking.max_board_speed_mm_s", t.max_board_speed_mm_s);
     c.positive("tracking.max_board_rate_deg_s", t.max_board_rate_deg_s);
     c.positive("tracking.max_reprojection_px", t.max_reprojection_px);
+    if t.still_memory_frames > 10_000 {
+        c.fail("tracking.still_memory_frames", format!("must be <= 10000, got {}", t.still_memory_frames));
+    }
+    c.positive("tracking.maneuver_sigma", t.maneuver_sigma);
+    c.positive("tracking.still_speed_mm_s", t.still_speed_mm_s);
+    c.positive("tracking.still_rate_deg_s", t.still_rate_deg_s);
+    c.positive("tracking.expected_noise_mm", t.expected_noise_mm);
+    c.positive("tracking.expected_noise_deg", t.expected_noise_deg);
     if t.min_markers == 0 {
         c.fail("tracking.min_markers", "must be >= 1, got 0".into());
     }

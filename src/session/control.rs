@@ -126,6 +126,15 @@ pub struct Controller {
     identity2: Frame,
     /// 0 = pen where the plan says, 1 = fully lifted by a hold.
     hold_lift: f64,
+    /// Blend from the previous estimate's prediction to the newest over `blend_s` after each
+    /// new measurement (spreads the correction instead of a jump): (previous, blend start time).
+    blend_from: Option<(BoardEstimate, f64)>,
+    /// The estimate seen last tick.
+    last_estimate: Option<BoardEstimate>,
+    /// Duration of the blend, s (one camera frame period).
+    blend_s: f64,
+    /// Transitions caused between ticks (arm failures), emitted with the next tick.
+    pending_transitions: Vec<Transition>,
     /// Last commanded board point (for holds: lift from here), board mm.
     last_board_mm: [f64; 3],
 }
@@ -192,6 +201,10 @@ impl Controller {
             dmp_state: None,
             identity2: Frame::identity(2),
             hold_lift: 0.0,
+            pending_transitions: Vec::new(),
+            blend_from: None,
+            last_estimate: None,
+            blend_s: 1.0 / profile.camera.fps,
             last_board_mm: start_board_mm,
         })
     }
@@ -199,6 +212,11 @@ impl Controller {
     /// Extra time the board estimate is predicted beyond the command time, s (the arm's lag).
     pub fn set_lookahead_s(&mut self, lookahead_s: f64) {
         self.lookahead_s = self.period_s + lookahead_s.max(0.0);
+    }
+
+    /// Sets how long a new estimate's correction is blended in, s (default: one camera frame).
+    pub fn set_blend_s(&mut self, blend_s: f64) {
+        self.blend_s = blend_s.max(1e-6);
     }
 
     /// The safety state.
@@ -221,6 +239,24 @@ impl Controller {
         self.segment
     }
 
+    /// Stops the session from outside a tick (arm task failure); the transition is reported
+    /// with the next tick.
+    pub fn external_stop(&mut self, t_s: f64, cause: StopCause) {
+        let mut tr = Vec::new();
+        self.stop(t_s, cause, &mut tr);
+        self.pending_transitions.extend(tr);
+    }
+
+    /// Maps an arm error to its stop cause.
+    pub fn stop_cause_of(e: &crate::arm::ArmError) -> StopCause {
+        use crate::arm::ArmError as E;
+        match e {
+            E::Connection(_) | E::Timeout { .. } => StopCause::Disconnected(e.to_string()),
+            E::Limit(v) => StopCause::LimitViolation(v.to_string()),
+            _ => StopCause::ArmFault(e.to_string()),
+        }
+    }
+
     fn event(&mut self, t_s: f64, e: SafetyEvent, out: &mut Vec<Transition>) {
         if let Ok(Some(tr)) = self.safety.handle(t_s, e) {
             tracing::info!(t_s, from = tr.from.name(), to = ?tr.to, "safety transition");
@@ -241,7 +277,7 @@ impl Controller {
         arm: Option<&ArmFeedback>,
         commands: &[OperatorCommand],
     ) -> TickOutcome {
-        let mut tr = Vec::new();
+        let mut tr = std::mem::take(&mut self.pending_transitions);
         for c in commands {
             match c {
                 OperatorCommand::Arm => self.event(t_s, SafetyEvent::Arm, &mut tr),
@@ -288,11 +324,14 @@ impl Controller {
 
         let state = self.safety.state().clone();
         let holding = matches!(state, SafetyState::Holding { .. }) || self.pending_stop.is_some();
-        let pose = if holding || !self.predict {
-            estimate.base_from_board
-        } else {
-            estimate.predict(t_s + self.lookahead_s)
-        };
+        let pose = self.board_pose(t_s, estimate, holding);
+        if tr.iter().any(|x| matches!(x.to, SafetyState::Writing) && matches!(x.from, SafetyState::Armed)) {
+            // Anchor the approach at where the pen really is on the board as seen now.
+            let tip = pose.inverse() * (self.kin.fk(&self.last_joints) * Point3::origin());
+            if let Some(first) = self.plan.segments.first_mut() {
+                first.from_board_mm = [tip.x, tip.y, tip.z];
+            }
+        }
 
         // Pen lift of holds: up while holding, down again before the plan continues.
         let lift_rate = self.period_s / self.plan.lift_time_s;
@@ -371,6 +410,49 @@ impl Controller {
         out.state = self.safety.state().clone();
         out.transitions = tr;
         out
+    }
+
+    /// The board pose for this tick: predicted to the command time (unless holding or
+    /// prediction is off), blended smoothly from the previous estimate after a new one.
+    fn board_pose(&mut self, t_s: f64, estimate: &BoardEstimate, holding: bool) -> Isometry3<f64> {
+        let at = |e: &BoardEstimate| {
+            if holding || !self.predict { e.base_from_board } else { e.predict(t_s + self.lookahead_s) }
+        };
+        if let Some(prev) = self.last_estimate
+            && prev.stamp_s != estimate.stamp_s
+            && prev.tracked
+            && estimate.tracked
+        {
+            // Start the blend from the pose this tick would have used with the old estimate
+            // (itself possibly mid-blend).
+            let from = match self.blend_from {
+                Some((old, t0)) => {
+                    let w = smooth((t_s - t0) / self.blend_s);
+                    let (a, b) = (at(&old), at(&prev));
+                    let mut e = prev;
+                    e.base_from_board = a.lerp_slerp(&b, w);
+                    e.stamp_s = if holding || !self.predict { prev.stamp_s } else { t_s + self.lookahead_s };
+                    e.linear_velocity_mm_s = prev.linear_velocity_mm_s;
+                    e.angular_velocity_rad_s = prev.angular_velocity_rad_s;
+                    // Re-express as an estimate that predicts to `a.lerp(b)` at this tick.
+                    if !(holding || !self.predict) {
+                        e.stamp_s = t_s + self.lookahead_s;
+                    }
+                    e
+                }
+                None => prev,
+            };
+            self.blend_from = Some((from, t_s));
+        }
+        self.last_estimate = Some(*estimate);
+        let target = at(estimate);
+        match self.blend_from {
+            Some((old, t0)) if t_s - t0 < self.blend_s => {
+                let w = smooth((t_s - t0) / self.blend_s);
+                at(&old).lerp_slerp(&target, w)
+            }
+            _ => target,
+        }
     }
 
     /// The board point of the plan now (advancing one period if `advance`).

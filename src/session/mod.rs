@@ -8,6 +8,7 @@
 //! - [`record`]: the session log (JSON lines), report and replay.
 
 pub mod control;
+pub mod live;
 pub mod plan;
 pub mod record;
 pub mod safety;

@@ -1,0 +1,794 @@
+//! The wiring of a live session and its two runners.
+//!
+//! [`spawn`] (real time): a tracker task (tokio; in simulation it also moves the simulated board)
+//! publishes [`BoardEstimate`]s on a `watch`; the control loop runs on its own `std::thread`
+//! with absolute deadlines at `robot.control_rate_hz`, reads the latest estimate and arm state
+//! without blocking, and `try_send`s each setpoint to the arm task (bounded; never blocks) and
+//! each tick record to the recorder thread and the UI telemetry (dropped rather than blocking).
+//! The [`SessionHandle`] is what the console drives: arm, start, pause, resume, abort,
+//! interrupt, a telemetry receiver and a status snapshot.
+//!
+//! [`run_simulated`] (simulated clock): the same controller, board simulation, camera, tracker
+//! and simulated arm stepped in lockstep on one thread with a simulated clock: deterministic
+//! and fast, for tests.
+
+use std::path::PathBuf;
+use std::pin::pin;
+use std::sync::Arc;
+use std::task::{Context, Poll, Waker};
+use std::time::{Duration, Instant};
+
+use nalgebra::Point3;
+use serde::{Deserialize, Serialize};
+use tokio::sync::{mpsc, watch};
+
+use super::control::{ArmFeedback, Controller, OperatorCommand, PenState, TickOutcome};
+use super::plan::{Plan, PlanError, SegmentKind};
+use super::record::{Header, Log, LogLine, LogWriter, RecordError, Report, TickRecord, report};
+use super::safety::{SafetyState, StopCause};
+use crate::arm::kinematics::{Kinematics, KinematicsError};
+use crate::arm::sim::{SimArm, SimArmFaults};
+use crate::arm::{Arm, ArmError, ArmState, JointsRad};
+use crate::board::BoardEstimate;
+use crate::board::sim::{BoardSim, BoardSimError, SimCamera, Tracker, WriterContext};
+use crate::dmp::Skill;
+use crate::profile::{Profile, RobotKind};
+
+/// Errors setting up or running a session.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveError {
+    /// The arm's kinematics cannot be built from the profile.
+    #[error("kinematics: {0}")]
+    Kinematics(#[from] KinematicsError),
+    /// The plan cannot be made.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The controller cannot run the skill.
+    #[error(transparent)]
+    Control(#[from] super::control::ControlError),
+    /// The board simulation cannot start.
+    #[error(transparent)]
+    BoardSim(#[from] BoardSimError),
+    /// The log cannot be written or read.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    /// The arm failed to start.
+    #[error("arm: {0}")]
+    Arm(#[from] ArmError),
+    /// This combination is not available (e.g. a real camera without the `opencv` feature).
+    #[error("not available: {0}")]
+    Unsupported(String),
+    /// A thread of the session panicked or could not start.
+    #[error("session thread failed: {0}")]
+    Thread(String),
+}
+
+/// Options of a session beyond the profile (CLI flags, tests).
+#[derive(Debug, Clone, Default)]
+pub struct SessionOptions {
+    /// Folder for `session.jsonl` (none: no log).
+    pub out_dir: Option<PathBuf>,
+    /// Character written (for the header and report).
+    pub character: Option<String>,
+    /// Profile name (for the header).
+    pub profile_name: String,
+    /// Arm and start at once (headless `write`); otherwise the operator does.
+    pub auto_start: bool,
+    /// Operator commands at session times (tests, demos), s.
+    pub scripted_commands: Vec<(f64, OperatorCommand)>,
+    /// Intervals in which the simulated camera sees no markers, s.
+    pub occlusions: Vec<(f64, f64)>,
+    /// Faults the simulated arm injects.
+    pub arm_faults: SimArmFaults,
+    /// Publish the true board pose as the estimate (no camera): perfect tracking.
+    pub perfect_tracking: bool,
+    /// Give up (abort) after this much session time, s; default: 3 × plan duration + 30 s.
+    pub max_duration_s: Option<f64>,
+}
+
+/// What a finished session returns.
+#[derive(Debug, Clone)]
+pub struct SessionResult {
+    /// The report (computed from the log when there is one).
+    pub report: Report,
+    /// The log file, if one was written.
+    pub log_path: Option<PathBuf>,
+    /// Final safety state.
+    pub final_state: SafetyState,
+}
+
+/// A snapshot of the session for the console.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StatusSnapshot {
+    /// Session time, s.
+    pub t_s: f64,
+    /// Safety state.
+    pub state: SafetyState,
+    /// Current segment.
+    pub segment: Option<SegmentKind>,
+    /// Segment index and count.
+    pub progress: (usize, usize),
+    /// Pen state.
+    pub pen: PenState,
+    /// Whether the board is tracked.
+    pub tracked: bool,
+    /// Ticks so far.
+    pub ticks: u64,
+}
+
+impl StatusSnapshot {
+    fn initial(segments: usize) -> Self {
+        Self {
+            t_s: 0.0,
+            state: SafetyState::Disarmed,
+            segment: None,
+            progress: (0, segments),
+            pen: PenState::Up,
+            tracked: false,
+            ticks: 0,
+        }
+    }
+}
+
+/// The kinematics of the profile's arm with the pen as TCP.
+pub fn kinematics(profile: &Profile) -> Result<Kinematics, LiveError> {
+    Ok(Kinematics::for_robot(&profile.robot)?.with_tool(profile.pen.tool_offset_mm))
+}
+
+/// The home joints of the profile, rad.
+pub fn home_joints(profile: &Profile) -> JointsRad {
+    profile.robot.home_joints_deg.map(f64::to_radians)
+}
+
+fn header(profile: &Profile, skill: &Skill, opts: &SessionOptions) -> Header {
+    let s = &profile.session;
+    Header {
+        version: 1,
+        character: opts.character.clone().or_else(|| skill.character.clone()),
+        mode: format!("{:?}", s.mode).to_lowercase(),
+        predict: profile.tracking.predict,
+        disturbance: format!("{:?}", s.disturbance).to_lowercase(),
+        seed: s.seed,
+        robot: format!("{:?}", profile.robot.kind),
+        period_s: profile.control_period_s(),
+        tool_offset_mm: profile.pen.tool_offset_mm,
+        strokes_mm: skill.strokes.iter().map(|s| s.demo_path_mm.clone()).collect(),
+        profile: opts.profile_name.clone(),
+    }
+}
+
+/// Fraction of the arm's joint speed for the point-to-point move to the approach pose.
+pub const APPROACH_JOINT_SPEED_FRACTION: f64 = 0.2;
+
+/// Joints (rad) that put the pen `pen.approach_height_mm` above the first stroke's start on the
+/// nominal board, pointing into the board: the IK solution nearest `from` over tool yaws in 15°
+/// steps. The session moves there point-to-point before streaming, whatever the home pose is.
+pub fn approach_joints(profile: &Profile, skill: &Skill, from: &JointsRad) -> Result<JointsRad, LiveError> {
+    let kin = kinematics(profile)?;
+    let nominal = profile.board.base_from_board.isometry();
+    let first = skill.strokes.first().map(|s| s.start_mm()).ok_or(PlanError::NoStrokes)?;
+    let h = profile.pen.approach_height_mm.max(profile.pen.lift_height_mm);
+    let p = nominal * Point3::new(first[0], first[1], -h);
+    let mut best: Option<(f64, JointsRad)> = None;
+    let mut last_err = None;
+    for k in 0..24 {
+        let yaw = (k as f64 * 15.0).to_radians();
+        let rot =
+            nominal.rotation * nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), yaw);
+        let tcp = nalgebra::Isometry3::from_parts(nalgebra::Translation3::from(p.coords), rot);
+        match kin.ik(&tcp, from) {
+            Ok(q) => {
+                let d: f64 = q.iter().zip(from.iter()).map(|(a, b)| (a - b).powi(2)).sum();
+                if best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, q));
+                }
+            }
+            Err(e) => last_err = Some(e),
+        }
+    }
+    match (best, last_err) {
+        (Some((_, q)), _) => Ok(q),
+        (None, Some(e)) => Err(LiveError::Plan(PlanError::Invalid(format!(
+            "the approach pose has no inverse kinematics: {e}"
+        )))),
+        (None, None) => {
+            Err(LiveError::Plan(PlanError::Invalid("the approach pose has no inverse kinematics".into())))
+        }
+    }
+}
+
+/// Builds the plan and controller for a session starting at joints `start`.
+fn controller(profile: &Profile, skill: &Skill, start: JointsRad) -> Result<Controller, LiveError> {
+    let kin = kinematics(profile)?;
+    let nominal = profile.board.base_from_board.isometry();
+    let tip = nominal.inverse() * (kin.fk(&start) * Point3::origin());
+    let plan = Plan::new(skill, &profile.pen, [tip.x, tip.y, tip.z])?;
+    let mut c = Controller::new(profile, skill.clone(), plan, kin, start)?;
+    if profile.robot.kind == RobotKind::Sim {
+        c.set_lookahead_s(profile.session.sim_arm_lag_ms / 1000.0);
+    }
+    Ok(c)
+}
+
+fn feedback(s: &ArmState, age_s: f64) -> ArmFeedback {
+    ArmFeedback {
+        joints_rad: s.joints_rad,
+        base_from_flange: s.base_from_flange,
+        age_s,
+        fault: s.fault.clone().or_else(|| s.estop.then(|| "emergency stop".to_string())),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn record(
+    tick: u64,
+    late_us: f64,
+    compute_us: f64,
+    o: TickOutcome,
+    estimate: BoardEstimate,
+    arm: Option<ArmFeedback>,
+    truth: Option<BoardEstimate>,
+    sent: bool,
+) -> TickRecord {
+    TickRecord {
+        tick,
+        t_s: o.t_s,
+        late_us,
+        compute_us,
+        state: o.state,
+        segment: o.segment,
+        pen: o.pen,
+        estimate,
+        used_base_from_board: o.used_base_from_board,
+        target_board_mm: o.target_board_mm,
+        tool_base_mm: o.tool_base_mm,
+        setpoint_rad: o.setpoint_rad,
+        sent,
+        arm,
+        true_base_from_board: truth.map(|t| t.base_from_board),
+        true_board: truth,
+        transitions: o.transitions,
+    }
+}
+
+/// Polls a future that never waits (the simulated arm's) to completion.
+fn ready<F: std::future::Future>(f: F) -> Option<F::Output> {
+    let mut f = pin!(f);
+    match f.as_mut().poll(&mut Context::from_waker(Waker::noop())) {
+        Poll::Ready(v) => Some(v),
+        Poll::Pending => None,
+    }
+}
+
+/// The simulated world: board, camera and tracker.
+struct World {
+    board: BoardSim,
+    camera: SimCamera,
+    tracker: Tracker,
+    perfect: bool,
+}
+
+impl World {
+    fn new(profile: &Profile, opts: &SessionOptions) -> Result<Self, LiveError> {
+        let nominal = profile.board.base_from_board.isometry();
+        let mut camera = SimCamera::new(&profile.camera, profile.session.seed);
+        for (a, b) in &opts.occlusions {
+            camera.add_occlusion(*a, *b);
+        }
+        Ok(Self {
+            board: BoardSim::new(nominal, &profile.session)?,
+            camera,
+            tracker: Tracker::new(&profile.tracking, nominal),
+            perfect: opts.perfect_tracking,
+        })
+    }
+
+    /// Moves the world to `t_s`; returns the estimate to publish.
+    fn step(&mut self, t_s: f64, ctx: &WriterContext) -> BoardEstimate {
+        self.board.step_to(t_s, ctx);
+        if self.perfect {
+            // Perfect tracking still honours occlusions (tracking-loss tests).
+            return self.board.truth();
+        }
+        if t_s >= self.camera.next_frame_s() {
+            let pose = self.board.base_from_board();
+            self.camera.capture(t_s, &pose);
+        }
+        for m in self.camera.deliver(t_s) {
+            self.tracker.update(&m);
+        }
+        self.tracker.estimate()
+    }
+}
+
+fn writer_context(tip: Option<Point3<f64>>, segment: Option<SegmentKind>) -> WriterContext {
+    WriterContext {
+        pen_tip_base_mm: tip,
+        stroke: match segment {
+            Some(SegmentKind::Stroke { stroke }) => Some(stroke),
+            _ => None,
+        },
+    }
+}
+
+fn initial_commands(opts: &SessionOptions) -> Vec<(f64, OperatorCommand)> {
+    let mut c = Vec::new();
+    if opts.auto_start {
+        c.push((0.0, OperatorCommand::Arm));
+        c.push((0.0, OperatorCommand::Start));
+    }
+    c.extend(opts.scripted_commands.iter().copied());
+    c.sort_by(|a, b| a.0.total_cmp(&b.0));
+    c
+}
+
+fn open_log(opts: &SessionOptions, h: &Header) -> Result<Option<(LogWriter, PathBuf)>, LiveError> {
+    match &opts.out_dir {
+        None => Ok(None),
+        Some(dir) => {
+            let path = dir.join("session.jsonl");
+            let mut w = LogWriter::create(&path)?;
+            w.write(&LogLine::Header(h.clone()))?;
+            Ok(Some((w, path)))
+        }
+    }
+}
+
+fn finish_report(log_path: Option<PathBuf>, mem: Option<Log>) -> Result<SessionResult, LiveError> {
+    let log = match (&log_path, mem) {
+        (Some(p), _) => Log::read(p)?,
+        (None, Some(l)) => l,
+        (None, None) => return Err(LiveError::Thread("no log".into())),
+    };
+    let r = report(&log);
+    Ok(SessionResult { final_state: r.final_state.clone(), report: r, log_path })
+}
+
+/// Runs a whole session on a simulated clock (in-process sim arm, simulated board and camera),
+/// deterministically and as fast as the machine allows. Used by tests; the log and report are
+/// the same format as a live session's.
+pub fn run_simulated(
+    profile: &Profile,
+    skill: &Skill,
+    opts: &SessionOptions,
+) -> Result<SessionResult, LiveError> {
+    let kin = kinematics(profile)?;
+    let home = home_joints(profile);
+    let fk_kin = kin.clone();
+    let mut arm = SimArm::new(
+        home,
+        profile.session.sim_arm_lag_ms / 1000.0,
+        Arc::new(move |q: &JointsRad| fk_kin.base_from_flange(q)),
+    )
+    .with_faults(opts.arm_faults);
+    arm.use_simulated_clock();
+    let period = profile.control_period_s();
+    ready(arm.connect()).ok_or_else(|| LiveError::Thread("sim arm pending".into()))??;
+    let start = approach_joints(profile, skill, &home)?;
+    ready(arm.move_joints(start, APPROACH_JOINT_SPEED_FRACTION))
+        .ok_or_else(|| LiveError::Thread("sim arm pending".into()))??;
+    ready(arm.start_streaming(period)).ok_or_else(|| LiveError::Thread("sim arm pending".into()))??;
+    let mut ctrl = controller(profile, skill, start)?;
+    let mut world = World::new(profile, opts)?;
+    let h = header(profile, skill, opts);
+    let mut log = open_log(opts, &h)?;
+    let mut mem = Log { header: h, ticks: Vec::new(), end: None };
+    let mut commands = initial_commands(opts);
+    let max_t = opts.max_duration_s.unwrap_or(3.0 * ctrl.plan().duration_s() + 30.0);
+    let mut segment = None;
+    let mut tick = 0u64;
+    loop {
+        let t = tick as f64 * period;
+        let state = arm.latest_state();
+        let tip = state.as_ref().map(|s| s.base_from_flange * kin.flange_from_tcp * Point3::origin());
+        let mut estimate = world.step(t, &writer_context(tip, segment));
+        if world.perfect && opts.occlusions.iter().any(|(a, b)| (*a..*b).contains(&t)) {
+            estimate = BoardEstimate {
+                stamp_s: opts.occlusions.iter().map(|o| o.0).fold(0.0, f64::max),
+                ..estimate
+            };
+        }
+        let fb = state.as_ref().map(|s| feedback(s, 0.0));
+        let due: Vec<OperatorCommand> = {
+            let n = commands.partition_point(|(at, _)| *at <= t);
+            commands.drain(..n).map(|(_, c)| c).collect()
+        };
+        let due = if t > max_t { vec![OperatorCommand::Abort] } else { due };
+        let t0 = Instant::now();
+        let out = ctrl.tick(t, &estimate, fb.as_ref(), &due);
+        let mut sent = false;
+        if let Some(sp) = out.setpoint_rad {
+            match ready(arm.stream(sp)) {
+                Some(Ok(())) => sent = true,
+                Some(Err(e)) => ctrl.external_stop(t, Controller::stop_cause_of(&e)),
+                None => {}
+            }
+        }
+        let compute_us = t0.elapsed().as_secs_f64() * 1e6;
+        segment = out.segment;
+        let stopped = out.state.is_stopped();
+        let rec = record(tick, 0.0, compute_us, out, estimate, fb, Some(world.board.truth()), sent);
+        if let Some((w, _)) = log.as_mut() {
+            w.write(&LogLine::Tick(Box::new(rec)))?;
+        } else {
+            mem.ticks.push(rec);
+        }
+        arm.advance(period);
+        tick += 1;
+        if stopped && ctrl.state().is_stopped() {
+            break;
+        }
+    }
+    let _ = ready(arm.stop_streaming());
+    let _ = ready(arm.stop());
+    let end = LogLine::End { state: ctrl.state().clone(), dropped_ticks: 0 };
+    mem.end = Some((ctrl.state().clone(), 0));
+    let path = match log {
+        Some((mut w, p)) => {
+            w.write(&end)?;
+            Some(p)
+        }
+        None => None,
+    };
+    finish_report(path, Some(mem))
+}
+
+/// What the arm task shares with the control thread.
+#[derive(Debug, Clone, Default)]
+struct ArmLink {
+    state: Option<(ArmState, Instant)>,
+    failure: Option<StopCause>,
+}
+
+/// The handle of a running live session.
+pub struct SessionHandle {
+    commands: mpsc::Sender<OperatorCommand>,
+    status: watch::Receiver<StatusSnapshot>,
+    telemetry: Option<mpsc::Receiver<TickRecord>>,
+    control: Option<std::thread::JoinHandle<Result<(SafetyState, u64), LiveError>>>,
+    recorder: Option<std::thread::JoinHandle<Result<(), RecordError>>>,
+    tasks: Vec<tokio::task::JoinHandle<()>>,
+    arm_task: Option<tokio::task::JoinHandle<()>>,
+    log_path: Option<PathBuf>,
+    header: Header,
+}
+
+impl std::fmt::Debug for SessionHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SessionHandle").field("status", &*self.status.borrow()).finish_non_exhaustive()
+    }
+}
+
+impl SessionHandle {
+    /// Sends an operator command (dropped if the session has ended or the queue is full).
+    pub fn send(&self, c: OperatorCommand) -> bool {
+        self.commands.try_send(c).is_ok()
+    }
+    /// Arms the session.
+    pub fn arm(&self) -> bool {
+        self.send(OperatorCommand::Arm)
+    }
+    /// Starts writing (after arming).
+    pub fn start(&self) -> bool {
+        self.send(OperatorCommand::Start)
+    }
+    /// Pauses (pen lifts, plan freezes).
+    pub fn pause(&self) -> bool {
+        self.send(OperatorCommand::Pause)
+    }
+    /// Resumes after a hold.
+    pub fn resume(&self) -> bool {
+        self.send(OperatorCommand::Resume)
+    }
+    /// Aborts / e-stop: stops now.
+    pub fn abort(&self) -> bool {
+        self.send(OperatorCommand::Abort)
+    }
+    /// Ctrl-C: lifts the pen, then stops.
+    pub fn interrupt(&self) -> bool {
+        self.send(OperatorCommand::Interrupt)
+    }
+    /// The latest status.
+    pub fn status(&self) -> StatusSnapshot {
+        self.status.borrow().clone()
+    }
+    /// A receiver of status changes.
+    pub fn status_receiver(&self) -> watch::Receiver<StatusSnapshot> {
+        self.status.clone()
+    }
+    /// Takes the telemetry receiver (tick records; dropped when the UI is slow).
+    pub fn take_telemetry(&mut self) -> Option<mpsc::Receiver<TickRecord>> {
+        self.telemetry.take()
+    }
+    /// The log file, if any.
+    pub fn log_path(&self) -> Option<&PathBuf> {
+        self.log_path.as_ref()
+    }
+
+    /// Waits for the session to end (stopped), shuts the tasks down, flushes the log and returns
+    /// the report.
+    pub async fn finish(mut self) -> Result<SessionResult, LiveError> {
+        let control = self.control.take();
+        let joined = tokio::task::spawn_blocking(move || control.map(|h| h.join()))
+            .await
+            .map_err(|e| LiveError::Thread(e.to_string()))?;
+        let (state, dropped) = match joined {
+            Some(Ok(r)) => r?,
+            Some(Err(_)) => return Err(LiveError::Thread("the control thread panicked".into())),
+            None => (SafetyState::Disarmed, 0),
+        };
+        // The control thread dropped the setpoint sender: the arm task stops the arm and ends.
+        if let Some(t) = self.arm_task.take() {
+            let _ = tokio::time::timeout(Duration::from_secs(2), t).await;
+        }
+        for t in self.tasks.drain(..) {
+            t.abort();
+        }
+        let recorder = self.recorder.take();
+        let rec = tokio::task::spawn_blocking(move || recorder.map(|h| h.join()))
+            .await
+            .map_err(|e| LiveError::Thread(e.to_string()))?;
+        if let Some(Ok(Err(e))) = rec {
+            return Err(e.into());
+        }
+        let mem = Log { header: self.header.clone(), ticks: Vec::new(), end: Some((state, dropped)) };
+        finish_report(self.log_path.clone(), Some(mem))
+    }
+}
+
+/// Starts a live (real-time) session with the profile's arm (`sim`: the in-process sim arm) and
+/// the simulated board and camera. Must be called inside a tokio runtime.
+pub async fn spawn(
+    profile: &Profile,
+    skill: &Skill,
+    opts: &SessionOptions,
+) -> Result<SessionHandle, LiveError> {
+    if profile.camera.kind != crate::profile::CameraKind::Sim {
+        return Err(LiveError::Unsupported(format!(
+            "camera.kind {:?}: only the simulated camera is built in this binary",
+            profile.camera.kind
+        )));
+    }
+    let kin = kinematics(profile)?;
+    let home = home_joints(profile);
+    match profile.robot.kind {
+        RobotKind::Sim => {
+            let fk_kin = kin.clone();
+            let arm = SimArm::new(
+                home,
+                profile.session.sim_arm_lag_ms / 1000.0,
+                Arc::new(move |q: &JointsRad| fk_kin.base_from_flange(q)),
+            )
+            .with_faults(opts.arm_faults);
+            spawn_with_arm(profile, skill, opts, arm).await
+        }
+        other => {
+            Err(LiveError::Unsupported(format!("robot.kind {other:?} is not wired into the session yet")))
+        }
+    }
+}
+
+/// Starts a live session driving `arm` (connected here).
+pub async fn spawn_with_arm<A: Arm + 'static>(
+    profile: &Profile,
+    skill: &Skill,
+    opts: &SessionOptions,
+    mut arm: A,
+) -> Result<SessionHandle, LiveError> {
+    let period = profile.control_period_s();
+    let info = arm.connect().await?;
+    let here = arm.latest_state().map_or(info.joints_rad, |s| s.joints_rad);
+    let target = approach_joints(profile, skill, &here)?;
+    arm.move_joints(target, APPROACH_JOINT_SPEED_FRACTION).await?;
+    arm.start_streaming(period).await?;
+    let start = arm.latest_state().map_or(target, |s| s.joints_rad);
+    let mut ctrl = controller(profile, skill, start)?;
+    let kin = kinematics(profile)?;
+    let mut world = World::new(profile, opts)?;
+    let h = header(profile, skill, opts);
+    let log = open_log(opts, &h)?;
+    let log_path = log.as_ref().map(|(_, p)| p.clone());
+
+    let epoch = Instant::now();
+    let nominal = profile.board.base_from_board.isometry();
+    let (est_tx, est_rx) = watch::channel(BoardEstimate::untracked(nominal, 0.0));
+    let (truth_tx, truth_rx) = watch::channel(world.board.truth());
+    let (arm_tx, arm_rx) = watch::channel(ArmLink::default());
+    let (sp_tx, mut sp_rx) = mpsc::channel::<JointsRad>(4);
+    let (cmd_tx, mut cmd_rx) = mpsc::channel::<OperatorCommand>(64);
+    let (tele_tx, tele_rx) = mpsc::channel::<TickRecord>(256);
+    let (status_tx, status_rx) = watch::channel(StatusSnapshot::initial(ctrl.plan().segments.len()));
+    let (rec_tx, rec_rx) = std::sync::mpsc::sync_channel::<LogLine>(8192);
+
+    // Arm task: owns the arm; streams setpoints; shares its state; stops the arm at the end.
+    let arm_task = tokio::spawn(async move {
+        let publish = |arm: &A, failure: Option<StopCause>| {
+            arm_tx.send_modify(|l| {
+                if let Some(s) = arm.latest_state() {
+                    l.state = Some((s, Instant::now()));
+                }
+                if failure.is_some() && l.failure.is_none() {
+                    l.failure = failure;
+                }
+            });
+        };
+        publish(&arm, None);
+        let mut poll = tokio::time::interval(Duration::from_secs_f64(period));
+        poll.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        loop {
+            tokio::select! {
+                sp = sp_rx.recv() => match sp {
+                    Some(q) => {
+                        if let Err(e) = arm.stream(q).await {
+                            tracing::warn!(error = %e, "arm stream failed");
+                            publish(&arm, Some(Controller::stop_cause_of(&e)));
+                            break;
+                        }
+                        publish(&arm, None);
+                    }
+                    None => break,
+                },
+                _ = poll.tick() => publish(&arm, None),
+            }
+        }
+        let _ = arm.stop_streaming().await;
+        let _ = arm.stop().await;
+    });
+
+    // Tracker task (simulation: it also moves the board): 2 ms steps on the session clock.
+    let flange_from_tcp = kin.flange_from_tcp;
+    let arm_rx_w = arm_rx.clone();
+    let status_rx_w = status_rx.clone();
+    let tracker_task = tokio::spawn(async move {
+        let mut iv = tokio::time::interval(Duration::from_millis(2));
+        iv.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        loop {
+            iv.tick().await;
+            let t = epoch.elapsed().as_secs_f64();
+            let tip = arm_rx_w
+                .borrow()
+                .state
+                .as_ref()
+                .map(|(s, _)| s.base_from_flange * flange_from_tcp * Point3::origin());
+            let seg = status_rx_w.borrow().segment;
+            let e = world.step(t, &writer_context(tip, seg));
+            truth_tx.send_replace(world.board.truth());
+            est_tx.send_if_modified(|cur| {
+                if *cur != e {
+                    *cur = e;
+                    true
+                } else {
+                    false
+                }
+            });
+        }
+    });
+
+    // Recorder thread: writes and flushes each line.
+    let recorder = match log {
+        Some((mut w, _)) => Some(
+            std::thread::Builder::new()
+                .name("scribe-recorder".into())
+                .spawn(move || {
+                    while let Ok(line) = rec_rx.recv() {
+                        w.write(&line)?;
+                    }
+                    Ok(())
+                })
+                .map_err(|e| LiveError::Thread(e.to_string()))?,
+        ),
+        None => None,
+    };
+
+    // Control thread.
+    let mut commands = initial_commands(opts);
+    let max_t = opts.max_duration_s.unwrap_or(3.0 * ctrl.plan().duration_s() + 30.0);
+    let has_recorder = recorder.is_some();
+    let control = std::thread::Builder::new()
+        .name("scribe-control".into())
+        .spawn(move || -> Result<(SafetyState, u64), LiveError> {
+            let mut tick: u64 = 0;
+            let mut dropped: u64 = 0;
+            let segments = ctrl.plan().segments.len();
+            loop {
+                let deadline = epoch + Duration::from_secs_f64(tick as f64 * period);
+                sleep_until(deadline);
+                let woke = Instant::now();
+                let late_us = woke.saturating_duration_since(deadline).as_secs_f64() * 1e6;
+                let t = tick as f64 * period;
+                let estimate = *est_rx.borrow();
+                let truth = *truth_rx.borrow();
+                let (fb, failure) = {
+                    let l = arm_rx.borrow();
+                    (
+                        l.state
+                            .as_ref()
+                            .map(|(s, at)| feedback(s, woke.saturating_duration_since(*at).as_secs_f64())),
+                        l.failure.clone(),
+                    )
+                };
+                if let Some(cause) = failure
+                    && !ctrl.state().is_stopped()
+                {
+                    ctrl.external_stop(t, cause);
+                }
+                let mut due: Vec<OperatorCommand> = {
+                    let n = commands.partition_point(|(at, _)| *at <= t);
+                    commands.drain(..n).map(|(_, c)| c).collect()
+                };
+                while let Ok(c) = cmd_rx.try_recv() {
+                    due.push(c);
+                }
+                if t > max_t {
+                    due.push(OperatorCommand::Abort);
+                }
+                let out = ctrl.tick(t, &estimate, fb.as_ref(), &due);
+                let mut sent = false;
+                if let Some(sp) = out.setpoint_rad {
+                    match sp_tx.try_send(sp) {
+                        Ok(()) => sent = true,
+                        Err(mpsc::error::TrySendError::Full(_)) => {}
+                        Err(mpsc::error::TrySendError::Closed(_)) => {
+                            ctrl.external_stop(t, StopCause::Disconnected("the arm task ended".into()))
+                        }
+                    }
+                }
+                let compute_us = woke.elapsed().as_secs_f64() * 1e6;
+                let stopped = out.state.is_stopped();
+                status_tx.send_replace(StatusSnapshot {
+                    t_s: t,
+                    state: out.state.clone(),
+                    segment: out.segment,
+                    progress: (ctrl.segment_index().min(segments), segments),
+                    pen: out.pen,
+                    tracked: estimate.tracked,
+                    ticks: tick + 1,
+                });
+                let rec = record(tick, late_us, compute_us, out, estimate, fb, Some(truth), sent);
+                if tele_tx.try_send(rec.clone()).is_err() {
+                    // The UI is slow or gone: telemetry is best effort.
+                }
+                if has_recorder && rec_tx.try_send(LogLine::Tick(Box::new(rec))).is_err() {
+                    dropped += 1;
+                }
+                tick += 1;
+                if stopped && ctrl.state().is_stopped() {
+                    break;
+                }
+            }
+            drop(sp_tx);
+            let state = ctrl.state().clone();
+            if has_recorder {
+                let _ = rec_tx.send(LogLine::End { state: state.clone(), dropped_ticks: dropped });
+            }
+            Ok((state, dropped))
+        })
+        .map_err(|e| LiveError::Thread(e.to_string()))?;
+
+    Ok(SessionHandle {
+        commands: cmd_tx,
+        status: status_rx,
+        telemetry: Some(tele_rx),
+        control: Some(control),
+        recorder,
+        tasks: vec![tracker_task],
+        arm_task: Some(arm_task),
+        log_path,
+        header: h,
+    })
+}
+
+/// Sleeps until `deadline`: the OS sleep to about 1 ms before it, then a short spin.
+fn sleep_until(deadline: Instant) {
+    let now = Instant::now();
+    if deadline <= now {
+        return;
+    }
+    let left = deadline - now;
+    if left > Duration::from_micros(1500) {
+        std::thread::sleep(left - Duration::from_micros(1000));
+    }
+    while Instant::now() < deadline {
+        std::hint::spin_loop();
+    }
+}
