@@ -1,0 +1,28 @@
+//! `scribe bench ...`: benchmarks of the real code paths, one subcommand per module.
+
+use clap::Subcommand;
+
+use super::{Context, bench_arm, bench_dmp, bench_strokes};
+use crate::command::CommandResult;
+
+/// Benchmark subcommands.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// DMP fit time, stepping speed (RK4, Euler) and accuracy on the shared demo stroke, with the
+    /// Python peers (movement_primitives, pydmps) side by side.
+    Dmp(bench_dmp::Args),
+    /// Stroke extraction against the reference medians (count, precision/recall, direction,
+    /// order, distance) and its throughput.
+    Strokes(bench_strokes::Args),
+    /// Elite EC client vs the emulator on loopback: JSON-RPC latency, streaming tick jitter.
+    Arm(bench_arm::Args),
+}
+
+/// Runs a benchmark subcommand.
+pub fn run(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
+    match cmd {
+        BenchCommand::Dmp(args) => bench_dmp::run(args, ctx),
+        BenchCommand::Strokes(args) => bench_strokes::run(args, ctx),
+        BenchCommand::Arm(args) => bench_arm::run(args, ctx),
+    }
+}
