@@ -140,7 +140,8 @@ pub fn home_joints(profile: &Profile) -> JointsRad {
     profile.robot.home_joints_deg.map(f64::to_radians)
 }
 
-fn header(profile: &Profile, skill: &Skill, opts: &SessionOptions) -> Header {
+/// The log header of a session: mode, disturbance, arm, tool offset and the intended strokes.
+pub fn header(profile: &Profile, skill: &Skill, opts: &SessionOptions) -> Header {
     let s = &profile.session;
     Header {
         version: 1,

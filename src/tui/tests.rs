@@ -265,3 +265,93 @@ fn no_color_uses_reverse_video_instead() {
     assert!(t.alarm().add_modifier.contains(ratatui::style::Modifier::REVERSED));
     assert!(t.selected().add_modifier.contains(ratatui::style::Modifier::REVERSED));
 }
+
+/// Snapshot settings: extraction timings vary from run to run.
+fn snapshot_settings() -> insta::Settings {
+    let mut s = insta::Settings::clone_current();
+    s.add_filter(r"in \d+\.\d ms", "in [time] ms");
+    s.set_prepend_module_to_snapshot(false);
+    s
+}
+
+#[test]
+fn snapshots_of_every_screen_at_two_sizes() {
+    let (mut app, _) = app();
+    let settings = snapshot_settings();
+    settings.bind(|| {
+        for s in Screen::ALL {
+            app.apply(Action::Show(s));
+            if s == Screen::Strokes {
+                app.apply(Action::Right);
+            }
+            for (w, h) in [(120, 40), (80, 24)] {
+                let name = format!("{}_{w}x{h}", format!("{s:?}").to_lowercase());
+                insta::assert_snapshot!(name, screen_text(&render(&app, w, h)));
+            }
+        }
+        app.apply(Action::ToggleHelp);
+        insta::assert_snapshot!("help_overlay", screen_text(&render(&app, 120, 40)));
+        app.apply(Action::Cancel);
+        app.apply(Action::Show(Screen::Live));
+        app.apply(Action::Arm);
+        insta::assert_snapshot!("arm_confirmation", screen_text(&render(&app, 120, 40)));
+        insta::assert_snapshot!("too_small", screen_text(&render(&app, 60, 20)));
+    });
+}
+
+#[test]
+fn headless_flow_from_glyph_to_written_report() {
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let _enter = rt.enter();
+    let mut ctx = ctx();
+    ctx.profile.session.record_dir = tempfile::tempdir().unwrap().keep();
+    let mut app = App::new(&ctx, Theme { color: true });
+    app.live = LiveView::with_starter(Box::new(super::session_link::start_simulated));
+
+    // Load 中 by typing it.
+    app.handle_key(key('c'));
+    app.handle_key(KeyEvent::from(KeyCode::Char('中')));
+    app.handle_key(KeyEvent::from(KeyCode::Enter));
+    assert!(app.teach.stroke_count() > 0, "{:?}", app.message);
+    let strokes = app.teach.stroke_count();
+
+    // Step through every decision to the final strokes.
+    app.handle_key(key('2'));
+    let rows = app.teach.strokes_model().rows.len();
+    for _ in 0..rows {
+        app.handle_key(KeyEvent::from(KeyCode::Right));
+    }
+    assert_eq!(app.teach.strokes_model().cursor, rows - 1);
+
+    // Reverse stroke 2, then undo.
+    app.handle_key(KeyEvent::from(KeyCode::End));
+    app.handle_key(KeyEvent::from(KeyCode::Down));
+    let before = app.teach.strokes()[1].points_px.clone();
+    app.handle_key(key('r'));
+    assert_ne!(app.teach.strokes()[1].points_px, before);
+    app.handle_key(key('u'));
+    assert_eq!(app.teach.strokes()[1].points_px, before);
+
+    // Fit every stroke.
+    app.handle_key(key('3'));
+    app.handle_key(key('f'));
+    assert!(app.message.as_deref().unwrap_or("").starts_with(&format!("fitted {strokes} strokes")), "{:?}", app.message);
+
+    // Arm in simulation and write to the end.
+    app.handle_key(key('4'));
+    app.handle_key(key('a'));
+    app.handle_key(KeyEvent::from(KeyCode::Enter));
+    assert!(app.live.is_armed(), "{:?}", app.message);
+    let end = std::time::Instant::now() + std::time::Duration::from_secs(300);
+    while !app.live.snapshot.finished {
+        assert!(std::time::Instant::now() < end, "the session did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        app.tick();
+    }
+    let snap = &app.live.snapshot;
+    assert!(!snap.report.is_empty(), "report shown");
+    assert_eq!(snap.trace_mm.iter().filter(|t| !t.is_empty()).count(), strokes, "every stroke inked");
+    let text = screen_text(&render(&app, 120, 40));
+    assert!(text.contains("report: rms"), "{text}");
+    assert!(!app.live.is_armed());
+}
