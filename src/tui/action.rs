@@ -64,6 +64,8 @@ pub enum Action {
     OpenImage,
     /// Glyph: prompt for a character to render.
     TypeChar,
+    /// Glyph: prompt for a teach file to load (source, parameters, corrections, gains).
+    OpenTeach,
     /// Glyph: cycle original / binary / skeleton view.
     CycleView,
     /// Strokes: jump to the first decision.

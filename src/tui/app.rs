@@ -29,6 +29,8 @@ pub enum PromptKind {
     ImagePath,
     /// A character to render from the reference data.
     Character,
+    /// A teach file to load.
+    TeachFile,
 }
 
 impl PromptKind {
@@ -37,6 +39,7 @@ impl PromptKind {
         match self {
             PromptKind::ImagePath => "open image",
             PromptKind::Character => "character to render",
+            PromptKind::TeachFile => "load teach file",
         }
     }
 }
@@ -229,6 +232,12 @@ impl App {
                     completions: Vec::new(),
                 }))
             }
+            Action::OpenTeach => {
+                let recent = self.profile.session.record_dir.join("teach.yaml").display().to_string();
+                let mut p = Prompt { kind: PromptKind::TeachFile, text: recent, completions: Vec::new() };
+                p.completions = complete(&p);
+                self.modal = Some(Modal::Prompt(p))
+            }
             Action::TypeChar => {
                 self.modal = Some(Modal::Prompt(Prompt {
                     kind: PromptKind::Character,
@@ -294,6 +303,11 @@ impl App {
         match p.kind {
             PromptKind::ImagePath => self.teach.load_image(PathBuf::from(p.text.trim()), &profile),
             PromptKind::Character => self.teach.load_char(p.text.trim(), &profile),
+            PromptKind::TeachFile => {
+                if let Err(e) = self.teach.load_teach(std::path::Path::new(p.text.trim()), &profile) {
+                    self.teach.set_message(e);
+                }
+            }
         }
         self.message = self.teach.take_message();
     }
@@ -308,7 +322,7 @@ impl App {
 
 /// Path completions of a prompt's text (entries of its folder that start with its last part).
 fn complete(p: &Prompt) -> Vec<String> {
-    if p.kind != PromptKind::ImagePath {
+    if p.kind == PromptKind::Character {
         return Vec::new();
     }
     let text = &p.text;

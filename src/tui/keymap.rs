@@ -101,6 +101,7 @@ pub const BINDINGS: &[Binding] = &[
     // Glyph
     Binding { keys: &[k('o')], scope: On(Glyph), action: Action::OpenImage, help: "open an image (path, Tab completes)" },
     Binding { keys: &[k('c')], scope: On(Glyph), action: Action::TypeChar, help: "type a character to render" },
+    Binding { keys: &[k('t')], scope: On(Glyph), action: Action::OpenTeach, help: "load a teach file (Tab completes)" },
     Binding { keys: &[k('v')], scope: On(Glyph), action: Action::CycleView, help: "view: original / binary / skeleton" },
     // Strokes
     Binding { keys: &[code(KeyCode::Home), k('g')], scope: On(Strokes), action: Action::FirstDecision, help: "first decision" },

@@ -216,6 +216,11 @@ impl Teach {
         self.message.take()
     }
 
+    /// Sets the status message.
+    pub fn set_message(&mut self, m: String) {
+        self.message = Some(m);
+    }
+
     /// Number of final strokes (after corrections).
     pub fn stroke_count(&self) -> usize {
         self.strokes.len()
@@ -552,6 +557,7 @@ impl Teach {
             self.gains[i] = g;
         }
         self.teach_path = path.to_path_buf();
+        self.message = Some(format!("teach file {} loaded: {} corrections", path.display(), self.applied));
         Ok(())
     }
 

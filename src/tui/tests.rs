@@ -355,3 +355,32 @@ fn headless_flow_from_glyph_to_written_report() {
     assert!(text.contains("report: rms"), "{text}");
     assert!(!app.live.is_armed());
 }
+
+#[test]
+fn teach_file_round_trip_keeps_corrections_and_gains() {
+    let (mut app, _) = app();
+    app.apply(Action::Show(Screen::Strokes));
+    app.apply(Action::LastDecision);
+    app.apply(Action::Reverse);
+    app.apply(Action::Show(Screen::Gains));
+    app.apply(Action::Right); // alpha_y up on stroke 1
+    let strokes = app.teach.strokes().to_vec();
+    let gains = app.teach.gains_model().params.clone();
+    app.apply(Action::SaveTeach);
+    assert!(app.message.as_deref().unwrap_or("").starts_with("teach file saved"), "{:?}", app.message);
+
+    let (mut other, _) = app_with(&app.profile);
+    other.apply(Action::Show(Screen::Glyph));
+    other.apply(Action::OpenTeach);
+    other.apply(Action::Confirm);
+    assert_eq!(other.teach.strokes(), &strokes[..], "{:?}", other.message);
+    other.apply(Action::Show(Screen::Gains));
+    assert_eq!(other.teach.gains_model().params, gains);
+}
+
+fn app_with(profile: &Profile) -> (App, Arc<Mutex<Calls>>) {
+    let calls = Arc::new(Mutex::new(Calls::default()));
+    let ctx = Context { profile: profile.clone(), profile_name: "test".into() };
+    let app = App::new(&ctx, Theme { color: true });
+    (app, calls)
+}

@@ -37,6 +37,6 @@ pub fn draw(f: &mut Frame, area: Rect, m: &GlyphModel, pane: usize, t: &Theme) {
     let [params, info] = Layout::vertical([Constraint::Min(8), Constraint::Length(8)]).areas(right);
     param_list(f, params, " extraction (↑↓ select, ←→ change) ", &m.params, m.selected, pane == 0, t);
     let mut lines: Vec<Line> = m.summary.iter().map(|s| Line::raw(s.clone())).collect();
-    lines.push(Line::styled("o open image  c character  v view", t.dim()));
+    lines.push(Line::styled("o open image  c character  t teach file  v view", t.dim()));
     text_box(f, info, " glyph ", lines, t);
 }
