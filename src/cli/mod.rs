@@ -3,6 +3,8 @@
 
 mod bench;
 mod bench_dmp;
+pub mod bench_strokes;
+pub mod extract;
 mod fit;
 mod profile_cmd;
 
@@ -39,6 +41,8 @@ pub enum Command {
     /// Check and print profiles.
     #[command(subcommand)]
     Profile(profile_cmd::ProfileCommand),
+    /// Extract ordered, directed strokes from a glyph image.
+    Extract(extract::Args),
     /// Fit a character's stroke DMPs from STROKES.json and save the skill (YAML).
     Fit(fit::Args),
     /// Benchmarks of the real code paths.
@@ -96,6 +100,7 @@ pub fn run(cli: Cli) -> CommandResult {
     match command {
         Command::Console => crate::tui::run_console(&ctx),
         Command::Profile(_) => Ok(()),
+        Command::Extract(a) => extract::run(&a, &ctx),
         Command::Fit(args) => fit::run(&args, &ctx),
         Command::Bench(b) => bench::run(&b, &ctx),
     }
