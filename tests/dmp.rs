@@ -531,11 +531,28 @@ fn cli_fit_prints_errors_and_writes_a_loadable_skill() {
     let (lo, hi) = xs.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
     assert!((lo - 5.0).abs() < 1e-6 && (hi - 75.0).abs() < 1e-6, "{lo} {hi}");
 
+    // An image goes through stroke extraction: one thick horizontal bar → one stroke.
     let png = dir.path().join("glyph.png");
-    std::fs::write(&png, b"not really").unwrap();
+    let mut img = image::GrayImage::from_pixel(160, 160, image::Luma([255]));
+    for y in 72..88 {
+        for x in 20..140 {
+            img.put_pixel(x, y, image::Luma([0]));
+        }
+    }
+    img.save(&png).unwrap();
     let out = scribe().arg("fit").arg(&png).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("1 strokes"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let bad = dir.path().join("bad.png");
+    std::fs::write(&bad, b"not really").unwrap();
+    let out = scribe().arg("fit").arg(&bad).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("extraction"));
+    let out = scribe().arg("fit").arg(&input).arg("--edits").arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
 
     std::fs::write(&input, r#"{"image":{"width":100,"height":100},"strokes":[{"points":[[1,2],"x"]}]}"#)
         .unwrap();

@@ -1,6 +1,8 @@
 //! `scribe fit INPUT [--edits E.yaml] [-o SKILL.yaml]`: fit one DMP per stroke of a character
-//! (strokes in image px, writing order and direction, as printed by `scribe extract --json`),
-//! print each stroke's reproduction errors, and save the skill.
+//! (strokes in image px, writing order and direction: a STROKES.json as printed by
+//! `scribe extract --json`, or a glyph image run through the extraction with optional edits),
+//! print each stroke's reproduction errors, and save the skill. The glyph (ink box for images,
+//! centre-line box for STROKES.json) is scaled uniformly into the profile's writing box.
 
 use std::path::{Path, PathBuf};
 
@@ -13,9 +15,9 @@ use crate::dmp::Skill;
 /// Arguments of `scribe fit`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// STROKES.json (from `scribe extract --json`), or a glyph image (once extraction is wired).
+    /// STROKES.json (from `scribe extract --json`), or a glyph image (strokes extracted here).
     pub input: PathBuf,
-    /// Operator edits to apply to the strokes first (YAML).
+    /// Operator edits (YAML edit list) applied to the extracted strokes first; image input only.
     #[arg(long, value_name = "E.yaml")]
     pub edits: Option<PathBuf>,
     /// Where to write the skill (YAML); without it, only the errors are printed.
@@ -72,20 +74,30 @@ pub fn strokes_bbox(strokes: &[Vec<[f64; 2]>]) -> Option<[f64; 4]> {
     }))
 }
 
-/// Runs `scribe fit`.
-pub fn run(args: &Args, ctx: &Context) -> CommandResult {
+/// Strokes (image px), widths (px), glyph box [x0, y0, x1, y1] (px) and character of an input.
+type Input = (Vec<Vec<[f64; 2]>>, Vec<Vec<f64>>, [f64; 4], Option<String>);
+
+/// Strokes (image px), widths (px) and the glyph box of the input: STROKES.json as is, or an
+/// image through stroke extraction (with `--edits` applied to the extraction).
+fn load_input(args: &Args, ctx: &Context) -> Result<Input, CommandError> {
     let is_json =
         args.input.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("json"));
     if !is_json {
-        return Err(CommandError::input(format!(
-            "{}: fitting from an image needs stroke extraction, which is wired when the extraction \
-             module lands; pass the STROKES.json printed by `scribe extract --json` instead",
-            args.input.display()
-        )));
+        let mut ex = crate::strokes::extract_file(&args.input, &ctx.profile.extraction)
+            .map_err(|e| CommandError::input(format!("{}: {e}", args.input.display())))?;
+        if let Some(p) = &args.edits {
+            let list = crate::strokes::edit::EditList::load(p).map_err(CommandError::input)?;
+            ex.strokes = list.apply(&ex).map_err(CommandError::input)?;
+        }
+        let strokes = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+        let widths = ex.strokes.iter().map(|s| s.width_px.clone()).collect();
+        let b = ex.ink_bbox_px;
+        return Ok((strokes, widths, [b[0] as f64, b[1] as f64, b[2] as f64, b[3] as f64], None));
     }
     if let Some(e) = &args.edits {
         return Err(CommandError::input(format!(
-            "{}: stroke edits are applied once the strokes module (edits) lands; fit without --edits for now",
+            "{}: --edits refers to an extraction's basic strokes, so it applies to image input; \
+             for a STROKES.json apply the edits with `scribe extract IMAGE --edits E.yaml --json`",
             e.display()
         )));
     }
@@ -101,9 +113,15 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let widths: Vec<Vec<f64>> = file.strokes.iter().map(|s| s.width.clone()).collect();
     let bbox = strokes_bbox(&strokes)
         .ok_or_else(|| CommandError::input(format!("{}: no stroke points", args.input.display())))?;
+    Ok((strokes, widths, bbox, file.character))
+}
+
+/// Runs `scribe fit`.
+pub fn run(args: &Args, ctx: &Context) -> CommandResult {
+    let (strokes, widths, bbox, character) = load_input(args, ctx)?;
     let mut skill = Skill::from_strokes_px(&strokes, &widths, bbox, &ctx.profile)
         .map_err(|e| CommandError::input(format!("{}: {e}", args.input.display())))?;
-    skill.character = file.character.clone();
+    skill.character = character;
 
     println!(
         "{}: {} strokes, glyph box [{:.1}, {:.1}, {:.1}, {:.1}] px, profile {}",
