@@ -257,6 +257,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         args.repeats,
         "scribe euler",
     )?;
+    let (refit_s, _) = best_of(args.repeats, || tune::refit(&demo, &base));
     let peers = if args.no_peers { Err("--no-peers".to_string()) } else { run_peers(&csv, args.repeats) };
 
     let peer_rows: &[Row] = peers.as_deref().unwrap_or(&[]);
@@ -284,6 +285,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
             "basis_per_axis": BASIS, "repeats": args.repeats,
             "scribe": [rk4.to_json(), euler.to_json()],
             "live_step_loop_steps_per_s": {"rk4": rk4_live, "euler": euler_live},
+            "tune_refit_s": refit_s,
             "peers": match &peers { Ok(r) => Value::Array(r.iter().map(Row::to_json).collect()), Err(e) => json!({"skipped": e}) },
             "ratios": {"rk4_rollout_steps_vs_best_peer": ratio_steps, "rk4_step_loop_vs_best_peer": ratio_live,
                        "best_peer_fit_vs_scribe_fit": ratio_fit},
@@ -330,6 +332,11 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     print_row(&euler);
     println!("{:<34} {:>9} {:>11} {:>6} {:>12.0}", "scribe rk4 live step loop", "", "", "", rk4_live);
     println!("{:<34} {:>9} {:>11} {:>6} {:>12.0}", "scribe euler live step loop", "", "", "", euler_live);
+    println!(
+        "{:<34} {:>9.3}   (tune::refit: fit + rollout at the demo times + errors)",
+        "scribe console refit ms",
+        refit_s * 1e3
+    );
     match &peers {
         Ok(rows) => rows.iter().for_each(print_row),
         Err(note) => println!("peers skipped: {note}"),
