@@ -338,12 +338,15 @@ fn board_moving_mid_stroke_keeps_the_command_continuous() {
     // World-frame online update (paper style): the frame changes under the running state.
     let mut s = dmp.initial_state_in(&pose(0.0)).unwrap();
     let (mut prev, mut max_jump, mut dev) = (s.position().to_vec(), 0.0f64, 0.0f64);
+    let (mut prev_v, mut max_dv) = (s.velocity(), 0.0f64);
     for k in 1..board.len() {
         let t = k as f64 * dt();
         let f = pose(t);
         dmp.step(&mut s, dt(), &f, None).unwrap();
         max_jump = max_jump.max(dist(s.position(), &prev));
         prev = s.position().to_vec();
+        max_dv = max_dv.max(dist(&s.velocity(), &prev_v));
+        prev_v = s.velocity();
         // Deviation of the written stroke in board coordinates.
         let r = f.rotation();
         let tr = f.translation();
@@ -356,6 +359,16 @@ fn board_moving_mid_stroke_keeps_the_command_continuous() {
         "world-frame online update: max deviation {dev:.2} mm in board coordinates, max step {max_jump:.3} mm"
     );
     assert!(max_jump < 0.6, "position jumps {max_jump} mm in one 2 ms step");
+    // No velocity jump: the largest change per step stays close to that of the static board.
+    let mut st = dmp.initial_state();
+    let (mut pv, mut static_dv) = (st.velocity(), 0.0f64);
+    for _ in 1..board.len() {
+        dmp.step(&mut st, dt(), &Frame::identity(2), None).unwrap();
+        static_dv = static_dv.max(dist(&st.velocity(), &pv));
+        pv = st.velocity();
+    }
+    eprintln!("max Δv per step: {max_dv:.2} mm/s moving, {static_dv:.2} mm/s static");
+    assert!(max_dv < 1.5 * static_dv, "velocity jumps {max_dv} mm/s in one step (static {static_dv})");
     assert!(dev > 1.0 && dev < 20.0, "deviation {dev}");
 
     // Board-frame DMP mapped through the current pose: zero deviation in board coordinates.

@@ -377,3 +377,35 @@ impl BoardMapping {
         self.mm_per_px
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn glyph_is_centred_and_fits_inside_the_margin() {
+        let board = BoardConfig::default();
+        let m = BoardMapping::fit_glyph([10.0, 20.0, 110.0, 70.0], &board).unwrap();
+        // 100 × 50 px into (80 − 2·5) mm: 0.7 mm/px, centred at (40, 40) mm.
+        assert!((m.mm_per_px() - 0.7).abs() < 1e-12);
+        assert_eq!(m.to_board_mm([60.0, 45.0]), [40.0, 40.0]);
+        assert!((m.to_board_mm([10.0, 20.0])[0] - 5.0).abs() < 1e-12);
+        assert!(BoardMapping::fit_glyph([10.0, 20.0, 5.0, 70.0], &board).is_err());
+        assert!(BoardMapping::fit_glyph([f64::NAN, 0.0, 1.0, 1.0], &board).is_err());
+        let tight = BoardConfig { glyph_margin_mm: 40.0, ..BoardConfig::default() };
+        assert!(BoardMapping::fit_glyph([0.0, 0.0, 1.0, 1.0], &tight).is_err());
+        let dot = BoardMapping::fit_glyph([5.0, 5.0, 5.0, 5.0], &board).unwrap();
+        assert_eq!(dot.to_board_mm([5.0, 5.0]), [40.0, 40.0]);
+    }
+
+    #[test]
+    fn bad_paths_are_errors() {
+        let cfg = DmpConfig::default();
+        assert!(Demo::from_path_mm(&[[0.0, 0.0], [1.0, 0.0]], Some(&[1.0]), &cfg).is_err());
+        assert!(Demo::from_path_mm(&[[0.0, 0.0], [1.0, 0.0]], Some(&[1.0, -1.0]), &cfg).is_err());
+        let slow = DmpConfig { writing_speed_mm_s: 0.0, ..DmpConfig::default() };
+        assert!(Demo::from_path_mm(&[[0.0, 0.0], [1.0, 0.0]], None, &slow).is_err());
+        let d = Demo::from_path_mm(&[[0.0, 0.0], [0.0, 0.0]], None, &cfg).unwrap();
+        assert!((d.duration_s() - DOT_DURATION_S).abs() < 1e-9);
+    }
+}
