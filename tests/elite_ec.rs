@@ -425,3 +425,17 @@ async fn golden_monitor_packet_from_the_emulator() {
     assert_eq!(&live.joints_deg[..6], &EmulatorConfig::default().initial_joints_deg);
     assert_eq!(live.robot_mode, 2);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn streaming_with_replies_and_the_emulated_kind() {
+    let robot = RobotConfig { tt_response_enable: true, ..RobotConfig::default() };
+    let (h, mut arm) = scribe::arm::elite_ec::spawn_emulated(&robot).await.unwrap();
+    arm.connect().await.unwrap();
+    let q = stream_ready(&mut arm).await;
+    assert!(stream_hold(&mut arm, q, 50, |_| {}).await.is_none());
+    arm.stop_streaming().await.unwrap();
+    assert_eq!(h.tt_stats().received, 50);
+    assert_eq!(arm.stream_stats().sent, 50);
+    // Every point was answered: the next call's reply is its own.
+    assert_eq!(arm.call("getRobotMode", None).await.unwrap(), serde_json::json!(2));
+}

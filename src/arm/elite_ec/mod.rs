@@ -14,3 +14,26 @@ pub mod stream;
 
 pub use arm::{EliteEc, EliteEcConfig, packet_fault};
 pub use emulator::{Emulator, EmulatorConfig, EmulatorHandle};
+
+use crate::arm::kinematics::{Kinematics, KinematicsError};
+use crate::profile::RobotConfig;
+
+/// Errors starting the in-process emulated arm.
+#[derive(Debug, thiserror::Error)]
+pub enum EmulatedError {
+    /// The emulator did not start.
+    #[error(transparent)]
+    Emulator(#[from] emulator::EmulatorError),
+    /// The profile's kinematics are not usable.
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+}
+
+/// The `elite-ec-emulated` robot kind: an emulator on loopback (free ports, the profile's model)
+/// and a client pointed at it (not yet connected). Keep the handle alive while the arm is used.
+pub async fn spawn_emulated(robot: &RobotConfig) -> Result<(EmulatorHandle, EliteEc), EmulatedError> {
+    let h = Emulator::spawn(EmulatorConfig { model: robot.model, ..EmulatorConfig::ephemeral() }).await?;
+    let cfg = EliteEcConfig::with_addrs(robot, h.control_addr().to_string(), h.monitor_addr().to_string());
+    let arm = EliteEc::new(cfg, Kinematics::for_robot(robot)?);
+    Ok((h, arm))
+}
