@@ -210,6 +210,10 @@ async fn connection_drop_mid_stream_is_detected_within_two_periods() {
     let waited = dropped_at.unwrap().elapsed();
     // The drop happens before tick 50's setpoint; the error must come by tick 52.
     assert!(tick <= 52, "detected at tick {tick} ({} ms after the drop): {err}", waited.as_millis());
+    eprintln!(
+        "drop detected at tick {tick} (dropped before tick 50), {} µs after the drop: {err}",
+        waited.as_micros()
+    );
     assert!(matches!(err, ArmError::Connection(_) | ArmError::Fault(_)), "{err}");
     // Streaming stopped: no more setpoints go out.
     assert!(matches!(arm.stream(q).await, Err(ArmError::NotReady(_))));

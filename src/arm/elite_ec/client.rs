@@ -80,9 +80,37 @@ impl RpcConn {
         Ok(Self { writer, lines, alive, next_id: 1, timeout, reader })
     }
 
-    /// Whether the connection is still open (as far as the reader knows).
+    /// Whether the connection is still open: the reader has not seen it end, and the kernel
+    /// has no end-of-stream waiting (a non-blocking peek, so a close is seen even before the
+    /// reader task has run).
     pub fn alive(&self) -> bool {
-        self.alive.load(Ordering::SeqCst)
+        if !self.alive.load(Ordering::SeqCst) {
+            return false;
+        }
+        if self.peer_closed() {
+            self.alive.store(false, Ordering::SeqCst);
+            return false;
+        }
+        true
+    }
+
+    fn peer_closed(&self) -> bool {
+        #[cfg(unix)]
+        {
+            let sock = socket2::SockRef::from(self.writer.as_ref());
+            let mut b = [std::mem::MaybeUninit::<u8>::uninit(); 1];
+            match sock.peek(&mut b) {
+                Ok(0) => true,
+                Ok(_) => false,
+                Err(e) => {
+                    e.kind() != std::io::ErrorKind::WouldBlock && e.kind() != std::io::ErrorKind::Interrupted
+                }
+            }
+        }
+        #[cfg(not(unix))]
+        {
+            false
+        }
     }
 
     /// The per-call timeout.

@@ -573,9 +573,38 @@ fn handle(r: &mut Robot, method: &str, p: &Value) -> Answer {
 struct Shared {
     robot: Mutex<Robot>,
     drop_tx: watch::Sender<u64>,
+    /// Duplicates of the open connections' sockets, to shut them down at once on a drop.
+    conns: Mutex<std::collections::HashMap<u64, socket2::Socket>>,
+    next_conn: std::sync::atomic::AtomicU64,
+}
+
+/// Registers a connection for `drop_connections`; unregisters it when dropped.
+struct ConnGuard {
+    shared: Arc<Shared>,
+    id: u64,
+}
+
+impl ConnGuard {
+    fn new(shared: &Arc<Shared>, sock: &TcpStream) -> Self {
+        let id = shared.next_conn.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        if let Ok(dup) = socket2::SockRef::from(sock).try_clone() {
+            shared.conns().insert(id, dup);
+        }
+        Self { shared: shared.clone(), id }
+    }
+}
+
+impl Drop for ConnGuard {
+    fn drop(&mut self) {
+        self.shared.conns().remove(&self.id);
+    }
 }
 
 impl Shared {
+    fn conns(&self) -> MutexGuard<'_, std::collections::HashMap<u64, socket2::Socket>> {
+        self.conns.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     fn robot(&self) -> MutexGuard<'_, Robot> {
         // A panic while holding the lock poisons it; the state is still usable for an emulator.
         self.robot.lock().unwrap_or_else(|e| e.into_inner())
@@ -650,7 +679,12 @@ impl Emulator {
             last_step: now,
             cfg: cfg.clone(),
         };
-        let shared = Arc::new(Shared { robot: Mutex::new(robot), drop_tx });
+        let shared = Arc::new(Shared {
+            robot: Mutex::new(robot),
+            drop_tx,
+            conns: Mutex::new(Default::default()),
+            next_conn: Default::default(),
+        });
         let mut tasks = Vec::new();
         // Physics: 1 ms steps.
         let s = shared.clone();
@@ -689,6 +723,7 @@ fn unreachable_kin() -> Kinematics {
 }
 
 async fn serve_control(sock: TcpStream, shared: Arc<Shared>) {
+    let _guard = ConnGuard::new(&shared, &sock);
     let mut drop_rx = shared.drop_tx.subscribe();
     let (rd, mut wr) = sock.into_split();
     let mut rd = BufReader::new(rd);
@@ -741,6 +776,7 @@ async fn serve_control(sock: TcpStream, shared: Arc<Shared>) {
 }
 
 async fn serve_monitor(mut sock: TcpStream, shared: Arc<Shared>, period: Duration) {
+    let _guard = ConnGuard::new(&shared, &sock);
     let mut drop_rx = shared.drop_tx.subscribe();
     let mut iv = tokio::time::interval(period);
     iv.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
@@ -795,8 +831,12 @@ impl EmulatorHandle {
         self.shared.robot().state()
     }
 
-    /// Closes every open control and monitor connection (the listeners stay up).
+    /// Closes every open control and monitor connection now (the listeners stay up): the
+    /// sockets are shut down before this returns.
     pub fn drop_connections(&self) {
+        for (_, s) in self.shared.conns().drain() {
+            let _ = s.shutdown(std::net::Shutdown::Both);
+        }
         self.shared.drop_tx.send_modify(|g| *g += 1);
     }
 
