@@ -172,6 +172,7 @@ async fn bench(args: &Args, ctx: &Context, rate: f64, h: &EmulatorHandle, sched:
     }
     stop.map_err(CommandError::runtime)?;
     let n = jitter.len();
+    let worst_tick = jitter.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map(|(i, _)| i).unwrap_or(0);
     let (j50, j99, jmax) = summary(jitter);
     let (s50, s99, smax) = summary(send);
     println!(
@@ -181,7 +182,10 @@ async fn bench(args: &Args, ctx: &Context, rate: f64, h: &EmulatorHandle, sched:
     );
     let verdict = if j99 <= 1.0 { "met" } else { "MISSED" };
     println!(
-        "  tick jitter (lateness vs the tick's slot): p50 {j50:.3} ms, p99 {j99:.3} ms, max {jmax:.3} ms; target p99 <= 1 ms: {verdict}"
+        "  tick jitter (lateness vs the tick's slot): p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (tick {worst_tick}); target p99 <= 1 ms: {verdict}",
+        j50 * 1e3,
+        j99 * 1e3,
+        jmax * 1e3
     );
     println!(
         "  time to send one setpoint: p50 {s50:.3} ms, p99 {s99:.3} ms, max {smax:.3} ms; missed ticks {missed}"
