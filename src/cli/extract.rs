@@ -159,7 +159,7 @@ fn number(img: &mut RgbImage, at: [f64; 2], n: usize, cell: f64, col: [u8; 3]) {
 /// 512 px): coloured centre lines, a start dot, an arrow head at the end and the order number.
 pub fn draw_strokes(gray: &image::GrayImage, strokes: &[Stroke]) -> RgbImage {
     let long = gray.width().max(gray.height()).max(1) as f64;
-    let k = (512.0 / long).max(1.0).min(8.0);
+    let k = (512.0 / long).clamp(1.0, 8.0);
     let (w, h) = ((gray.width() as f64 * k) as u32, (gray.height() as f64 * k) as u32);
     let mut img = RgbImage::from_fn(w.max(1), h.max(1), |x, y| {
         let g = gray.get_pixel(

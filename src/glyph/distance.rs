@@ -9,8 +9,8 @@ pub fn distance_transform(b: &Bitmap) -> Vec<f32> {
     let (w, h) = (b.width, b.height);
     const INF: u32 = u32::MAX / 4;
     let mut d = vec![0u32; w * h];
-    for i in 0..w * h {
-        d[i] = if b.data[i] != 0 { INF } else { 0 };
+    for (di, &bi) in d.iter_mut().zip(&b.data) {
+        *di = if bi != 0 { INF } else { 0 };
     }
     let at = |d: &Vec<u32>, x: i64, y: i64| -> u32 {
         if x < 0 || y < 0 || x as usize >= w || y as usize >= h { 0 } else { d[y as usize * w + x as usize] }

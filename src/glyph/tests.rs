@@ -1,1 +1,156 @@
+use super::*;
 
+fn rect(w: usize, h: usize, x0: usize, y0: usize, x1: usize, y1: usize) -> Bitmap {
+    let mut b = Bitmap::new(w, h);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            b.set(x, y, true);
+        }
+    }
+    b
+}
+
+fn neighbours(b: &Bitmap, x: i32, y: i32) -> usize {
+    thin::NEIGHBOURS.iter().filter(|(dx, dy)| b.get(x + dx, y + dy)).count()
+}
+
+#[test]
+fn thinning_a_bar_gives_a_one_pixel_line() {
+    let b = rect(60, 30, 5, 10, 55, 20);
+    let s = thin(&b);
+    assert!(s.count() > 30, "skeleton too short: {}", s.count());
+    // One pixel thick: every column of the bar's middle has exactly one skeleton pixel.
+    for x in 15..45 {
+        let n = (0..30).filter(|&y| s.get(x, y)).count();
+        assert_eq!(n, 1, "column {x}");
+    }
+    // Ends have one neighbour, the rest two.
+    let mut ends = 0;
+    for y in 0..30 {
+        for x in 0..60 {
+            if s.get(x, y) {
+                let n = neighbours(&s, x, y);
+                assert!(n == 1 || n == 2, "pixel ({x},{y}) has {n} neighbours");
+                ends += (n == 1) as usize;
+            }
+        }
+    }
+    assert_eq!(ends, 2);
+}
+
+#[test]
+fn thinning_a_cross_keeps_four_arms_connected() {
+    let mut b = rect(61, 61, 5, 26, 56, 35);
+    let v = rect(61, 61, 26, 5, 35, 56);
+    for i in 0..b.data.len() {
+        b.data[i] |= v.data[i];
+    }
+    let s = thin(&b);
+    let mut ends = 0;
+    let mut junction = 0;
+    for y in 0..61 {
+        for x in 0..61 {
+            if s.get(x, y) {
+                match neighbours(&s, x, y) {
+                    1 => ends += 1,
+                    n if n >= 3 => junction += 1,
+                    _ => {}
+                }
+            }
+        }
+    }
+    assert_eq!(ends, 4);
+    assert!(junction >= 1);
+}
+
+#[test]
+fn thinning_a_ring_keeps_the_hole() {
+    let mut b = rect(50, 50, 5, 5, 45, 45);
+    for y in 15..35 {
+        for x in 15..35 {
+            b.set(x, y, false);
+        }
+    }
+    let s = thin(&b);
+    // A closed curve: no end points, and the centre stays background.
+    for y in 0..50 {
+        for x in 0..50 {
+            if s.get(x, y) {
+                assert!(neighbours(&s, x, y) >= 2, "end at ({x},{y})");
+            }
+        }
+    }
+    assert!(!s.get(25, 25));
+    assert!(s.count() > 60);
+}
+
+#[test]
+fn distance_transform_is_half_the_width() {
+    let b = rect(40, 40, 5, 10, 35, 22); // 12 px thick
+    let d = distance_transform(&b);
+    let mid = d[16 * 40 + 20];
+    assert!((mid - 5.5).abs() < 1.0, "got {mid}");
+    assert_eq!(d[0], 0.0);
+}
+
+#[test]
+fn specks_and_pinholes() {
+    let mut b = rect(40, 40, 10, 10, 30, 30);
+    b.set(2, 2, true);
+    b.set(20, 20, false);
+    remove_specks(&mut b, 5);
+    fill_pinholes(&mut b, 5);
+    assert!(!b.get(2, 2));
+    assert!(b.get(20, 20));
+}
+
+#[test]
+fn otsu_separates_ink_and_paper() {
+    let g = GrayImage::from_fn(20, 20, |x, _| image::Luma([if x < 5 { 30 } else { 220 }]));
+    let t = otsu_threshold(&g).unwrap();
+    assert!((30..220).contains(&t));
+    assert!(otsu_threshold(&GrayImage::from_pixel(8, 8, image::Luma([128]))).is_none());
+}
+
+#[test]
+fn adaptive_threshold_handles_a_light_gradient() {
+    // Background from 80 (dark side) to 250; ink 40 gray levels darker than its surroundings.
+    let g = GrayImage::from_fn(100, 40, |x, y| {
+        let bg = 80 + (x * 170 / 100) as u8;
+        image::Luma([if (18..22).contains(&y) { bg - 40 } else { bg }])
+    });
+    let m = adaptive_mask(&g, 15, 10.0);
+    assert!(m.get(10, 20) && m.get(90, 20));
+    assert!(!m.get(10, 5) && !m.get(90, 35));
+}
+
+#[test]
+fn prepare_rejects_bad_images() {
+    let cfg = ExtractionConfig::default();
+    let blank = DynamicImage::ImageLuma8(GrayImage::from_pixel(32, 32, image::Luma([255])));
+    assert!(matches!(prepare(&blank, &cfg), Err(GlyphError::NoInk)));
+    let black = DynamicImage::ImageLuma8(GrayImage::from_pixel(32, 32, image::Luma([0])));
+    assert!(matches!(prepare(&black, &cfg), Err(GlyphError::NoInk | GlyphError::AllInk { .. })));
+    let mostly = DynamicImage::ImageLuma8(GrayImage::from_fn(32, 32, |x, y| {
+        image::Luma([if x == 0 && y == 0 { 255 } else { 0 }])
+    }));
+    assert!(matches!(prepare(&mostly, &cfg), Err(GlyphError::AllInk { .. })));
+    let zero = DynamicImage::ImageLuma8(GrayImage::new(0, 5));
+    assert!(matches!(prepare(&zero, &cfg), Err(GlyphError::ZeroSize { .. })));
+    let small = ExtractionConfig { max_pixels: 100, ..ExtractionConfig::default() };
+    assert!(matches!(prepare(&blank, &small), Err(GlyphError::TooLarge { .. })));
+}
+
+#[test]
+fn crop_maps_work_back_to_the_image() {
+    let cfg = ExtractionConfig::default();
+    // A bar at x 100..300, y 200..230 in a 400 x 400 image.
+    let img = GrayImage::from_fn(400, 400, |x, y| {
+        image::Luma([if (100..300).contains(&x) && (200..230).contains(&y) { 0 } else { 255 }])
+    });
+    let g = prepare(&DynamicImage::ImageLuma8(img), &cfg).unwrap();
+    assert_eq!(g.ink_bbox_px, [100, 200, 300, 230]);
+    let m = cfg.crop_margin_px as f64;
+    let p = g.image_from_work.apply([m, m]);
+    assert!((p[0] - 100.0).abs() < 1.0 && (p[1] - 200.0).abs() < 1.0, "{p:?}");
+}

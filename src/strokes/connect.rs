@@ -50,7 +50,7 @@ pub fn connect(
     let median = lens.get(lens.len() / 2).copied().unwrap_or(1.0).max(1.0);
     let hook_len = cfg.hook_ratio * median;
     let reach = (2.0 * g.median_radius).max(3.0);
-    let scale = basics.first().map(|b| px_scale(b)).unwrap_or(1.0);
+    let scale = basics.first().map(px_scale).unwrap_or(1.0);
     // Candidate joins: two ends at the same corner or junction node.
     let mut cands: Vec<(f64, EndRef, EndRef, usize)> = Vec::new();
     for n in 0..g.nodes.len() {
@@ -121,8 +121,8 @@ pub fn connect(
         // Both pieces keep their natural writing direction in the joined stroke: A then B, or
         // B then A. A hook only needs the long piece to run into the joint.
         let (na, nb) = (natural[a.basic], natural[b.basic]);
-        let a_then_b = na == a.last && nb == !b.last;
-        let b_then_a = nb == b.last && na == !a.last;
+        let a_then_b = na == a.last && nb != b.last;
+        let b_then_a = nb == b.last && na != a.last;
         let natural_ok =
             if hook { if la < lb { nb == b.last } else { na == a.last } } else { a_then_b || b_then_a };
         if !natural_ok {
@@ -273,10 +273,14 @@ fn px_scale(b: &BasicStroke) -> f64 {
 /// Whether a single piece, run from `a` to `b` with widths `wa`, `wb`, goes the writing way.
 pub fn forward_piece(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> bool {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    if dx.abs() >= dy.abs() {
-        if dx * dy < 0.0 && dy.abs() > 0.27 * dx.abs() {
-            // 提 (rising, starts bottom-left) or flat 撇 (falling left, starts top-right): both
-            // start at the thick end.
+    if dx * dy < 0.0 {
+        // A "/" piece: steeper than 35° it is a 撇, written downwards.
+        if dy.abs() > 0.7 * dx.abs() {
+            return dy > 0.0;
+        }
+        // Flatter: 提 (rising, starts bottom-left) or a flat 撇 (starts top-right): both
+        // start at the thick end; if the width does not tell, left to right.
+        if dy.abs() > 0.27 * dx.abs() {
             if wa > 1.15 * wb {
                 return true;
             }
@@ -284,10 +288,9 @@ pub fn forward_piece(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> bool {
                 return false;
             }
         }
-        dx > 0.0
-    } else {
-        dy > 0.0
+        return dx > 0.0;
     }
+    if dx.abs() > dy.abs() { dx > 0.0 } else { dy > 0.0 }
 }
 
 fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
@@ -323,7 +326,7 @@ fn orient(
     let is_hook = |r: &BasicRef, nb: &BasicRef, turn: Option<&f64>| {
         let (l, ln) = (basics[r.basic].length, basics[nb.basic].length);
         let t = turn.copied().unwrap_or(0.0);
-        (l < hook_len && t > 60.0) || (t > 60.0 && l < hook_ratio * ln)
+        t > 60.0 && (l < hook_len || l < hook_ratio * ln)
     };
     let n = chain.len();
     let hook_last = n >= 2 && is_hook(&chain[n - 1], &chain[n - 2], turns.last());

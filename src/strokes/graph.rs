@@ -521,8 +521,11 @@ impl SkeletonGraph {
             let p = &self.edges[e].pixels;
             let n = p.len();
             let mut best: Option<(usize, f64)> = None;
-            if n > 2 * l {
-                for i in l..n - l {
+            // Keep clear of corners already split (a rounded corner turns in two halves).
+            let lo = if self.nodes[self.edges[e].a].kind == NodeKind::Corner { 2 * l } else { l };
+            let hi = if self.nodes[self.edges[e].b].kind == NodeKind::Corner { 2 * l } else { l };
+            if n > lo + hi {
+                for i in lo..n - hi {
                     let t = turn_deg(p[i - l], p[i], p[i + l]);
                     if t > CORNER_TURN_DEG && best.is_none_or(|b| t > b.1) {
                         best = Some((i, t));

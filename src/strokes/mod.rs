@@ -201,3 +201,6 @@ pub fn resample_step(p: &[[f64; 2]], vals: &[f64], step: f64) -> (Vec<[f64; 2]>,
     }
     (out, out_v)
 }
+
+#[cfg(test)]
+mod tests;

@@ -94,15 +94,17 @@ pub fn order(
                 }
                 let w = 0.5 * (width(a) + width(b));
                 if let Some((ia, ib)) = crossing(a, b) {
-                    let da = local_dir(a, ia, 4);
-                    let db = local_dir(b, ib, 4);
+                    let reach = (1.5 * w).max(8.0) as usize;
+                    let da = local_dir(a, ia, reach);
+                    let db = local_dir(b, ib, reach);
                     let (fa, fb) = (is_flat(da), is_flat(db));
                     if fa && !fb && interior(b, ib, w) && interior(a, ia, 0.5 * w) {
                         before[j].push((i, "horizontal_before_crossing"));
+                        continue;
                     } else if fb && !fa && interior(a, ia, w) && interior(b, ib, 0.5 * w) {
                         before[i].push((j, "horizontal_before_crossing"));
+                        continue;
                     }
-                    continue;
                 }
                 let (sa, sb) = (a.points_px[0], b.points_px[0]);
                 if dist(sa, sb) < 1.5 * w {

@@ -1,0 +1,118 @@
+use image::{DynamicImage, GrayImage, Luma};
+
+use super::trace::{neighbour_index, search_order, table_i};
+use super::*;
+use crate::profile::ExtractionConfig;
+
+/// White page with thick black segments (x0, y0, x1, y1, half width), image px.
+fn draw(w: u32, h: u32, segs: &[(f64, f64, f64, f64, f64)]) -> DynamicImage {
+    let img = GrayImage::from_fn(w, h, |x, y| {
+        let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+        let ink = segs.iter().any(|&(x0, y0, x1, y1, r)| {
+            let (dx, dy) = (x1 - x0, y1 - y0);
+            let t = (((px - x0) * dx + (py - y0) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            let (cx, cy) = (x0 + t * dx, y0 + t * dy);
+            (px - cx).powi(2) + (py - cy).powi(2) <= r * r
+        });
+        Luma([if ink { 0 } else { 255 }])
+    });
+    DynamicImage::ImageLuma8(img)
+}
+
+#[test]
+fn table_i_updates_d_per_neighbour() {
+    // P1 is above P0, then clockwise; v > 0 is down, h > 0 is right.
+    assert_eq!(table_i(1), (-1, 0));
+    assert_eq!(table_i(2), (-1, 1));
+    assert_eq!(table_i(3), (0, 1));
+    assert_eq!(table_i(4), (1, 1));
+    assert_eq!(table_i(5), (1, 0));
+    assert_eq!(table_i(6), (1, -1));
+    assert_eq!(table_i(7), (0, -1));
+    assert_eq!(table_i(8), (-1, -1));
+    for x in 1..=8 {
+        let (dv, dh) = table_i(x);
+        assert_eq!(neighbour_index(dh, dv), x);
+    }
+}
+
+#[test]
+fn search_order_is_aligned_first_never_backwards() {
+    // Going right: P3 first, then the two diagonals; never up, down or anything to the left.
+    let o = search_order((0, 5));
+    assert_eq!(o[0], 3);
+    assert_eq!(o.len(), 3);
+    assert!(o.contains(&2) && o.contains(&4));
+    // Going down and a little right: P5 first, then P4.
+    let o = search_order((6, 2));
+    assert_eq!(&o[..2], &[5, 4]);
+    assert!(!o.contains(&1) && !o.contains(&8) && !o.contains(&2));
+    assert_eq!(search_order((0, 0)).len(), 8);
+}
+
+#[test]
+fn x_crossing_is_traced_straight() {
+    // A plus sign drawn thick: thinning splits the crossing into two T-junctions; the traces
+    // still go straight across.
+    let img = draw(200, 200, &[(20.0, 100.0, 180.0, 100.0, 9.0), (100.0, 20.0, 100.0, 180.0, 9.0)]);
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    assert_eq!(ex.strokes.len(), 2, "{:#?}", ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>());
+    for s in &ex.strokes {
+        let (a, b) = (s.points_px[0], s.points_px[s.points_px.len() - 1]);
+        assert!(dist(a, b) > 140.0, "stroke {a:?} → {b:?} does not cross");
+    }
+    // Horizontal before the vertical that crosses it (十), each in writing direction.
+    let h = &ex.strokes[0];
+    assert!(h.points_px[0][0] < h.points_px[h.points_px.len() - 1][0]);
+    let v = &ex.strokes[1];
+    assert!(v.points_px[0][1] < v.points_px[v.points_px.len() - 1][1]);
+    assert!(ex.decisions.iter().any(|d| d.rule == "cross_straight"));
+}
+
+#[test]
+fn a_diagonal_x_is_two_strokes() {
+    let img = draw(200, 200, &[(30.0, 30.0, 170.0, 170.0, 8.0), (170.0, 30.0, 30.0, 170.0, 8.0)]);
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    assert_eq!(ex.strokes.len(), 2);
+    for s in &ex.strokes {
+        let (a, b) = (s.points_px[0], s.points_px[s.points_px.len() - 1]);
+        assert!(dist(a, b) > 150.0);
+        assert!(a[1] < b[1], "diagonals are written downwards");
+    }
+}
+
+#[test]
+fn hook_is_reversed_onto_its_stroke() {
+    // 亅: a long vertical with a short hook going up-left at the bottom.
+    let img = draw(200, 240, &[(110.0, 20.0, 110.0, 200.0, 8.0), (110.0, 200.0, 80.0, 170.0, 7.0)]);
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    assert_eq!(ex.strokes.len(), 1, "{:#?}", ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>());
+    let s = &ex.strokes[0];
+    let (a, b) = (s.points_px[0], s.points_px[s.points_px.len() - 1]);
+    assert!(a[1] < 40.0, "starts at the top: {a:?}");
+    assert!(b[0] < 100.0 && b[1] > 150.0 && b[1] < 195.0, "ends at the hook tip: {b:?}");
+    assert!(ex.decisions.iter().any(|d| d.rule == "join_hook" || d.rule == "hook_last"));
+}
+
+#[test]
+fn dot_stays_alone() {
+    // A horizontal and a dot above it, apart.
+    let img = draw(200, 200, &[(30.0, 120.0, 170.0, 120.0, 8.0), (95.0, 40.0, 105.0, 55.0, 8.0)]);
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    assert_eq!(ex.strokes.len(), 2);
+    // Dot first (top-to-bottom), written downwards, alone.
+    assert_eq!(ex.strokes[0].basic.len(), 1);
+    assert!(ex.strokes[0].points_px[0][1] < 60.0);
+    assert!(ex.strokes[1].points_px[0][0] < ex.strokes[1].points_px[ex.strokes[1].points_px.len() - 1][0]);
+}
+
+#[test]
+fn turning_stroke_is_one_stroke() {
+    // 横折: right then down, one stroke starting at the left.
+    let img = draw(200, 200, &[(30.0, 40.0, 160.0, 40.0, 8.0), (160.0, 40.0, 160.0, 170.0, 8.0)]);
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    assert_eq!(ex.strokes.len(), 1, "{:#?}", ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>());
+    let s = &ex.strokes[0];
+    assert!(s.points_px[0][0] < 45.0);
+    assert!(s.points_px[s.points_px.len() - 1][1] > 150.0);
+}
