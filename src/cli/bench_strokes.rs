@@ -20,12 +20,17 @@ use crate::strokes::score::{CharScore, Summary, score_char, summarize};
 pub enum BenchCommand {
     /// Stroke extraction against the reference medians.
     Strokes(Args),
+    /// Board pose from rendered camera images: accuracy and time per frame (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    Vision(super::bench_vision::BenchVisionArgs),
 }
 
 /// Runs a bench subcommand.
 pub fn run_bench(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
     match cmd {
         BenchCommand::Strokes(a) => run(a, ctx),
+        #[cfg(feature = "opencv")]
+        BenchCommand::Vision(a) => super::bench_vision::run(a, ctx),
     }
 }
 

@@ -2,6 +2,12 @@
 //! Exit codes: 0 ok, 1 runtime failure, 2 bad input.
 
 pub mod bench_strokes;
+#[cfg(feature = "opencv")]
+mod bench_vision;
+#[cfg(feature = "opencv")]
+mod calibrate;
+#[cfg(feature = "opencv")]
+mod capture;
 pub mod extract;
 mod profile_cmd;
 
@@ -43,6 +49,13 @@ pub enum Command {
     /// Benchmarks of the real code paths.
     #[command(subcommand)]
     Bench(bench_strokes::BenchCommand),
+    /// Calibrate the camera: intrinsics (ChArUco), hand-eye or touch-off (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    #[command(subcommand)]
+    Calibrate(calibrate::CalibrateCommand),
+    /// Grab a camera frame and save the writing box rectified head-on (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    Capture(capture::CaptureArgs),
 }
 
 impl Command {
@@ -97,5 +110,9 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Profile(_) => Ok(()),
         Command::Extract(a) => extract::run(&a, &ctx),
         Command::Bench(b) => bench_strokes::run_bench(&b, &ctx),
+        #[cfg(feature = "opencv")]
+        Command::Calibrate(c) => calibrate::run(&c, &ctx),
+        #[cfg(feature = "opencv")]
+        Command::Capture(c) => capture::run(&c, &ctx),
     }
 }
