@@ -6,6 +6,12 @@ mod bench_arm;
 mod bench_dmp;
 pub mod bench_strokes;
 mod emulate;
+#[cfg(feature = "opencv")]
+mod bench_vision;
+#[cfg(feature = "opencv")]
+mod calibrate;
+#[cfg(feature = "opencv")]
+mod capture;
 pub mod extract;
 mod fit;
 mod profile_cmd;
@@ -53,6 +59,13 @@ pub enum Command {
     /// Benchmark a real code path and print the figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Calibrate the camera: intrinsics (ChArUco), hand-eye or touch-off (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    #[command(subcommand)]
+    Calibrate(calibrate::CalibrateCommand),
+    /// Grab a camera frame and save the writing box rectified head-on (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    Capture(capture::CaptureArgs),
 }
 
 impl Command {
@@ -109,5 +122,9 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Fit(args) => fit::run(&args, &ctx),
         Command::Emulate(e) => emulate::run(&e),
         Command::Bench(b) => bench::run(&b, &ctx),
+        #[cfg(feature = "opencv")]
+        Command::Calibrate(c) => calibrate::run(&c, &ctx),
+        #[cfg(feature = "opencv")]
+        Command::Capture(c) => capture::run(&c, &ctx),
     }
 }
