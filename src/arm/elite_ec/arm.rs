@@ -120,6 +120,12 @@ impl EliteEc {
         &self.cfg
     }
 
+    /// The configuration, to change before `connect` (e.g. `monitor_stale` for an emulator on
+    /// a loaded machine).
+    pub fn config_mut(&mut self) -> &mut EliteEcConfig {
+        &mut self.cfg
+    }
+
     /// How far the controller's forward kinematics was from ours at connect, mm (flange
     /// position), if the controller answered `positiveKinematic`.
     pub fn kinematics_mismatch_mm(&self) -> Option<f64> {
