@@ -3,7 +3,11 @@
 
 mod bench;
 mod bench_arm;
+mod bench_dmp;
+pub mod bench_strokes;
 mod emulate;
+pub mod extract;
+mod fit;
 mod profile_cmd;
 
 use std::path::PathBuf;
@@ -39,6 +43,10 @@ pub enum Command {
     /// Check and print profiles.
     #[command(subcommand)]
     Profile(profile_cmd::ProfileCommand),
+    /// Extract ordered, directed strokes from a glyph image.
+    Extract(extract::Args),
+    /// Fit a character's stroke DMPs from STROKES.json and save the skill (YAML).
+    Fit(fit::Args),
     /// Run a controller emulator (loopback by default).
     #[command(subcommand)]
     Emulate(emulate::EmulateCommand),
@@ -97,6 +105,8 @@ pub fn run(cli: Cli) -> CommandResult {
     match command {
         Command::Console => crate::tui::run_console(&ctx),
         Command::Profile(_) => Ok(()),
+        Command::Extract(a) => extract::run(&a, &ctx),
+        Command::Fit(args) => fit::run(&args, &ctx),
         Command::Emulate(e) => emulate::run(&e),
         Command::Bench(b) => bench::run(&b, &ctx),
     }
