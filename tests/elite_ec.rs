@@ -220,19 +220,23 @@ async fn connection_drop_mid_stream_is_detected_within_two_periods() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn alarm_and_estop_mid_stream_stop_streaming() {
-    for estop in [false, true] {
+async fn alarm_estop_and_collision_mid_stream_stop_streaming() {
+    for case in ["alarm", "emergency stop", "collision"] {
         let (h, mut arm) = connected().await;
         let q = stream_ready(&mut arm).await;
         let r = stream_hold(&mut arm, q, 500, |t| {
             if t == 30 {
-                if estop { h.set_estop(true) } else { h.raise_alarm("joint 2 overcurrent", false) }
+                match case {
+                    "alarm" => h.raise_alarm("joint 2 overcurrent", false),
+                    "emergency stop" => h.set_estop(true),
+                    _ => h.collide(),
+                }
             }
         })
         .await;
         let (tick, err) = r.expect("fault not reported");
-        assert!(tick < 60, "reported at tick {tick}");
-        let want = if estop { "emergency stop" } else { "alarm" };
+        assert!(tick < 60, "{case} reported at tick {tick}");
+        let want = case;
         assert!(matches!(&err, ArmError::Fault(m) if m.contains(want)), "{err}");
         assert!(!h.tt_stats().active);
         assert!(matches!(arm.stream(q).await, Err(ArmError::NotReady(_))));
