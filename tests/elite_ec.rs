@@ -447,3 +447,23 @@ async fn streaming_with_replies_and_the_emulated_kind() {
     // Every point was answered: the next call's reply is its own.
     assert_eq!(arm.call("getRobotMode", None).await.unwrap(), serde_json::json!(2));
 }
+
+#[test]
+fn emulate_command_refuses_non_loopback_and_serves_on_loopback() {
+    use std::io::BufRead;
+    use std::process::{Command, Stdio};
+    let exe = env!("CARGO_BIN_EXE_scribe");
+    let out = Command::new(exe).args(["emulate", "ec", "--bind", "0.0.0.0"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--allow-remote"));
+    let mut child = Command::new(exe)
+        .args(["emulate", "ec", "--port", "0", "--monitor-port", "0"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(line.contains("JSON-RPC on 127.0.0.1:") && line.contains("monitor on 127.0.0.1:"), "{line}");
+}
