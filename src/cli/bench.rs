@@ -16,6 +16,9 @@ pub enum BenchCommand {
     Strokes(bench_strokes::Args),
     /// Elite EC client vs the emulator on loopback: JSON-RPC latency, streaming tick jitter.
     Arm(bench_arm::Args),
+    /// Board pose from rendered camera images: accuracy and time per frame (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    Vision(super::bench_vision::BenchVisionArgs),
 }
 
 /// Runs a benchmark subcommand.
@@ -24,5 +27,7 @@ pub fn run(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
         BenchCommand::Dmp(args) => bench_dmp::run(args, ctx),
         BenchCommand::Strokes(args) => bench_strokes::run(args, ctx),
         BenchCommand::Arm(args) => bench_arm::run(args, ctx),
+        #[cfg(feature = "opencv")]
+        BenchCommand::Vision(args) => super::bench_vision::run(args, ctx),
     }
 }
