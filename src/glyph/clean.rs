@@ -8,39 +8,51 @@ use crate::profile::ExtractionConfig;
 /// touches the image border.
 fn components(b: &Bitmap, value: u8, conn8: bool) -> (Vec<u32>, Vec<(u32, bool)>) {
     let (w, h) = (b.width, b.height);
+    let pw = w + 2;
+    // Padded copy; the frame holds 2 (neither ink nor background) and marks the border.
+    let mut img = vec![2u8; pw * (h + 2)];
+    for y in 0..h {
+        img[(y + 1) * pw + 1..(y + 1) * pw + 1 + w].copy_from_slice(&b.data[y * w..(y + 1) * w]);
+    }
+    let o8: [isize; 8] = NEIGH8.map(|(dx, dy)| dy as isize * pw as isize + dx as isize);
+    let o4: [isize; 4] = [-(pw as isize), 1, pw as isize, -1];
+    let offs: &[isize] = if conn8 { &o8 } else { &o4 };
     let mut labels = vec![u32::MAX; w * h];
     let mut comps = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..w * h {
-        if b.data[start] != value || labels[start] != u32::MAX {
-            continue;
-        }
-        let id = comps.len() as u32;
-        labels[start] = id;
-        stack.push(start);
-        let (mut area, mut border) = (0u32, false);
-        while let Some(i) = stack.pop() {
-            area += 1;
-            let (x, y) = ((i % w) as i64, (i / w) as i64);
-            if x == 0 || y == 0 || x as usize == w - 1 || y as usize == h - 1 {
-                border = true;
+    let mut stack: Vec<usize> = Vec::new();
+    let mut members: Vec<usize> = Vec::new();
+    const DONE: u8 = 3;
+    for y in 0..h {
+        for x in 0..w {
+            let start = (y + 1) * pw + x + 1;
+            if img[start] != value {
+                continue;
             }
-            for (dx, dy) in NEIGH8 {
-                if !conn8 && dx != 0 && dy != 0 {
-                    continue;
-                }
-                let (nx, ny) = (x + dx, y + dy);
-                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
-                    continue;
-                }
-                let j = ny as usize * w + nx as usize;
-                if b.data[j] == value && labels[j] == u32::MAX {
-                    labels[j] = id;
-                    stack.push(j);
+            let id = comps.len() as u32;
+            img[start] = DONE;
+            stack.push(start);
+            let (mut area, mut border) = (0u32, false);
+            members.clear();
+            while let Some(i) = stack.pop() {
+                area += 1;
+                members.push(i);
+                for &o in offs {
+                    let j = (i as isize + o) as usize;
+                    let v = img[j];
+                    if v == value {
+                        img[j] = DONE;
+                        stack.push(j);
+                    } else if v == 2 {
+                        border = true;
+                    }
                 }
             }
+            for &i in &members {
+                let (px, py) = (i % pw - 1, i / pw - 1);
+                labels[py * w + px] = id;
+            }
+            comps.push((area, border));
         }
-        comps.push((area, border));
     }
     (labels, comps)
 }

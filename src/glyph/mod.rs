@@ -108,9 +108,9 @@ impl Bitmap {
 
     /// As a gray image, ink black on white.
     pub fn to_gray(&self) -> GrayImage {
-        GrayImage::from_fn(self.width as u32, self.height as u32, |x, y| {
-            image::Luma([if self.data[y as usize * self.width + x as usize] != 0 { 0 } else { 255 }])
-        })
+        let raw: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();
+        GrayImage::from_raw(self.width as u32, self.height as u32, raw)
+            .unwrap_or_else(|| GrayImage::new(self.width as u32, self.height as u32))
     }
 }
 
