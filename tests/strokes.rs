@@ -44,7 +44,6 @@ fn golden_zhong_four_strokes() {
 }
 
 #[test]
-#[ignore = "extractor not there yet: 永 gives 6 strokes (横折钩 split at its corner)"]
 fn golden_yong_five_strokes() {
     assert_golden('永', 5);
 }

@@ -116,11 +116,16 @@ pub fn connect(
         let (la, lb) = (basics[a.basic].length, basics[b.basic].length);
         // A hook: much shorter than the basic strokes (the paper), or than the stroke it turns
         // back from (a sharp turn onto a short piece).
-        let hook = la.min(lb) < hook_len || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb));
+        // Relative to its partner, a hook turns back from a long piece that is written into the
+        // joint, and leaves the joint against its own natural direction.
+        let (na, nb) = (natural[a.basic], natural[b.basic]);
+        let (long_in, short_back) =
+            if la < lb { (nb == b.last, na == a.last) } else { (na == a.last, nb == b.last) };
+        let hook = la.min(lb) < hook_len
+            || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb) && long_in && short_back);
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
         // Both pieces keep their natural writing direction in the joined stroke: A then B, or
         // B then A. A hook only needs the long piece to run into the joint.
-        let (na, nb) = (natural[a.basic], natural[b.basic]);
         let a_then_b = na == a.last && nb != b.last;
         let b_then_a = nb == b.last && na != a.last;
         let natural_ok =
