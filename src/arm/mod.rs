@@ -4,6 +4,13 @@
 //! Units: joints in radians (the Elite EC wire protocol uses degrees; clients convert at the
 //! boundary), positions in base-frame millimetres.
 
+pub mod elite_ec;
+pub mod kinematics;
+pub mod limits;
+pub mod rt;
+pub mod sim;
+pub mod ticker;
+
 use std::future::Future;
 use std::time::Instant;
 
@@ -73,6 +80,15 @@ pub enum ArmError {
     /// The arm faulted while moving (alarm, e-stop, collision, stale state).
     #[error("arm fault: {0}")]
     Fault(String),
+    /// A setpoint broke a safety limit; it was not sent and streaming was stopped.
+    #[error("safety limit: {0}")]
+    Limit(limits::LimitViolation),
+}
+
+impl From<limits::LimitViolation> for ArmError {
+    fn from(v: limits::LimitViolation) -> Self {
+        ArmError::Limit(v)
+    }
 }
 
 /// An arm the live session can drive. Implemented by the simulated arm and the Elite EC client;

@@ -1,8 +1,19 @@
 //! The command line: `scribe` alone opens the console; subcommands run each stage headless.
 //! Exit codes: 0 ok, 1 runtime failure, 2 bad input.
 
+mod bench;
+mod bench_arm;
+mod bench_dmp;
 pub mod bench_strokes;
+mod emulate;
+#[cfg(feature = "opencv")]
+mod bench_vision;
+#[cfg(feature = "opencv")]
+mod calibrate;
+#[cfg(feature = "opencv")]
+mod capture;
 pub mod extract;
+mod fit;
 mod profile_cmd;
 
 use std::path::PathBuf;
@@ -40,9 +51,21 @@ pub enum Command {
     Profile(profile_cmd::ProfileCommand),
     /// Extract ordered, directed strokes from a glyph image.
     Extract(extract::Args),
-    /// Benchmarks of the real code paths.
+    /// Fit a character's stroke DMPs from STROKES.json and save the skill (YAML).
+    Fit(fit::Args),
+    /// Run a controller emulator (loopback by default).
     #[command(subcommand)]
-    Bench(bench_strokes::BenchCommand),
+    Emulate(emulate::EmulateCommand),
+    /// Benchmark a real code path and print the figures.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+    /// Calibrate the camera: intrinsics (ChArUco), hand-eye or touch-off (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    #[command(subcommand)]
+    Calibrate(calibrate::CalibrateCommand),
+    /// Grab a camera frame and save the writing box rectified head-on (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    Capture(capture::CaptureArgs),
 }
 
 impl Command {
@@ -96,6 +119,12 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Console => crate::tui::run_console(&ctx),
         Command::Profile(_) => Ok(()),
         Command::Extract(a) => extract::run(&a, &ctx),
-        Command::Bench(b) => bench_strokes::run_bench(&b, &ctx),
+        Command::Fit(args) => fit::run(&args, &ctx),
+        Command::Emulate(e) => emulate::run(&e),
+        Command::Bench(b) => bench::run(&b, &ctx),
+        #[cfg(feature = "opencv")]
+        Command::Calibrate(c) => calibrate::run(&c, &ctx),
+        #[cfg(feature = "opencv")]
+        Command::Capture(c) => capture::run(&c, &ctx),
     }
 }
