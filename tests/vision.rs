@@ -468,3 +468,50 @@ fn intrinsics_from_rendered_charuco_views() {
     let blank = vec![gray_to_mat(&GrayImage::from_pixel(640, 480, Luma([128]))).unwrap(); 5];
     assert!(matches!(calibrate_intrinsics(&blank, &spec, 1.0), Err(CalibrationError::TooFewSamples { .. })));
 }
+
+#[test]
+fn planar_flip_ambiguity_is_rejected() {
+    // One marker seen under weak perspective (a far camera, a long lens): the board tilted by
+    // +25 deg and by -25 deg about its x axis project to the same image, so the two IPPE
+    // solutions fit equally well and the tilt's sign is unknown.
+    let mut p = Profile::sim();
+    p.tracking.min_markers = 1;
+    p.camera.intrinsics.fx_px = 60_000.0;
+    p.camera.intrinsics.fy_px = 60_000.0;
+    let det = BoardDetector::new(&p.board, &p.camera.intrinsics, &p.tracking).unwrap();
+    let k = &p.camera.intrinsics;
+    let camera_from_board = pose([0.0, 0.0, 60_000.0], [25.0, 0.0, 0.0]);
+    let obj: Vec<[f64; 3]> =
+        [[-15.0, -15.0], [15.0, -15.0], [15.0, 15.0], [-15.0, 15.0], [5.0, -9.0], [-7.0, 3.0]]
+            .iter()
+            .map(|q| [q[0], q[1], 0.0])
+            .collect();
+    let img: Vec<[f64; 2]> = obj
+        .iter()
+        .map(|q| {
+            let c = camera_from_board * Point3::new(q[0], q[1], q[2]);
+            [k.fx_px * c.x / c.z + k.cx_px, k.fy_px * c.y / c.z + k.cy_px]
+        })
+        .collect();
+    match det.solve_points(&obj, &img, vec![0]).unwrap() {
+        Detection::NotTracked(NotTracked::Ambiguous { angle_deg, .. }) => {
+            assert!((angle_deg - 50.0).abs() < 5.0, "{angle_deg}")
+        }
+        other => panic!("expected a flip ambiguity, got {other:?}"),
+    }
+    // The same board seen up close (strong perspective) is not ambiguous.
+    p.camera.intrinsics.fx_px = 615.0;
+    p.camera.intrinsics.fy_px = 615.0;
+    let det = BoardDetector::new(&p.board, &p.camera.intrinsics, &p.tracking).unwrap();
+    let k = &p.camera.intrinsics;
+    let near = pose([0.0, 0.0, 120.0], [25.0, 0.0, 0.0]);
+    let img: Vec<[f64; 2]> = obj
+        .iter()
+        .map(|q| {
+            let c = near * Point3::new(q[0], q[1], q[2]);
+            [k.fx_px * c.x / c.z + k.cx_px, k.fy_px * c.y / c.z + k.cy_px]
+        })
+        .collect();
+    let Detection::Tracked(obs) = det.solve_points(&obj, &img, vec![0]).unwrap() else { panic!("near view") };
+    assert!(errors(&obs.camera_from_board, &near).1 < 0.01);
+}

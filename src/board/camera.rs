@@ -92,12 +92,24 @@ pub fn dictionary(name: &str) -> Result<Ptr<aruco::Dictionary>, VisionError> {
     Ok(aruco::get_predefined_dictionary_i32(id)?)
 }
 
-/// Two IPPE solutions whose reprojection errors are closer than this ratio (worse / better)
-/// are a planar flip ambiguity, unless the two poses agree within [`AMBIGUITY_MIN_ANGLE_DEG`].
+/// The other IPPE solution is a planar flip ambiguity when its reprojection error is below
+/// `AMBIGUITY_RATIO × best + AMBIGUITY_MARGIN_PX` (it fits about as well: image noise could
+/// make either the better one), unless the two poses agree within [`AMBIGUITY_MIN_ANGLE_DEG`].
 pub const AMBIGUITY_RATIO: f64 = 1.5;
+/// Absolute part of the ambiguity test, px (sub-pixel differences are within corner noise).
+pub const AMBIGUITY_MARGIN_PX: f64 = 0.1;
 /// Two IPPE solutions closer than this angle are taken as one pose (near-frontal views, where
 /// the two solutions merge: the better one is kept), degrees.
 pub const AMBIGUITY_MIN_ANGLE_DEG: f64 = 3.0;
+
+/// Smallest adaptive-threshold window of the marker detector, px (OpenCV default 3).
+pub const ADAPTIVE_WINDOW_MIN_PX: i32 = 7;
+/// Largest adaptive-threshold window, px (OpenCV default 23); two thresholdings per frame
+/// (7 and 23 px) instead of OpenCV's three.
+pub const ADAPTIVE_WINDOW_MAX_PX: i32 = 23;
+/// Smallest marker perimeter as a fraction of the image's larger side (OpenCV default 0.03):
+/// 0.08 = 51 px at 640 px wide, a 30 mm marker at about 1.4 m with f = 615 px.
+pub const MIN_MARKER_PERIMETER_RATE: f64 = 0.08;
 
 /// A board pose measured in one image.
 #[derive(Debug, Clone, PartialEq)]
@@ -209,6 +221,10 @@ impl BoardDetector {
         params.set_corner_refinement_win_size(4);
         params.set_corner_refinement_min_accuracy(0.01);
         params.set_corner_refinement_max_iterations(50);
+        params.set_adaptive_thresh_win_size_min(ADAPTIVE_WINDOW_MIN_PX);
+        params.set_adaptive_thresh_win_size_max(ADAPTIVE_WINDOW_MAX_PX);
+        params.set_adaptive_thresh_win_size_step(ADAPTIVE_WINDOW_MAX_PX - ADAPTIVE_WINDOW_MIN_PX);
+        params.set_min_marker_perimeter_rate(MIN_MARKER_PERIMETER_RATE);
         let h = board.marker_size_mm / 2.0;
         let corners_mm = board
             .markers
@@ -274,6 +290,27 @@ impl BoardDetector {
         self.solve(&obj, &img, used)
     }
 
+    /// The board pose from given correspondences (board mm, z = 0 → image px) through the same
+    /// IPPE, flip-ambiguity and error checks as [`BoardDetector::detect`]; `markers` names the
+    /// markers they came from.
+    pub fn solve_points(
+        &self,
+        object_mm: &[[f64; 3]],
+        image_px: &[[f64; 2]],
+        markers: Vec<u32>,
+    ) -> Result<Detection, VisionError> {
+        if object_mm.len() != image_px.len() || object_mm.len() < 4 {
+            return Err(VisionError::Config(format!(
+                "{} board points and {} image points: at least 4 pairs needed",
+                object_mm.len(),
+                image_px.len()
+            )));
+        }
+        let obj: Vector<Point3d> = object_mm.iter().map(|p| Point3d::new(p[0], p[1], p[2])).collect();
+        let img: Vector<Point2d> = image_px.iter().map(|p| Point2d::new(p[0], p[1])).collect();
+        self.solve(&obj, &img, markers)
+    }
+
     fn solve(
         &self,
         obj: &Vector<Point3d>,
@@ -311,7 +348,7 @@ impl BoardDetector {
             sols.first().map(|(e, p, _, _)| (*e, p.rotation.angle_to(&best_pose.rotation).to_degrees()));
         if let Some((other_px, angle_deg)) = alternative
             && angle_deg > AMBIGUITY_MIN_ANGLE_DEG
-            && other_px < AMBIGUITY_RATIO * best_e
+            && other_px < AMBIGUITY_RATIO * best_e + AMBIGUITY_MARGIN_PX
         {
             return Ok(Detection::NotTracked(NotTracked::Ambiguous { best_px: best_e, other_px, angle_deg }));
         }
