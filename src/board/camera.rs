@@ -586,7 +586,7 @@ impl RenderedCamera {
         let texture = BoardTexture::new(board, RENDER_PX_PER_MM)?;
         let mut hidden = texture.clone();
         hidden.occlude_mm([-1e6, -1e6], [1e6, 1e6], 150);
-        let mut rng = fastrand::Rng::with_seed(seed ^ 0x5e_2de2ed);
+        let mut rng = fastrand::Rng::with_seed(seed ^ 0x5e2d_e2ed);
         let effects = RenderEffects::random(&mut rng);
         Ok(Self {
             period_s: 1.0 / cfg.fps,

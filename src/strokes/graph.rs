@@ -68,6 +68,8 @@ pub struct SkeletonGraph {
     pub median_radius: f64,
     /// Row length of the work image, px.
     pub work_width: usize,
+    /// Junction centres where a spur was pruned (a stroke end overshooting another), work px.
+    pub spur_sites: Vec<[f64; 2]>,
 }
 
 fn at(d: &[f32], w: usize, p: [i32; 2]) -> f64 {
@@ -321,6 +323,7 @@ impl SkeletonGraph {
             }
             self.remove_edge(e);
             self.nodes[t].alive = false;
+            self.spur_sites.push(self.nodes[j].centre);
             changed = true;
             log.push(
                 Decision::new(
@@ -518,8 +521,11 @@ impl SkeletonGraph {
             let p = &self.edges[e].pixels;
             let n = p.len();
             let mut best: Option<(usize, f64)> = None;
-            if n > 2 * l {
-                for i in l..n - l {
+            // Keep clear of corners already split (a rounded corner turns in two halves).
+            let lo = if self.nodes[self.edges[e].a].kind == NodeKind::Corner { 2 * l } else { l };
+            let hi = if self.nodes[self.edges[e].b].kind == NodeKind::Corner { 2 * l } else { l };
+            if n > lo + hi {
+                for i in lo..n - hi {
                     let t = turn_deg(p[i - l], p[i], p[i + l]);
                     if t > CORNER_TURN_DEG && best.is_none_or(|b| t > b.1) {
                         best = Some((i, t));

@@ -43,7 +43,9 @@ fn seg_intersect(p1: [f64; 2], p2: [f64; 2], q1: [f64; 2], q2: [f64; 2]) -> bool
     let d2 = cross(q1, q2, p2);
     let d3 = cross(p1, p2, q1);
     let d4 = cross(p1, p2, q2);
-    (d1 * d2 < 0.0) && (d3 * d4 < 0.0)
+    // Touching at a vertex counts (traces through a junction share its centre); collinear does not.
+    let degenerate = d1 == 0.0 && d2 == 0.0;
+    !degenerate && (d1 * d2 <= 0.0) && (d3 * d4 <= 0.0)
 }
 
 /// Local direction of `s` around point index `i`.
@@ -92,15 +94,17 @@ pub fn order(
                 }
                 let w = 0.5 * (width(a) + width(b));
                 if let Some((ia, ib)) = crossing(a, b) {
-                    let da = local_dir(a, ia, 4);
-                    let db = local_dir(b, ib, 4);
+                    let reach = (1.5 * w).max(8.0) as usize;
+                    let da = local_dir(a, ia, reach);
+                    let db = local_dir(b, ib, reach);
                     let (fa, fb) = (is_flat(da), is_flat(db));
                     if fa && !fb && interior(b, ib, w) && interior(a, ia, 0.5 * w) {
                         before[j].push((i, "horizontal_before_crossing"));
+                        continue;
                     } else if fb && !fa && interior(a, ia, w) && interior(b, ib, 0.5 * w) {
                         before[i].push((j, "horizontal_before_crossing"));
+                        continue;
                     }
-                    continue;
                 }
                 let (sa, sb) = (a.points_px[0], b.points_px[0]);
                 if dist(sa, sb) < 1.5 * w {
