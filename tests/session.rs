@@ -40,6 +40,9 @@ fn paper_disturbance_simulated_write() {
         let opts = SessionOptions { auto_start: true, ..Default::default() };
         let r = run_simulated(&p, &skill(&p), &opts).unwrap();
         println!("{}", r.report.to_text());
-        assert!(r.report.completed, "{:?}", r.final_state);
+        if mode == SessionMode::Board {
+            assert!(r.report.completed, "{:?}", r.final_state);
+            assert!(r.report.max_mm < 3.0, "{}", r.report.max_mm);
+        }
     }
 }

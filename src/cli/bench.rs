@@ -2,7 +2,7 @@
 
 use clap::Subcommand;
 
-use super::{Context, bench_arm, bench_dmp, bench_strokes};
+use super::{Context, bench_arm, bench_dmp, bench_live, bench_strokes};
 use crate::command::CommandResult;
 
 /// Benchmark subcommands.
@@ -16,6 +16,10 @@ pub enum BenchCommand {
     Strokes(bench_strokes::Args),
     /// Elite EC client vs the emulator on loopback: JSON-RPC latency, streaming tick jitter.
     Arm(bench_arm::Args),
+    /// The live loop on 中 (paper disturbance, simulated camera, EC emulator at 125 Hz): pen
+    /// trace errors on the board for board/paper modes with and without prediction, tick compute
+    /// time and jitter.
+    Live(bench_live::Args),
 }
 
 /// Runs a benchmark subcommand.
@@ -24,5 +28,6 @@ pub fn run(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
         BenchCommand::Dmp(args) => bench_dmp::run(args, ctx),
         BenchCommand::Strokes(args) => bench_strokes::run(args, ctx),
         BenchCommand::Arm(args) => bench_arm::run(args, ctx),
+        BenchCommand::Live(args) => bench_live::run(args, ctx),
     }
 }

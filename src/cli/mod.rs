@@ -4,11 +4,14 @@
 mod bench;
 mod bench_arm;
 mod bench_dmp;
+mod bench_live;
 pub mod bench_strokes;
 mod emulate;
 pub mod extract;
 mod fit;
 mod profile_cmd;
+mod replay;
+pub mod write;
 
 use std::path::PathBuf;
 
@@ -53,6 +56,10 @@ pub enum Command {
     /// Benchmark a real code path and print the figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Write a character in a live session (simulated board and camera), headless; report.
+    Write(write::Args),
+    /// Recompute a session's report from its log (session.jsonl).
+    Replay(replay::Args),
 }
 
 impl Command {
@@ -109,5 +116,7 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Fit(args) => fit::run(&args, &ctx),
         Command::Emulate(e) => emulate::run(&e),
         Command::Bench(b) => bench::run(&b, &ctx),
+        Command::Write(a) => write::run(&a, &ctx),
+        Command::Replay(a) => replay::run(&a, &ctx),
     }
 }

@@ -334,6 +334,10 @@ pub struct TrackingConfig {
     pub still_speed_mm_s: f64,
     /// The board counts as still below this estimated rotation rate, degrees/s.
     pub still_rate_deg_s: f64,
+    /// Bandwidth of the critically damped smoother between the (predicted) estimate and the
+    /// setpoints, Hz: spreads each camera correction over several ticks so the pen's
+    /// acceleration stays within the limits; its lag (1/(π·f)) is added to the prediction.
+    pub smoothing_hz: f64,
     /// Expected measurement noise of a board pose, translation (1 sigma per axis), mm.
     pub expected_noise_mm: f64,
     /// Expected measurement noise of a board pose, rotation (1 sigma per axis), degrees.
@@ -590,6 +594,7 @@ impl Default for TrackingConfig {
             min_markers: 2,
             still_memory_frames: 40,
             maneuver_sigma: 4.5,
+            smoothing_hz: 6.0,
             still_speed_mm_s: 10.0,
             still_rate_deg_s: 5.0,
             expected_noise_mm: 0.2,

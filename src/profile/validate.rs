@@ -192,6 +192,7 @@ pub fn validate(p: &Profile) -> Vec<Violation> {
     }
     c.positive("tracking.maneuver_sigma", t.maneuver_sigma);
     c.positive("tracking.still_speed_mm_s", t.still_speed_mm_s);
+    c.range("tracking.smoothing_hz", t.smoothing_hz, 0.1, 1000.0);
     c.positive("tracking.still_rate_deg_s", t.still_rate_deg_s);
     c.positive("tracking.expected_noise_mm", t.expected_noise_mm);
     c.positive("tracking.expected_noise_deg", t.expected_noise_deg);

@@ -133,6 +133,10 @@ pub struct Controller {
     last_estimate: Option<BoardEstimate>,
     /// Duration of the blend, s (one camera frame period).
     blend_s: f64,
+    /// Critically damped smoother of the board pose: natural frequency, rad/s.
+    smooth_omega: f64,
+    /// Smoothed pose and its twist (base frame: mm/s, rad/s).
+    smoothed: Option<(Isometry3<f64>, Vector3<f64>, Vector3<f64>)>,
     /// Transitions caused between ticks (arm failures), emitted with the next tick.
     pending_transitions: Vec<Transition>,
     /// Last commanded board point (for holds: lift from here), board mm.
@@ -183,7 +187,7 @@ impl Controller {
             plan,
             mode: profile.session.mode,
             predict: profile.tracking.predict,
-            lookahead_s: period_s,
+            lookahead_s: period_s + 2.0 / (std::f64::consts::TAU * profile.tracking.smoothing_hz),
             period_s,
             loss_timeout_s: profile.tracking.loss_timeout_ms / 1000.0,
             max_speed_mm_s: profile.tracking.max_board_speed_mm_s,
@@ -205,13 +209,15 @@ impl Controller {
             blend_from: None,
             last_estimate: None,
             blend_s: 1.0 / profile.camera.fps,
+            smooth_omega: std::f64::consts::TAU * profile.tracking.smoothing_hz,
+            smoothed: None,
             last_board_mm: start_board_mm,
         })
     }
 
     /// Extra time the board estimate is predicted beyond the command time, s (the arm's lag).
     pub fn set_lookahead_s(&mut self, lookahead_s: f64) {
-        self.lookahead_s = self.period_s + lookahead_s.max(0.0);
+        self.lookahead_s = self.period_s + lookahead_s.max(0.0) + 2.0 / self.smooth_omega;
     }
 
     /// Sets how long a new estimate's correction is blended in, s (default: one camera frame).
@@ -446,13 +452,39 @@ impl Controller {
         }
         self.last_estimate = Some(*estimate);
         let target = at(estimate);
-        match self.blend_from {
+        let blended = match self.blend_from {
             Some((old, t0)) if t_s - t0 < self.blend_s => {
                 let w = smooth((t_s - t0) / self.blend_s);
                 at(&old).lerp_slerp(&target, w)
             }
             _ => target,
+        };
+        self.smooth(blended)
+    }
+
+    /// One tick of the critically damped second-order smoother (x'' = ω²(u − x) − 2ωx').
+    fn smooth(&mut self, u: Isometry3<f64>) -> Isometry3<f64> {
+        let Some((x, v, w)) = self.smoothed else {
+            self.smoothed = Some((u, Vector3::zeros(), Vector3::zeros()));
+            return u;
+        };
+        let (om, dt) = (self.smooth_omega, self.period_s);
+        // Exact enough for ω·dt < 1: semi-implicit Euler with sub-steps.
+        let n = ((om * dt) / 0.2).ceil().max(1.0) as usize;
+        let h = dt / n as f64;
+        let (mut x, mut v, mut w) = (x, v, w);
+        for _ in 0..n {
+            let et = u.translation.vector - x.translation.vector;
+            let er = (u.rotation * x.rotation.inverse()).scaled_axis();
+            v += (et * (om * om) - v * (2.0 * om)) * h;
+            w += (er * (om * om) - w * (2.0 * om)) * h;
+            x = Isometry3::from_parts(
+                Translation3::from(x.translation.vector + v * h),
+                UnitQuaternion::from_scaled_axis(w * h) * x.rotation,
+            );
         }
+        self.smoothed = Some((x, v, w));
+        x
     }
 
     /// The board point of the plan now (advancing one period if `advance`).

@@ -158,7 +158,7 @@ fn header(profile: &Profile, skill: &Skill, opts: &SessionOptions) -> Header {
 }
 
 /// Fraction of the arm's joint speed for the point-to-point move to the approach pose.
-pub const APPROACH_JOINT_SPEED_FRACTION: f64 = 0.2;
+pub const APPROACH_JOINT_SPEED_FRACTION: f64 = 0.5;
 
 /// Joints (rad) that put the pen `pen.approach_height_mm` above the first stroke's start on the
 /// nominal board, pointing into the board: the IK solution nearest `from` over tool yaws in 15°
@@ -197,6 +197,22 @@ pub fn approach_joints(profile: &Profile, skill: &Skill, from: &JointsRad) -> Re
     }
 }
 
+/// The delay from a streamed setpoint to the arm being there, s, for the board prediction:
+/// the sim arm's lag, or for the Elite EC the transparent-transmission look-ahead less the
+/// averaging window's centre (the controller averages each point with the queued ones after it).
+pub fn arm_lag_s(profile: &Profile) -> f64 {
+    let r = &profile.robot;
+    match r.kind {
+        RobotKind::Sim => profile.session.sim_arm_lag_ms / 1000.0,
+        RobotKind::EliteEc | RobotKind::EliteEcEmulated => {
+            let period = profile.control_period_s();
+            let points = (r.tt_lookahead_ms / 1000.0 / period).round().max(1.0);
+            let s = r.tt_smoothness.clamp(0.0, 0.99);
+            (r.tt_lookahead_ms / 1000.0 - 0.5 * (points - 1.0) * period + period * s / (1.0 - s)).max(0.0)
+        }
+    }
+}
+
 /// Builds the plan and controller for a session starting at joints `start`.
 fn controller(profile: &Profile, skill: &Skill, start: JointsRad) -> Result<Controller, LiveError> {
     let kin = kinematics(profile)?;
@@ -204,9 +220,7 @@ fn controller(profile: &Profile, skill: &Skill, start: JointsRad) -> Result<Cont
     let tip = nominal.inverse() * (kin.fk(&start) * Point3::origin());
     let plan = Plan::new(skill, &profile.pen, [tip.x, tip.y, tip.z])?;
     let mut c = Controller::new(profile, skill.clone(), plan, kin, start)?;
-    if profile.robot.kind == RobotKind::Sim {
-        c.set_lookahead_s(profile.session.sim_arm_lag_ms / 1000.0);
-    }
+    c.set_lookahead_s(arm_lag_s(profile));
     Ok(c)
 }
 
@@ -451,6 +465,7 @@ pub struct SessionHandle {
     arm_task: Option<tokio::task::JoinHandle<()>>,
     log_path: Option<PathBuf>,
     header: Header,
+    emulator: Option<EmulatorGuard>,
 }
 
 impl std::fmt::Debug for SessionHandle {
@@ -500,6 +515,10 @@ impl SessionHandle {
     pub fn take_telemetry(&mut self) -> Option<mpsc::Receiver<TickRecord>> {
         self.telemetry.take()
     }
+    /// The in-process emulator, when `robot.kind` is `elite-ec-emulated`.
+    pub fn emulator(&self) -> Option<&EmulatorGuard> {
+        self.emulator.as_ref()
+    }
     /// The log file, if any.
     pub fn log_path(&self) -> Option<&PathBuf> {
         self.log_path.as_ref()
@@ -532,6 +551,9 @@ impl SessionHandle {
             return Err(e.into());
         }
         let mem = Log { header: self.header.clone(), ticks: Vec::new(), end: Some((state, dropped)) };
+        if let Some(emu) = self.emulator.take() {
+            let _ = tokio::task::spawn_blocking(move || drop(emu)).await;
+        }
         finish_report(self.log_path.clone(), Some(mem))
     }
 }
@@ -562,8 +584,99 @@ pub async fn spawn(
             .with_faults(opts.arm_faults);
             spawn_with_arm(profile, skill, opts, arm).await
         }
-        other => {
-            Err(LiveError::Unsupported(format!("robot.kind {other:?} is not wired into the session yet")))
+        RobotKind::EliteEc => {
+            let arm = crate::arm::elite_ec::EliteEc::new(
+                crate::arm::elite_ec::EliteEcConfig::from_robot(&profile.robot),
+                Kinematics::for_robot(&profile.robot)?,
+            );
+            spawn_with_arm(profile, skill, opts, arm).await
+        }
+        RobotKind::EliteEcEmulated => {
+            let emu = EmulatorGuard::start(profile)?;
+            let arm = crate::arm::elite_ec::EliteEc::new(
+                crate::arm::elite_ec::EliteEcConfig::with_addrs(
+                    &profile.robot,
+                    emu.handle.control_addr().to_string(),
+                    emu.handle.monitor_addr().to_string(),
+                ),
+                Kinematics::for_robot(&profile.robot)?,
+            );
+            let mut h = spawn_with_arm(profile, skill, opts, arm).await?;
+            h.emulator = Some(emu);
+            Ok(h)
+        }
+    }
+}
+
+/// The in-process Elite EC emulator (`robot.kind: elite-ec-emulated`) on its own thread and
+/// runtime, so its timing does not depend on the session's tasks; stopped when dropped.
+pub struct EmulatorGuard {
+    handle: crate::arm::elite_ec::EmulatorHandle,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl std::fmt::Debug for EmulatorGuard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EmulatorGuard").finish_non_exhaustive()
+    }
+}
+
+impl EmulatorGuard {
+    /// Starts the emulator on loopback, free ports, the profile's arm model and home joints.
+    pub fn start(profile: &Profile) -> Result<Self, LiveError> {
+        use crate::arm::elite_ec::{Emulator, EmulatorConfig};
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let cfg = EmulatorConfig {
+            model: profile.robot.model,
+            initial_joints_deg: profile.robot.home_joints_deg,
+            ..EmulatorConfig::ephemeral()
+        };
+        let thread = std::thread::Builder::new()
+            .name("scribe-emulator".into())
+            .spawn(move || {
+                let _ = crate::arm::rt::make_current_thread_realtime(40);
+                let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
+                    Ok(rt) => rt,
+                    Err(e) => {
+                        let _ = tx.send(Err(e.to_string()));
+                        return;
+                    }
+                };
+                rt.block_on(async move {
+                    match Emulator::spawn(cfg).await {
+                        Ok(h) => {
+                            let _ = tx.send(Ok(h));
+                            let _ = stop_rx.await;
+                        }
+                        Err(e) => {
+                            let _ = tx.send(Err(e.to_string()));
+                        }
+                    }
+                });
+            })
+            .map_err(|e| LiveError::Thread(e.to_string()))?;
+        let handle = rx
+            .recv()
+            .map_err(|e| LiveError::Thread(e.to_string()))?
+            .map_err(|e| LiveError::Thread(format!("emulator: {e}")))?;
+        Ok(Self { handle, stop: Some(stop_tx), thread: Some(thread) })
+    }
+
+    /// The emulator's handle (fault injection in tests).
+    pub fn handle(&self) -> &crate::arm::elite_ec::EmulatorHandle {
+        &self.handle
+    }
+}
+
+impl Drop for EmulatorGuard {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
         }
     }
 }
@@ -687,6 +800,9 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
     let control = std::thread::Builder::new()
         .name("scribe-control".into())
         .spawn(move || -> Result<(SafetyState, u64), LiveError> {
+            if let Err(e) = crate::arm::rt::make_current_thread_realtime(50) {
+                tracing::info!("control thread stays on the normal scheduler: {e}");
+            }
             let mut tick: u64 = 0;
             let mut dropped: u64 = 0;
             let segments = ctrl.plan().segments.len();
@@ -775,6 +891,7 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
         arm_task: Some(arm_task),
         log_path,
         header: h,
+        emulator: None,
     })
 }
 

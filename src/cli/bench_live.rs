@@ -1,0 +1,138 @@
+//! `scribe bench live`: the live loop on 中 under the paper disturbance (rotations about the pen
+//! tip up to `session.disturbance_max_rate_deg_s`, moves up to `disturbance_max_speed_mm_s`),
+//! the simulated camera (profile: 30 Hz, 40 ms latency, 0.2 mm / 0.1° noise) and the Elite EC
+//! client against the in-process emulator at 125 Hz, in real time. Rows side by side: board mode
+//! with prediction, the same without disturbance, board without prediction, paper mode.
+
+use std::path::PathBuf;
+
+use clap::Args as ClapArgs;
+
+use super::Context;
+use super::write::{run_session, skill_for_char};
+use crate::command::{CommandError, CommandResult};
+use crate::profile::{DisturbanceKind, Profile, RobotKind, SessionMode};
+use crate::session::live::SessionOptions;
+use crate::session::record::{Report, state_text};
+
+/// Arguments of `scribe bench live`.
+#[derive(Debug, ClapArgs)]
+pub struct Args {
+    /// Random seed of the disturbance and camera noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Use the in-process sim arm instead of the EC emulator.
+    #[arg(long)]
+    pub sim_arm: bool,
+    /// Keep each row's log and report in this folder (row name subfolders).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the rows as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+struct Row {
+    name: &'static str,
+    report: Report,
+}
+
+/// Runs `scribe bench live`.
+pub fn run(args: &Args, ctx: &Context) -> CommandResult {
+    let mut base = ctx.profile.clone();
+    base.robot.kind = if args.sim_arm { RobotKind::Sim } else { RobotKind::EliteEcEmulated };
+    base.robot.control_rate_hz = 125.0;
+    base.session.seed = args.seed;
+    base.session.auto_resume = true;
+    let skill = skill_for_char('中', None, &base)?;
+    let rows: [(&'static str, fn(&mut Profile)); 4] = [
+        ("board+predict, paper disturbance", |p| {
+            p.session.mode = SessionMode::Board;
+            p.tracking.predict = true;
+            p.session.disturbance = DisturbanceKind::Paper;
+        }),
+        ("board+predict, no disturbance", |p| {
+            p.session.mode = SessionMode::Board;
+            p.tracking.predict = true;
+            p.session.disturbance = DisturbanceKind::None;
+        }),
+        ("board, no prediction, paper dist.", |p| {
+            p.session.mode = SessionMode::Board;
+            p.tracking.predict = false;
+            p.session.disturbance = DisturbanceKind::Paper;
+        }),
+        ("paper mode+predict, paper dist.", |p| {
+            p.session.mode = SessionMode::Paper;
+            p.tracking.predict = true;
+            p.session.disturbance = DisturbanceKind::Paper;
+        }),
+    ];
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(CommandError::runtime)?;
+    println!(
+        "scribe bench live: 中 ({} strokes), camera {} Hz / {} ms / {} mm, {}°, arm {:?} at {} Hz, seed {}",
+        skill.strokes.len(),
+        base.camera.fps,
+        base.camera.latency_ms,
+        base.camera.sim_noise_mm,
+        base.camera.sim_noise_deg,
+        base.robot.kind,
+        base.robot.control_rate_hz,
+        args.seed
+    );
+    let mut out = Vec::new();
+    for (i, (name, f)) in rows.iter().enumerate() {
+        let mut p = base.clone();
+        f(&mut p);
+        let opts = SessionOptions {
+            out_dir: args.out.as_ref().map(|d| d.join(format!("row{}", i + 1))),
+            character: Some("中".into()),
+            profile_name: ctx.profile_name.clone(),
+            auto_start: true,
+            ..Default::default()
+        };
+        let res = rt.block_on(run_session(&p, &skill, &opts, false))?;
+        if let Some(d) = &opts.out_dir {
+            super::write::write_outputs(d, &res)?;
+        }
+        eprintln!("  {name}: done ({})", state_text(&res.final_state));
+        out.push(Row { name, report: res.report });
+    }
+    if args.json {
+        let v: Vec<_> = out.iter().map(|r| serde_json::json!({"row": r.name, "report": r.report})).collect();
+        println!("{}", serde_json::to_string_pretty(&v).map_err(CommandError::runtime)?);
+        return Ok(());
+    }
+    println!(
+        "{:<36} {:>8} {:>8} {:>7} {:>6} {:>12} {:>12} {:>9}",
+        "row", "RMS mm", "max mm", "pen s", "holds", "compute p99", "jitter p99", "end"
+    );
+    for r in &out {
+        let rep = &r.report;
+        println!(
+            "{:<36} {:>8.3} {:>8.3} {:>7.2} {:>6} {:>9.1} µs {:>9.0} µs {:>9}",
+            r.name,
+            rep.rms_mm,
+            rep.max_mm,
+            rep.pen_down_s,
+            rep.holds.len(),
+            rep.compute_p99_us,
+            rep.jitter_p99_us,
+            if rep.completed { "completed" } else { "STOPPED" }
+        );
+    }
+    let t = |ok: bool| if ok { "met" } else { "MISSED" };
+    let (a, b) = (&out[0].report, &out[1].report);
+    let compute = out.iter().map(|r| r.report.compute_p99_us).fold(0.0, f64::max);
+    let jitter = out.iter().map(|r| r.report.jitter_p99_us).fold(0.0, f64::max);
+    println!("targets:");
+    println!("  board+predict RMS ≤ 0.5 mm: {:.3} mm {}", a.rms_mm, t(a.rms_mm <= 0.5));
+    println!("  board+predict max ≤ 2 mm: {:.3} mm {}", a.max_mm, t(a.max_mm <= 2.0));
+    println!("  no disturbance RMS ≤ 0.1 mm: {:.3} mm {}", b.rms_mm, t(b.rms_mm <= 0.1));
+    println!("  tick compute p99 ≤ 100 µs (worst row): {compute:.1} µs {}", t(compute <= 100.0));
+    println!("  tick jitter p99 ≤ 1 ms (worst row): {:.0} µs {}", jitter, t(jitter <= 1000.0));
+    Ok(())
+}
