@@ -4,6 +4,7 @@
 mod bench;
 mod bench_arm;
 mod bench_dmp;
+mod bench_live;
 pub mod bench_strokes;
 mod emulate;
 #[cfg(feature = "opencv")]
@@ -15,6 +16,8 @@ mod capture;
 pub mod extract;
 mod fit;
 mod profile_cmd;
+mod replay;
+pub mod write;
 
 use std::path::PathBuf;
 
@@ -66,6 +69,10 @@ pub enum Command {
     /// Grab a camera frame and save the writing box rectified head-on (feature `opencv`).
     #[cfg(feature = "opencv")]
     Capture(capture::CaptureArgs),
+    /// Write a character in a live session (simulated board and camera), headless; report.
+    Write(write::Args),
+    /// Recompute a session's report from its log (session.jsonl).
+    Replay(replay::Args),
 }
 
 impl Command {
@@ -126,5 +133,7 @@ pub fn run(cli: Cli) -> CommandResult {
         Command::Calibrate(c) => calibrate::run(&c, &ctx),
         #[cfg(feature = "opencv")]
         Command::Capture(c) => capture::run(&c, &ctx),
+        Command::Write(a) => write::run(&a, &ctx),
+        Command::Replay(a) => replay::run(&a, &ctx),
     }
 }
