@@ -314,8 +314,12 @@ impl App {
 
     /// Pulls new telemetry from a running session (called on every UI tick).
     pub fn tick(&mut self) {
+        let was_armed = self.live.is_armed();
         for line in self.live.poll() {
             self.log_line(line);
+        }
+        if was_armed && !self.live.is_armed() {
+            self.message = Some(format!("session ended: {}", self.live.snapshot.state));
         }
     }
 }

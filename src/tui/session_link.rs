@@ -188,9 +188,6 @@ impl RealLink {
             self.lines.push(format!("{:8.3} s  {label}", t.t_s));
             self.last_state = label.clone();
         }
-        for tr in &t.transitions {
-            self.lines.push(format!("{:8.3} s  {tr:?}", t.t_s));
-        }
         self.snap.state = label;
         self.snap.armed = !t.state.is_stopped() && t.state != SafetyState::Disarmed;
     }

@@ -23,10 +23,15 @@ pub fn draw(f: &mut Frame, area: Rect, s: &LiveSnapshot, log: &VecDeque<String>,
     for (i, p) in s.trace_mm.iter().enumerate() {
         view.stroke(p, t.stroke(i), None);
     }
-    let title = format!(" board (mm): stroke {}/{} ", (s.stroke.0 + 1).min(s.stroke.1.max(1)), s.stroke.1);
+    let title = if s.stroke.1 == 0 {
+        " board (mm) ".to_string()
+    } else {
+        format!(" board (mm): stroke {}/{} ", (s.stroke.0 + 1).min(s.stroke.1), s.stroke.1)
+    };
     canvas::draw(f, left, &title, &view, t.dim());
 
-    let [state_area, log_area] = Layout::vertical([Constraint::Length(14), Constraint::Min(3)]).areas(right);
+    let state_h = 11 + s.report.len() as u16;
+    let [state_area, log_area] = Layout::vertical([Constraint::Length(state_h), Constraint::Min(3)]).areas(right);
     let state_style = if s.state.starts_with("Stopped") {
         t.error()
     } else if s.state.starts_with("Holding") {
@@ -51,7 +56,8 @@ pub fn draw(f: &mut Frame, area: Rect, s: &LiveSnapshot, log: &VecDeque<String>,
         Line::raw(format!("tracking  {}  age {:6.1} ms", s.tracking, s.board_age_ms)),
         Line::raw(format!("arm       {}", s.arm_state)),
         Line::raw(format!("joints °  {joints}")),
-        Line::raw(format!("error     plan {:6.3} mm   truth {truth}   rms {:6.3} mm", s.error_plan_mm, s.rms_mm)),
+        Line::raw(format!("pen error {:6.3} mm  rms {:6.3} mm (to the plan)", s.error_plan_mm, s.rms_mm)),
+        Line::raw(format!("board est {truth} from the truth (sim)")),
         Line::raw(format!("control   {:7.2} Hz   jitter p99 {:6.3} ms", s.rate_hz, s.jitter_p99_ms)),
         Line::raw(""),
         Line::styled("a arm  p pause  r resume  x abort  Space/Ctrl-C STOP", t.dim()),
