@@ -5,13 +5,13 @@ mod bench;
 mod bench_arm;
 mod bench_dmp;
 pub mod bench_strokes;
-mod emulate;
 #[cfg(feature = "opencv")]
 mod bench_vision;
 #[cfg(feature = "opencv")]
 mod calibrate;
 #[cfg(feature = "opencv")]
 mod capture;
+mod emulate;
 pub mod extract;
 mod fit;
 mod profile_cmd;

@@ -156,7 +156,9 @@ pub fn connect(
             let c = g.nodes[n].centre;
             let near_spur =
                 g.spur_sites.iter().any(|s| dist(*s, c) < 1.5 * g.nodes[n].radius.max(g.median_radius));
-            if cross < 0.0 && near_spur {
+            // ... unless the second piece rises to the right: a 竖提 (民, 讠) turns up sharply.
+            let rises = -so[1] < -0.2 * so[0].abs() && -so[0] > 0.0;
+            if cross < 0.0 && near_spur && !rises {
                 log.push(
                     Decision::new(
                         Stage::Connect,
