@@ -2,7 +2,7 @@
 
 use clap::Subcommand;
 
-use super::{Context, bench_arm, bench_dmp, bench_strokes};
+use super::{Context, bench_arm, bench_dmp, bench_live, bench_strokes};
 use crate::command::CommandResult;
 
 /// Benchmark subcommands.
@@ -19,6 +19,10 @@ pub enum BenchCommand {
     /// Board pose from rendered camera images: accuracy and time per frame (feature `opencv`).
     #[cfg(feature = "opencv")]
     Vision(super::bench_vision::BenchVisionArgs),
+    /// The live loop on 中 (paper disturbance, simulated camera, EC emulator at 125 Hz): pen
+    /// trace errors on the board for board/paper modes with and without prediction, tick compute
+    /// time and jitter.
+    Live(bench_live::Args),
 }
 
 /// Runs a benchmark subcommand.
@@ -29,5 +33,6 @@ pub fn run(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
         BenchCommand::Arm(args) => bench_arm::run(args, ctx),
         #[cfg(feature = "opencv")]
         BenchCommand::Vision(args) => super::bench_vision::run(args, ctx),
+        BenchCommand::Live(args) => bench_live::run(args, ctx),
     }
 }
