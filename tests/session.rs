@@ -46,3 +46,160 @@ fn paper_disturbance_simulated_write() {
         }
     }
 }
+
+use scribe::arm::sim::SimArmFaults;
+use scribe::session::control::OperatorCommand;
+use scribe::session::plan::SegmentKind;
+use scribe::session::record::{Log, report};
+use scribe::session::safety::{HoldCause, SafetyState, StopCause};
+
+fn transitions(log: &Log) -> Vec<(f64, SafetyState)> {
+    log.ticks.iter().flat_map(|t| t.transitions.iter().map(|x| (x.t_s, x.to.clone()))).collect()
+}
+
+fn run_logged(
+    p: &Profile,
+    opts: SessionOptions,
+) -> (scribe::session::live::SessionResult, Log, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = SessionOptions { out_dir: Some(dir.path().into()), auto_start: true, ..opts };
+    let r = run_simulated(p, &skill(p), &opts).unwrap();
+    let log = Log::read(&dir.path().join("session.jsonl")).unwrap();
+    assert!(log.end.is_some(), "the log ends with its end line");
+    (r, log, dir)
+}
+
+/// The stroke being written at `t_s` in the log.
+fn stroke_at(log: &Log, t_s: f64) -> Option<usize> {
+    log.ticks.iter().find(|t| t.t_s >= t_s).and_then(|t| t.segment.and_then(|k| k.stroke()))
+}
+
+#[test]
+fn tracking_loss_holds_then_resumes_the_same_stroke() {
+    let p = sim_profile(DisturbanceKind::None);
+    // A dry run tells when the second stroke is being written; hide the markers for 0.6 s then.
+    let (_, dry, _d0) = run_logged(&p, SessionOptions::default());
+    let in_stroke: Vec<f64> = dry
+        .ticks
+        .iter()
+        .filter(|t| matches!(t.segment, Some(SegmentKind::Stroke { stroke: 1 })))
+        .map(|t| t.t_s)
+        .collect();
+    let t0 = in_stroke[in_stroke.len() / 4];
+    let (r, log, _d) =
+        run_logged(&p, SessionOptions { occlusions: vec![(t0, t0 + 0.6)], ..Default::default() });
+    let tr = transitions(&log);
+    let hold = tr
+        .iter()
+        .find(|(_, s)| matches!(s, SafetyState::Holding { cause: HoldCause::TrackingLost { .. } }))
+        .expect("a tracking-loss hold");
+    // Held after the loss timeout (250 ms) past the last frame, not before.
+    assert!(hold.0 > t0 + 0.2 && hold.0 < t0 + 0.4, "{hold:?} {t0}");
+    let resume = tr.iter().find(|(t, s)| *t > hold.0 && matches!(s, SafetyState::Writing)).expect("resumed");
+    assert!(resume.0 > t0 + 0.6, "{resume:?}");
+    let before = stroke_at(&log, hold.0 - 0.01);
+    let after = stroke_at(&log, resume.0 + 0.01);
+    assert!(before.is_some() && before == after, "{before:?} {after:?}");
+    let lifted = log
+        .ticks
+        .iter()
+        .filter(|t| t.t_s > hold.0 + p.pen.lift_time_s + 0.02 && t.t_s < resume.0)
+        .all(|t| t.target_board_mm[2] <= -p.pen.lift_height_mm + 1e-6);
+    assert!(lifted, "pen up during the hold");
+    assert!(r.report.completed, "{:?}", r.final_state);
+    assert_eq!(r.report.holds.len(), 1);
+    assert_eq!(r.report.holds[0].cause, "tracking-lost");
+    assert!(r.report.rms_mm < 0.3, "{}", r.report.to_text());
+}
+
+#[test]
+fn board_too_fast_holds() {
+    let mut p = sim_profile(DisturbanceKind::Translate);
+    p.session.disturbance_max_speed_mm_s = 200.0;
+    p.tracking.max_board_speed_mm_s = 40.0;
+    p.robot.limits.max_tool_accel_mm_s2 = 1e6;
+    p.robot.limits.max_tool_speed_mm_s = 1e4;
+    p.robot.limits.max_joint_step_deg = 30.0;
+    let (r, log, _d) = run_logged(&p, SessionOptions::default());
+    let tr = transitions(&log);
+    assert!(
+        tr.iter().any(|(_, s)| matches!(s, SafetyState::Holding { cause: HoldCause::BoardTooFast { .. } })),
+        "{tr:?}"
+    );
+    assert!(r.report.holds.iter().any(|h| h.cause == "board-too-fast"));
+}
+
+#[test]
+fn limit_violation_stops() {
+    let mut p = sim_profile(DisturbanceKind::None);
+    // A workspace floor just above the board surface: the first pen-down violates it.
+    let nominal = p.board.base_from_board.isometry();
+    let surface_z = (nominal * nalgebra::Point3::new(40.0, 40.0, 0.0)).z;
+    p.robot.limits.workspace_min_mm[2] = surface_z + 5.0;
+    let (r, log, _d) = run_logged(&p, SessionOptions::default());
+    assert!(
+        matches!(&r.final_state, SafetyState::Stopped { cause: StopCause::LimitViolation(m) } if m.contains("workspace")),
+        "{:?}",
+        r.final_state
+    );
+    let last = log.ticks.last().unwrap();
+    assert!(last.state.is_stopped() && last.setpoint_rad.is_none(), "nothing sent after the stop");
+}
+
+#[test]
+fn arm_disconnect_and_fault_stop_with_the_log_intact() {
+    let p = sim_profile(DisturbanceKind::None);
+    let faults = SimArmFaults { disconnect_after_setpoints: Some(300), ..Default::default() };
+    let (r, log, _d) = run_logged(&p, SessionOptions { arm_faults: faults, ..Default::default() });
+    assert!(
+        matches!(r.final_state, SafetyState::Stopped { cause: StopCause::Disconnected(_) }),
+        "{:?}",
+        r.final_state
+    );
+    assert!(log.ticks.len() >= 300);
+    let alarm = SimArmFaults { alarm_after_setpoints: Some(100), ..Default::default() };
+    let (r, _, _d) = run_logged(&p, SessionOptions { arm_faults: alarm, ..Default::default() });
+    assert!(
+        matches!(r.final_state, SafetyState::Stopped { cause: StopCause::ArmFault(_) }),
+        "{:?}",
+        r.final_state
+    );
+}
+
+#[test]
+fn interrupt_lifts_the_pen_then_stops_and_abort_stops_at_once() {
+    let p = sim_profile(DisturbanceKind::None);
+    let cmds = vec![(3.2, OperatorCommand::Interrupt)];
+    let (r, log, _d) = run_logged(&p, SessionOptions { scripted_commands: cmds, ..Default::default() });
+    assert_eq!(r.final_state, SafetyState::Stopped { cause: StopCause::Interrupted });
+    let stop_t = transitions(&log).last().unwrap().0;
+    assert!(stop_t >= 3.2 + p.pen.lift_time_s - 0.01, "lifted first: {stop_t}");
+    let last_sent = log.ticks.iter().rev().find(|t| t.setpoint_rad.is_some()).unwrap();
+    assert!(last_sent.target_board_mm[2] <= -p.pen.lift_height_mm + 1e-6, "pen up at the stop");
+    assert!(!r.report.completed);
+
+    let cmds = vec![(3.2, OperatorCommand::Abort)];
+    let (r, log, _d) = run_logged(&p, SessionOptions { scripted_commands: cmds, ..Default::default() });
+    assert_eq!(r.final_state, SafetyState::Stopped { cause: StopCause::Abort });
+    assert!((transitions(&log).last().unwrap().0 - 3.2).abs() < 0.01);
+}
+
+#[test]
+fn operator_pause_waits_for_resume() {
+    let p = sim_profile(DisturbanceKind::None);
+    let cmds = vec![(3.0, OperatorCommand::Pause), (4.0, OperatorCommand::Resume)];
+    let (r, log, _d) = run_logged(&p, SessionOptions { scripted_commands: cmds, ..Default::default() });
+    let tr = transitions(&log);
+    let hold =
+        tr.iter().find(|(_, s)| matches!(s, SafetyState::Holding { cause: HoldCause::Operator })).unwrap();
+    let resume = tr.iter().find(|(t, s)| *t > hold.0 && matches!(s, SafetyState::Writing)).unwrap();
+    assert!((hold.0 - 3.0).abs() < 0.01 && (resume.0 - 4.0).abs() < 0.01, "{tr:?}");
+    assert!(r.report.completed);
+}
+
+#[test]
+fn replay_reproduces_the_report() {
+    let p = sim_profile(DisturbanceKind::Paper);
+    let (r, log, _d) = run_logged(&p, SessionOptions::default());
+    assert_eq!(report(&log), r.report);
+}

@@ -126,6 +126,9 @@ pub struct Controller {
     identity2: Frame,
     /// 0 = pen where the plan says, 1 = fully lifted by a hold.
     hold_lift: f64,
+    /// Plan speed (0..1): ramps down over `lift_time_s` when a hold begins and up again after
+    /// the pen is back down, so the pen never stops dead.
+    rate: f64,
     /// Blend from the previous estimate's prediction to the newest over `blend_s` after each
     /// new measurement (spreads the correction instead of a jump): (previous, blend start time).
     blend_from: Option<(BoardEstimate, f64)>,
@@ -205,6 +208,7 @@ impl Controller {
             dmp_state: None,
             identity2: Frame::identity(2),
             hold_lift: 0.0,
+            rate: 1.0,
             pending_transitions: Vec::new(),
             blend_from: None,
             last_estimate: None,
@@ -356,8 +360,14 @@ impl Controller {
             self.stop(t_s, cause, &mut tr);
         }
 
-        let advance = matches!(self.safety.state(), SafetyState::Writing) && self.hold_lift == 0.0;
-        let (mut board_pt, seg_kind) = match self.advance_plan(advance, &pose, arm) {
+        let writing = matches!(self.safety.state(), SafetyState::Writing) && self.pending_stop.is_none();
+        if writing && self.hold_lift == 0.0 {
+            self.rate = (self.rate + lift_rate).min(1.0);
+        } else if !writing {
+            self.rate = (self.rate - lift_rate).max(0.0);
+        }
+        let advance_s = if writing || holding { self.rate * self.period_s } else { 0.0 };
+        let (mut board_pt, seg_kind) = match self.advance_plan(advance_s, &pose, arm) {
             Ok(v) => v,
             Err(e) => {
                 self.stop(t_s, StopCause::LimitViolation(format!("DMP step failed: {e}")), &mut tr);
@@ -490,7 +500,7 @@ impl Controller {
     /// The board point of the plan now (advancing one period if `advance`).
     fn advance_plan(
         &mut self,
-        advance: bool,
+        advance_s: f64,
         pose: &Isometry3<f64>,
         arm: Option<&ArmFeedback>,
     ) -> Result<([f64; 3], Option<SegmentKind>), crate::dmp::DmpError> {
@@ -511,7 +521,7 @@ impl Controller {
                         self.dmp_state = Some(s.dmp.initial_state_in(frame)?);
                     }
                     let Some(state) = self.dmp_state.as_mut() else { unreachable!() };
-                    if advance {
+                    if advance_s > 0.0 {
                         if s.dmp.is_done(state) {
                             self.dmp_state = None;
                             self.segment += 1;
@@ -532,7 +542,7 @@ impl Controller {
                             };
                             [p.x, p.y]
                         });
-                        s.dmp.step(state, self.period_s, frame, measured.as_ref().map(|m| &m[..]))?;
+                        s.dmp.step(state, advance_s, frame, measured.as_ref().map(|m| &m[..]))?;
                     }
                     let y = state.position();
                     let pt = match self.mode {
@@ -548,13 +558,13 @@ impl Controller {
                     return Ok((pt, Some(seg.kind)));
                 }
                 _ => {
-                    if advance {
+                    if advance_s > 0.0 {
                         if self.segment_t_s >= seg.duration_s {
                             self.segment += 1;
                             self.segment_t_s = 0.0;
                             continue;
                         }
-                        self.segment_t_s = (self.segment_t_s + self.period_s).min(seg.duration_s);
+                        self.segment_t_s = (self.segment_t_s + advance_s).min(seg.duration_s);
                     }
                     return Ok((seg.line_point(self.segment_t_s), Some(seg.kind)));
                 }
