@@ -347,7 +347,7 @@ impl SimCamera {
             latency_s: cfg.latency_ms / 1000.0,
             noise_mm: cfg.sim_noise_mm,
             noise_rad: cfg.sim_noise_deg.to_radians(),
-            rng: fastrand::Rng::with_seed(seed ^ 0xca3e_1a),
+            rng: fastrand::Rng::with_seed(seed ^ 0x00ca_3e1a),
             next_frame_s: 0.0,
             in_flight: VecDeque::new(),
             occlusions: Vec::new(),

@@ -32,6 +32,9 @@ pub struct Args {
     pub json: bool,
 }
 
+/// A row: its name and how it changes the profile.
+type RowSpec = (&'static str, fn(&mut Profile));
+
 struct Row {
     name: &'static str,
     report: Report,
@@ -45,7 +48,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     base.session.seed = args.seed;
     base.session.auto_resume = true;
     let skill = skill_for_char('中', None, &base)?;
-    let rows: [(&'static str, fn(&mut Profile)); 4] = [
+    let rows: [RowSpec; 4] = [
         ("board+predict, paper disturbance", |p| {
             p.session.mode = SessionMode::Board;
             p.tracking.predict = true;

@@ -450,10 +450,6 @@ impl Controller {
                     e.stamp_s = if holding || !self.predict { prev.stamp_s } else { t_s + self.lookahead_s };
                     e.linear_velocity_mm_s = prev.linear_velocity_mm_s;
                     e.angular_velocity_rad_s = prev.angular_velocity_rad_s;
-                    // Re-express as an estimate that predicts to `a.lerp(b)` at this tick.
-                    if !(holding || !self.predict) {
-                        e.stamp_s = t_s + self.lookahead_s;
-                    }
                     e
                 }
                 None => prev,
