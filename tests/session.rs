@@ -203,3 +203,46 @@ fn replay_reproduces_the_report() {
     let (r, log, _d) = run_logged(&p, SessionOptions::default());
     assert_eq!(report(&log), r.report);
 }
+
+/// The whole `write` flow in real time on the sim profile with the in-process sim arm (the EC
+/// emulator row is `scribe bench live`: a debug build on a loaded machine can starve its
+/// monitor, which the client rightly treats as a fault), then `replay` gives the same report.
+#[test]
+fn write_command_then_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let profile = dir.path().join("p.yaml");
+    std::fs::write(&profile, "robot:\n  kind: sim\n").unwrap();
+    let bin = env!("CARGO_BIN_EXE_scribe");
+    let o = std::process::Command::new(bin)
+        .arg("--profile")
+        .arg(&profile)
+        .args(["write", "--char", "中", "--disturb", "paper", "--seed", "3", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("stroke 1/"), "{stdout}");
+    assert!(stdout.contains("total:"), "{stdout}");
+    for f in ["session.jsonl", "report.json", "written.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let r = std::process::Command::new(bin)
+        .args(["replay", "--json"])
+        .arg(out.join("session.jsonl"))
+        .output()
+        .unwrap();
+    assert!(r.status.success());
+    let replayed: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(replayed, saved);
+    // Bad input: exit 2 with a message.
+    let e = std::process::Command::new(bin)
+        .args(["write", "--mode", "diagonal", "--char", "中"])
+        .output()
+        .unwrap();
+    assert_eq!(e.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&e.stderr).contains("--mode"));
+}
