@@ -16,6 +16,9 @@ pub enum BenchCommand {
     Strokes(bench_strokes::Args),
     /// Elite EC client vs the emulator on loopback: JSON-RPC latency, streaming tick jitter.
     Arm(bench_arm::Args),
+    /// Board pose from rendered camera images: accuracy and time per frame (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    Vision(super::bench_vision::BenchVisionArgs),
     /// The live loop on 中 (paper disturbance, simulated camera, EC emulator at 125 Hz): pen
     /// trace errors on the board for board/paper modes with and without prediction, tick compute
     /// time and jitter.
@@ -28,6 +31,8 @@ pub fn run(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
         BenchCommand::Dmp(args) => bench_dmp::run(args, ctx),
         BenchCommand::Strokes(args) => bench_strokes::run(args, ctx),
         BenchCommand::Arm(args) => bench_arm::run(args, ctx),
+        #[cfg(feature = "opencv")]
+        BenchCommand::Vision(args) => super::bench_vision::run(args, ctx),
         BenchCommand::Live(args) => bench_live::run(args, ctx),
     }
 }

@@ -50,7 +50,7 @@ pub fn connect(
     let median = lens.get(lens.len() / 2).copied().unwrap_or(1.0).max(1.0);
     let hook_len = cfg.hook_ratio * median;
     let reach = (2.0 * g.median_radius).max(3.0);
-    let scale = basics.first().map(|b| px_scale(b)).unwrap_or(1.0);
+    let scale = basics.first().map(px_scale).unwrap_or(1.0);
     // Candidate joins: two ends at the same corner or junction node.
     let mut cands: Vec<(f64, EndRef, EndRef, usize)> = Vec::new();
     for n in 0..g.nodes.len() {
@@ -80,6 +80,19 @@ pub fn connect(
         }
     }
     cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let natural: Vec<bool> = basics
+        .iter()
+        .map(|b| {
+            let p = &b.points_px;
+            p.len() < 2
+                || forward_piece(
+                    p[0],
+                    p[p.len() - 1],
+                    mean_width(&b.width_px, true),
+                    mean_width(&b.width_px, false),
+                )
+        })
+        .collect();
     let mut parent: Vec<usize> = (0..basics.len()).collect();
     fn find(p: &mut [usize], x: usize) -> usize {
         let mut r = x;
@@ -101,9 +114,66 @@ pub fn connect(
             continue;
         }
         let (la, lb) = (basics[a.basic].length, basics[b.basic].length);
-        let hook = la.min(lb) < hook_len;
-        let ok = turn <= cfg.join_max_turn_deg || hook;
+        // A hook: much shorter than the basic strokes (the paper), or than the stroke it turns
+        // back from (a sharp turn onto a short piece).
+        // Relative to its partner, a hook turns back from a long piece that is written into the
+        // joint, and leaves the joint against its own natural direction.
+        let (na, nb) = (natural[a.basic], natural[b.basic]);
+        let (long_in, short_back) =
+            if la < lb { (nb == b.last, na == a.last) } else { (na == a.last, nb == b.last) };
+        let hook = la.min(lb) < hook_len
+            || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb) && long_in && short_back);
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
+        // Both pieces keep their natural writing direction in the joined stroke: A then B, or
+        // B then A. A hook only needs the long piece to run into the joint.
+        let a_then_b = na == a.last && nb != b.last;
+        let b_then_a = nb == b.last && na != a.last;
+        let natural_ok =
+            if hook { if la < lb { nb == b.last } else { na == a.last } } else { a_then_b || b_then_a };
+        if !natural_ok {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_direction",
+                    vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                    format!(
+                        "B{} and B{} meet at N{n} (turn {turn:.0}°) but one would be written against its direction: kept apart",
+                        a.basic, b.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
+        }
+        // A counter-clockwise turn (down then right, 竖折) where a stroke end overshot the other
+        // (a pruned spur) is two strokes meeting at a frame corner (口), not one turning stroke.
+        if !hook && turn > 45.0 {
+            let (first, second) = if a_then_b { (a, b) } else { (b, a) };
+            let fin = out_dir(&basics[first.basic], first.last, reach);
+            let so = out_dir(&basics[second.basic], second.last, reach);
+            let cross = fin[0] * -so[1] - fin[1] * -so[0];
+            let c = g.nodes[n].centre;
+            let near_spur =
+                g.spur_sites.iter().any(|s| dist(*s, c) < 1.5 * g.nodes[n].radius.max(g.median_radius));
+            if cross < 0.0 && near_spur {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_join_overlap",
+                        vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                        format!(
+                            "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise where one overshoots the other: two strokes",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
+        }
+        let ok = turn <= cfg.join_max_turn_deg || hook;
         if !ok {
             log.push(
                 Decision::new(
@@ -188,7 +258,7 @@ pub fn connect(
                 _ => break,
             }
         }
-        strokes.push(orient(chain, turns, basics, hook_len, strokes.len(), log));
+        strokes.push(orient(chain, turns, basics, hook_len, cfg.hook_ratio, strokes.len(), log));
     }
     strokes
 }
@@ -208,10 +278,14 @@ fn px_scale(b: &BasicStroke) -> f64 {
 /// Whether a single piece, run from `a` to `b` with widths `wa`, `wb`, goes the writing way.
 pub fn forward_piece(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> bool {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    if dx.abs() >= dy.abs() {
-        if dx * dy < 0.0 && dy.abs() > 0.27 * dx.abs() {
-            // 提 (rising, starts bottom-left) or flat 撇 (falling left, starts top-right): both
-            // start at the thick end.
+    if dx * dy < 0.0 {
+        // A "/" piece: steeper than 35° it is a 撇, written downwards.
+        if dy.abs() > 0.7 * dx.abs() {
+            return dy > 0.0;
+        }
+        // Flatter: 提 (rising, starts bottom-left) or a flat 撇 (starts top-right): both
+        // start at the thick end; if the width does not tell, left to right.
+        if dy.abs() > 0.27 * dx.abs() {
             if wa > 1.15 * wb {
                 return true;
             }
@@ -219,10 +293,9 @@ pub fn forward_piece(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> bool {
                 return false;
             }
         }
-        dx > 0.0
-    } else {
-        dy > 0.0
+        return dx > 0.0;
     }
+    if dx.abs() > dy.abs() { dx > 0.0 } else { dy > 0.0 }
 }
 
 fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
@@ -251,15 +324,18 @@ fn orient(
     mut turns: Vec<f64>,
     basics: &[BasicStroke],
     hook_len: f64,
+    hook_ratio: f64,
     sid: usize,
     log: &mut Vec<Decision>,
 ) -> Stroke {
-    let is_hook = |r: &BasicRef, turn: Option<&f64>| {
-        basics[r.basic].length < hook_len && turn.is_some_and(|&t| t > 60.0)
+    let is_hook = |r: &BasicRef, nb: &BasicRef, turn: Option<&f64>| {
+        let (l, ln) = (basics[r.basic].length, basics[nb.basic].length);
+        let t = turn.copied().unwrap_or(0.0);
+        t > 60.0 && (l < hook_len || l < hook_ratio * ln)
     };
     let n = chain.len();
-    let hook_last = n >= 2 && is_hook(&chain[n - 1], turns.last());
-    let hook_first = n >= 2 && is_hook(&chain[0], turns.first());
+    let hook_last = n >= 2 && is_hook(&chain[n - 1], &chain[n - 2], turns.last());
+    let hook_first = n >= 2 && is_hook(&chain[0], &chain[1], turns.first());
     let names = chain.iter().map(|r| format!("B{}", r.basic)).collect::<Vec<_>>();
     let (flip, rule, why) = if hook_last != hook_first {
         (
@@ -308,7 +384,7 @@ fn orient(
     let kind = if chain.len() == 1 {
         if len < hook_len { "dot" } else { "line" }
     } else {
-        let hook = is_hook(&chain[chain.len() - 1], turns.last());
+        let hook = is_hook(&chain[chain.len() - 1], &chain[chain.len() - 2], turns.last());
         let bend = turns.iter().any(|&t| t >= 30.0);
         match (bend, hook) {
             (_, true) if chain.len() > 2 => "折钩",
