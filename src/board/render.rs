@@ -9,7 +9,7 @@
 
 use image::GrayImage;
 use nalgebra::{Isometry3, Matrix3};
-use opencv::core::{BORDER_CONSTANT, CV_8UC1, Mat, Scalar, Size};
+use opencv::core::{BORDER_CONSTANT, CV_8UC1, CV_32F, Mat, Scalar, Size};
 use opencv::prelude::*;
 use opencv::{aruco, imgproc};
 
@@ -263,22 +263,31 @@ pub fn render(
     } else {
         blurred = small;
     }
-    let mut img = mat_to_gray(&blurred)?;
-    let w = width as f64;
-    for (x, _y, p) in img.enumerate_pixels_mut() {
-        let gain = effects.gain * (1.0 + effects.gradient * (x as f64 / w - 0.5));
-        let mut v = p.0[0] as f64 * gain + effects.offset;
-        if effects.noise_sigma > 0.0 {
-            v += effects.noise_sigma * gaussian(rng);
-        }
-        p.0[0] = v.round().clamp(0.0, 255.0) as u8;
+    // Lighting (gain with a left-to-right gradient, offset) and sensor noise, in OpenCV.
+    let (w, h) = (width as i32, height as i32);
+    let ramp: Vec<f32> = (0..width)
+        .map(|x| (effects.gain * (1.0 + effects.gradient * (x as f64 / width as f64 - 0.5))) as f32)
+        .collect();
+    let ramp = opencv::core::repeat(&Mat::from_slice(&ramp)?, h, 1)?;
+    let mut f = Mat::default();
+    blurred.convert_to(&mut f, CV_32F, 1.0, 0.0)?;
+    let mut lit = Mat::default();
+    opencv::core::multiply(&f, &ramp, &mut lit, 1.0, -1)?;
+    let mut noise = Mat::new_rows_cols_with_default(h, w, CV_32F, Scalar::all(0.0))?;
+    if effects.noise_sigma > 0.0 {
+        let mut cv_rng = opencv::core::RNG::new(rng.u64(1..))?;
+        cv_rng.fill(
+            &mut noise,
+            opencv::core::RNG_NORMAL,
+            &Scalar::all(0.0),
+            &Scalar::all(effects.noise_sigma),
+            false,
+        )?;
     }
-    Ok(img)
-}
-
-/// A standard normal deviate (Box-Muller).
-fn gaussian(rng: &mut fastrand::Rng) -> f64 {
-    let u1 = rng.f64().max(f64::MIN_POSITIVE);
-    let u2 = rng.f64();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    let mut sum = Mat::default();
+    opencv::core::add(&lit, &noise, &mut sum, &opencv::core::no_array(), -1)?;
+    let mut out = Mat::default();
+    // Rounds and saturates to 0..255.
+    sum.convert_to(&mut out, CV_8UC1, 1.0, effects.offset)?;
+    mat_to_gray(&out)
 }

@@ -131,12 +131,14 @@ pub fn run(args: &BenchVisionArgs, ctx: &Context) -> CommandResult {
         .collect();
     let mut rng = fastrand::Rng::with_seed(args.seed);
     let (mut t_err, mut r_err, mut times, mut cpu) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut render_ms = Vec::new();
     let mut lost: std::collections::BTreeMap<String, usize> = Default::default();
     for _ in 0..args.frames {
         let Some(pose) = random_pose(&mut rng, ctx, args, &corners) else {
             return Err(CommandError::input("the board does not fit in the image at these distances"));
         };
         let effects = if args.clean { RenderEffects::clean() } else { RenderEffects::random(&mut rng) };
+        let render_start = Instant::now();
         let img = render(
             &texture,
             &p.camera.intrinsics,
@@ -148,6 +150,7 @@ pub fn run(args: &BenchVisionArgs, ctx: &Context) -> CommandResult {
         )
         .and_then(|i| gray_to_mat(&i))
         .map_err(CommandError::runtime)?;
+        render_ms.push(render_start.elapsed().as_secs_f64() * 1e3);
         let start = Instant::now();
         let cpu_start = thread_cpu_s();
         let det = detector.detect(&img).map_err(CommandError::runtime)?;
@@ -170,7 +173,7 @@ pub fn run(args: &BenchVisionArgs, ctx: &Context) -> CommandResult {
             }
         }
     }
-    for v in [&mut t_err, &mut r_err, &mut times, &mut cpu] {
+    for v in [&mut t_err, &mut r_err, &mut times, &mut cpu, &mut render_ms] {
         v.sort_by(f64::total_cmp);
     }
     let build =
@@ -218,6 +221,10 @@ pub fn run(args: &BenchVisionArgs, ctx: &Context) -> CommandResult {
         "detection + pose, wall clock: median {:.2} ms, p95 {:.2} ms (includes waiting for the CPU on a loaded machine)",
         percentile(&times, 0.5),
         percentile(&times, 0.95)
+    );
+    println!(
+        "rendering (not part of the target; the cost of `camera: rendered`): median {:.2} ms per frame, wall clock",
+        percentile(&render_ms, 0.5)
     );
     Ok(())
 }
