@@ -515,3 +515,72 @@ fn planar_flip_ambiguity_is_rejected() {
     let Detection::Tracked(obs) = det.solve_points(&obj, &img, vec![0]).unwrap() else { panic!("near view") };
     assert!(errors(&obs.camera_from_board, &near).1 < 0.01);
 }
+
+#[test]
+fn calibrate_camera_and_touch_off_from_the_command_line() {
+    let p = Profile::sim();
+    let dir = tempfile::tempdir().unwrap();
+    // ChArUco views as image files.
+    let spec = CharucoSpec::default();
+    let tex = BoardTexture::from_image(spec.image(6.0).unwrap(), 6.0, [0.0, 0.0]).unwrap();
+    let views = dir.path().join("views");
+    std::fs::create_dir(&views).unwrap();
+    let mut rng = fastrand::Rng::with_seed(8);
+    for (i, v) in
+        [[0.0, 0.0, 0.0], [20.0, 0.0, 0.0], [-20.0, 10.0, 5.0], [0.0, 25.0, -10.0], [5.0, -25.0, 15.0]]
+            .iter()
+            .enumerate()
+    {
+        let view = pose([-105.0, -75.0, 460.0 + 10.0 * i as f64], *v);
+        render(&tex, &p.camera.intrinsics, 640, 480, &view, &RenderEffects::clean(), &mut rng)
+            .unwrap()
+            .save(views.join(format!("v{i}.png")))
+            .unwrap();
+    }
+    let written = dir.path().join("cam.yaml");
+    let out = Command::new(env!("CARGO_BIN_EXE_scribe"))
+        .args(["calibrate", "camera"])
+        .arg(&views)
+        .arg("--write-profile")
+        .arg(&written)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let k = Profile::load(&written).unwrap().camera.intrinsics;
+    assert!((k.fx_px - 615.0).abs() < 12.0 && (k.cx_px - 320.0).abs() < 10.0, "{k:?}");
+
+    // Touch-off with a camera image of the board.
+    let base_from_board = p.board.base_from_board.isometry() * pose([0.0, 0.0, 0.0], [20.0, 0.0, 0.0]);
+    let frame = dir.path().join("board.png");
+    let camera_from_board = p.camera.base_from_camera.isometry().inverse() * base_from_board;
+    let board_tex = BoardTexture::new(&p.board, 4.0).unwrap();
+    render(&board_tex, &p.camera.intrinsics, 640, 480, &camera_from_board, &RenderEffects::clean(), &mut rng)
+        .unwrap()
+        .save(&frame)
+        .unwrap();
+    let mut yaml = String::from("points:\n");
+    for b in [[0.0, 0.0], [80.0, 0.0], [80.0, 80.0], [0.0, 80.0]] {
+        let q = base_from_board * Point3::new(b[0], b[1], 0.0);
+        yaml += &format!("  - {{board_mm: [{}, {}], base_mm: [{}, {}, {}]}}\n", b[0], b[1], q.x, q.y, q.z);
+    }
+    let points = dir.path().join("touch.yaml");
+    std::fs::write(&points, yaml).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_scribe"))
+        .args(["calibrate", "touch-off"])
+        .arg(&points)
+        .arg("--image")
+        .arg(&frame)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("base_from_camera:") && text.contains("residuals: 0.000 mm RMS"), "{text}");
+    // A points file with a typo is bad input (exit 2).
+    std::fs::write(&points, "pionts: []\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_scribe"))
+        .args(["calibrate", "touch-off"])
+        .arg(&points)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+}
