@@ -220,19 +220,23 @@ async fn connection_drop_mid_stream_is_detected_within_two_periods() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn alarm_and_estop_mid_stream_stop_streaming() {
-    for estop in [false, true] {
+async fn alarm_estop_and_collision_mid_stream_stop_streaming() {
+    for case in ["alarm", "emergency stop", "collision"] {
         let (h, mut arm) = connected().await;
         let q = stream_ready(&mut arm).await;
         let r = stream_hold(&mut arm, q, 500, |t| {
             if t == 30 {
-                if estop { h.set_estop(true) } else { h.raise_alarm("joint 2 overcurrent", false) }
+                match case {
+                    "alarm" => h.raise_alarm("joint 2 overcurrent", false),
+                    "emergency stop" => h.set_estop(true),
+                    _ => h.collide(),
+                }
             }
         })
         .await;
         let (tick, err) = r.expect("fault not reported");
-        assert!(tick < 60, "reported at tick {tick}");
-        let want = if estop { "emergency stop" } else { "alarm" };
+        assert!(tick < 60, "{case} reported at tick {tick}");
+        let want = case;
         assert!(matches!(&err, ArmError::Fault(m) if m.contains(want)), "{err}");
         assert!(!h.tt_stats().active);
         assert!(matches!(arm.stream(q).await, Err(ArmError::NotReady(_))));
@@ -442,4 +446,24 @@ async fn streaming_with_replies_and_the_emulated_kind() {
     assert_eq!(arm.stream_stats().sent, 50);
     // Every point was answered: the next call's reply is its own.
     assert_eq!(arm.call("getRobotMode", None).await.unwrap(), serde_json::json!(2));
+}
+
+#[test]
+fn emulate_command_refuses_non_loopback_and_serves_on_loopback() {
+    use std::io::BufRead;
+    use std::process::{Command, Stdio};
+    let exe = env!("CARGO_BIN_EXE_scribe");
+    let out = Command::new(exe).args(["emulate", "ec", "--bind", "0.0.0.0"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--allow-remote"));
+    let mut child = Command::new(exe)
+        .args(["emulate", "ec", "--port", "0", "--monitor-port", "0"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(line.contains("JSON-RPC on 127.0.0.1:") && line.contains("monitor on 127.0.0.1:"), "{line}");
 }
