@@ -39,12 +39,17 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         let canvas = draw(&img.to_luma8(), &ex);
         canvas.save(out).map_err(CommandError::runtime)?;
     }
-    if args.json {
-        println!("{}", ex.to_json());
+    let text = if args.json {
+        ex.to_json_string().map_err(CommandError::runtime)? + "\n"
     } else {
-        print!("{}", summary(&ex, &args.image.display().to_string()));
+        summary(&ex, &args.image.display().to_string())
+    };
+    // A closed pipe (`| head`) is not an error worth a panic.
+    let mut out = std::io::stdout().lock();
+    match std::io::Write::write_all(&mut out, text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CommandError::runtime(e)),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// The human summary of an extraction.

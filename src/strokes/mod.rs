@@ -109,16 +109,49 @@ impl Extraction {
         b
     }
 
-    /// The `scribe extract --json` document.
+    /// The `scribe extract --json` document, keys in this order: `image` (`width`, `height`),
+    /// `strokes` (`points`, `width`), `basic_strokes`, `decisions`.
     pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "image": {"width": self.image_width, "height": self.image_height},
-            "strokes": self.strokes.iter().map(|s| serde_json::json!({
-                "points": s.points_px, "width": s.width_px})).collect::<Vec<_>>(),
-            "basic_strokes": self.basic_strokes,
-            "decisions": self.decisions,
-        })
+        serde_json::to_value(self.json_doc()).unwrap_or(serde_json::Value::Null)
     }
+
+    /// The `--json` text with the keys in the documented order.
+    pub fn to_json_string(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string(&self.json_doc())
+    }
+
+    fn json_doc(&self) -> JsonDoc<'_> {
+        JsonDoc {
+            image: JsonImage { width: self.image_width, height: self.image_height },
+            strokes: self
+                .strokes
+                .iter()
+                .map(|s| JsonStroke { points: &s.points_px, width: &s.width_px })
+                .collect(),
+            basic_strokes: &self.basic_strokes,
+            decisions: &self.decisions,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct JsonImage {
+    width: u32,
+    height: u32,
+}
+
+#[derive(Serialize)]
+struct JsonStroke<'a> {
+    points: &'a [[f64; 2]],
+    width: &'a [f64],
+}
+
+#[derive(Serialize)]
+struct JsonDoc<'a> {
+    image: JsonImage,
+    strokes: Vec<JsonStroke<'a>>,
+    basic_strokes: &'a [BasicStroke],
+    decisions: &'a [Decision],
 }
 
 /// Extracts ordered, directed strokes from a glyph image (dark ink on a light background).
