@@ -27,7 +27,8 @@ fn wait_for(rx: &mpsc::Receiver<Vec<u8>>, seen: &mut Vec<u8>, needle: &str, time
 #[test]
 fn console_starts_shows_help_and_quits() {
     let pty = native_pty_system();
-    let pair = pty.openpty(PtySize { rows: 40, cols: 120, pixel_width: 0, pixel_height: 0 }).expect("openpty");
+    let pair =
+        pty.openpty(PtySize { rows: 40, cols: 120, pixel_width: 0, pixel_height: 0 }).expect("openpty");
     let dir = tempfile::tempdir().unwrap();
     let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_scribe"));
     cmd.cwd(dir.path());
@@ -47,7 +48,11 @@ fn console_starts_shows_help_and_quits() {
         }
     });
     let mut seen = Vec::new();
-    assert!(wait_for(&rx, &mut seen, "DISARMED", Duration::from_secs(30)), "console did not start:\n{}", String::from_utf8_lossy(&seen));
+    assert!(
+        wait_for(&rx, &mut seen, "DISARMED", Duration::from_secs(30)),
+        "console did not start:\n{}",
+        String::from_utf8_lossy(&seen)
+    );
     writer.write_all(b"?").unwrap();
     writer.flush().unwrap();
     assert!(wait_for(&rx, &mut seen, "emergency stop", Duration::from_secs(10)), "help did not open");

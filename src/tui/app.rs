@@ -224,7 +224,8 @@ impl App {
             Action::Show(s) => self.show(s),
             Action::NextScreen => self.show(Screen::ALL[(self.screen.index() + 1) % 4]),
             Action::PrevScreen => self.show(Screen::ALL[(self.screen.index() + 3) % 4]),
-            Action::NextPane => self.pane = (self.pane + 1) % 2,
+            // On the gains screen Tab moves to the next stroke; elsewhere to the next pane.
+            Action::NextPane if self.screen != Screen::Gains => self.pane = (self.pane + 1) % 2,
             Action::OpenImage => {
                 self.modal = Some(Modal::Prompt(Prompt {
                     kind: PromptKind::ImagePath,

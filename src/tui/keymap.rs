@@ -83,38 +83,133 @@ use Screen::{Gains, Glyph, Live, Strokes};
 /// The key table. Order matters: earlier entries win, and help lists them in this order.
 pub const BINDINGS: &[Binding] = &[
     // Safety first: these work everywhere, never behind a confirmation.
-    Binding { keys: &[k(' '), ctrl('c')], scope: Global, action: Action::EmergencyStop, help: "emergency stop (no confirmation)" },
+    Binding {
+        keys: &[k(' '), ctrl('c')],
+        scope: Global,
+        action: Action::EmergencyStop,
+        help: "emergency stop (no confirmation)",
+    },
     Binding { keys: &[k('q')], scope: Global, action: Action::Quit, help: "quit (asks first while armed)" },
-    Binding { keys: &[k('?'), code(KeyCode::F(1))], scope: Global, action: Action::ToggleHelp, help: "show or hide this help" },
+    Binding {
+        keys: &[k('?'), code(KeyCode::F(1))],
+        scope: Global,
+        action: Action::ToggleHelp,
+        help: "show or hide this help",
+    },
     Binding { keys: &[k('1')], scope: Global, action: Action::Show(Glyph), help: "glyph screen" },
     Binding { keys: &[k('2')], scope: Global, action: Action::Show(Strokes), help: "strokes screen" },
     Binding { keys: &[k('3')], scope: Global, action: Action::Show(Gains), help: "gains screen" },
     Binding { keys: &[k('4')], scope: Global, action: Action::Show(Live), help: "live screen" },
     Binding { keys: &[code(KeyCode::Tab)], scope: Global, action: Action::NextPane, help: "next pane" },
-    Binding { keys: &[code(KeyCode::BackTab)], scope: Global, action: Action::PrevScreen, help: "previous screen" },
+    Binding {
+        keys: &[code(KeyCode::BackTab)],
+        scope: Global,
+        action: Action::PrevScreen,
+        help: "previous screen",
+    },
     Binding { keys: &[code(KeyCode::Up), k('k')], scope: Global, action: Action::Up, help: "previous item" },
     Binding { keys: &[code(KeyCode::Down), k('j')], scope: Global, action: Action::Down, help: "next item" },
-    Binding { keys: &[code(KeyCode::Left), k('h')], scope: Global, action: Action::Left, help: "step back / decrease" },
-    Binding { keys: &[code(KeyCode::Right), k('l')], scope: Global, action: Action::Right, help: "step forward / increase" },
+    Binding {
+        keys: &[code(KeyCode::Left), k('h')],
+        scope: Global,
+        action: Action::Left,
+        help: "step back / decrease",
+    },
+    Binding {
+        keys: &[code(KeyCode::Right), k('l')],
+        scope: Global,
+        action: Action::Right,
+        help: "step forward / increase",
+    },
     Binding { keys: &[code(KeyCode::Enter)], scope: Global, action: Action::Confirm, help: "confirm" },
     Binding { keys: &[code(KeyCode::Esc)], scope: Global, action: Action::Cancel, help: "cancel / close" },
     // Glyph
-    Binding { keys: &[k('o')], scope: On(Glyph), action: Action::OpenImage, help: "open an image (path, Tab completes)" },
-    Binding { keys: &[k('c')], scope: On(Glyph), action: Action::TypeChar, help: "type a character to render" },
-    Binding { keys: &[k('t')], scope: On(Glyph), action: Action::OpenTeach, help: "load a teach file (Tab completes)" },
-    Binding { keys: &[k('v')], scope: On(Glyph), action: Action::CycleView, help: "view: original / binary / skeleton" },
+    Binding {
+        keys: &[k('o')],
+        scope: On(Glyph),
+        action: Action::OpenImage,
+        help: "open an image (path, Tab completes)",
+    },
+    Binding {
+        keys: &[k('c')],
+        scope: On(Glyph),
+        action: Action::TypeChar,
+        help: "type a character to render",
+    },
+    Binding {
+        keys: &[k('t')],
+        scope: On(Glyph),
+        action: Action::OpenTeach,
+        help: "load a teach file (Tab completes)",
+    },
+    Binding {
+        keys: &[k('v')],
+        scope: On(Glyph),
+        action: Action::CycleView,
+        help: "view: original / binary / skeleton",
+    },
     // Strokes
-    Binding { keys: &[code(KeyCode::Home), k('g')], scope: On(Strokes), action: Action::FirstDecision, help: "first decision" },
-    Binding { keys: &[code(KeyCode::End), k('G')], scope: On(Strokes), action: Action::LastDecision, help: "final strokes" },
-    Binding { keys: &[k(','), k('<')], scope: On(Strokes), action: Action::PointBack, help: "cursor point back along the stroke" },
-    Binding { keys: &[k('.'), k('>')], scope: On(Strokes), action: Action::PointForward, help: "cursor point forward along the stroke" },
-    Binding { keys: &[k('s')], scope: On(Strokes), action: Action::Split, help: "split the stroke at the cursor point" },
-    Binding { keys: &[k('m')], scope: On(Strokes), action: Action::Merge, help: "merge the stroke with the next one" },
-    Binding { keys: &[k('r')], scope: On(Strokes), action: Action::Reverse, help: "reverse the stroke's direction" },
-    Binding { keys: &[k('K')], scope: On(Strokes), action: Action::MoveEarlier, help: "write the stroke earlier" },
-    Binding { keys: &[k('J')], scope: On(Strokes), action: Action::MoveLater, help: "write the stroke later" },
+    Binding {
+        keys: &[code(KeyCode::Home), k('g')],
+        scope: On(Strokes),
+        action: Action::FirstDecision,
+        help: "first decision",
+    },
+    Binding {
+        keys: &[code(KeyCode::End), k('G')],
+        scope: On(Strokes),
+        action: Action::LastDecision,
+        help: "final strokes",
+    },
+    Binding {
+        keys: &[k(','), k('<')],
+        scope: On(Strokes),
+        action: Action::PointBack,
+        help: "cursor point back along the stroke",
+    },
+    Binding {
+        keys: &[k('.'), k('>')],
+        scope: On(Strokes),
+        action: Action::PointForward,
+        help: "cursor point forward along the stroke",
+    },
+    Binding {
+        keys: &[k('s')],
+        scope: On(Strokes),
+        action: Action::Split,
+        help: "split the stroke at the cursor point",
+    },
+    Binding {
+        keys: &[k('m')],
+        scope: On(Strokes),
+        action: Action::Merge,
+        help: "merge the stroke with the next one",
+    },
+    Binding {
+        keys: &[k('r')],
+        scope: On(Strokes),
+        action: Action::Reverse,
+        help: "reverse the stroke's direction",
+    },
+    Binding {
+        keys: &[k('K')],
+        scope: On(Strokes),
+        action: Action::MoveEarlier,
+        help: "write the stroke earlier",
+    },
+    Binding {
+        keys: &[k('J')],
+        scope: On(Strokes),
+        action: Action::MoveLater,
+        help: "write the stroke later",
+    },
     Binding { keys: &[k('d')], scope: On(Strokes), action: Action::Delete, help: "delete the stroke" },
-    Binding { keys: &[k('e')], scope: On(Strokes), action: Action::Rejoin, help: "join this decision's basic strokes into one stroke" },
+    Binding {
+        keys: &[k('e')],
+        scope: On(Strokes),
+        action: Action::Rejoin,
+        help: "join this decision's basic strokes into one stroke",
+    },
     Binding { keys: &[k('u')], scope: Global, action: Action::Undo, help: "undo the last correction" },
     Binding { keys: &[ctrl('r'), k('U')], scope: Global, action: Action::Redo, help: "redo" },
     Binding { keys: &[k('w')], scope: Global, action: Action::SaveTeach, help: "save the teach file" },
@@ -122,7 +217,12 @@ pub const BINDINGS: &[Binding] = &[
     Binding { keys: &[k('f')], scope: On(Gains), action: Action::FitAll, help: "fit all strokes" },
     Binding { keys: &[k('S')], scope: On(Gains), action: Action::SaveSkill, help: "save the skill (YAML)" },
     // Live
-    Binding { keys: &[k('a')], scope: On(Live), action: Action::Arm, help: "arm (shows what will move, asks)" },
+    Binding {
+        keys: &[k('a')],
+        scope: On(Live),
+        action: Action::Arm,
+        help: "arm (shows what will move, asks)",
+    },
     Binding { keys: &[k('p')], scope: On(Live), action: Action::Pause, help: "pause: pen lifts and holds" },
     Binding { keys: &[k('r')], scope: On(Live), action: Action::Resume, help: "resume" },
     Binding { keys: &[k('x')], scope: On(Live), action: Action::Abort, help: "abort: pen lifts, arm stops" },
@@ -131,8 +231,10 @@ pub const BINDINGS: &[Binding] = &[
 /// The action bound to a key on a screen, if any. The emergency stop always wins; then a
 /// screen's own bindings, then the global ones.
 pub fn lookup(ev: &KeyEvent, screen: Screen) -> Option<Action> {
-    let hit = |scope: Scope| BINDINGS.iter().find(|b| b.scope == scope && b.keys.iter().any(|kk| kk.matches(ev)));
-    let estop = BINDINGS.iter().find(|b| b.action == Action::EmergencyStop && b.keys.iter().any(|kk| kk.matches(ev)));
+    let hit =
+        |scope: Scope| BINDINGS.iter().find(|b| b.scope == scope && b.keys.iter().any(|kk| kk.matches(ev)));
+    let estop =
+        BINDINGS.iter().find(|b| b.action == Action::EmergencyStop && b.keys.iter().any(|kk| kk.matches(ev)));
     estop.or_else(|| hit(On(screen))).or_else(|| hit(Global)).map(|b| b.action)
 }
 

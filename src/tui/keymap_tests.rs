@@ -11,7 +11,10 @@ fn key(c: char) -> KeyEvent {
 fn space_and_ctrl_c_stop_on_every_screen() {
     for s in Screen::ALL {
         assert_eq!(lookup(&key(' '), s), Some(Action::EmergencyStop));
-        assert_eq!(lookup(&KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL), s), Some(Action::EmergencyStop));
+        assert_eq!(
+            lookup(&KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL), s),
+            Some(Action::EmergencyStop)
+        );
     }
 }
 
@@ -46,7 +49,13 @@ fn no_key_is_bound_twice_in_one_scope() {
             let overlap = a.scope == b.scope || a.scope == Scope::Global && b.scope != Scope::Global;
             if a.scope == b.scope {
                 for ka in a.keys {
-                    assert!(!b.keys.contains(ka) || !overlap, "{:?} bound to {:?} and {:?}", ka, a.action, b.action);
+                    assert!(
+                        !b.keys.contains(ka) || !overlap,
+                        "{:?} bound to {:?} and {:?}",
+                        ka,
+                        a.action,
+                        b.action
+                    );
                 }
             }
         }
@@ -57,7 +66,8 @@ fn no_key_is_bound_twice_in_one_scope() {
 fn help_is_generated_from_the_table() {
     for s in Screen::ALL {
         let lines = help_lines(s);
-        let expected = BINDINGS.iter().filter(|b| b.scope == Scope::Global || b.scope == Scope::On(s)).count();
+        let expected =
+            BINDINGS.iter().filter(|b| b.scope == Scope::Global || b.scope == Scope::On(s)).count();
         assert_eq!(lines.len(), expected);
         assert!(lines.iter().any(|(k, h)| k.contains("Space") && h.contains("emergency stop")));
     }

@@ -142,7 +142,9 @@ impl LiveView {
     /// Abort; returns the message to show.
     pub fn abort(&mut self) -> String {
         match &mut self.link {
-            Some(l) => l.abort().map(|_| "aborted: pen lifted, arm stopped".to_string()).unwrap_or_else(|e| e),
+            Some(l) => {
+                l.abort().map(|_| "aborted: pen lifted, arm stopped".to_string()).unwrap_or_else(|e| e)
+            }
             None => "not armed".into(),
         }
     }

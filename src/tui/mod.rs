@@ -48,7 +48,10 @@ pub fn draw(f: &mut Frame, app: &app::App) {
             "terminal too small: {}×{}, need at least {}×{}\n\nSpace or Ctrl-C: stop   q: quit",
             area.width, area.height, MIN_SIZE.0, MIN_SIZE.1
         );
-        f.render_widget(Paragraph::new(msg).wrap(Wrap { trim: true }).block(Block::bordered().title(" scribe ")), area);
+        f.render_widget(
+            Paragraph::new(msg).wrap(Wrap { trim: true }).block(Block::bordered().title(" scribe ")),
+            area,
+        );
         return;
     }
     let [tabs, body, status] =

@@ -13,7 +13,7 @@ use super::live_view::{LiveLink, LiveSnapshot};
 use crate::dmp::skill::Skill;
 use crate::profile::Profile;
 use crate::session::live::{self, LiveError, SessionHandle, SessionOptions, SessionResult};
-use crate::session::record::{Header, Report, TickRecord, distance_to_path, percentile, pen_tip_on_board};
+use crate::session::record::{Header, Report, TickRecord, distance_to_path, pen_tip_on_board, percentile};
 use crate::session::safety::SafetyState;
 
 /// Ticks of lateness kept for the jitter figure.
@@ -23,7 +23,7 @@ enum Phase {
     /// Connecting, approaching, arming (on the runtime).
     Starting(JoinHandle<Result<SessionHandle, LiveError>>),
     /// Streaming.
-    Running(SessionHandle),
+    Running(Box<SessionHandle>),
     /// Stopped; the report is being computed.
     Finishing(JoinHandle<Result<SessionResult, LiveError>>),
     /// A whole session on the simulated clock (tests, demos), on its own thread.
@@ -108,7 +108,13 @@ pub fn start_simulated(profile: &Profile, skill: Skill) -> Result<Box<dyn LiveLi
         phase: Phase::Simulating(thread),
         telemetry: None,
         header,
-        snap: LiveSnapshot { state: "Writing (simulated clock)".into(), armed: true, plan_mm, stroke: (0, n), ..LiveSnapshot::default() },
+        snap: LiveSnapshot {
+            state: "Writing (simulated clock)".into(),
+            armed: true,
+            plan_mm,
+            stroke: (0, n),
+            ..LiveSnapshot::default()
+        },
         lines: vec!["simulated session started".into()],
         late_us: VecDeque::new(),
         err_sq_sum: 0.0,
@@ -210,11 +216,19 @@ impl RealLink {
 
 impl LiveLink for RealLink {
     fn pause(&mut self) -> Result<(), String> {
-        self.handle().map(|h| h.pause()).filter(|ok| *ok).map(|_| ()).ok_or("the session is not running".into())
+        self.handle()
+            .map(|h| h.pause())
+            .filter(|ok| *ok)
+            .map(|_| ())
+            .ok_or("the session is not running".into())
     }
 
     fn resume(&mut self) -> Result<(), String> {
-        self.handle().map(|h| h.resume()).filter(|ok| *ok).map(|_| ()).ok_or("the session is not running".into())
+        self.handle()
+            .map(|h| h.resume())
+            .filter(|ok| *ok)
+            .map(|_| ())
+            .ok_or("the session is not running".into())
     }
 
     fn abort(&mut self) -> Result<(), String> {
@@ -259,7 +273,7 @@ impl LiveLink for RealLink {
                     h.arm();
                     h.start();
                     self.lines.push("connected; armed and writing".into());
-                    Phase::Running(h)
+                    Phase::Running(Box::new(h))
                 }
                 Ok(Err(e)) => {
                     self.lines.push(format!("session failed to start: {e}"));
@@ -275,7 +289,7 @@ impl LiveLink for RealLink {
             },
             Phase::Running(h) => {
                 if h.status().state.is_stopped() {
-                    let task = self.rt.spawn(h.finish());
+                    let task = self.rt.spawn((*h).finish());
                     Phase::Finishing(task)
                 } else {
                     Phase::Running(h)

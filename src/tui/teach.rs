@@ -90,7 +90,9 @@ const EXTRACTION_PARAMS: &[Param] = &[
     Param {
         name: "adaptive_window_px",
         get: |c| c.adaptive_window_px.to_string(),
-        change: |c, d| c.adaptive_window_px = (c.adaptive_window_px as f64 + 2.0 * d).clamp(3.0, 301.0) as u32,
+        change: |c, d| {
+            c.adaptive_window_px = (c.adaptive_window_px as f64 + 2.0 * d).clamp(3.0, 301.0) as u32
+        },
     },
     Param {
         name: "adaptive_offset",
@@ -147,12 +149,36 @@ struct Gain {
 }
 
 const GAINS: &[Gain] = &[
-    Gain { name: "alpha_y", get: |c| format!("{:.2}", c.alpha_y), change: |c, d| c.alpha_y = (c.alpha_y * 1.1f64.powf(d)).clamp(0.5, 500.0) },
-    Gain { name: "beta_y", get: |c| format!("{:.3}", c.beta_y), change: |c, d| c.beta_y = (c.beta_y * 1.1f64.powf(d)).clamp(0.05, 200.0) },
-    Gain { name: "alpha_x", get: |c| format!("{:.3}", c.alpha_x), change: |c, d| c.alpha_x = (c.alpha_x * 1.1f64.powf(d)).clamp(0.1, 50.0) },
-    Gain { name: "basis_count", get: |c| c.basis_count.to_string(), change: |c, d| c.basis_count = (c.basis_count as f64 + 5.0 * d).clamp(2.0, 500.0) as usize },
-    Gain { name: "width_overlap", get: |c| format!("{:.2}", c.width_overlap), change: |c, d| c.width_overlap = (c.width_overlap + 0.05 * d).clamp(0.05, 0.95) },
-    Gain { name: "writing_speed_mm_s", get: |c| format!("{:.0}", c.writing_speed_mm_s), change: |c, d| c.writing_speed_mm_s = (c.writing_speed_mm_s + 5.0 * d).clamp(5.0, 300.0) },
+    Gain {
+        name: "alpha_y",
+        get: |c| format!("{:.2}", c.alpha_y),
+        change: |c, d| c.alpha_y = (c.alpha_y * 1.1f64.powf(d)).clamp(0.5, 500.0),
+    },
+    Gain {
+        name: "beta_y",
+        get: |c| format!("{:.3}", c.beta_y),
+        change: |c, d| c.beta_y = (c.beta_y * 1.1f64.powf(d)).clamp(0.05, 200.0),
+    },
+    Gain {
+        name: "alpha_x",
+        get: |c| format!("{:.3}", c.alpha_x),
+        change: |c, d| c.alpha_x = (c.alpha_x * 1.1f64.powf(d)).clamp(0.1, 50.0),
+    },
+    Gain {
+        name: "basis_count",
+        get: |c| c.basis_count.to_string(),
+        change: |c, d| c.basis_count = (c.basis_count as f64 + 5.0 * d).clamp(2.0, 500.0) as usize,
+    },
+    Gain {
+        name: "width_overlap",
+        get: |c| format!("{:.2}", c.width_overlap),
+        change: |c, d| c.width_overlap = (c.width_overlap + 0.05 * d).clamp(0.05, 0.95),
+    },
+    Gain {
+        name: "writing_speed_mm_s",
+        get: |c| format!("{:.0}", c.writing_speed_mm_s),
+        change: |c, d| c.writing_speed_mm_s = (c.writing_speed_mm_s + 5.0 * d).clamp(5.0, 300.0),
+    },
 ];
 
 /// A fitted stroke for the gains screen.
@@ -257,7 +283,8 @@ impl Teach {
             return;
         };
         let Some(dir) = find_data_dir() else {
-            self.message = Some("no reference data found (set SCRIBE_HANZI_DATA to the hanzi data folder)".into());
+            self.message =
+                Some("no reference data found (set SCRIBE_HANZI_DATA to the hanzi data folder)".into());
             return;
         };
         match crate::strokes::reference::load_char(&dir, ch) {
@@ -286,7 +313,7 @@ impl Teach {
             Ok(x) => {
                 self.extract_ms = t0.elapsed().as_secs_f64() * 1e3;
                 self.message = Some(format!(
-                    "{}: {} strokes from {} basic strokes in {:.1} ms",
+                    "{}: {} strokes from {} basic strokes in {:6.1} ms",
                     self.source.label(),
                     x.strokes.len(),
                     x.basic_strokes.len(),
@@ -355,7 +382,11 @@ impl Teach {
                 } else {
                     self.applied -= 1;
                     self.reapply(profile);
-                    self.message = Some(format!("undone ({} of {} corrections applied)", self.applied, self.edits.len()));
+                    self.message = Some(format!(
+                        "undone ({} of {} corrections applied)",
+                        self.applied,
+                        self.edits.len()
+                    ));
                 }
             }
             (_, Action::Redo) => {
@@ -364,12 +395,18 @@ impl Teach {
                 } else {
                     self.applied += 1;
                     self.reapply(profile);
-                    self.message = Some(format!("redone ({} of {} corrections applied)", self.applied, self.edits.len()));
+                    self.message = Some(format!(
+                        "redone ({} of {} corrections applied)",
+                        self.applied,
+                        self.edits.len()
+                    ));
                 }
             }
             (_, Action::SaveTeach) => self.save_teach(),
             (Screen::Glyph, Action::Up) => self.param_sel = self.param_sel.saturating_sub(1),
-            (Screen::Glyph, Action::Down) => self.param_sel = (self.param_sel + 1).min(EXTRACTION_PARAMS.len() - 1),
+            (Screen::Glyph, Action::Down) => {
+                self.param_sel = (self.param_sel + 1).min(EXTRACTION_PARAMS.len() - 1)
+            }
             (Screen::Glyph, Action::Left | Action::Right) => {
                 let d = if action == Action::Left { -1.0 } else { 1.0 };
                 (EXTRACTION_PARAMS[self.param_sel].change)(&mut self.params, d);
@@ -391,7 +428,9 @@ impl Teach {
                 self.point = 0;
             }
             (Screen::Strokes, Action::FirstDecision) => self.cursor = 0,
-            (Screen::Strokes, Action::LastDecision) => self.cursor = self.decisions_len().min(self.row_count().saturating_sub(1)),
+            (Screen::Strokes, Action::LastDecision) => {
+                self.cursor = self.decisions_len().min(self.row_count().saturating_sub(1))
+            }
             (Screen::Strokes, Action::PointBack) => self.point = self.point.saturating_sub(self.point_step()),
             (Screen::Strokes, Action::PointForward) => {
                 if let Some(i) = self.selected_stroke() {
@@ -399,9 +438,15 @@ impl Teach {
                     self.point = (self.point + self.point_step()).min(n.saturating_sub(1));
                 }
             }
-            (Screen::Strokes, Action::Split | Action::Merge | Action::Reverse | Action::MoveEarlier | Action::MoveLater | Action::Delete) => {
-                self.correction(action, profile)
-            }
+            (
+                Screen::Strokes,
+                Action::Split
+                | Action::Merge
+                | Action::Reverse
+                | Action::MoveEarlier
+                | Action::MoveLater
+                | Action::Delete,
+            ) => self.correction(action, profile),
             (Screen::Strokes, Action::Rejoin) => self.rejoin(profile),
             (Screen::Gains, Action::Up) => self.gain_sel = self.gain_sel.saturating_sub(1),
             (Screen::Gains, Action::Down) => self.gain_sel = (self.gain_sel + 1).min(GAINS.len() - 1),
@@ -412,21 +457,21 @@ impl Teach {
                     self.fit_stroke(self.gain_stroke, profile);
                 }
             }
-            (Screen::Gains, Action::NextPane) => {
-                if !self.strokes.is_empty() {
-                    self.gain_stroke = (self.gain_stroke + 1) % self.strokes.len();
-                    self.fit_stroke(self.gain_stroke, profile);
-                }
+            (Screen::Gains, Action::NextPane) if !self.strokes.is_empty() => {
+                self.gain_stroke = (self.gain_stroke + 1) % self.strokes.len();
+                self.fit_stroke(self.gain_stroke, profile);
             }
             (Screen::Gains, Action::FitAll) => {
                 self.fit_all(profile);
                 let worst = self.fits.iter().flatten().map(|f| f.repro.rmse_mm).fold(0.0, f64::max);
-                self.message = Some(format!("fitted {} strokes, worst RMSE {worst:.3} mm", self.strokes.len()));
+                self.message =
+                    Some(format!("fitted {} strokes, worst RMSE {worst:.3} mm", self.strokes.len()));
             }
             (Screen::Gains, Action::SaveSkill) => match self.skill(profile) {
                 Ok(skill) => {
                     let path = self.skill_path.clone();
-                    let result = ensure_parent(&path).and_then(|_| skill.save_yaml(&path).map_err(|e| e.to_string()));
+                    let result =
+                        ensure_parent(&path).and_then(|_| skill.save_yaml(&path).map_err(|e| e.to_string()));
                     self.message = Some(match result {
                         Ok(()) => format!("skill saved to {}", path.display()),
                         Err(e) => format!("cannot save skill: {e}"),
@@ -542,7 +587,8 @@ impl Teach {
 
     /// Loads a teach file: its source, parameters, corrections and gains.
     pub fn load_teach(&mut self, path: &Path, profile: &Profile) -> Result<(), String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let file: TeachFile = serde_yaml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         self.params = file.extraction.clone();
         match &file.source {
@@ -568,7 +614,10 @@ impl Teach {
 
     fn stroke_mm(&self, i: usize, m: &BoardMapping) -> (Vec<[f64; 2]>, Vec<f64>) {
         let s = &self.strokes[i];
-        (s.points_px.iter().map(|p| m.to_board_mm(*p)).collect(), s.width_px.iter().map(|w| w * m.mm_per_px()).collect())
+        (
+            s.points_px.iter().map(|p| m.to_board_mm(*p)).collect(),
+            s.width_px.iter().map(|w| w * m.mm_per_px()).collect(),
+        )
     }
 
     fn fit_stroke(&mut self, i: usize, profile: &Profile) {
@@ -628,8 +677,12 @@ impl Teach {
         let (w, h) = self.original.as_ref().map_or((1, 1), |i| (i.width().max(1), i.height().max(1)));
         let ink = match (self.view, &self.extraction, &self.original) {
             (GlyphView::Original, _, Some(img)) => dark_pixels(&crate::glyph::to_gray(img), None, 8000),
-            (GlyphView::Binary, Some(x), _) => x.binary.as_ref().map(|b| dark_pixels(b, Some(x), 8000)).unwrap_or_default(),
-            (GlyphView::Skeleton, Some(x), _) => x.skeleton.as_ref().map(|b| dark_pixels(b, Some(x), 8000)).unwrap_or_default(),
+            (GlyphView::Binary, Some(x), _) => {
+                x.binary.as_ref().map(|b| dark_pixels(b, Some(x), 8000)).unwrap_or_default()
+            }
+            (GlyphView::Skeleton, Some(x), _) => {
+                x.skeleton.as_ref().map(|b| dark_pixels(b, Some(x), 8000)).unwrap_or_default()
+            }
             _ => Vec::new(),
         };
         let mut summary = vec![format!("image {w}×{h} px")];
@@ -640,7 +693,7 @@ impl Teach {
                 x.strokes.len(),
                 self.strokes.len()
             ));
-            summary.push(format!("{} decisions, extracted in {:.1} ms", x.decisions.len(), self.extract_ms));
+            summary.push(format!("{} decisions, extracted in {:6.1} ms", x.decisions.len(), self.extract_ms));
         } else {
             summary.push("no strokes".into());
         }
@@ -667,7 +720,13 @@ impl Teach {
             .map(|(i, d)| format!("{:>3} {:<9} {}", i + 1, format!("{:?}", d.stage).to_lowercase(), d.text))
             .collect();
         for (i, s) in self.strokes.iter().enumerate() {
-            rows.push(format!("  S{} {} ({:.0} px, {} points)", i + 1, s.kind, s.length_px(), s.points_px.len()));
+            rows.push(format!(
+                "  S{} {} ({:.0} px, {} points)",
+                i + 1,
+                s.kind,
+                s.length_px(),
+                s.points_px.len()
+            ));
         }
         let mut marks = Vec::new();
         let mut detail = Vec::new();
@@ -760,7 +819,9 @@ impl Teach {
 
 fn ensure_parent(path: &Path) -> Result<(), String> {
     match path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        Some(dir) => std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display())),
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))
+        }
         None => Ok(()),
     }
 }
@@ -780,7 +841,7 @@ fn dark_pixels(img: &image::GrayImage, work: Option<&Extraction>, max: usize) ->
     let mut k = 0usize;
     for (x, y, p) in img.enumerate_pixels() {
         if p.0[0] < 128 {
-            if k % stride == 0 {
+            if k.is_multiple_of(stride) {
                 let q = match work {
                     Some(ex) => ex.image_from_work.apply([x as f64, y as f64]),
                     None => [x as f64, y as f64],

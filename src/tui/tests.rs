@@ -74,7 +74,8 @@ fn app() -> (App, Arc<Mutex<Calls>>) {
     let calls = Arc::new(Mutex::new(Calls::default()));
     let mut app = App::new(&ctx(), Theme { color: true });
     let c = calls.clone();
-    app.live = LiveView::with_starter(Box::new(move |_p: &Profile, skill: Skill| fake_start(c.clone(), skill)));
+    app.live =
+        LiveView::with_starter(Box::new(move |_p: &Profile, skill: Skill| fake_start(c.clone(), skill)));
     (app, calls)
 }
 
@@ -228,6 +229,8 @@ fn changing_a_gain_refits_the_stroke() {
     let after = app.teach.gains_model();
     assert_ne!(before.params[3], after.params[3]);
     assert_ne!(before.metrics, after.metrics, "metrics follow the new fit");
+    app.handle_key(KeyEvent::from(KeyCode::Tab));
+    assert_eq!(app.teach.gains_model().stroke.0, 1, "Tab moves to the next stroke");
 }
 
 #[test]
@@ -269,7 +272,7 @@ fn no_color_uses_reverse_video_instead() {
 /// Snapshot settings: extraction timings vary from run to run.
 fn snapshot_settings() -> insta::Settings {
     let mut s = insta::Settings::clone_current();
-    s.add_filter(r"in \d+\.\d ms", "in [time] ms");
+    s.add_filter(r"in +\d+\.\d ms", "in [time] ms");
     s.set_prepend_module_to_snapshot(false);
     s
 }
@@ -335,7 +338,11 @@ fn headless_flow_from_glyph_to_written_report() {
     // Fit every stroke.
     app.handle_key(key('3'));
     app.handle_key(key('f'));
-    assert!(app.message.as_deref().unwrap_or("").starts_with(&format!("fitted {strokes} strokes")), "{:?}", app.message);
+    assert!(
+        app.message.as_deref().unwrap_or("").starts_with(&format!("fitted {strokes} strokes")),
+        "{:?}",
+        app.message
+    );
 
     // Arm in simulation and write to the end.
     app.handle_key(key('4'));

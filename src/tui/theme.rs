@@ -16,8 +16,14 @@ impl Default for Theme {
     }
 }
 
-const STROKE_COLORS: [Color; 6] =
-    [Color::LightRed, Color::LightBlue, Color::LightGreen, Color::LightMagenta, Color::LightCyan, Color::Yellow];
+const STROKE_COLORS: [Color; 6] = [
+    Color::LightRed,
+    Color::LightBlue,
+    Color::LightGreen,
+    Color::LightMagenta,
+    Color::LightCyan,
+    Color::Yellow,
+];
 
 impl Theme {
     /// Colours unless `NO_COLOR` is set to a non-empty value (<https://no-color.org>).

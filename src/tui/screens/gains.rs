@@ -50,25 +50,48 @@ fn chart(f: &mut Frame, area: Rect, title: &str, m: &GainsModel, axis: usize, t:
     let repro = series(&m.repro, axis);
     let (c1, c2) = if t.color { (Color::Gray, Color::LightRed) } else { (Color::Reset, Color::Reset) };
     let data = vec![
-        Dataset::default().name("demo").marker(Marker::Braille).graph_type(GraphType::Line).style(Style::new().fg(c1)).data(&demo),
-        Dataset::default().name("dmp").marker(Marker::Braille).graph_type(GraphType::Line).style(Style::new().fg(c2)).data(&repro),
+        Dataset::default()
+            .name("demo")
+            .marker(Marker::Braille)
+            .graph_type(GraphType::Line)
+            .style(Style::new().fg(c1))
+            .data(&demo),
+        Dataset::default()
+            .name("dmp")
+            .marker(Marker::Braille)
+            .graph_type(GraphType::Line)
+            .style(Style::new().fg(c2))
+            .data(&repro),
     ];
     let tb = bounds(m.demo.iter().chain(&m.repro).map(|s| s[0]), 0.0);
     let tb = [tb[0].max(0.0), tb[1].max(tb[0] + 1e-3)];
     let yb = bounds(m.demo.iter().chain(&m.repro).map(|s| s[axis]), 0.5);
     let ch = Chart::new(data)
         .block(Block::bordered().title(title.to_string()).border_style(t.dim()))
-        .x_axis(Axis::default().bounds(tb).labels([format!("{:.2}", tb[0]), format!("{:.2} s", tb[1])]).style(t.dim()))
-        .y_axis(Axis::default().bounds(yb).labels([format!("{:.1}", yb[0]), format!("{:.1}", yb[1])]).style(t.dim()));
+        .x_axis(
+            Axis::default()
+                .bounds(tb)
+                .labels([format!("{:.2}", tb[0]), format!("{:.2} s", tb[1])])
+                .style(t.dim()),
+        )
+        .y_axis(
+            Axis::default()
+                .bounds(yb)
+                .labels([format!("{:.1}", yb[0]), format!("{:.1}", yb[1])])
+                .style(t.dim()),
+        );
     f.render_widget(ch, area);
 }
 
 /// Draws the gains screen.
 pub fn draw(f: &mut Frame, area: Rect, m: &GainsModel, pane: usize, t: &Theme) {
-    let [plots, side] = Layout::horizontal([Constraint::Percentage(62), Constraint::Percentage(38)]).areas(area);
-    let [top, bottom] = Layout::vertical([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(plots);
+    let [plots, side] =
+        Layout::horizontal([Constraint::Percentage(62), Constraint::Percentage(38)]).areas(area);
+    let [top, bottom] =
+        Layout::vertical([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(plots);
     let [xt, yt] = Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(top);
-    let [path, preview] = Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(bottom);
+    let [path, preview] =
+        Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(bottom);
     chart(f, xt, " x(t) mm ", m, 1, t);
     chart(f, yt, " y(t) mm ", m, 2, t);
     let pts = m.demo.iter().chain(&m.repro).map(|s| [s[1], s[2]]);

@@ -31,7 +31,8 @@ pub fn draw(f: &mut Frame, area: Rect, s: &LiveSnapshot, log: &VecDeque<String>,
     canvas::draw(f, left, &title, &view, t.dim());
 
     let state_h = 11 + s.report.len() as u16;
-    let [state_area, log_area] = Layout::vertical([Constraint::Length(state_h), Constraint::Min(3)]).areas(right);
+    let [state_area, log_area] =
+        Layout::vertical([Constraint::Length(state_h), Constraint::Min(3)]).areas(right);
     let state_style = if s.state.starts_with("Stopped") {
         t.error()
     } else if s.state.starts_with("Holding") {
@@ -51,7 +52,13 @@ pub fn draw(f: &mut Frame, area: Rect, s: &LiveSnapshot, log: &VecDeque<String>,
     };
     let truth = s.error_truth_mm.map(|e| format!("{e:6.3} mm")).unwrap_or_else(|| "n/a".into());
     let lines = vec![
-        Line::from(vec![Span::raw("safety    "), Span::styled(format!(" {} ", if s.state.is_empty() { "Disarmed" } else { &s.state }), state_style)]),
+        Line::from(vec![
+            Span::raw("safety    "),
+            Span::styled(
+                format!(" {} ", if s.state.is_empty() { "Disarmed" } else { &s.state }),
+                state_style,
+            ),
+        ]),
         Line::raw(format!("board     {pose}")),
         Line::raw(format!("tracking  {}  age {:6.1} ms", s.tracking, s.board_age_ms)),
         Line::raw(format!("arm       {}", s.arm_state)),

@@ -26,14 +26,19 @@ pub fn param_list(
 ) {
     let items: Vec<ListItem> = rows.iter().map(|(n, v)| ListItem::new(format!("{n:<22} {v}"))).collect();
     let border = if focused { t.title() } else { t.dim() };
-    let list = List::new(items).block(Block::bordered().title(title.to_string()).border_style(border)).highlight_style(t.selected());
+    let list = List::new(items)
+        .block(Block::bordered().title(title.to_string()).border_style(border))
+        .highlight_style(t.selected());
     let mut state = ListState::default().with_selected(Some(selected.min(rows.len().saturating_sub(1))));
     f.render_stateful_widget(list, area, &mut state);
 }
 
 /// A bordered paragraph of lines.
 pub fn text_box(f: &mut Frame, area: Rect, title: &str, lines: Vec<Line<'static>>, t: &Theme) {
-    f.render_widget(Paragraph::new(lines).block(Block::bordered().title(title.to_string()).border_style(t.dim())), area);
+    f.render_widget(
+        Paragraph::new(lines).block(Block::bordered().title(title.to_string()).border_style(t.dim())),
+        area,
+    );
 }
 
 /// Left (square-ish canvas) and right columns of the body.
@@ -47,7 +52,9 @@ pub fn split_body(area: Rect) -> [Rect; 2] {
 pub fn draw(f: &mut Frame, area: Rect, app: &App) {
     match app.screen {
         super::action::Screen::Glyph => glyph::draw(f, area, &app.teach.glyph_model(), app.pane, &app.theme),
-        super::action::Screen::Strokes => strokes::draw(f, area, &app.teach.strokes_model(), app.pane, &app.theme),
+        super::action::Screen::Strokes => {
+            strokes::draw(f, area, &app.teach.strokes_model(), app.pane, &app.theme)
+        }
         super::action::Screen::Gains => gains::draw(f, area, &app.teach.gains_model(), app.pane, &app.theme),
         super::action::Screen::Live => live::draw(f, area, &app.live.snapshot, &app.log, &app.theme),
     }

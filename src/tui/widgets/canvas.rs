@@ -81,7 +81,13 @@ pub fn draw(f: &mut Frame, area: Rect, title: &str, view: &View, border: Style) 
                     }
                     Layer::Path(pts, color) => {
                         for w in pts.windows(2) {
-                            ctx.draw(&Line { x1: w[0][0], y1: flip(w[0][1]), x2: w[1][0], y2: flip(w[1][1]), color: *color });
+                            ctx.draw(&Line {
+                                x1: w[0][0],
+                                y1: flip(w[0][1]),
+                                x2: w[1][0],
+                                y2: flip(w[1][1]),
+                                color: *color,
+                            });
                         }
                         if pts.len() == 1 {
                             ctx.draw(&Points { coords: &[(pts[0][0], flip(pts[0][1]))], color: *color });

@@ -29,13 +29,18 @@ fn help(f: &mut Frame, app: &App) {
     let t = &app.theme;
     let lines: Vec<Line> = keymap::help_lines(app.screen)
         .into_iter()
-        .map(|(keys, what)| Line::from(vec![Span::styled(format!("{keys:>16}  "), t.title()), Span::raw(what)]))
+        .map(|(keys, what)| {
+            Line::from(vec![Span::styled(format!("{keys:>16}  "), t.title()), Span::raw(what)])
+        })
         .collect();
     let h = (lines.len() as u16 + 2).min(f.area().height);
     let area = centered(f.area(), 64, h);
     f.render_widget(Clear, area);
     let title = format!(" keys: {} screen (? or Esc closes) ", app.screen.title());
-    f.render_widget(Paragraph::new(lines).block(Block::bordered().title(title).border_style(t.title())), area);
+    f.render_widget(
+        Paragraph::new(lines).block(Block::bordered().title(title).border_style(t.title())),
+        area,
+    );
 }
 
 fn confirm(f: &mut Frame, app: &App, c: &Confirm) {
@@ -72,19 +77,25 @@ fn confirm(f: &mut Frame, app: &App, c: &Confirm) {
     let area = centered(f.area(), 66, lines.len() as u16 + 2);
     f.render_widget(Clear, area);
     f.render_widget(
-        Paragraph::new(lines).wrap(Wrap { trim: false }).block(Block::bordered().title(title).border_style(t.warn())),
+        Paragraph::new(lines)
+            .wrap(Wrap { trim: false })
+            .block(Block::bordered().title(title).border_style(t.warn())),
         area,
     );
 }
 
 fn prompt(f: &mut Frame, app: &App, p: &Prompt) {
     let t = &app.theme;
-    let mut lines = vec![Line::from(vec![Span::raw("> "), Span::styled(format!("{}_", p.text), t.selected())])];
+    let mut lines =
+        vec![Line::from(vec![Span::raw("> "), Span::styled(format!("{}_", p.text), t.selected())])];
     for c in p.completions.iter().take(6) {
         lines.push(Line::styled(c.clone(), t.dim()));
     }
     lines.push(Line::styled("Enter accept  Tab complete  Esc cancel", t.dim()));
     let area = centered(f.area(), 70, lines.len() as u16 + 2);
     f.render_widget(Clear, area);
-    f.render_widget(Paragraph::new(lines).block(Block::bordered().title(format!(" {} ", p.kind.title()))), area);
+    f.render_widget(
+        Paragraph::new(lines).block(Block::bordered().title(format!(" {} ", p.kind.title()))),
+        area,
+    );
 }

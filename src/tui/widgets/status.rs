@@ -44,7 +44,11 @@ pub fn status(f: &mut Frame, area: Rect, app: &App) {
     let msg = app.message.clone().unwrap_or_default();
     let lines = vec![
         Line::from(spans),
-        Line::from(vec![Span::styled(msg, t.warn()), Span::raw("  "), Span::styled(keymap::footer(app.screen), t.dim())]),
+        Line::from(vec![
+            Span::styled(msg, t.warn()),
+            Span::raw("  "),
+            Span::styled(keymap::footer(app.screen), t.dim()),
+        ]),
     ];
     f.render_widget(Paragraph::new(lines), area);
 }
