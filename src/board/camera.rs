@@ -645,7 +645,9 @@ impl RenderedCamera {
 
     /// Renders the board at `true_base_from_board` (mm) for the frame due at or before `t_s`
     /// (call when `t_s >= next_frame_s()`), detects it and, if tracked, queues the measurement
-    /// stamped `t_s` for delivery after the latency.
+    /// stamped `t_s` for delivery after the latency. CPU-bound (about 15 ms per 640×480 frame
+    /// in a release build, mostly rendering): call it from its own thread or `spawn_blocking`,
+    /// never from the control thread or an async worker the arm's I/O shares.
     pub fn capture(&mut self, t_s: f64, true_base_from_board: &Isometry3<f64>) {
         if t_s < self.next_frame_s {
             return;

@@ -6,13 +6,13 @@ mod bench_arm;
 mod bench_dmp;
 mod bench_live;
 pub mod bench_strokes;
-mod emulate;
 #[cfg(feature = "opencv")]
 mod bench_vision;
 #[cfg(feature = "opencv")]
 mod calibrate;
 #[cfg(feature = "opencv")]
 mod capture;
+mod emulate;
 pub mod extract;
 mod fit;
 mod profile_cmd;
