@@ -3,10 +3,10 @@
 use super::{Bitmap, Glyph, GlyphError, Similarity, distance_transform, thin};
 use crate::profile::ExtractionConfig;
 
-/// Labels the connected components of pixels equal to `value` (8- or 4-connected); returns the
-/// label per pixel (`u32::MAX` for other pixels) and each component's area and whether it
-/// touches the image border.
-fn components(b: &Bitmap, value: u8, conn8: bool) -> (Vec<u32>, Vec<(u32, bool)>) {
+/// Visits the connected components of pixels equal to `value` (8- or 4-connected) and sets every
+/// pixel of each component for which `keep(area, touches_border)` is false to `replace`.
+/// One padded copy, one flood fill per component; no per-pixel label image.
+fn relabel(b: &mut Bitmap, value: u8, conn8: bool, replace: u8, keep: impl Fn(u32, bool) -> bool) {
     let (w, h) = (b.width, b.height);
     let pw = w + 2;
     // Padded copy; the frame holds 2 (neither ink nor background) and marks the border.
@@ -17,69 +17,55 @@ fn components(b: &Bitmap, value: u8, conn8: bool) -> (Vec<u32>, Vec<(u32, bool)>
     let o8: [isize; 8] = NEIGH8.map(|(dx, dy)| dy as isize * pw as isize + dx as isize);
     let o4: [isize; 4] = [-(pw as isize), 1, pw as isize, -1];
     let offs: &[isize] = if conn8 { &o8 } else { &o4 };
-    let mut labels = vec![u32::MAX; w * h];
-    let mut comps = Vec::new();
-    let mut stack: Vec<usize> = Vec::new();
     let mut members: Vec<usize> = Vec::new();
     const DONE: u8 = 3;
     for y in 0..h {
+        let row = (y + 1) * pw + 1;
         for x in 0..w {
-            let start = (y + 1) * pw + x + 1;
+            let start = row + x;
             if img[start] != value {
                 continue;
             }
-            let id = comps.len() as u32;
             img[start] = DONE;
-            stack.push(start);
-            let (mut area, mut border) = (0u32, false);
             members.clear();
-            while let Some(i) = stack.pop() {
-                area += 1;
-                members.push(i);
+            members.push(start);
+            let mut border = false;
+            // `members` doubles as the work queue (breadth first).
+            let mut k = 0;
+            while k < members.len() {
+                let i = members[k];
+                k += 1;
                 for &o in offs {
                     let j = (i as isize + o) as usize;
                     let v = img[j];
                     if v == value {
                         img[j] = DONE;
-                        stack.push(j);
+                        members.push(j);
                     } else if v == 2 {
                         border = true;
                     }
                 }
             }
-            for &i in &members {
-                let (px, py) = (i % pw - 1, i / pw - 1);
-                labels[py * w + px] = id;
+            if !keep(members.len() as u32, border) {
+                for &i in &members {
+                    let (px, py) = (i % pw - 1, i / pw - 1);
+                    b.data[py * w + px] = replace;
+                }
             }
-            comps.push((area, border));
         }
     }
-    (labels, comps)
 }
 
 const NEIGH8: [(i64, i64); 8] = [(0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1)];
 
 /// Removes 8-connected ink blobs smaller than `min_area` px².
 pub fn remove_specks(b: &mut Bitmap, min_area: u32) {
-    let (labels, comps) = components(b, 1, true);
-    for (i, l) in labels.iter().enumerate() {
-        if *l != u32::MAX && comps[*l as usize].0 < min_area {
-            b.data[i] = 0;
-        }
-    }
+    relabel(b, 1, true, 0, |area, _| area >= min_area);
 }
 
 /// Fills 4-connected background holes smaller than `max_area` px² that do not touch the border.
 pub fn fill_pinholes(b: &mut Bitmap, max_area: u32) {
-    let (labels, comps) = components(b, 0, false);
-    for (i, l) in labels.iter().enumerate() {
-        if *l != u32::MAX {
-            let (area, border) = comps[*l as usize];
-            if !border && area < max_area {
-                b.data[i] = 1;
-            }
-        }
-    }
+    relabel(b, 0, false, 1, |area, border| border || area >= max_area);
 }
 
 /// From the ink mask at input resolution: drop specks relative to the total ink, find the ink box,
@@ -135,12 +121,39 @@ pub(super) fn crop_scale(mask: &Bitmap, cfg: &ExtractionConfig) -> Result<Glyph,
             }
         }
     } else {
-        // Upsampling: bilinear of the mask, threshold one half.
+        // Upsampling: bilinear of the mask, threshold one half. The source column (floor and
+        // fraction) of every work column is computed once.
+        // Mask padded by one background pixel: row 0 and column 0 of `pad` are background and
+        // stand for every sample outside the mask.
+        let pw = w + 2;
+        let mut pad = vec![0.0f64; pw * (h + 2)];
+        for y in 0..h {
+            for (d, &v) in
+                pad[(y + 1) * pw + 1..(y + 1) * pw + 1 + w].iter_mut().zip(&mask.data[y * w..(y + 1) * w])
+            {
+                *d = v as f64;
+            }
+        }
+        let inside = |v: i32, n: usize| if v >= 0 && (v as usize) < n { v as usize + 1 } else { 0 };
+        let cols: Vec<(usize, usize, f64)> = (0..ww)
+            .map(|i| {
+                let sx = image_from_work.tx + (i as f64 + 0.5) * scale - 0.5;
+                let fx = sx.floor();
+                let ix = fx as i32;
+                (inside(ix, w), inside(ix + 1, w), sx - fx)
+            })
+            .collect();
         for j in 0..wh {
             let sy = image_from_work.ty + (j as f64 + 0.5) * scale - 0.5;
-            for i in 0..ww {
-                let sx = image_from_work.tx + (i as f64 + 0.5) * scale - 0.5;
-                binary.data[j * ww + i] = (bilinear(&mask, sx, sy) >= 0.5) as u8;
+            let fy = sy.floor();
+            let (iy, ay) = (fy as i32, sy - fy);
+            let ra = &pad[inside(iy, h) * pw..][..pw];
+            let rb = &pad[inside(iy + 1, h) * pw..][..pw];
+            let out = &mut binary.data[j * ww..(j + 1) * ww];
+            for (o, &(ca, cb, ax)) in out.iter_mut().zip(&cols) {
+                let b = (1.0 - ay) * ((1.0 - ax) * ra[ca] + ax * ra[cb])
+                    + ay * ((1.0 - ax) * rb[ca] + ax * rb[cb]);
+                *o = (b >= 0.5) as u8;
             }
         }
     }
@@ -166,13 +179,4 @@ fn clamp_range(a: f64, b: f64, n: usize) -> (usize, usize) {
     let a = a.round().max(0.0) as usize;
     let b = (b.round().max(0.0) as usize).min(n);
     (a.min(n), b)
-}
-
-fn bilinear(b: &Bitmap, x: f64, y: f64) -> f64 {
-    let (fx, fy) = (x.floor(), y.floor());
-    let (ax, ay) = (x - fx, y - fy);
-    let (ix, iy) = (fx as i32, fy as i32);
-    let v = |xx: i32, yy: i32| if b.get(xx, yy) { 1.0 } else { 0.0 };
-    (1.0 - ay) * ((1.0 - ax) * v(ix, iy) + ax * v(ix + 1, iy))
-        + ay * ((1.0 - ax) * v(ix, iy + 1) + ax * v(ix + 1, iy + 1))
 }

@@ -44,12 +44,19 @@ pub fn thin(b: &Bitmap) -> Bitmap {
         img[(y + 1) * pw + 1..(y + 1) * pw + 1 + w].copy_from_slice(&b.data[y * w..(y + 1) * w]);
     }
     let offs: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dy as isize * pw as isize + dx as isize);
+    // The 3×3 neighbourhood as three row slices (three bounds checks instead of eight).
     let code = |img: &[u8], i: usize| -> usize {
-        let mut c = 0usize;
-        for (k, o) in offs.iter().enumerate() {
-            c |= (img[(i as isize + o) as usize] as usize) << k;
-        }
-        c
+        let a = &img[i - pw - 1..i - pw + 2];
+        let m = &img[i - 1..i + 2];
+        let c = &img[i + pw - 1..i + pw + 2];
+        (a[1] as usize)
+            | (a[2] as usize) << 1
+            | (m[2] as usize) << 2
+            | (c[2] as usize) << 3
+            | (c[1] as usize) << 4
+            | (c[0] as usize) << 5
+            | (m[0] as usize) << 6
+            | (a[0] as usize) << 7
     };
     let mut stamp = vec![0u32; img.len()];
     let mut stamp_gen = 1u32;
