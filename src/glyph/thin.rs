@@ -58,8 +58,10 @@ pub fn thin(b: &Bitmap) -> Bitmap {
             | (m[0] as usize) << 6
             | (a[0] as usize) << 7
     };
-    let mut stamp = vec![0u32; img.len()];
-    let mut stamp_gen = 1u32;
+    // `queued[i]` is set while `i` is in `next` (cleared once `next` is complete).
+    let mut queued = vec![false; img.len()];
+    // How many consecutive sub-iterations checked a pixel since its neighbourhood last changed.
+    let mut checked = vec![0u8; img.len()];
     let mut cand: Vec<usize> = Vec::new();
     for y in 1..=h {
         for x in 1..=w {
@@ -84,22 +86,39 @@ pub fn thin(b: &Bitmap) -> Bitmap {
             img[i] = 0;
         }
         idle = if del.is_empty() { idle + 1 } else { 0 };
-        stamp_gen += 1;
-        next.clear();
-        for &i in cand.iter().chain(del.iter()) {
-            if img[i] != 0 && stamp[i] != stamp_gen {
-                stamp[i] = stamp_gen;
-                next.push(i);
+        // A survivor that has now been checked under both sub-iterations without a change of
+        // its neighbourhood can never be deleted until a neighbour is: it leaves the frontier.
+        for &i in &cand {
+            if img[i] != 0 {
+                checked[i] = checked[i].saturating_add(1);
             }
-            if img[i] == 0 {
+        }
+        for &i in &del {
+            for o in offs {
+                checked[(i as isize + o) as usize] = 0;
+            }
+        }
+        next.clear();
+        // The unsettled survivors and the ink neighbours of the deleted pixels (`del` is a subset
+        // of `cand`, so one pass over `cand` sees both).
+        for &i in &cand {
+            if img[i] != 0 {
+                if checked[i] < 2 && !queued[i] {
+                    queued[i] = true;
+                    next.push(i);
+                }
+            } else {
                 for o in offs {
                     let j = (i as isize + o) as usize;
-                    if img[j] != 0 && stamp[j] != stamp_gen {
-                        stamp[j] = stamp_gen;
+                    if img[j] != 0 && !queued[j] {
+                        queued[j] = true;
                         next.push(j);
                     }
                 }
             }
+        }
+        for &i in &next {
+            queued[i] = false;
         }
         std::mem::swap(&mut cand, &mut next);
         step ^= 1;
