@@ -133,7 +133,7 @@ impl SkeletonGraph {
         let mut deg = vec![0u8; w * h];
         for y in 0..h as i32 {
             for x in 0..w as i32 {
-                if skel.get(x, y) {
+                if skel.data[idx([x, y])] != 0 {
                     deg[idx([x, y])] = neigh([x, y]).count() as u8;
                 }
             }
@@ -144,7 +144,7 @@ impl SkeletonGraph {
         for y in 0..h as i32 {
             for x in 0..w as i32 {
                 let p = [x, y];
-                if !skel.get(x, y) || node_of[idx(p)] != usize::MAX {
+                if skel.data[idx(p)] == 0 || node_of[idx(p)] != usize::MAX {
                     continue;
                 }
                 let d = deg[idx(p)];
@@ -229,7 +229,7 @@ impl SkeletonGraph {
         for y in 0..h as i32 {
             for x in 0..w as i32 {
                 let p = [x, y];
-                if !skel.get(x, y) || visited[idx(p)] || node_of[idx(p)] != usize::MAX {
+                if skel.data[idx(p)] == 0 || visited[idx(p)] || node_of[idx(p)] != usize::MAX {
                     continue;
                 }
                 let id = g.nodes.len();
