@@ -44,6 +44,8 @@ struct RealLink {
     err_n: usize,
     last_state: String,
     first_tick_s: Option<(f64, u64)>,
+    /// A real controller's JSON-RPC address, to send `stop` if the start is cut short.
+    stop_addr: Option<(String, std::time::Duration)>,
 }
 
 /// Starts a live session for `skill`: the operator has confirmed arming.
@@ -81,6 +83,12 @@ pub fn start(profile: &Profile, skill: Skill) -> Result<Box<dyn LiveLink>, Strin
         err_n: 0,
         last_state: String::new(),
         first_tick_s: None,
+        stop_addr: (profile.robot.kind == crate::profile::RobotKind::EliteEc).then(|| {
+            (
+                format!("{}:{}", profile.robot.host, profile.robot.control_port),
+                std::time::Duration::from_millis(profile.robot.rpc_timeout_ms),
+            )
+        }),
     }))
 }
 
@@ -121,6 +129,7 @@ pub fn start_simulated(profile: &Profile, skill: Skill) -> Result<Box<dyn LiveLi
         err_n: 0,
         last_state: String::new(),
         first_tick_s: None,
+        stop_addr: None,
     }))
 }
 
@@ -198,6 +207,25 @@ impl RealLink {
         self.snap.armed = !t.state.is_stopped() && t.state != SafetyState::Disarmed;
     }
 
+    /// Cancels a start in progress. The connect/approach future is dropped (the in-process
+    /// emulator and sim arm stop with it); a real controller may still be executing the approach
+    /// move, so it is sent `stop` on a fresh connection.
+    fn cancel_start(&mut self, t: &JoinHandle<Result<SessionHandle, LiveError>>) {
+        t.abort();
+        if let Some((addr, timeout)) = self.stop_addr.clone() {
+            self.rt.spawn(async move {
+                match crate::arm::elite_ec::client::RpcConn::connect(&addr, timeout).await {
+                    Ok(mut c) => {
+                        if let Err(e) = c.call("stop", None).await {
+                            tracing::error!("stop after a cancelled start failed: {e}");
+                        }
+                    }
+                    Err(e) => tracing::error!("cannot reach {addr} to stop after a cancelled start: {e}"),
+                }
+            });
+        }
+    }
+
     fn report_lines(r: &Report) -> Vec<String> {
         let mut out = vec![format!(
             "report: rms {:.3} mm, max {:.3} mm, pen down {:.1} s, {} holds, jitter p99 {:.0} µs",
@@ -237,9 +265,10 @@ impl LiveLink for RealLink {
                 h.interrupt();
                 Ok(())
             }
-            Phase::Starting(t) => {
-                t.abort();
-                self.phase = Phase::Done;
+            Phase::Starting(_) => {
+                if let Phase::Starting(t) = std::mem::replace(&mut self.phase, Phase::Done) {
+                    self.cancel_start(&t);
+                }
                 self.snap.armed = false;
                 self.snap.state = "Stopped: aborted while starting".into();
                 Ok(())
@@ -253,9 +282,10 @@ impl LiveLink for RealLink {
             Phase::Running(h) => {
                 h.abort();
             }
-            Phase::Starting(t) => {
-                t.abort();
-                self.phase = Phase::Done;
+            Phase::Starting(_) => {
+                if let Phase::Starting(t) = std::mem::replace(&mut self.phase, Phase::Done) {
+                    self.cancel_start(&t);
+                }
                 self.snap.state = "Stopped: emergency stop while starting".into();
             }
             _ => {}
@@ -364,7 +394,7 @@ impl LiveLink for RealLink {
                     tokio::time::timeout(std::time::Duration::from_secs(10), h.finish()).await
                 });
             }
-            Phase::Starting(t) => t.abort(),
+            Phase::Starting(t) => self.cancel_start(&t),
             Phase::Finishing(t) => {
                 let _ = self.rt.block_on(t);
             }
