@@ -246,3 +246,38 @@ fn write_command_then_replay() {
     assert_eq!(e.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&e.stderr).contains("--mode"));
 }
+
+/// `camera.kind: rendered`: rendered images through the real marker detector in the loop.
+#[cfg(feature = "opencv")]
+#[test]
+fn rendered_camera_simulated_write_completes() {
+    let mut p = sim_profile(DisturbanceKind::Paper);
+    p.session.mode = SessionMode::Board;
+    p.tracking.predict = true;
+    p.camera.kind = scribe::profile::CameraKind::Rendered;
+    let opts = SessionOptions { auto_start: true, ..Default::default() };
+    let r = run_simulated(&p, &skill(&p), &opts).unwrap();
+    println!("{}", r.report.to_text());
+    assert!(r.report.completed, "{:?}", r.final_state);
+    assert!(r.report.rms_mm < 0.8, "{}", r.report.rms_mm);
+    assert!(r.report.max_mm < 3.0, "{}", r.report.max_mm);
+}
+
+#[cfg(not(feature = "opencv"))]
+#[test]
+fn rendered_camera_needs_the_opencv_feature() {
+    let mut p = sim_profile(DisturbanceKind::None);
+    p.camera.kind = scribe::profile::CameraKind::Rendered;
+    let opts = SessionOptions { auto_start: true, ..Default::default() };
+    let e = run_simulated(&p, &skill(&p), &opts).unwrap_err();
+    assert!(e.to_string().contains("--features opencv"), "{e}");
+}
+
+#[test]
+fn real_camera_is_refused_in_the_simulated_session() {
+    let mut p = sim_profile(DisturbanceKind::None);
+    p.camera.kind = scribe::profile::CameraKind::Opencv;
+    let opts = SessionOptions { auto_start: true, ..Default::default() };
+    let e = run_simulated(&p, &skill(&p), &opts).unwrap_err();
+    assert!(e.to_string().contains("camera.kind opencv"), "{e}");
+}

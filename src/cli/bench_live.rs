@@ -2,7 +2,9 @@
 //! tip up to `session.disturbance_max_rate_deg_s`, moves up to `disturbance_max_speed_mm_s`),
 //! the simulated camera (profile: 30 Hz, 40 ms latency, 0.2 mm / 0.1° noise) and the Elite EC
 //! client against the in-process emulator at 125 Hz, in real time. Rows side by side: board mode
-//! with prediction, the same without disturbance, board without prediction, paper mode.
+//! with prediction, the same without disturbance, board without prediction, paper mode, and
+//! (feature `opencv`) board with prediction with `camera.kind: rendered`: rendered images
+//! through the real marker detector, on the session's camera thread.
 
 use std::path::PathBuf;
 
@@ -32,6 +34,9 @@ pub struct Args {
     pub json: bool,
 }
 
+/// The name of the rendered-camera row (feature `opencv`).
+const RENDERED_ROW: &str = "board+predict, rendered camera";
+
 /// A row: its name and how it changes the profile.
 type RowSpec = (&'static str, fn(&mut Profile));
 
@@ -48,7 +53,8 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     base.session.seed = args.seed;
     base.session.auto_resume = true;
     let skill = skill_for_char('中', None, &base)?;
-    let rows: [RowSpec; 4] = [
+    #[allow(unused_mut)]
+    let mut rows: Vec<RowSpec> = vec![
         ("board+predict, paper disturbance", |p| {
             p.session.mode = SessionMode::Board;
             p.tracking.predict = true;
@@ -70,6 +76,13 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
             p.session.disturbance = DisturbanceKind::Paper;
         }),
     ];
+    #[cfg(feature = "opencv")]
+    rows.push((RENDERED_ROW, |p| {
+        p.session.mode = SessionMode::Board;
+        p.tracking.predict = true;
+        p.session.disturbance = DisturbanceKind::Paper;
+        p.camera.kind = crate::profile::CameraKind::Rendered;
+    }));
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -135,6 +148,10 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     println!("  board+predict RMS ≤ 0.5 mm: {:.3} mm {}", a.rms_mm, t(a.rms_mm <= 0.5));
     println!("  board+predict max ≤ 2 mm: {:.3} mm {}", a.max_mm, t(a.max_mm <= 2.0));
     println!("  no disturbance RMS ≤ 0.1 mm: {:.3} mm {}", b.rms_mm, t(b.rms_mm <= 0.1));
+    if let Some(r) = out.iter().find(|r| r.name == RENDERED_ROW) {
+        let rr = &r.report;
+        println!("  rendered camera board+predict RMS ≤ 0.8 mm: {:.3} mm {}", rr.rms_mm, t(rr.rms_mm <= 0.8));
+    }
     println!("  tick compute p99 ≤ 100 µs (worst row): {compute:.1} µs {}", t(compute <= 100.0));
     println!("  tick jitter p99 ≤ 1 ms (worst row): {:.0} µs {}", jitter, t(jitter <= 1000.0));
     Ok(())

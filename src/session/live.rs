@@ -30,6 +30,7 @@ use crate::arm::kinematics::{Kinematics, KinematicsError};
 use crate::arm::sim::{SimArm, SimArmFaults};
 use crate::arm::{Arm, ArmError, ArmState, JointsRad};
 use crate::board::BoardEstimate;
+use crate::board::pose::PoseMeasurement;
 use crate::board::sim::{BoardSim, BoardSimError, SimCamera, Tracker, WriterContext};
 use crate::dmp::Skill;
 use crate::profile::{Profile, RobotKind};
@@ -58,6 +59,10 @@ pub enum LiveError {
     /// This combination is not available (e.g. a real camera without the `opencv` feature).
     #[error("not available: {0}")]
     Unsupported(String),
+    /// The rendered camera cannot start (feature `opencv`).
+    #[cfg(feature = "opencv")]
+    #[error("rendered camera: {0}")]
+    Vision(#[from] crate::board::camera::VisionError),
     /// A thread of the session panicked or could not start.
     #[error("session thread failed: {0}")]
     Thread(String),
@@ -275,21 +280,70 @@ fn ready<F: std::future::Future>(f: F) -> Option<F::Output> {
     }
 }
 
+/// The camera of the simulated world, chosen by `camera.kind`.
+enum WorldCamera {
+    /// Pose measurements synthesised from the true pose.
+    Sim(SimCamera),
+    /// Rendered images through the real detector (feature `opencv`; about 15 ms per frame).
+    #[cfg(feature = "opencv")]
+    Rendered(Box<crate::board::camera::RenderedCamera>),
+    /// Measurements from a camera running on its own thread (the real-time session's rendered
+    /// camera), drained without blocking.
+    #[cfg_attr(not(feature = "opencv"), allow(dead_code))]
+    Feed(std::sync::mpsc::Receiver<PoseMeasurement>),
+}
+
+/// Refuses the camera kinds the simulated session cannot run.
+fn check_camera(profile: &Profile) -> Result<(), LiveError> {
+    use crate::profile::CameraKind;
+    match profile.camera.kind {
+        CameraKind::Sim => Ok(()),
+        CameraKind::Rendered if cfg!(feature = "opencv") => Ok(()),
+        CameraKind::Rendered => Err(LiveError::Unsupported(
+            "camera.kind rendered needs the OpenCV detector: build scribe with `--features opencv`".into(),
+        )),
+        CameraKind::Opencv => Err(LiveError::Unsupported(
+            "camera.kind opencv (a real camera) cannot watch the simulated board of this session: \
+             use camera.kind sim or rendered"
+                .into(),
+        )),
+    }
+}
+
 /// The simulated world: board, camera and tracker.
 struct World {
     board: BoardSim,
-    camera: SimCamera,
+    camera: WorldCamera,
     tracker: Tracker,
     perfect: bool,
 }
 
 impl World {
     fn new(profile: &Profile, opts: &SessionOptions) -> Result<Self, LiveError> {
+        check_camera(profile)?;
         let nominal = profile.board.base_from_board.isometry();
-        let mut camera = SimCamera::new(&profile.camera, profile.session.seed);
-        for (a, b) in &opts.occlusions {
-            camera.add_occlusion(*a, *b);
-        }
+        let camera = match profile.camera.kind {
+            #[cfg(feature = "opencv")]
+            crate::profile::CameraKind::Rendered => {
+                let mut c = crate::board::camera::RenderedCamera::new(
+                    &profile.camera,
+                    &profile.board,
+                    &profile.tracking,
+                    profile.session.seed,
+                )?;
+                for (a, b) in &opts.occlusions {
+                    c.add_occlusion(*a, *b);
+                }
+                WorldCamera::Rendered(Box::new(c))
+            }
+            _ => {
+                let mut c = SimCamera::new(&profile.camera, profile.session.seed);
+                for (a, b) in &opts.occlusions {
+                    c.add_occlusion(*a, *b);
+                }
+                WorldCamera::Sim(c)
+            }
+        };
         Ok(Self {
             board: BoardSim::new(nominal, &profile.session)?,
             camera,
@@ -305,14 +359,73 @@ impl World {
             // Perfect tracking still honours occlusions (tracking-loss tests).
             return self.board.truth();
         }
-        if t_s >= self.camera.next_frame_s() {
-            let pose = self.board.base_from_board();
-            self.camera.capture(t_s, &pose);
-        }
-        for m in self.camera.deliver(t_s) {
-            self.tracker.update(&m);
+        let pose = self.board.base_from_board();
+        let delivered: Vec<PoseMeasurement> = match &mut self.camera {
+            WorldCamera::Sim(c) => {
+                if t_s >= c.next_frame_s() {
+                    c.capture(t_s, &pose);
+                }
+                c.deliver(t_s)
+            }
+            #[cfg(feature = "opencv")]
+            WorldCamera::Rendered(c) => {
+                if t_s >= c.next_frame_s() {
+                    c.capture(t_s, &pose);
+                }
+                c.deliver(t_s)
+            }
+            WorldCamera::Feed(rx) => rx.try_iter().collect(),
+        };
+        for m in &delivered {
+            self.tracker.update(m);
         }
         self.tracker.estimate()
+    }
+
+    /// Moves a CPU-heavy camera (the rendered one) to its own thread, fed with the true pose
+    /// from `truth` (session clock from `epoch`); the world then drains its measurements. The
+    /// thread ends when `truth`'s sender (the tracker task) is gone. None for the sim camera.
+    fn offload_camera(
+        &mut self,
+        epoch: Instant,
+        truth: watch::Receiver<BoardEstimate>,
+    ) -> Result<Option<std::thread::JoinHandle<()>>, LiveError> {
+        #[cfg(feature = "opencv")]
+        if matches!(self.camera, WorldCamera::Rendered(_)) {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let WorldCamera::Rendered(mut cam) = std::mem::replace(&mut self.camera, WorldCamera::Feed(rx))
+            else {
+                return Ok(None);
+            };
+            let thread = std::thread::Builder::new()
+                .name("scribe-camera".into())
+                .spawn(move || {
+                    loop {
+                        if truth.has_changed().is_err() {
+                            break;
+                        }
+                        let t = epoch.elapsed().as_secs_f64();
+                        if t >= cam.next_frame_s() {
+                            let pose = truth.borrow().base_from_board;
+                            cam.capture(t, &pose);
+                        }
+                        let now = epoch.elapsed().as_secs_f64();
+                        for m in cam.deliver(now) {
+                            if tx.send(m).is_err() {
+                                return;
+                            }
+                        }
+                        let wake =
+                            cam.next_delivery_s().map_or(cam.next_frame_s(), |d| d.min(cam.next_frame_s()));
+                        let wait = (wake - epoch.elapsed().as_secs_f64()).clamp(0.0, 0.05);
+                        std::thread::sleep(Duration::from_secs_f64(wait));
+                    }
+                })
+                .map_err(|e| LiveError::Thread(e.to_string()))?;
+            return Ok(Some(thread));
+        }
+        let _ = (epoch, truth);
+        Ok(None)
     }
 }
 
@@ -467,6 +580,7 @@ pub struct SessionHandle {
     log_path: Option<PathBuf>,
     header: Header,
     emulator: Option<EmulatorGuard>,
+    camera: Option<std::thread::JoinHandle<()>>,
 }
 
 impl std::fmt::Debug for SessionHandle {
@@ -544,6 +658,10 @@ impl SessionHandle {
         for t in self.tasks.drain(..) {
             t.abort();
         }
+        // The camera thread ends once the tracker task (its truth feed) is gone.
+        if let Some(c) = self.camera.take() {
+            let _ = tokio::task::spawn_blocking(move || c.join()).await;
+        }
         let recorder = self.recorder.take();
         let rec = tokio::task::spawn_blocking(move || recorder.map(|h| h.join()))
             .await
@@ -566,12 +684,7 @@ pub async fn spawn(
     skill: &Skill,
     opts: &SessionOptions,
 ) -> Result<SessionHandle, LiveError> {
-    if profile.camera.kind != crate::profile::CameraKind::Sim {
-        return Err(LiveError::Unsupported(format!(
-            "camera.kind {:?}: only the simulated camera is built in this binary",
-            profile.camera.kind
-        )));
-    }
+    check_camera(profile)?;
     let kin = kinematics(profile)?;
     let home = home_joints(profile);
     match profile.robot.kind {
@@ -707,6 +820,8 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
     let nominal = profile.board.base_from_board.isometry();
     let (est_tx, est_rx) = watch::channel(BoardEstimate::untracked(nominal, 0.0));
     let (truth_tx, truth_rx) = watch::channel(world.board.truth());
+    // The rendered camera (about 15 ms a frame) runs on its own thread, never in the tracker tick.
+    let camera_thread = world.offload_camera(epoch, truth_rx.clone())?;
     let (arm_tx, arm_rx) = watch::channel(ArmLink::default());
     let (sp_tx, mut sp_rx) = mpsc::channel::<JointsRad>(4);
     let (cmd_tx, mut cmd_rx) = mpsc::channel::<OperatorCommand>(64);
@@ -893,6 +1008,7 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
         log_path,
         header: h,
         emulator: None,
+        camera: camera_thread,
     })
 }
 
