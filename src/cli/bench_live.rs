@@ -99,23 +99,30 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         base.robot.control_rate_hz,
         args.seed
     );
+    // The report is computed from the session log, so every row writes one: into --out, or
+    // into a scratch folder removed afterwards.
+    let scratch = std::env::temp_dir().join(format!("scribe-bench-live-{}", std::process::id()));
+    let log_root = args.out.clone().unwrap_or_else(|| scratch.clone());
     let mut out = Vec::new();
     for (i, (name, f)) in rows.iter().enumerate() {
         let mut p = base.clone();
         f(&mut p);
         let opts = SessionOptions {
-            out_dir: args.out.as_ref().map(|d| d.join(format!("row{}", i + 1))),
+            out_dir: Some(log_root.join(format!("row{}", i + 1))),
             character: Some("中".into()),
             profile_name: ctx.profile_name.clone(),
             auto_start: true,
             ..Default::default()
         };
         let res = rt.block_on(run_session(&p, &skill, &opts, false))?;
-        if let Some(d) = &opts.out_dir {
+        if let (Some(d), Some(_)) = (&opts.out_dir, &args.out) {
             super::write::write_outputs(d, &res)?;
         }
         eprintln!("  {name}: done ({})", state_text(&res.final_state));
         out.push(Row { name, report: res.report });
+    }
+    if args.out.is_none() {
+        let _ = std::fs::remove_dir_all(&scratch);
     }
     if args.json {
         let v: Vec<_> = out.iter().map(|r| serde_json::json!({"row": r.name, "report": r.report})).collect();
