@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use clap::Args as ClapArgs;
 
 use super::Context;
-use crate::arm::elite_ec::{EliteEc, EliteEcConfig, Emulator, EmulatorConfig, EmulatorHandle};
+use crate::arm::elite_ec::{EliteEc, EliteEcConfig, EmulatorConfig, EmulatorHandle, EmulatorThread};
 use crate::arm::kinematics::Kinematics;
 use crate::arm::limits::{Limited, Limits};
 use crate::arm::rt::make_current_thread_realtime;
@@ -57,34 +57,14 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         return Err(CommandError::input("--rate-hz must be 1..500 and --seconds 0..600"));
     }
     // The emulator on its own thread.
-    let (tx, rx) = std::sync::mpsc::channel::<Result<EmulatorHandle, String>>();
-    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let model = robot.model;
     let realtime = !args.no_realtime;
-    let emu_thread = std::thread::spawn(move || {
-        if realtime && let Err(e) = make_current_thread_realtime(40) {
-            eprintln!("emulator thread stays on the normal scheduler: {e}");
-        }
-        let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
-            Ok(rt) => rt,
-            Err(e) => {
-                let _ = tx.send(Err(e.to_string()));
-                return;
-            }
-        };
-        rt.block_on(async move {
-            match Emulator::spawn(EmulatorConfig { model, ..EmulatorConfig::ephemeral() }).await {
-                Ok(h) => {
-                    let _ = tx.send(Ok(h));
-                    let _ = stop_rx.await;
-                }
-                Err(e) => {
-                    let _ = tx.send(Err(e.to_string()));
-                }
-            }
-        });
-    });
-    let handle = rx.recv().map_err(CommandError::runtime)?.map_err(CommandError::runtime)?;
+    let emu =
+        EmulatorThread::start(EmulatorConfig { model: robot.model, ..EmulatorConfig::ephemeral() }, realtime)
+            .map_err(CommandError::runtime)?;
+    if let Some(e) = &emu.realtime_refused {
+        eprintln!("emulator thread stays on the normal scheduler: {e}");
+    }
+    let handle = emu.handle();
     let sched = if !realtime {
         "normal scheduler (--no-realtime)".to_string()
     } else {
@@ -95,10 +75,8 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     };
     let rt =
         tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(CommandError::runtime)?;
-    let result = rt.block_on(bench(args, ctx, rate, &handle, &sched));
-    drop(handle);
-    let _ = stop_tx.send(());
-    let _ = emu_thread.join();
+    let result = rt.block_on(bench(args, ctx, rate, handle, &sched));
+    drop(emu);
     result
 }
 

@@ -710,8 +710,8 @@ pub async fn spawn(
             let arm = crate::arm::elite_ec::EliteEc::new(
                 crate::arm::elite_ec::EliteEcConfig::with_addrs(
                     &profile.robot,
-                    emu.handle.control_addr().to_string(),
-                    emu.handle.monitor_addr().to_string(),
+                    emu.handle().control_addr().to_string(),
+                    emu.handle().monitor_addr().to_string(),
                 ),
                 Kinematics::for_robot(&profile.robot)?,
             );
@@ -724,74 +724,24 @@ pub async fn spawn(
 
 /// The in-process Elite EC emulator (`robot.kind: elite-ec-emulated`) on its own thread and
 /// runtime, so its timing does not depend on the session's tasks; stopped when dropped.
-pub struct EmulatorGuard {
-    handle: crate::arm::elite_ec::EmulatorHandle,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<()>>,
-}
-
-impl std::fmt::Debug for EmulatorGuard {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("EmulatorGuard").finish_non_exhaustive()
-    }
-}
+#[derive(Debug)]
+pub struct EmulatorGuard(crate::arm::elite_ec::EmulatorThread);
 
 impl EmulatorGuard {
     /// Starts the emulator on loopback, free ports, the profile's arm model and home joints.
     pub fn start(profile: &Profile) -> Result<Self, LiveError> {
-        use crate::arm::elite_ec::{Emulator, EmulatorConfig};
-        let (tx, rx) = std::sync::mpsc::channel();
-        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        use crate::arm::elite_ec::{EmulatorConfig, EmulatorThread};
         let cfg = EmulatorConfig {
             model: profile.robot.model,
             initial_joints_deg: profile.robot.home_joints_deg,
             ..EmulatorConfig::ephemeral()
         };
-        let thread = std::thread::Builder::new()
-            .name("scribe-emulator".into())
-            .spawn(move || {
-                let _ = crate::arm::rt::make_current_thread_realtime(40);
-                let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
-                    Ok(rt) => rt,
-                    Err(e) => {
-                        let _ = tx.send(Err(e.to_string()));
-                        return;
-                    }
-                };
-                rt.block_on(async move {
-                    match Emulator::spawn(cfg).await {
-                        Ok(h) => {
-                            let _ = tx.send(Ok(h));
-                            let _ = stop_rx.await;
-                        }
-                        Err(e) => {
-                            let _ = tx.send(Err(e.to_string()));
-                        }
-                    }
-                });
-            })
-            .map_err(|e| LiveError::Thread(e.to_string()))?;
-        let handle = rx
-            .recv()
-            .map_err(|e| LiveError::Thread(e.to_string()))?
-            .map_err(|e| LiveError::Thread(format!("emulator: {e}")))?;
-        Ok(Self { handle, stop: Some(stop_tx), thread: Some(thread) })
+        EmulatorThread::start(cfg, true).map(Self).map_err(LiveError::Thread)
     }
 
     /// The emulator's handle (fault injection in tests).
     pub fn handle(&self) -> &crate::arm::elite_ec::EmulatorHandle {
-        &self.handle
-    }
-}
-
-impl Drop for EmulatorGuard {
-    fn drop(&mut self) {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(());
-        }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
+        self.0.handle()
     }
 }
 

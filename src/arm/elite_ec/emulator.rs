@@ -924,6 +924,80 @@ pub async fn probe_monitor(addr: SocketAddr) -> Result<MonitorPacket, monitor::M
     monitor::read_packet(&mut s, &mut buf).await
 }
 
+/// The emulator on its own thread and current-thread runtime (optionally SCHED_FIFO), so its
+/// 8 ms timing does not depend on the caller's tasks; stopped and joined when dropped.
+pub struct EmulatorThread {
+    handle: EmulatorHandle,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    /// Why the thread stayed on the normal scheduler, if real time was asked for and refused.
+    pub realtime_refused: Option<String>,
+}
+
+impl std::fmt::Debug for EmulatorThread {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EmulatorThread").field("control", &self.handle.control_addr()).finish_non_exhaustive()
+    }
+}
+
+impl EmulatorThread {
+    /// Starts the emulator with `cfg` on a thread named `scribe-emulator`; with `realtime`, the
+    /// thread asks for SCHED_FIFO priority 40 (refusal is reported, not an error).
+    pub fn start(cfg: EmulatorConfig, realtime: bool) -> Result<Self, String> {
+        let (tx, rx) = std::sync::mpsc::channel::<Result<(EmulatorHandle, Option<String>), String>>();
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let thread = std::thread::Builder::new()
+            .name("scribe-emulator".into())
+            .spawn(move || {
+                let refused = if realtime {
+                    crate::arm::rt::make_current_thread_realtime(40).err().map(|e| e.to_string())
+                } else {
+                    None
+                };
+                let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
+                    Ok(rt) => rt,
+                    Err(e) => {
+                        let _ = tx.send(Err(e.to_string()));
+                        return;
+                    }
+                };
+                rt.block_on(async move {
+                    match Emulator::spawn(cfg).await {
+                        Ok(h) => {
+                            let _ = tx.send(Ok((h, refused)));
+                            let _ = stop_rx.await;
+                        }
+                        Err(e) => {
+                            let _ = tx.send(Err(e.to_string()));
+                        }
+                    }
+                });
+            })
+            .map_err(|e| format!("cannot start the emulator thread: {e}"))?;
+        let (handle, realtime_refused) = rx
+            .recv()
+            .map_err(|e| format!("emulator thread ended: {e}"))?
+            .map_err(|e| format!("emulator: {e}"))?;
+        Ok(Self { handle, stop: Some(stop_tx), thread: Some(thread), realtime_refused })
+    }
+
+    /// The emulator's handle (addresses, fault injection).
+    pub fn handle(&self) -> &EmulatorHandle {
+        &self.handle
+    }
+}
+
+impl Drop for EmulatorThread {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

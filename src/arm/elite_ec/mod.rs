@@ -13,7 +13,7 @@ pub mod rpc;
 pub mod stream;
 
 pub use arm::{EliteEc, EliteEcConfig, packet_fault};
-pub use emulator::{Emulator, EmulatorConfig, EmulatorHandle};
+pub use emulator::{Emulator, EmulatorConfig, EmulatorHandle, EmulatorThread};
 
 use crate::arm::kinematics::{Kinematics, KinematicsError};
 use crate::profile::RobotConfig;
