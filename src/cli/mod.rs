@@ -48,7 +48,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Open the teaching console (the default).
-    Console,
+    Console(crate::tui::ConsoleArgs),
     /// Check and print profiles.
     #[command(subcommand)]
     Profile(profile_cmd::ProfileCommand),
@@ -78,7 +78,7 @@ pub enum Command {
 impl Command {
     /// Whether the command logs to `<record_dir>/scribe.log` when `--log` is not given.
     fn logs_by_default(&self) -> bool {
-        matches!(self, Command::Console)
+        matches!(self, Command::Console(_))
     }
 }
 
@@ -106,7 +106,7 @@ impl Context {
 
 /// Runs the parsed command line; the binary maps the error to its exit code.
 pub fn run(cli: Cli) -> CommandResult {
-    let command = cli.command.unwrap_or(Command::Console);
+    let command = cli.command.unwrap_or_else(|| Command::Console(Default::default()));
     // `profile check FILE` loads its own file; everything else uses --profile.
     if let Command::Profile(p) = &command {
         return profile_cmd::run(p);
@@ -123,7 +123,7 @@ pub fn run(cli: Cli) -> CommandResult {
     };
     tracing::info!(profile = %ctx.profile_name, "scribe starting");
     match command {
-        Command::Console => crate::tui::run_console(&ctx),
+        Command::Console(a) => crate::tui::run_console(&ctx, &a),
         Command::Profile(_) => Ok(()),
         Command::Extract(a) => extract::run(&a, &ctx),
         Command::Fit(args) => fit::run(&args, &ctx),

@@ -90,6 +90,9 @@ pub enum Action {
     PointBack,
     /// Strokes: move the cursor point along the selected stroke, forwards.
     PointForward,
+    /// Strokes: select the final stroke nearest to this point (image px, x right, y down) and
+    /// put the cursor point on its nearest point (a mouse click on the canvas).
+    Pick([i32; 2]),
     /// Undo the last correction.
     Undo,
     /// Redo.

@@ -1,14 +1,16 @@
-//! The console's state and how actions change it. No terminal types here beyond key events:
-//! everything is testable without a terminal.
+//! The console's state and how actions change it. No terminal types here beyond key and mouse
+//! events: everything is testable without a terminal.
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
 
-use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers, MouseEvent};
 
 use super::action::{Action, Screen};
+use super::hitbox::Hitboxes;
 use super::keymap;
 use super::live_view::LiveView;
+use super::pictures::Pictures;
 use super::theme::Theme;
 use crate::cli::Context;
 use crate::profile::Profile;
@@ -90,6 +92,12 @@ pub struct App {
     pub log: VecDeque<String>,
     /// Focused pane on screens with two panes.
     pub pane: usize,
+    /// How the Glyph screen draws pictures (off: braille only).
+    pub pictures: Pictures,
+    /// Where the last frame drew the tabs and the Strokes canvas (set by `draw`).
+    pub hit: Hitboxes,
+    /// Whether the mouse is captured (its bindings are listed in help only then).
+    pub mouse: bool,
 }
 
 impl App {
@@ -107,6 +115,9 @@ impl App {
             message: None,
             log: VecDeque::new(),
             pane: 0,
+            pictures: Pictures::off(),
+            hit: Hitboxes::default(),
+            mouse: true,
         };
         app.teach.load_demo(&ctx.profile);
         app.message = app.teach.take_message();
@@ -153,6 +164,18 @@ impl App {
             return;
         }
         if let Some(action) = keymap::lookup(&ev, self.screen) {
+            self.apply(action);
+        }
+    }
+
+    /// Handles one mouse event: the gesture becomes the same action a key would give (see
+    /// [`keymap::MOUSE_BINDINGS`]), placed with the last frame's hit boxes. While a modal is
+    /// open the mouse does nothing (modals answer keys only).
+    pub fn handle_mouse(&mut self, ev: MouseEvent) {
+        if self.modal.is_some() {
+            return;
+        }
+        if let Some(action) = keymap::mouse_lookup(&ev, self.screen, &self.hit) {
             self.apply(action);
         }
     }

@@ -1,9 +1,11 @@
-//! The key table: the one place keys are bound. The help overlay and the footer are generated
-//! from it, so they cannot drift from what the keys do.
+//! The key and mouse tables: the one place input is bound. The help overlay and the footer are
+//! generated from them, so they cannot drift from what the keys and the mouse do. Mouse
+//! gestures map to the same [`Action`]s as keys.
 
-use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind};
 
 use super::action::{Action, Screen};
+use super::hitbox::Hitboxes;
 
 /// One key, with the modifiers it needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -256,4 +258,155 @@ pub fn footer(screen: Screen) -> String {
     parts.push("? help".into());
     parts.push("Space STOP".into());
     parts.join("  ")
+}
+
+/// A mouse gesture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Gesture {
+    /// Wheel turned up (away from the operator).
+    WheelUp,
+    /// Wheel turned down.
+    WheelDown,
+    /// Left button pressed.
+    LeftClick,
+}
+
+impl Gesture {
+    /// How the gesture is written in help.
+    pub fn label(self) -> &'static str {
+        match self {
+            Gesture::WheelUp => "wheel ↑",
+            Gesture::WheelDown => "wheel ↓",
+            Gesture::LeftClick => "click",
+        }
+    }
+}
+
+/// What a mouse binding does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MouseAction {
+    /// The same action as a key (the key table stays the source of truth).
+    Act(Action),
+    /// Show the screen whose tab is under the pointer.
+    TabUnderPointer,
+    /// [`Action::Pick`] the image point under the pointer (Strokes canvas).
+    PickUnderPointer,
+}
+
+/// One entry of the mouse table.
+#[derive(Debug, Clone, Copy)]
+pub struct MouseBinding {
+    /// The gesture.
+    pub gesture: Gesture,
+    /// Where it applies.
+    pub scope: Scope,
+    /// What it does.
+    pub action: MouseAction,
+    /// Where the pointer must be, for help (`tab`, `canvas`), or empty for anywhere.
+    pub place: &'static str,
+    /// One line of help.
+    pub help: &'static str,
+}
+
+/// The mouse table. Earlier entries win; help lists them after the keys, in this order.
+pub const MOUSE_BINDINGS: &[MouseBinding] = &[
+    MouseBinding {
+        gesture: Gesture::LeftClick,
+        scope: Global,
+        action: MouseAction::TabUnderPointer,
+        place: "tab",
+        help: "switch to that screen",
+    },
+    MouseBinding {
+        gesture: Gesture::LeftClick,
+        scope: On(Strokes),
+        action: MouseAction::PickUnderPointer,
+        place: "canvas",
+        help: "select the nearest stroke, cursor point there",
+    },
+    MouseBinding {
+        gesture: Gesture::WheelDown,
+        scope: On(Strokes),
+        action: MouseAction::Act(Action::Right),
+        place: "",
+        help: "step forward through the decisions",
+    },
+    MouseBinding {
+        gesture: Gesture::WheelUp,
+        scope: On(Strokes),
+        action: MouseAction::Act(Action::Left),
+        place: "",
+        help: "step back through the decisions",
+    },
+    MouseBinding {
+        gesture: Gesture::WheelUp,
+        scope: On(Gains),
+        action: MouseAction::Act(Action::Right),
+        place: "",
+        help: "increase the selected gain",
+    },
+    MouseBinding {
+        gesture: Gesture::WheelDown,
+        scope: On(Gains),
+        action: MouseAction::Act(Action::Left),
+        place: "",
+        help: "decrease the selected gain",
+    },
+    MouseBinding {
+        gesture: Gesture::WheelUp,
+        scope: On(Glyph),
+        action: MouseAction::Act(Action::Right),
+        place: "",
+        help: "increase the selected parameter",
+    },
+    MouseBinding {
+        gesture: Gesture::WheelDown,
+        scope: On(Glyph),
+        action: MouseAction::Act(Action::Left),
+        place: "",
+        help: "decrease the selected parameter",
+    },
+];
+
+/// The gesture of a crossterm mouse event, if it is one the console uses.
+pub fn gesture(ev: &MouseEvent) -> Option<Gesture> {
+    match ev.kind {
+        MouseEventKind::ScrollUp => Some(Gesture::WheelUp),
+        MouseEventKind::ScrollDown => Some(Gesture::WheelDown),
+        MouseEventKind::Down(MouseButton::Left) => Some(Gesture::LeftClick),
+        _ => None,
+    }
+}
+
+/// The action of a mouse event on a screen, given where things were drawn in the last frame.
+/// A screen's own bindings are tried before the global ones; a binding whose place is not
+/// under the pointer (no tab, outside the canvas) does not match.
+pub fn mouse_lookup(ev: &MouseEvent, screen: Screen, hit: &Hitboxes) -> Option<Action> {
+    let g = gesture(ev)?;
+    let resolve = |b: &MouseBinding| match b.action {
+        MouseAction::Act(a) => Some(a),
+        MouseAction::TabUnderPointer => hit.tab_at(ev.column, ev.row).map(Action::Show),
+        MouseAction::PickUnderPointer => hit
+            .strokes_canvas
+            .filter(|_| screen == Screen::Strokes)
+            .and_then(|c| c.cell_to_px(ev.column, ev.row))
+            .map(|p| Action::Pick([p[0].round() as i32, p[1].round() as i32])),
+    };
+    let own = MOUSE_BINDINGS.iter().filter(|b| b.gesture == g && b.scope == On(screen));
+    let global = MOUSE_BINDINGS.iter().filter(|b| b.gesture == g && b.scope == Global);
+    own.chain(global).find_map(resolve)
+}
+
+/// Help lines `(gesture, what)` for the mouse on a screen: its own bindings, then the global ones.
+pub fn mouse_help_lines(screen: Screen) -> Vec<(String, &'static str)> {
+    let label = |b: &MouseBinding| {
+        if b.place.is_empty() {
+            b.gesture.label().to_string()
+        } else {
+            format!("{} {}", b.gesture.label(), b.place)
+        }
+    };
+    let own = MOUSE_BINDINGS.iter().filter(|b| b.scope == On(screen));
+    let global = MOUSE_BINDINGS.iter().filter(|b| b.scope == Global);
+    own.chain(global).map(|b| (label(b), b.help)).collect()
 }

@@ -209,6 +209,8 @@ pub struct Teach {
     message: Option<String>,
     teach_path: PathBuf,
     skill_path: PathBuf,
+    /// Bumped whenever the glyph's images change (new glyph, re-extraction).
+    revision: u64,
 }
 
 impl Teach {
@@ -234,6 +236,7 @@ impl Teach {
             message: None,
             teach_path: profile.session.record_dir.join("teach.yaml"),
             skill_path: profile.session.record_dir.join("skill.yaml"),
+            revision: 0,
         }
     }
 
@@ -308,6 +311,7 @@ impl Teach {
     /// Runs the extraction again with the current parameters and re-applies the corrections.
     fn reextract(&mut self, profile: &Profile) {
         let Some(img) = &self.original else { return };
+        self.revision += 1;
         let t0 = std::time::Instant::now();
         match crate::strokes::extract_image(img, &self.params) {
             Ok(x) => {
@@ -448,6 +452,7 @@ impl Teach {
                 | Action::Delete,
             ) => self.correction(action, profile),
             (Screen::Strokes, Action::Rejoin) => self.rejoin(profile),
+            (Screen::Strokes, Action::Pick([x, y])) => self.pick([x as f64, y as f64]),
             (Screen::Gains, Action::Up) => self.gain_sel = self.gain_sel.saturating_sub(1),
             (Screen::Gains, Action::Down) => self.gain_sel = (self.gain_sel + 1).min(GAINS.len() - 1),
             (Screen::Gains, Action::Left | Action::Right) => {
@@ -480,6 +485,56 @@ impl Teach {
                 Err(e) => self.message = Some(format!("cannot build the skill: {e}")),
             },
             _ => {}
+        }
+    }
+
+    /// Selects the final stroke nearest to `at_px` (image px) and puts the cursor point on its
+    /// nearest point; a click farther than a tenth of the image size from every stroke selects
+    /// nothing.
+    fn pick(&mut self, at_px: [f64; 2]) {
+        let Some(x) = &self.extraction else { return };
+        let d2 = |p: &[f64; 2]| (p[0] - at_px[0]).powi(2) + (p[1] - at_px[1]).powi(2);
+        let nearest = self
+            .strokes
+            .iter()
+            .enumerate()
+            .flat_map(|(i, s)| s.points_px.iter().enumerate().map(move |(j, p)| (i, j, d2(p))))
+            .min_by(|a, b| a.2.total_cmp(&b.2));
+        let reach = x.image_width.max(x.image_height) as f64 * 0.1;
+        match nearest {
+            Some((i, j, d)) if d.sqrt() <= reach => {
+                self.cursor = x.decisions.len() + i;
+                self.point = j;
+                self.message = Some(format!(
+                    "S{} selected, cursor point {} of {}",
+                    i + 1,
+                    j + 1,
+                    self.strokes[i].points_px.len()
+                ));
+            }
+            _ => {
+                self.message = Some(format!("no stroke near ({:.0}, {:.0}) px", at_px[0], at_px[1]));
+            }
+        }
+    }
+
+    /// Which view the glyph screen shows.
+    pub fn view(&self) -> GlyphView {
+        self.view
+    }
+
+    /// Identity of the glyph screen's image: changes whenever the image shown does.
+    pub fn picture_key(&self) -> (u64, GlyphView) {
+        (self.revision, self.view)
+    }
+
+    /// The image of the current view, ink dark on white: the original as loaded, or the binary or
+    /// skeleton image at work size (px of the work frame).
+    pub fn view_image(&self) -> Option<DynamicImage> {
+        match self.view {
+            GlyphView::Original => self.original.clone(),
+            GlyphView::Binary => self.extraction.as_ref()?.binary.clone().map(DynamicImage::ImageLuma8),
+            GlyphView::Skeleton => self.extraction.as_ref()?.skeleton.clone().map(DynamicImage::ImageLuma8),
         }
     }
 

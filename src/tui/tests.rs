@@ -18,7 +18,7 @@ use crate::profile::Profile;
 
 /// Calls the fake session received, shared with the test.
 #[derive(Default)]
-struct Calls {
+pub(super) struct Calls {
     log: Vec<&'static str>,
 }
 
@@ -70,7 +70,7 @@ fn ctx() -> Context {
     Context { profile, profile_name: "profiles/sim.yaml (embedded)".into() }
 }
 
-fn app() -> (App, Arc<Mutex<Calls>>) {
+pub(super) fn app() -> (App, Arc<Mutex<Calls>>) {
     let calls = Arc::new(Mutex::new(Calls::default()));
     let mut app = App::new(&ctx(), Theme { color: true });
     let c = calls.clone();
@@ -79,17 +79,17 @@ fn app() -> (App, Arc<Mutex<Calls>>) {
     (app, calls)
 }
 
-fn key(c: char) -> KeyEvent {
+pub(super) fn key(c: char) -> KeyEvent {
     KeyEvent::new(KeyCode::Char(c), if c.is_uppercase() { KeyModifiers::SHIFT } else { KeyModifiers::NONE })
 }
 
-fn render(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
+pub(super) fn render(app: &mut App, w: u16, h: u16) -> Terminal<TestBackend> {
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
     t.draw(|f| super::draw(f, app)).unwrap();
     t
 }
 
-fn screen_text(t: &Terminal<TestBackend>) -> String {
+pub(super) fn screen_text(t: &Terminal<TestBackend>) -> String {
     let buf = t.backend().buffer();
     let mut out = String::new();
     for y in 0..buf.area.height {
@@ -238,11 +238,11 @@ fn every_screen_renders_at_120x40_and_small_terminals_get_a_message() {
     let (mut app, _) = app();
     for s in Screen::ALL {
         app.apply(Action::Show(s));
-        let text = screen_text(&render(&app, 120, 40));
+        let text = screen_text(&render(&mut app, 120, 40));
         assert!(text.contains("DISARMED"), "{s:?}:\n{text}");
         assert!(text.contains(s.title()), "{s:?}");
     }
-    let text = screen_text(&render(&app, 60, 20));
+    let text = screen_text(&render(&mut app, 60, 20));
     assert!(text.contains("terminal too small"), "{text}");
 }
 
@@ -253,7 +253,7 @@ fn armed_badge_uses_the_alarm_colour() {
     app.apply(Action::Arm);
     app.apply(Action::Confirm);
     app.tick();
-    let t = render(&app, 120, 40);
+    let t = render(&mut app, 120, 40);
     let buf = t.backend().buffer();
     let text = screen_text(&t);
     let row = text.lines().position(|l| l.contains(" ARMED ")).expect("ARMED shown");
@@ -289,16 +289,16 @@ fn snapshots_of_every_screen_at_two_sizes() {
             }
             for (w, h) in [(120, 40), (80, 24)] {
                 let name = format!("{}_{w}x{h}", format!("{s:?}").to_lowercase());
-                insta::assert_snapshot!(name, screen_text(&render(&app, w, h)));
+                insta::assert_snapshot!(name, screen_text(&render(&mut app, w, h)));
             }
         }
         app.apply(Action::ToggleHelp);
-        insta::assert_snapshot!("help_overlay", screen_text(&render(&app, 120, 40)));
+        insta::assert_snapshot!("help_overlay", screen_text(&render(&mut app, 120, 40)));
         app.apply(Action::Cancel);
         app.apply(Action::Show(Screen::Live));
         app.apply(Action::Arm);
-        insta::assert_snapshot!("arm_confirmation", screen_text(&render(&app, 120, 40)));
-        insta::assert_snapshot!("too_small", screen_text(&render(&app, 60, 20)));
+        insta::assert_snapshot!("arm_confirmation", screen_text(&render(&mut app, 120, 40)));
+        insta::assert_snapshot!("too_small", screen_text(&render(&mut app, 60, 20)));
     });
 }
 
@@ -358,7 +358,7 @@ fn headless_flow_from_glyph_to_written_report() {
     let snap = &app.live.snapshot;
     assert!(!snap.report.is_empty(), "report shown");
     assert_eq!(snap.trace_mm.iter().filter(|t| !t.is_empty()).count(), strokes, "every stroke inked");
-    let text = screen_text(&render(&app, 120, 40));
+    let text = screen_text(&render(&mut app, 120, 40));
     assert!(text.contains("report: rms"), "{text}");
     assert!(!app.live.is_armed());
 }

@@ -11,7 +11,9 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Line;
 use ratatui::widgets::{Block, List, ListItem, ListState, Paragraph};
 
+use super::action::Screen;
 use super::app::App;
+use super::hitbox::CanvasMap;
 use super::theme::Theme;
 
 /// A bordered list of `(name, value)` rows with one selected.
@@ -48,14 +50,30 @@ pub fn split_body(area: Rect) -> [Rect; 2] {
     Layout::horizontal([Constraint::Length(w), Constraint::Min(20)]).areas(area)
 }
 
-/// Draws the screen the app shows.
-pub fn draw(f: &mut Frame, area: Rect, app: &App) {
+/// Draws the screen the app shows; returns the Strokes canvas when that screen was drawn.
+pub fn draw(f: &mut Frame, area: Rect, app: &mut App) -> Option<CanvasMap> {
     match app.screen {
-        super::action::Screen::Glyph => glyph::draw(f, area, &app.teach.glyph_model(), app.pane, &app.theme),
-        super::action::Screen::Strokes => {
-            strokes::draw(f, area, &app.teach.strokes_model(), app.pane, &app.theme)
+        Screen::Glyph => {
+            let teach = &app.teach;
+            let picture = if app.pictures.shows(teach.view(), app.theme.color) {
+                let label = app.pictures.label();
+                app.pictures
+                    .protocol_for(teach.picture_key(), || teach.view_image())
+                    .map(|protocol| glyph::Picture { protocol, label })
+            } else {
+                None
+            };
+            glyph::draw(f, area, &teach.glyph_model(), app.pane, &app.theme, picture);
+            None
         }
-        super::action::Screen::Gains => gains::draw(f, area, &app.teach.gains_model(), app.pane, &app.theme),
-        super::action::Screen::Live => live::draw(f, area, &app.live.snapshot, &app.log, &app.theme),
+        Screen::Strokes => Some(strokes::draw(f, area, &app.teach.strokes_model(), app.pane, &app.theme)),
+        Screen::Gains => {
+            gains::draw(f, area, &app.teach.gains_model(), app.pane, &app.theme);
+            None
+        }
+        Screen::Live => {
+            live::draw(f, area, &app.live.snapshot, &app.log, &app.theme);
+            None
+        }
     }
 }

@@ -8,6 +8,7 @@ use ratatui::text::Line;
 use ratatui::widgets::{Block, List, ListItem, ListState};
 
 use super::{split_body, text_box};
+use crate::tui::hitbox::CanvasMap;
 use crate::tui::theme::Theme;
 use crate::tui::widgets::canvas::{self, Layer, View};
 
@@ -43,8 +44,8 @@ pub struct StrokesModel {
     pub edits: Vec<String>,
 }
 
-/// Draws the strokes screen.
-pub fn draw(f: &mut Frame, area: Rect, m: &StrokesModel, pane: usize, t: &Theme) {
+/// Draws the strokes screen; returns where the glyph canvas went, for the mouse.
+pub fn draw(f: &mut Frame, area: Rect, m: &StrokesModel, pane: usize, t: &Theme) -> CanvasMap {
     let [left, right] = split_body(area);
     let mut view = View::new(m.bounds);
     view.layers.push(Layer::Points(m.ink_px.clone(), if t.color { Color::DarkGray } else { Color::Reset }));
@@ -55,7 +56,7 @@ pub fn draw(f: &mut Frame, area: Rect, m: &StrokesModel, pane: usize, t: &Theme)
     if let Some(p) = m.point_px {
         view.layers.push(Layer::Label(p[0], p[1], "◆".into(), t.highlight()));
     }
-    canvas::draw(f, left, " strokes ", &view, t.dim());
+    let map = canvas::draw(f, left, " strokes ", &view, t.dim());
 
     let [list_area, detail_area] = Layout::vertical([Constraint::Min(6), Constraint::Length(9)]).areas(right);
     let items: Vec<ListItem> = m.rows.iter().map(|r| ListItem::new(r.clone())).collect();
@@ -70,4 +71,5 @@ pub fn draw(f: &mut Frame, area: Rect, m: &StrokesModel, pane: usize, t: &Theme)
         lines.push(Line::styled(format!("edits: {}", m.edits.join(", ")), t.warn()));
     }
     text_box(f, detail_area, " why ", lines, t);
+    map
 }

@@ -9,6 +9,8 @@ use ratatui::text::Line as TextLine;
 use ratatui::widgets::Block;
 use ratatui::widgets::canvas::{Canvas, Line, Points};
 
+use crate::tui::hitbox::CanvasMap;
+
 /// One thing to draw. Coordinates are in the view's frame, y down.
 #[derive(Debug, Clone)]
 pub enum Layer {
@@ -63,43 +65,44 @@ impl View {
     }
 }
 
-/// Draws a view into `area` with a bordered title.
-pub fn draw(f: &mut Frame, area: Rect, title: &str, view: &View, border: Style) {
+/// Draws a view into `area` with a bordered title; returns where its dots went, for the mouse.
+pub fn draw(f: &mut Frame, area: Rect, title: &str, view: &View, border: Style) -> CanvasMap {
     let [x0, y0, x1, y1] = view.bounds;
     let flip = |y: f64| y1 - (y - y0);
-    let canvas = Canvas::default()
-        .block(Block::bordered().title(TextLine::from(title.to_string())).border_style(border))
-        .marker(Marker::Braille)
-        .x_bounds([x0, x1])
-        .y_bounds([y0, y1])
-        .paint(|ctx| {
-            for layer in &view.layers {
-                match layer {
-                    Layer::Points(pts, color) => {
-                        let flipped: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (x, flip(y))).collect();
-                        ctx.draw(&Points { coords: &flipped, color: *color });
-                    }
-                    Layer::Path(pts, color) => {
-                        for w in pts.windows(2) {
-                            ctx.draw(&Line {
-                                x1: w[0][0],
-                                y1: flip(w[0][1]),
-                                x2: w[1][0],
-                                y2: flip(w[1][1]),
-                                color: *color,
-                            });
+    let block = Block::bordered().title(TextLine::from(title.to_string())).border_style(border);
+    let map = CanvasMap { inner: block.inner(area), bounds: view.bounds };
+    let canvas =
+        Canvas::default().block(block).marker(Marker::Braille).x_bounds([x0, x1]).y_bounds([y0, y1]).paint(
+            |ctx| {
+                for layer in &view.layers {
+                    match layer {
+                        Layer::Points(pts, color) => {
+                            let flipped: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (x, flip(y))).collect();
+                            ctx.draw(&Points { coords: &flipped, color: *color });
                         }
-                        if pts.len() == 1 {
-                            ctx.draw(&Points { coords: &[(pts[0][0], flip(pts[0][1]))], color: *color });
+                        Layer::Path(pts, color) => {
+                            for w in pts.windows(2) {
+                                ctx.draw(&Line {
+                                    x1: w[0][0],
+                                    y1: flip(w[0][1]),
+                                    x2: w[1][0],
+                                    y2: flip(w[1][1]),
+                                    color: *color,
+                                });
+                            }
+                            if pts.len() == 1 {
+                                ctx.draw(&Points { coords: &[(pts[0][0], flip(pts[0][1]))], color: *color });
+                            }
                         }
-                    }
-                    Layer::Label(x, y, text, color) => {
-                        ctx.print(*x, flip(*y), TextLine::styled(text.clone(), Style::new().fg(*color)));
+                        Layer::Label(x, y, text, color) => {
+                            ctx.print(*x, flip(*y), TextLine::styled(text.clone(), Style::new().fg(*color)));
+                        }
                     }
                 }
-            }
-        });
+            },
+        );
     f.render_widget(canvas, area);
+    map
 }
 
 /// Bounds that fit all points with a margin, keeping the aspect ratio square.

@@ -27,12 +27,14 @@ pub fn draw(f: &mut Frame, app: &App) {
 
 fn help(f: &mut Frame, app: &App) {
     let t = &app.theme;
-    let lines: Vec<Line> = keymap::help_lines(app.screen)
-        .into_iter()
-        .map(|(keys, what)| {
-            Line::from(vec![Span::styled(format!("{keys:>16}  "), t.title()), Span::raw(what)])
-        })
-        .collect();
+    let line = |(keys, what): (String, &'static str)| {
+        Line::from(vec![Span::styled(format!("{keys:>16}  "), t.title()), Span::raw(what)])
+    };
+    let mut lines: Vec<Line> = keymap::help_lines(app.screen).into_iter().map(line).collect();
+    if app.mouse {
+        lines.push(Line::styled(format!("{:>16}", "mouse"), t.dim()));
+        lines.extend(keymap::mouse_help_lines(app.screen).into_iter().map(line));
+    }
     let h = (lines.len() as u16 + 2).min(f.area().height);
     let area = centered(f.area(), 64, h);
     f.render_widget(Clear, area);

@@ -2,6 +2,7 @@
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
+use ratatui::text::Text;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Tabs};
 
@@ -9,15 +10,32 @@ use crate::tui::action::Screen;
 use crate::tui::app::App;
 use crate::tui::keymap;
 
-/// Draws the tab bar.
-pub fn tabs(f: &mut Frame, area: Rect, app: &App) {
+/// Tab padding and divider, cells (ratatui's `Tabs` default padding, our one-space divider).
+const TAB_PAD: u16 = 1;
+const TAB_DIVIDER: &str = " ";
+
+/// Draws the tab bar; returns each tab's cells (padding and title), for the mouse.
+pub fn tabs(f: &mut Frame, area: Rect, app: &App) -> Vec<(Rect, Screen)> {
     let titles: Vec<Line> = Screen::ALL.iter().map(|s| Line::from(s.title())).collect();
     let tabs = Tabs::new(titles)
         .select(app.screen.index())
         .style(app.theme.dim())
         .highlight_style(app.theme.selected())
-        .divider(" ");
+        .divider(TAB_DIVIDER);
     f.render_widget(tabs, area);
+    // The same walk as `Tabs` renders: left pad, title, right pad, divider.
+    let mut boxes = Vec::new();
+    let mut x = area.x;
+    for s in Screen::ALL {
+        let w = TAB_PAD * 2 + Text::from(s.title()).width() as u16;
+        let r = Rect::new(x, area.y, w, area.height.min(1)).intersection(area);
+        if r.is_empty() {
+            break;
+        }
+        boxes.push((r, s));
+        x = x.saturating_add(w + TAB_DIVIDER.len() as u16);
+    }
+    boxes
 }
 
 /// Draws the two-line status bar: state on the first line, key hints on the second.
