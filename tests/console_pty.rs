@@ -163,3 +163,16 @@ fn no_images_and_no_mouse_skip_the_query_and_the_capture() {
     assert!(!text.contains(MOUSE_ON), "no mouse capture with --no-mouse");
     assert!(!text.contains("halfblocks") && !text.contains("click tab"), "braille, no mouse help");
 }
+
+#[test]
+fn a_late_reply_to_the_query_is_not_taken_for_keys() {
+    let mut c = Console::start(&[]);
+    assert!(c.wait_for("DISARMED", Duration::from_secs(30)), "console did not start:\n{}", c.text());
+    // The reply arrives after the query gave up: it must not type `c`, `4`, `t` as keys.
+    let mark = c.seen.len();
+    c.send(b"\x1b[?62;4c\x1b[6;20;10t\x1b[0n");
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(!c.wait_for_after(mark, "render", Duration::from_millis(500)), "a prompt opened");
+    assert!(!c.wait_for_after(mark, "session", Duration::from_millis(100)), "the live screen opened");
+    c.help_then_quit();
+}
