@@ -198,3 +198,19 @@ fn with_half_blocks_the_original_glyph_is_a_grey_picture() {
     app.theme.color = false;
     assert!(!screen_text(&render(&mut app, 120, 40)).contains("halfblocks"));
 }
+
+#[test]
+fn with_a_graphics_protocol_every_view_is_a_picture() {
+    let (mut app, _) = app();
+    let mut picker = ratatui_image::picker::Picker::halfblocks();
+    picker.set_protocol_type(ratatui_image::picker::ProtocolType::Sixel);
+    app.pictures = Pictures::with_picker(picker);
+    for view in ["original", "binary", "skeleton"] {
+        let t = render(&mut app, 120, 40);
+        let text = screen_text(&t);
+        assert!(text.contains(&format!("({view}, sixel)")), "{text}");
+        let sixel = t.backend().buffer().content().iter().any(|c| c.symbol().contains("\x1bP"));
+        assert!(sixel, "{view}: no sixel data in the buffer");
+        app.apply(Action::CycleView);
+    }
+}
