@@ -2,6 +2,11 @@
 //! character's outlines, extracts its strokes and scores them against the reference medians
 //! (strokes-benchmark.md §4.2), overall, per stroke-count bucket and for a held-out split
 //! (every 5th character, never used for tuning); measures extraction throughput on one thread.
+//! The clock runs around `extract_image` only (image → strokes), not around loading or rendering
+//! the reference glyph or scoring. `--stages` adds a second, separately timed pass that calls the
+//! pipeline's steps one by one and prints the mean time of each. The output digest (FNV-1a over
+//! every character's `--json` document, binary and skeleton images) shows that a faster build
+//! gives byte-identical results.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -12,8 +17,12 @@ use image::DynamicImage;
 
 use super::Context;
 use crate::command::{CommandError, CommandResult};
+use crate::glyph::{self, PrepareTimes};
+use crate::profile::ExtractionConfig;
+use crate::strokes::graph::SkeletonGraph;
 use crate::strokes::reference::{list_chars, load_char, render_char};
 use crate::strokes::score::{CharScore, Summary, score_char, summarize};
+use crate::strokes::{connect, order, trace};
 
 /// Arguments of `scribe bench strokes`.
 #[derive(Debug, ClapArgs)]
@@ -39,6 +48,79 @@ pub struct Args {
     /// Write each character's extracted strokes as `<DIR>/<hex>.png` (see `scribe extract --png`).
     #[arg(long, value_name = "DIR")]
     pub dump: Option<PathBuf>,
+    /// Also time each pipeline step (a second pass, not counted in the throughput).
+    #[arg(long)]
+    pub stages: bool,
+}
+
+/// 64-bit FNV-1a, a stable digest of the extraction output.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// Summed time of each step of the staged pass, s.
+#[derive(Default)]
+struct StageTimes {
+    prepare: PrepareTimes,
+    graph_s: f64,
+    trace_s: f64,
+    connect_s: f64,
+    order_s: f64,
+    images_s: f64,
+}
+
+impl StageTimes {
+    /// Runs the steps of `extract_image` one by one (as `strokes::extract_glyph` does), timing each.
+    fn run(&mut self, img: &DynamicImage, cfg: &ExtractionConfig) {
+        let Ok(g) = glyph::prepare_timed(img, cfg, &mut self.prepare) else {
+            return;
+        };
+        let mut log = Vec::new();
+        let mut t = Instant::now();
+        let graph = SkeletonGraph::build(&g.skeleton, &g.distance, cfg, &mut log);
+        self.graph_s += lap(&mut t);
+        let basics = trace::trace(&graph, &g.distance, &g.image_from_work, &mut log);
+        self.trace_s += lap(&mut t);
+        if basics.is_empty() {
+            return;
+        }
+        let strokes = connect::connect(&graph, &basics, cfg, &mut log);
+        self.connect_s += lap(&mut t);
+        let strokes = order::order(strokes, &basics, cfg, &mut log);
+        self.order_s += lap(&mut t);
+        std::hint::black_box((g.binary.to_gray(), g.skeleton.to_gray(), strokes));
+        self.images_s += lap(&mut t);
+    }
+
+    fn steps(&self) -> Vec<(&'static str, f64)> {
+        let mut v = self.prepare.steps().to_vec();
+        v.extend([
+            ("graph", self.graph_s),
+            ("trace", self.trace_s),
+            ("connect", self.connect_s),
+            ("order", self.order_s),
+            ("output images", self.images_s),
+        ]);
+        v
+    }
+}
+
+fn lap(t: &mut Instant) -> f64 {
+    let now = Instant::now();
+    let s = now.duration_since(*t).as_secs_f64();
+    *t = now;
+    s
 }
 
 const BUCKETS: [(usize, usize, &str); 5] =
@@ -61,6 +143,8 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let mut scores: Vec<(char, usize, CharScore)> = Vec::new();
     let mut failures = 0usize;
     let mut extract_s = 0.0f64;
+    let mut digest = Fnv::new();
+    let mut stages = StageTimes::default();
     let total = chars.len();
     let mut err = std::io::stderr();
     for (i, &ch) in chars.iter().enumerate() {
@@ -70,6 +154,20 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         let t0 = Instant::now();
         let res = crate::strokes::extract_image(&img, cfg);
         extract_s += t0.elapsed().as_secs_f64();
+        if args.stages {
+            stages.run(&img, cfg);
+        }
+        digest.write(&(ch as u32).to_le_bytes());
+        match &res {
+            Ok(ex) => {
+                digest.write(ex.to_json_string().unwrap_or_default().as_bytes());
+                for im in [&ex.binary, &ex.skeleton].into_iter().flatten() {
+                    digest.write(&im.width().to_le_bytes());
+                    digest.write(im.as_raw());
+                }
+            }
+            Err(e) => digest.write(e.to_string().as_bytes()),
+        }
         let pred: Vec<Vec<[f64; 2]>> = match res {
             Ok(ex) => {
                 if args.verbose && args.chars.is_some() {
@@ -126,12 +224,20 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let s_all = summarize(&all);
     let s_held = summarize(&held);
     let s_tune = summarize(&tune);
+    let digest = format!("{:016x}", digest.0);
+    let stage_ms: Vec<(&str, f64)> =
+        stages.steps().into_iter().map(|(n, s)| (n, 1000.0 * s / total as f64)).collect();
     if args.json {
-        let doc = serde_json::json!({
+        let mut doc = serde_json::json!({
             "size": args.size, "tau_px": tau, "chars": total, "failures": failures,
-            "glyphs_per_s": glyphs_per_s, "all": s_all, "tuning_split": s_tune, "held_out": s_held,
+            "glyphs_per_s": glyphs_per_s, "output_digest": digest,
+            "all": s_all, "tuning_split": s_tune, "held_out": s_held,
             "buckets": buckets.iter().map(|(n, s)| serde_json::json!({"strokes": n, "summary": s})).collect::<Vec<_>>(),
         });
+        if args.stages {
+            doc["stage_ms"] =
+                stage_ms.iter().map(|&(n, ms)| serde_json::json!({"stage": n, "ms": ms})).collect();
+        }
         println!("{doc}");
         return Ok(());
     }
@@ -146,6 +252,14 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     for (n, s) in &buckets {
         println!("{}", row(&format!("strokes {n}"), s));
     }
+    if args.stages {
+        println!("mean time per glyph and step (separate pass):");
+        for (n, ms) in &stage_ms {
+            println!("  {n:<20} {ms:>8.4} ms");
+        }
+        println!("  {:<20} {:>8.4} ms", "sum", stage_ms.iter().map(|s| s.1).sum::<f64>());
+    }
+    println!("output digest: {digest}");
     println!(
         "throughput: {glyphs_per_s:.0} glyphs/s (extraction only, one thread, {:.3} ms per glyph)",
         1000.0 * extract_s / total as f64

@@ -1,6 +1,8 @@
 //! Connected components (specks, pinholes) and the crop-and-scale to work size.
 
-use super::{Bitmap, Glyph, GlyphError, Similarity, distance_transform, thin};
+use std::time::Instant;
+
+use super::{Bitmap, Glyph, GlyphError, PrepareTimes, Similarity, distance_transform, lap, thin};
 use crate::profile::ExtractionConfig;
 
 /// Visits the connected components of pixels equal to `value` (8- or 4-connected) and sets every
@@ -70,7 +72,13 @@ pub fn fill_pinholes(b: &mut Bitmap, max_area: u32) {
 
 /// From the ink mask at input resolution: drop specks relative to the total ink, find the ink box,
 /// crop it with the margin and scale its longer side to `work_size_px`, clean, thin, measure.
-pub(super) fn crop_scale(mask: &Bitmap, cfg: &ExtractionConfig) -> Result<Glyph, GlyphError> {
+/// Adds the time of each step to `times` (`t`: the start of the current step).
+pub(super) fn crop_scale(
+    mask: &Bitmap,
+    cfg: &ExtractionConfig,
+    times: &mut PrepareTimes,
+    t: &mut Instant,
+) -> Result<Glyph, GlyphError> {
     let mut mask = mask.clone();
     let ink = mask.count() as u32;
     // Specks at input resolution: tiny against the glyph (0.1 % of the ink), at least 3 px.
@@ -90,6 +98,7 @@ pub(super) fn crop_scale(mask: &Bitmap, cfg: &ExtractionConfig) -> Result<Glyph,
     if x0 == usize::MAX {
         return Err(GlyphError::NoInk);
     }
+    times.input_specks_s += lap(t);
     let side = (x1 - x0).max(y1 - y0) as f64;
     let work = cfg.work_size_px.max(8) as f64;
     let margin = cfg.crop_margin_px as f64;
@@ -157,13 +166,17 @@ pub(super) fn crop_scale(mask: &Bitmap, cfg: &ExtractionConfig) -> Result<Glyph,
             }
         }
     }
+    times.scale_s += lap(t);
     remove_specks(&mut binary, cfg.speck_area_px);
     fill_pinholes(&mut binary, cfg.pinhole_area_px);
     if binary.count() == 0 {
         return Err(GlyphError::NoInk);
     }
+    times.clean_s += lap(t);
     let distance = distance_transform(&binary);
+    times.distance_s += lap(t);
     let skeleton = thin(&binary);
+    times.thin_s += lap(t);
     Ok(Glyph {
         image_width: w as u32,
         image_height: h as u32,

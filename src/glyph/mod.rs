@@ -15,6 +15,8 @@ pub use distance::distance_transform;
 pub use load::{load_bytes, load_file};
 pub use thin::thin;
 
+use std::time::Instant;
+
 use image::{DynamicImage, GrayImage};
 use serde::{Deserialize, Serialize};
 
@@ -159,9 +161,71 @@ pub fn to_gray(img: &DynamicImage) -> GrayImage {
     }
 }
 
+/// Time spent in each step of [`prepare_timed`], s, summed over the calls that share it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PrepareTimes {
+    /// Conversion to gray.
+    pub gray_s: f64,
+    /// Threshold (Otsu, fixed or adaptive) to the ink mask, and the ink count.
+    pub threshold_s: f64,
+    /// Speck removal at input resolution and the ink box.
+    pub input_specks_s: f64,
+    /// Crop and scale to work size.
+    pub scale_s: f64,
+    /// Specks and pinholes at work size.
+    pub clean_s: f64,
+    /// Distance transform.
+    pub distance_s: f64,
+    /// Thinning.
+    pub thin_s: f64,
+}
+
+impl PrepareTimes {
+    /// Sum of all steps, s.
+    pub fn total_s(&self) -> f64 {
+        self.gray_s
+            + self.threshold_s
+            + self.input_specks_s
+            + self.scale_s
+            + self.clean_s
+            + self.distance_s
+            + self.thin_s
+    }
+
+    /// The steps as (name, seconds), in pipeline order.
+    pub fn steps(&self) -> [(&'static str, f64); 7] {
+        [
+            ("gray", self.gray_s),
+            ("threshold", self.threshold_s),
+            ("input specks + box", self.input_specks_s),
+            ("crop + scale", self.scale_s),
+            ("specks + pinholes", self.clean_s),
+            ("distance", self.distance_s),
+            ("thin", self.thin_s),
+        ]
+    }
+}
+
+/// Seconds since `*t`, and restarts `*t`.
+fn lap(t: &mut Instant) -> f64 {
+    let now = Instant::now();
+    let s = now.duration_since(*t).as_secs_f64();
+    *t = now;
+    s
+}
+
 /// The whole preparation: gray → binary (profile threshold) → ink box → crop with margin and scale
 /// to work size → specks and pinholes → skeleton and distance transform.
 pub fn prepare(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Glyph, GlyphError> {
+    prepare_timed(img, cfg, &mut PrepareTimes::default())
+}
+
+/// [`prepare`], adding the time of each step to `times`.
+pub fn prepare_timed(
+    img: &DynamicImage,
+    cfg: &ExtractionConfig,
+    times: &mut PrepareTimes,
+) -> Result<Glyph, GlyphError> {
     let (w, h) = (img.width(), img.height());
     if w == 0 || h == 0 {
         return Err(GlyphError::ZeroSize { width: w, height: h });
@@ -170,7 +234,9 @@ pub fn prepare(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Glyph, Glyp
     if pixels > cfg.max_pixels {
         return Err(GlyphError::TooLarge { width: w, height: h, pixels, limit: cfg.max_pixels });
     }
+    let mut t = Instant::now();
     let gray = to_gray(img);
+    times.gray_s += lap(&mut t);
     // Ink mask at input resolution.
     let mask = match cfg.threshold {
         ThresholdMode::Otsu => {
@@ -193,7 +259,8 @@ pub fn prepare(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Glyph, Glyp
     if share > 0.9 {
         return Err(GlyphError::AllInk { percent: share * 100.0 });
     }
-    clean::crop_scale(&mask, cfg)
+    times.threshold_s += lap(&mut t);
+    clean::crop_scale(&mask, cfg, times, &mut t)
 }
 
 /// Ink (1) where gray ≤ t.
