@@ -7,6 +7,7 @@ mod binarize;
 mod clean;
 mod distance;
 mod load;
+mod packed;
 pub mod thin;
 
 pub use binarize::{adaptive_mask, otsu_threshold};
@@ -271,3 +272,9 @@ fn threshold_mask(gray: &GrayImage, t: u8) -> Bitmap {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod reference;
+
+#[cfg(test)]
+mod equivalence_tests;

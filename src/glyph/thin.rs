@@ -1,11 +1,17 @@
-//! Zhang-Suen thinning (1984) to a one-pixel, 8-connected skeleton, driven by a frontier of
-//! candidate pixels and a 256-entry lookup table per sub-iteration; followed by removal of the
+//! Zhang-Suen thinning (1984) to a one-pixel, 8-connected skeleton, followed by removal of the
 //! redundant corner pixels of 4-connected staircases, so every line pixel has two neighbours.
+//!
+//! The image is bit-packed (64 pixels per word) and each sub-iteration evaluates the deletion
+//! rule on 64 pixels at once with bitwise logic (the rule is [`LUT`], checked bit for bit by a
+//! test). Only words near a deletion of one of the last two sub-iterations are evaluated again: a
+//! pixel whose neighbourhood has not changed since it was checked under both sub-iterations
+//! cannot be deleted until a neighbour is.
 //!
 //! Neighbour code: bit 0 = N (above), then clockwise: NE, E, SE, S, SW, W, NW (bit 7) — the
 //! paper's P1..P8.
 
 use super::Bitmap;
+use super::packed::Packed;
 
 /// Offsets of P1..P8 (N, NE, E, SE, S, SW, W, NW) as (dx, dy), y down.
 pub const NEIGHBOURS: [(i32, i32); 8] =
@@ -33,113 +39,124 @@ const fn zs_lut(step: usize) -> [bool; 256] {
     lut
 }
 
-const LUT: [[bool; 256]; 2] = [zs_lut(0), zs_lut(1)];
+/// Zhang-Suen deletion rule of sub-iteration 0 and 1, indexed by the neighbour code: 2 ≤ B ≤ 6
+/// ink neighbours, A = 1 background-to-ink transition around the pixel, and the sub-iteration's
+/// condition on N, E, S, W.
+pub const LUT: [[bool; 256]; 2] = [zs_lut(0), zs_lut(1)];
 
-/// Thins `b` to a one-pixel-wide 8-connected skeleton (same size).
+/// The eight neighbour planes of 64 pixels, in code order (N, NE, E, SE, S, SW, W, NW): bit j
+/// of plane k is neighbour k of pixel j of the word.
+#[inline(always)]
+fn planes(up: [u64; 3], mid: [u64; 3], down: [u64; 3]) -> [u64; 8] {
+    // Bit j is the pixel at x = j; its east neighbour is bit j + 1 (from the next word at j = 63).
+    let east = |r: [u64; 3]| (r[1] >> 1) | (r[2] << 63);
+    let west = |r: [u64; 3]| (r[1] << 1) | (r[0] >> 63);
+    [up[1], east(up), east(mid), east(down), down[1], west(down), west(mid), west(up)]
+}
+
+/// Bit j set where pixel j of the word is deleted by the Zhang-Suen rule of `step`
+/// (`LUT[step][code]`), bitwise over the 64 pixels of `mid[1]`.
+#[inline(always)]
+fn deletable(up: [u64; 3], mid: [u64; 3], down: [u64; 3], step: usize) -> u64 {
+    let p = planes(up, mid, down);
+    // At least two ink neighbours, and at least two background ones (B ≤ 6).
+    let (mut one, mut two, mut zero1, mut zero2) = (0u64, 0u64, 0u64, 0u64);
+    // Exactly one 0 → 1 transition in the cycle P1..P8, P1.
+    let (mut t1, mut t2) = (0u64, 0u64);
+    for k in 0..8 {
+        let v = p[k];
+        two |= one & v;
+        one |= v;
+        zero2 |= zero1 & !v;
+        zero1 |= !v;
+        let t = !v & p[(k + 1) % 8];
+        t2 |= t1 & t;
+        t1 |= t;
+    }
+    let (n, e, s, w) = (p[0], p[2], p[4], p[6]);
+    let cond = if step == 0 { !(n & e & s) & !(e & s & w) } else { !(n & e & w) & !(n & s & w) };
+    mid[1] & two & zero2 & t1 & !t2 & cond
+}
+
+/// [`deletable`] for the equivalence test.
+#[cfg(test)]
+pub(super) fn deletable_for_test(up: [u64; 3], mid: [u64; 3], down: [u64; 3], step: usize) -> u64 {
+    deletable(up, mid, down, step)
+}
+
+/// Thins `b` (values 0 or 1) to a one-pixel-wide 8-connected skeleton (same size).
 pub fn thin(b: &Bitmap) -> Bitmap {
-    let (w, h) = (b.width, b.height);
-    let pw = w + 2;
-    let mut img = vec![0u8; pw * (h + 2)];
-    for y in 0..h {
-        img[(y + 1) * pw + 1..(y + 1) * pw + 1 + w].copy_from_slice(&b.data[y * w..(y + 1) * w]);
-    }
-    let offs: [isize; 8] = NEIGHBOURS.map(|(dx, dy)| dy as isize * pw as isize + dx as isize);
-    // The 3×3 neighbourhood as three row slices (three bounds checks instead of eight).
-    let code = |img: &[u8], i: usize| -> usize {
-        let a = &img[i - pw - 1..i - pw + 2];
-        let m = &img[i - 1..i + 2];
-        let c = &img[i + pw - 1..i + pw + 2];
-        (a[1] as usize)
-            | (a[2] as usize) << 1
-            | (m[2] as usize) << 2
-            | (c[2] as usize) << 3
-            | (c[1] as usize) << 4
-            | (c[0] as usize) << 5
-            | (m[0] as usize) << 6
-            | (a[0] as usize) << 7
-    };
-    // `queued[i]` is set while `i` is in `next` (cleared once `next` is complete).
-    let mut queued = vec![false; img.len()];
-    // How many consecutive sub-iterations checked a pixel since its neighbourhood last changed.
-    let mut checked = vec![0u8; img.len()];
-    let mut cand: Vec<usize> = Vec::new();
-    for y in 1..=h {
-        for x in 1..=w {
-            let i = y * pw + x;
-            if img[i] != 0 && code(&img, i) != 255 {
-                cand.push(i);
-            }
-        }
-    }
-    let mut del = Vec::new();
-    let mut next = Vec::new();
+    let mut img = Packed::from_bitmap(b);
+    let (stride, rows) = (img.stride, img.rows);
+    // Words of the padded image: guard word at both ends of every row, guard row above and below.
+    let n = img.words.len();
+    // The sub-iteration of the last deletion in or next to each word (-1: none yet, and every
+    // word is evaluated in the first two sub-iterations).
+    let mut last_change = vec![-1i64; n];
+    let mut del = vec![0u64; n];
+    let mut changed: Vec<usize> = Vec::new();
+    let mut step_no: i64 = 0;
+    // Consecutive sub-iterations without a deletion; two end the thinning.
     let mut idle = 0;
-    let mut step = 0;
-    while idle < 2 && !cand.is_empty() {
-        del.clear();
-        for &i in &cand {
-            if LUT[step][code(&img, i)] {
-                del.push(i);
-            }
-        }
-        for &i in &del {
-            img[i] = 0;
-        }
-        idle = if del.is_empty() { idle + 1 } else { 0 };
-        // A survivor that has now been checked under both sub-iterations without a change of
-        // its neighbourhood can never be deleted until a neighbour is: it leaves the frontier.
-        for &i in &cand {
-            if img[i] != 0 {
-                checked[i] = checked[i].saturating_add(1);
-            }
-        }
-        for &i in &del {
-            for o in offs {
-                checked[(i as isize + o) as usize] = 0;
-            }
-        }
-        next.clear();
-        // The unsettled survivors and the ink neighbours of the deleted pixels (`del` is a subset
-        // of `cand`, so one pass over `cand` sees both).
-        for &i in &cand {
-            if img[i] != 0 {
-                if checked[i] < 2 && !queued[i] {
-                    queued[i] = true;
-                    next.push(i);
-                }
-            } else {
-                for o in offs {
-                    let j = (i as isize + o) as usize;
-                    if img[j] != 0 && !queued[j] {
-                        queued[j] = true;
-                        next.push(j);
+    while idle < 2 {
+        let step = (step_no & 1) as usize;
+        changed.clear();
+        {
+            let wd = &img.words;
+            for y in 1..rows - 1 {
+                let row = y * stride;
+                for k in row + 1..row + stride - 1 {
+                    if last_change[k] < step_no - 2 || wd[k] == 0 {
+                        continue;
+                    }
+                    let up = [wd[k - stride - 1], wd[k - stride], wd[k - stride + 1]];
+                    let mid = [wd[k - 1], wd[k], wd[k + 1]];
+                    let down = [wd[k + stride - 1], wd[k + stride], wd[k + stride + 1]];
+                    let d = deletable(up, mid, down, step);
+                    if d != 0 {
+                        del[k] = d;
+                        changed.push(k);
                     }
                 }
             }
         }
-        for &i in &next {
-            queued[i] = false;
-        }
-        std::mem::swap(&mut cand, &mut next);
-        step ^= 1;
-    }
-    // Staircase corners: a pixel whose only two neighbours are perpendicular 4-neighbours
-    // (N+E, E+S, S+W, W+N) is redundant for 8-connectivity.
-    for y in 1..=h {
-        for x in 1..=w {
-            let i = y * pw + x;
-            if img[i] == 0 {
-                continue;
-            }
-            let c = code(&img, i);
-            if c == 0b0000_0101 || c == 0b0001_0100 || c == 0b0101_0000 || c == 0b0100_0001 {
-                img[i] = 0;
+        idle = if changed.is_empty() { idle + 1 } else { 0 };
+        for &k in &changed {
+            img.words[k] &= !del[k];
+            del[k] = 0;
+            for r in [k - stride, k, k + stride] {
+                last_change[r - 1] = step_no;
+                last_change[r] = step_no;
+                last_change[r + 1] = step_no;
             }
         }
+        step_no += 1;
     }
-    let mut out = Bitmap::new(w, h);
-    for y in 0..h {
-        out.data[y * w..(y + 1) * w].copy_from_slice(&img[(y + 1) * pw + 1..(y + 1) * pw + 1 + w]);
+    remove_staircase_corners(&mut img);
+    img.to_bitmap()
+}
+
+/// Staircase corners: a pixel whose only two neighbours are perpendicular 4-neighbours
+/// (N+E, E+S, S+W, W+N) is redundant for 8-connectivity. One raster scan, each removal seen by
+/// the pixels after it.
+fn remove_staircase_corners(img: &mut Packed) {
+    let stride = img.stride;
+    for y in 1..img.rows - 1 {
+        for k in y * stride + 1..(y + 1) * stride - 1 {
+            let mut bits = img.words[k];
+            while bits != 0 {
+                let j = bits.trailing_zeros();
+                bits &= bits - 1;
+                let wd = &img.words;
+                let up = [wd[k - stride - 1], wd[k - stride], wd[k - stride + 1]];
+                let mid = [wd[k - 1], wd[k], wd[k + 1]];
+                let down = [wd[k + stride - 1], wd[k + stride], wd[k + stride + 1]];
+                let p = planes(up, mid, down);
+                let code = (0..8).fold(0u32, |c, i| c | (((p[i] >> j) & 1) as u32) << i);
+                if code == 0b0000_0101 || code == 0b0001_0100 || code == 0b0101_0000 || code == 0b0100_0001 {
+                    img.words[k] &= !(1u64 << j);
+                }
+            }
+        }
     }
-    out
 }

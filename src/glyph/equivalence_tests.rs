@@ -1,0 +1,146 @@
+//! The fast steps against the straightforward references (`reference.rs`): byte-identical on
+//! many random shapes (seeded) and on rendered reference glyphs.
+
+use std::path::PathBuf;
+
+use super::*;
+use crate::strokes::reference::{load_char, render_char};
+
+/// A random binary shape: thick lines, discs, boxes and rings, some specks and holes.
+pub(super) fn random_shape(rng: &mut fastrand::Rng) -> Bitmap {
+    let (w, h) = (rng.usize(1..200), rng.usize(1..200));
+    let mut b = Bitmap::new(w, h);
+    let n = rng.usize(0..12);
+    for _ in 0..n {
+        let (cx, cy) = (rng.f64() * w as f64, rng.f64() * h as f64);
+        let r = rng.f64() * 25.0 + 0.5;
+        let ink = rng.u8(..5) != 0;
+        match rng.u8(..4) {
+            0 => {
+                // thick segment
+                let (ex, ey) = (rng.f64() * w as f64, rng.f64() * h as f64);
+                for y in 0..h {
+                    for x in 0..w {
+                        let (px, py) = (x as f64 - cx, y as f64 - cy);
+                        let (dx, dy) = (ex - cx, ey - cy);
+                        let l2 = (dx * dx + dy * dy).max(1e-9);
+                        let t = ((px * dx + py * dy) / l2).clamp(0.0, 1.0);
+                        let (qx, qy) = (px - t * dx, py - t * dy);
+                        if qx * qx + qy * qy <= r * r * 0.3 {
+                            b.data[y * w + x] = ink as u8;
+                        }
+                    }
+                }
+            }
+            1 => {
+                for y in 0..h {
+                    for x in 0..w {
+                        let d2 = (x as f64 - cx).powi(2) + (y as f64 - cy).powi(2);
+                        if d2 <= r * r {
+                            b.data[y * w + x] = ink as u8;
+                        }
+                    }
+                }
+            }
+            2 => {
+                let (x1, y1) = ((cx + r * 2.0) as usize, (cy + r) as usize);
+                for y in (cy as usize)..y1.min(h) {
+                    for x in (cx as usize)..x1.min(w) {
+                        b.data[y * w + x] = ink as u8;
+                    }
+                }
+            }
+            _ => {
+                for y in 0..h {
+                    for x in 0..w {
+                        let d = ((x as f64 - cx).powi(2) + (y as f64 - cy).powi(2)).sqrt();
+                        if (d - r).abs() < r * 0.3 + 0.5 {
+                            b.data[y * w + x] = ink as u8;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Salt and pepper.
+    let flips = rng.usize(0..(w * h / 50).max(1));
+    for _ in 0..flips {
+        let i = rng.usize(0..w * h);
+        b.data[i] ^= 1;
+    }
+    b
+}
+
+/// Binary glyphs at work size from the fixture characters rendered at several sizes.
+pub(super) fn rendered_glyphs() -> Vec<Bitmap> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi");
+    let mut chars: Vec<char> = std::fs::read_dir(dir.join("chars"))
+        .expect("fixture folder")
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().into_string().ok()?;
+            char::from_u32(u32::from_str_radix(name.strip_suffix(".json")?, 16).ok()?)
+        })
+        .collect();
+    chars.sort();
+    assert!(chars.len() >= 10, "fixture characters: {}", chars.len());
+    let cfg = ExtractionConfig::default();
+    let mut out = Vec::new();
+    for ch in chars {
+        let rc = load_char(&dir, ch).expect("fixture character");
+        for size in [64, 128, 256, 400] {
+            let img = DynamicImage::ImageLuma8(render_char(&rc, size));
+            if let Ok(g) = prepare(&img, &cfg) {
+                out.push(g.binary);
+            }
+        }
+    }
+    out
+}
+
+/// Asserts equal bitmaps, naming the first differing pixels.
+pub(super) fn assert_same(a: &Bitmap, b: &Bitmap, what: &str) {
+    assert_eq!((a.width, a.height), (b.width, b.height), "{what}: size");
+    let diff: Vec<(usize, usize)> = (0..a.data.len())
+        .filter(|&i| a.data[i] != b.data[i])
+        .map(|i| (i % a.width, i / a.width))
+        .take(10)
+        .collect();
+    assert!(diff.is_empty(), "{what} ({}x{}): differs at {diff:?}", a.width, a.height);
+}
+
+#[test]
+fn bitwise_rule_is_the_lookup_table() {
+    // Pixel at bit 1 of the middle word of a 3-word neighbourhood; its neighbours from `code`.
+    for step in 0..2 {
+        for code in 0..256usize {
+            let bit = |k: usize| ((code >> k) & 1) as u64;
+            let (n, ne, e, se, s, sw, w, nw) =
+                (bit(0), bit(1), bit(2), bit(3), bit(4), bit(5), bit(6), bit(7));
+            let up = [0, nw | n << 1 | ne << 2, 0];
+            let mid = [0, w | 1 << 1 | e << 2, 0];
+            let down = [0, sw | s << 1 | se << 2, 0];
+            let d = thin::deletable_for_test(up, mid, down, step);
+            assert_eq!((d >> 1) & 1 == 1, thin::LUT[step][code], "step {step} code {code:08b}");
+        }
+    }
+}
+
+#[test]
+fn thinning_matches_the_reference_on_random_shapes() {
+    let mut rng = fastrand::Rng::with_seed(0x7417);
+    for case in 0..400 {
+        let b = random_shape(&mut rng);
+        let fast = thin(&b);
+        assert_same(&fast, &reference::thin::thin(&b), &format!("thin, case {case}"));
+        if case % 4 == 0 {
+            assert_same(&fast, &reference::thin_full_scan(&b), &format!("thin (full scan), case {case}"));
+        }
+    }
+}
+
+#[test]
+fn thinning_matches_the_reference_on_rendered_glyphs() {
+    for (i, b) in rendered_glyphs().iter().enumerate() {
+        assert_same(&thin(b), &reference::thin::thin(b), &format!("thin, glyph {i}"));
+    }
+}

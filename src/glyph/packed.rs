@@ -1,0 +1,138 @@
+//! A bit-packed binary image with a frame of background, for the bitwise thinning.
+
+use super::Bitmap;
+
+/// A binary image, 64 pixels per word: pixel (x, y) is bit `x % 64` of word
+/// `(y + 1) · stride + 1 + x / 64`. Row 0, row `rows - 1`, and the first and last word of every
+/// row are background (the frame), as are the bits past the width.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Packed {
+    /// Width, px.
+    pub width: usize,
+    /// Height, px.
+    pub height: usize,
+    /// Words per row, frame included.
+    pub stride: usize,
+    /// Rows, frame included (`height + 2`).
+    pub rows: usize,
+    /// `stride × rows` words.
+    pub words: Vec<u64>,
+}
+
+impl Packed {
+    /// Packs `b` (any non-zero value is ink).
+    pub fn from_bitmap(b: &Bitmap) -> Self {
+        let (w, h) = (b.width, b.height);
+        let stride = w.div_ceil(64) + 2;
+        let rows = h + 2;
+        let mut words = vec![0u64; stride * rows];
+        for y in 0..h {
+            let src = &b.data[y * w..(y + 1) * w];
+            let dst = &mut words[(y + 1) * stride + 1..(y + 2) * stride - 1];
+            for (word, chunk) in dst.iter_mut().zip(src.chunks(64)) {
+                *word = pack64(chunk);
+            }
+        }
+        Self { width: w, height: h, stride, rows, words }
+    }
+
+    /// Unpacks to a 0/1 bitmap.
+    pub fn to_bitmap(&self) -> Bitmap {
+        let (w, h) = (self.width, self.height);
+        let mut out = Bitmap::new(w, h);
+        for y in 0..h {
+            let src = &self.words[(y + 1) * self.stride + 1..(y + 2) * self.stride - 1];
+            let dst = &mut out.data[y * w..(y + 1) * w];
+            for (&word, chunk) in src.iter().zip(dst.chunks_mut(64)) {
+                unpack64(word, chunk);
+            }
+        }
+        out
+    }
+}
+
+/// Spreads the 8 low bits of `b` over 8 bytes, bit i → byte i (0 or 1).
+const fn spread8(b: u8) -> u64 {
+    let mut v = 0u64;
+    let mut i = 0;
+    while i < 8 {
+        v |= (((b >> i) & 1) as u64) << (8 * i);
+        i += 1;
+    }
+    v
+}
+
+const SPREAD: [u64; 256] = {
+    let mut t = [0u64; 256];
+    let mut i = 0;
+    while i < 256 {
+        t[i] = spread8(i as u8);
+        i += 1;
+    }
+    t
+};
+
+/// Up to 64 pixels (bytes, non-zero = ink) to one word, pixel i → bit i.
+fn pack64(px: &[u8]) -> u64 {
+    let mut word = 0u64;
+    let mut chunks = px.chunks_exact(8);
+    let mut shift = 0;
+    for c in &mut chunks {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(c);
+        let v = u64::from_le_bytes(a);
+        // High bit of every non-zero byte, then gathered: byte i's bit → bit 56 + i.
+        let hi =
+            ((v & 0x7f7f_7f7f_7f7f_7f7f).wrapping_add(0x7f7f_7f7f_7f7f_7f7f) | v) & 0x8080_8080_8080_8080;
+        let bits = ((hi >> 7).wrapping_mul(0x0102_0408_1020_4080)) >> 56;
+        word |= bits << shift;
+        shift += 8;
+    }
+    for (i, &p) in chunks.remainder().iter().enumerate() {
+        word |= ((p != 0) as u64) << (shift + i);
+    }
+    word
+}
+
+/// One word to up to 64 pixels (0/1 bytes), bit i → pixel i.
+fn unpack64(word: u64, px: &mut [u8]) {
+    let mut chunks = px.chunks_exact_mut(8);
+    let mut shift = 0;
+    for c in &mut chunks {
+        c.copy_from_slice(&SPREAD[((word >> shift) & 0xff) as usize].to_le_bytes());
+        shift += 8;
+    }
+    for (i, p) in chunks.into_remainder().iter_mut().enumerate() {
+        *p = ((word >> (shift + i)) & 1) as u8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pack_unpack_round_trip() {
+        let mut rng = fastrand::Rng::with_seed(7);
+        for &(w, h) in &[(1, 1), (7, 3), (63, 2), (64, 5), (65, 4), (130, 9), (200, 1)] {
+            let mut b = Bitmap::new(w, h);
+            for v in b.data.iter_mut() {
+                *v = rng.bool() as u8;
+            }
+            let p = Packed::from_bitmap(&b);
+            assert_eq!(p.to_bitmap(), b, "{w}x{h}");
+            for y in 0..h {
+                for x in 0..w {
+                    let bit = (p.words[(y + 1) * p.stride + 1 + x / 64] >> (x % 64)) & 1;
+                    assert_eq!(bit as u8, b.data[y * w + x]);
+                }
+            }
+            // Non-0/1 ink values pack as ink.
+            let mut b2 = b.clone();
+            for v in b2.data.iter_mut() {
+                *v *= 1 + rng.u8(..254);
+            }
+            assert_eq!(Packed::from_bitmap(&b2).to_bitmap(), b);
+        }
+    }
+}
