@@ -144,3 +144,71 @@ fn thinning_matches_the_reference_on_rendered_glyphs() {
         assert_same(&thin(b), &reference::thin::thin(b), &format!("thin, glyph {i}"));
     }
 }
+
+#[test]
+fn specks_and_pinholes_match_the_reference() {
+    let mut rng = fastrand::Rng::with_seed(0x5bec);
+    let mut shapes: Vec<Bitmap> = (0..300).map(|_| random_shape(&mut rng)).collect();
+    shapes.extend(rendered_glyphs());
+    for (case, b) in shapes.iter().enumerate() {
+        for area in [1, 3, 12, 40, 500] {
+            let (mut fast, mut slow) = (b.clone(), b.clone());
+            remove_specks(&mut fast, area);
+            reference::components::remove_specks(&mut slow, area);
+            assert_same(&fast, &slow, &format!("specks {area}, case {case}"));
+            let (mut fast, mut slow) = (b.clone(), b.clone());
+            fill_pinholes(&mut fast, area);
+            reference::components::fill_pinholes(&mut slow, area);
+            assert_same(&fast, &slow, &format!("pinholes {area}, case {case}"));
+        }
+    }
+}
+
+#[test]
+fn distance_transform_matches_the_reference() {
+    let mut rng = fastrand::Rng::with_seed(0xd157);
+    let mut shapes: Vec<Bitmap> = (0..300).map(|_| random_shape(&mut rng)).collect();
+    shapes.extend(rendered_glyphs());
+    for (case, b) in shapes.iter().enumerate() {
+        let (fast, slow) = (distance_transform(b), reference::distance::distance_transform(b));
+        // Bit for bit, not just equal as floats.
+        let same =
+            fast.len() == slow.len() && fast.iter().zip(&slow).all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "distance, case {case} ({}x{})", b.width, b.height);
+    }
+}
+
+#[test]
+fn scaling_to_work_size_matches_the_reference() {
+    let mut rng = fastrand::Rng::with_seed(0x5ca1);
+    for case in 0..300 {
+        let mask = random_shape(&mut rng);
+        let scale = if rng.bool() { 0.2 + rng.f64() * 0.8 } else { 0.5 + rng.f64() * 3.0 };
+        let t = Similarity { scale, tx: rng.f64() * 40.0 - 20.0, ty: rng.f64() * 40.0 - 20.0 };
+        let (ww, wh) = (rng.usize(1..300), rng.usize(1..300));
+        assert_same(
+            &clean::scale_to_work(&mask, &t, ww, wh),
+            &reference::scale::scale_to_work(&mask, &t, ww, wh),
+            &format!("scale {scale:.3}, case {case}"),
+        );
+    }
+}
+
+#[test]
+fn prepare_matches_the_reference_on_rendered_glyphs() {
+    // The whole preparation against the references, step by step, from the rendered glyphs.
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi");
+    let cfg = ExtractionConfig::default();
+    for ch in ['中', '永'] {
+        let Ok(rc) = load_char(&dir, ch) else { continue };
+        for size in [100, 256, 512] {
+            let img = DynamicImage::ImageLuma8(render_char(&rc, size));
+            let g = prepare(&img, &cfg).expect("glyph");
+            let r = reference::prepare(&img, &cfg).expect("reference glyph");
+            assert_same(&g.binary, &r.binary, &format!("binary {ch} {size}"));
+            assert_same(&g.skeleton, &r.skeleton, &format!("skeleton {ch} {size}"));
+            assert!(g.distance.iter().zip(&r.distance).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!((g.ink_bbox_px, g.image_from_work), (r.ink_bbox_px, r.image_from_work));
+        }
+    }
+}

@@ -5,13 +5,14 @@
 
 mod binarize;
 mod clean;
+mod components;
 mod distance;
 mod load;
 mod packed;
 pub mod thin;
 
 pub use binarize::{adaptive_mask, otsu_threshold};
-pub use clean::{fill_pinholes, remove_specks};
+pub use components::{fill_pinholes, remove_specks};
 pub use distance::distance_transform;
 pub use load::{load_bytes, load_file};
 pub use thin::thin;
@@ -261,7 +262,7 @@ pub fn prepare_timed(
         return Err(GlyphError::AllInk { percent: share * 100.0 });
     }
     times.threshold_s += lap(&mut t);
-    clean::crop_scale(&mask, cfg, times, &mut t)
+    clean::crop_scale(mask, ink, cfg, times, &mut t)
 }
 
 /// Ink (1) where gray ≤ t.
