@@ -110,6 +110,20 @@ impl Bitmap {
         self.data.iter().filter(|&&v| v != 0).count()
     }
 
+    /// Indices (`y · width + x`) of the ink pixels in raster order; fast on sparse images.
+    pub fn ink_indices(&self) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut i = 0;
+        loop {
+            i = components::find_ne(&self.data, i, 0);
+            if i >= self.data.len() {
+                return out;
+            }
+            out.push(i);
+            i += 1;
+        }
+    }
+
     /// As a gray image, ink black on white.
     pub fn to_gray(&self) -> GrayImage {
         let raw: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();

@@ -154,3 +154,17 @@ fn crop_maps_work_back_to_the_image() {
     let p = g.image_from_work.apply([m, m]);
     assert!((p[0] - 100.0).abs() < 1.0 && (p[1] - 200.0).abs() < 1.0, "{p:?}");
 }
+
+#[test]
+fn ink_indices_are_the_ink_pixels_in_raster_order() {
+    let mut rng = fastrand::Rng::with_seed(5);
+    for _ in 0..50 {
+        let (w, h) = (rng.usize(1..90), rng.usize(1..30));
+        let mut b = Bitmap::new(w, h);
+        for v in b.data.iter_mut() {
+            *v = (rng.u8(..7) == 0) as u8;
+        }
+        let slow: Vec<usize> = (0..w * h).filter(|&i| b.data[i] != 0).collect();
+        assert_eq!(b.ink_indices(), slow);
+    }
+}
