@@ -101,14 +101,11 @@ impl SkeletonGraph {
     /// Builds and cleans the graph of `skel`, using `dist` (half widths) for the scale of every
     /// clean-up rule; records each clean-up in `log`.
     pub fn build(skel: &Bitmap, dist: &[f32], cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> Self {
-        let mut g = Self::raw(skel, dist);
+        // Skeleton pixel indices in raster order: the scans below visit only these.
+        let on = skel.ink_indices();
+        let mut g = Self::raw(skel, dist, &on);
         g.work_width = skel.width;
-        let mut radii: Vec<f64> = Vec::new();
-        for (i, &v) in skel.data.iter().enumerate() {
-            if v != 0 {
-                radii.push(dist[i] as f64);
-            }
-        }
+        let mut radii: Vec<f64> = on.iter().map(|&i| dist[i] as f64).collect();
         radii.sort_by(f64::total_cmp);
         g.median_radius = radii.get(radii.len() / 2).copied().unwrap_or(1.0).max(1.0);
         for _ in 0..4 {
@@ -124,56 +121,51 @@ impl SkeletonGraph {
     }
 
     /// The graph straight from the skeleton pixels.
-    fn raw(skel: &Bitmap, dist: &[f32]) -> Self {
+    fn raw(skel: &Bitmap, dist: &[f32], on: &[usize]) -> Self {
         let (w, h) = (skel.width, skel.height);
         let idx = |p: [i32; 2]| p[1] as usize * w + p[0] as usize;
         let neigh = |p: [i32; 2]| {
             NEIGHBOURS.iter().map(move |&(dx, dy)| [p[0] + dx, p[1] + dy]).filter(|q| skel.get(q[0], q[1]))
         };
+        let at_index = |i: usize| [(i % w) as i32, (i / w) as i32];
         let mut deg = vec![0u8; w * h];
-        for y in 0..h as i32 {
-            for x in 0..w as i32 {
-                if skel.data[idx([x, y])] != 0 {
-                    deg[idx([x, y])] = neigh([x, y]).count() as u8;
-                }
-            }
+        for &i in on {
+            deg[i] = neigh(at_index(i)).count() as u8;
         }
         let mut node_of = vec![usize::MAX; w * h];
         let mut g = SkeletonGraph::default();
         // Junction clusters and ends.
-        for y in 0..h as i32 {
-            for x in 0..w as i32 {
-                let p = [x, y];
-                if skel.data[idx(p)] == 0 || node_of[idx(p)] != usize::MAX {
-                    continue;
-                }
-                let d = deg[idx(p)];
-                if d == 2 {
-                    continue;
-                }
-                let id = g.nodes.len();
-                let mut pixels = vec![p];
-                node_of[idx(p)] = id;
-                let kind = match d {
-                    0 => NodeKind::Isolated,
-                    1 => NodeKind::End,
-                    _ => {
-                        let mut k = 0;
-                        while k < pixels.len() {
-                            let q = pixels[k];
-                            for r in neigh(q) {
-                                if deg[idx(r)] >= 3 && node_of[idx(r)] == usize::MAX {
-                                    node_of[idx(r)] = id;
-                                    pixels.push(r);
-                                }
-                            }
-                            k += 1;
-                        }
-                        NodeKind::Junction
-                    }
-                };
-                g.nodes.push(make_node(kind, pixels, dist, w));
+        for &i in on {
+            let p = at_index(i);
+            if skel.data[idx(p)] == 0 || node_of[idx(p)] != usize::MAX {
+                continue;
             }
+            let d = deg[idx(p)];
+            if d == 2 {
+                continue;
+            }
+            let id = g.nodes.len();
+            let mut pixels = vec![p];
+            node_of[idx(p)] = id;
+            let kind = match d {
+                0 => NodeKind::Isolated,
+                1 => NodeKind::End,
+                _ => {
+                    let mut k = 0;
+                    while k < pixels.len() {
+                        let q = pixels[k];
+                        for r in neigh(q) {
+                            if deg[idx(r)] >= 3 && node_of[idx(r)] == usize::MAX {
+                                node_of[idx(r)] = id;
+                                pixels.push(r);
+                            }
+                        }
+                        k += 1;
+                    }
+                    NodeKind::Junction
+                }
+            };
+            g.nodes.push(make_node(kind, pixels, dist, w));
         }
         // Chains.
         let mut visited = vec![false; w * h];
@@ -226,27 +218,25 @@ impl SkeletonGraph {
             }
         }
         // Closed rings without any node: start a corner node at their first pixel.
-        for y in 0..h as i32 {
-            for x in 0..w as i32 {
-                let p = [x, y];
-                if skel.data[idx(p)] == 0 || visited[idx(p)] || node_of[idx(p)] != usize::MAX {
-                    continue;
-                }
-                let id = g.nodes.len();
-                node_of[idx(p)] = id;
-                g.nodes.push(make_node(NodeKind::Corner, vec![p], dist, w));
-                let mut chain = vec![p];
-                let (mut prev, mut cur) = (p, p);
-                while let Some(s) = neigh(cur).find(|&s| s != prev && !visited[idx(s)] && s != p) {
-                    visited[idx(s)] = true;
-                    chain.push(s);
-                    prev = cur;
-                    cur = s;
-                }
-                chain.push(p);
-                visited[idx(p)] = true;
-                g.add_edge(id, id, chain);
+        for &i in on {
+            let p = at_index(i);
+            if skel.data[idx(p)] == 0 || visited[idx(p)] || node_of[idx(p)] != usize::MAX {
+                continue;
             }
+            let id = g.nodes.len();
+            node_of[idx(p)] = id;
+            g.nodes.push(make_node(NodeKind::Corner, vec![p], dist, w));
+            let mut chain = vec![p];
+            let (mut prev, mut cur) = (p, p);
+            while let Some(s) = neigh(cur).find(|&s| s != prev && !visited[idx(s)] && s != p) {
+                visited[idx(s)] = true;
+                chain.push(s);
+                prev = cur;
+                cur = s;
+            }
+            chain.push(p);
+            visited[idx(p)] = true;
+            g.add_edge(id, id, chain);
         }
         g
     }
