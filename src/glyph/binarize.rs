@@ -7,10 +7,7 @@ use super::Bitmap;
 /// Otsu's threshold: ink is gray ≤ the returned level. `None` when the image has (almost) no
 /// contrast (range below 24 gray levels), i.e. there is nothing to separate.
 pub fn otsu_threshold(gray: &GrayImage) -> Option<u8> {
-    let mut hist = [0u64; 256];
-    for &g in gray.as_raw() {
-        hist[g as usize] += 1;
-    }
+    let hist = histogram(gray.as_raw());
     let lo = hist.iter().position(|&c| c > 0)?;
     let hi = 255 - hist.iter().rev().position(|&c| c > 0)?;
     if hi - lo < 24 {
@@ -36,6 +33,27 @@ pub fn otsu_threshold(gray: &GrayImage) -> Option<u8> {
         }
     }
     Some(best_t as u8)
+}
+
+/// Gray-level histogram. Four interleaved tables, so that runs of equal pixels (the paper) do
+/// not wait on one counter.
+fn histogram(px: &[u8]) -> [u64; 256] {
+    let mut t = [[0u64; 256]; 4];
+    let mut chunks = px.chunks_exact(4);
+    for c in &mut chunks {
+        t[0][c[0] as usize] += 1;
+        t[1][c[1] as usize] += 1;
+        t[2][c[2] as usize] += 1;
+        t[3][c[3] as usize] += 1;
+    }
+    for &g in chunks.remainder() {
+        t[0][g as usize] += 1;
+    }
+    let mut hist = [0u64; 256];
+    for (i, h) in hist.iter_mut().enumerate() {
+        *h = t[0][i] + t[1][i] + t[2][i] + t[3][i];
+    }
+    hist
 }
 
 /// Local-mean threshold: a pixel is ink when it is darker than the mean of the
@@ -66,4 +84,20 @@ pub fn adaptive_mask(gray: &GrayImage, window: u32, offset: f64) -> Bitmap {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn histogram_counts_every_pixel() {
+        let mut rng = fastrand::Rng::with_seed(3);
+        for n in [0, 1, 3, 4, 5, 1000] {
+            let px: Vec<u8> = (0..n).map(|_| if rng.bool() { 255 } else { rng.u8(..) }).collect();
+            let mut slow = [0u64; 256];
+            for &g in &px {
+                slow[g as usize] += 1;
+            }
+            assert_eq!(super::histogram(&px), slow);
+        }
+    }
 }

@@ -101,17 +101,9 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
         }
         return binary;
     }
-    // Upsampling. Mask padded by one background pixel: row 0 and column 0 of `pad` are
-    // background and stand for every sample outside the mask.
+    // Upsampling. Source index 0 stands for every sample outside the mask (background); source
+    // row r + 1 and column c + 1 are mask row r, column c.
     let pw = w + 2;
-    let mut pad = vec![0u8; pw * (h + 2)];
-    for y in 0..h {
-        for (d, &v) in
-            pad[(y + 1) * pw + 1..(y + 1) * pw + 1 + w].iter_mut().zip(&mask.data[y * w..(y + 1) * w])
-        {
-            *d = (v != 0) as u8;
-        }
-    }
     let inside = |v: i32, n: usize| if v >= 0 && (v as usize) < n { v as usize + 1 } else { 0 };
     // The source columns (floor and next) and fraction of every work column, computed once.
     let mut ca = Vec::with_capacity(ww);
@@ -129,10 +121,17 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
     // bits 0 and 1 (computed the first time the row is used).
     let mut pair = vec![0u8; (h + 2) * ww];
     let mut have = vec![false; h + 2];
+    // One source row padded with background at both ends.
+    let mut src = vec![0u8; pw];
     let mut pair_row = |r: usize, pair: &mut [u8]| {
         if !have[r] {
             have[r] = true;
-            let src = &pad[r * pw..(r + 1) * pw];
+            if r == 0 {
+                return; // outside: background, already 0
+            }
+            for (d, &v) in src[1..=w].iter_mut().zip(&mask.data[(r - 1) * w..r * w]) {
+                *d = (v != 0) as u8;
+            }
             for ((p, &a), &b) in pair[r * ww..(r + 1) * ww].iter_mut().zip(&ca).zip(&cb) {
                 *p = src[a] | src[b] << 1;
             }

@@ -1,8 +1,9 @@
 //! Distance transform: for every ink pixel, the Euclidean-ish (chamfer 3-4) distance to the
 //! nearest background pixel, work px. Twice the value at a skeleton pixel is the stroke width.
 //!
-//! The two raster passes are split into a part from the previous row (independent per pixel, so
-//! it vectorises) and a part along the row, run only over the ink runs of the row.
+//! The two raster passes work in the output buffer itself (chamfer values are small integers,
+//! exact in f32). Each pass is split into a part from the previous row (independent per pixel,
+//! so it vectorises) and a part along the row, run only over the ink runs of the row.
 
 use super::Bitmap;
 use super::components::find_ne;
@@ -11,58 +12,71 @@ use super::components::find_ne;
 /// Outside the image counts as background.
 pub fn distance_transform(b: &Bitmap) -> Vec<f32> {
     let (w, h) = (b.width, b.height);
-    const INF: u32 = u32::MAX / 4;
-    // Padded by one pixel of background on every side, so the passes need no bounds checks.
-    let pw = w + 2;
-    let mut d = vec![0u32; pw * (h + 2)];
-    for y in 0..h {
-        let (src, dst) = (&b.data[y * w..(y + 1) * w], &mut d[(y + 1) * pw + 1..(y + 1) * pw + 1 + w]);
-        for (di, &bi) in dst.iter_mut().zip(src) {
-            *di = if bi != 0 { INF } else { 0 };
-        }
+    // Larger than any chamfer distance, and still exact after adding 4.
+    const INF: f32 = 8_000_000.0;
+    let mut d: Vec<f32> = b.data.iter().map(|&v| if v != 0 { INF } else { 0.0 }).collect();
+    if w == 0 || h == 0 {
+        return d;
     }
+    // The row outside the image: background.
+    let outside = vec![0.0f32; w];
     // Forward: d = min(d, W + 3, N + 3, NW + 4, NE + 4); the row above is final.
-    for y in 1..=h {
-        let (above, cur) = d.split_at_mut(y * pw);
-        let above = &above[(y - 1) * pw..];
-        let cur = &mut cur[..pw];
+    for y in 0..h {
+        let (above, cur) = d.split_at_mut(y * w);
+        let above = if y == 0 { &outside[..] } else { &above[(y - 1) * w..] };
+        let cur = &mut cur[..w];
         vertical(cur, above);
-        along_row(cur, &b.data[(y - 1) * w..y * w], false);
+        along_row(cur, &b.data[y * w..(y + 1) * w], false);
     }
     // Backward: d = min(d, E + 3, S + 3, SE + 4, SW + 4); the row below is final.
-    for y in (1..=h).rev() {
-        let (cur, below) = d.split_at_mut((y + 1) * pw);
-        let cur = &mut cur[y * pw..];
-        vertical(cur, &below[..pw]);
-        along_row(cur, &b.data[(y - 1) * w..y * w], true);
+    for y in (0..h).rev() {
+        let (cur, below) = d.split_at_mut((y + 1) * w);
+        let below = if y + 1 == h { &outside[..] } else { &below[..w] };
+        let cur = &mut cur[y * w..];
+        vertical(cur, below);
+        along_row(cur, &b.data[y * w..(y + 1) * w], true);
     }
     // A pixel next to the background is at distance ~0.5 px from the edge; chamfer gives 3 (=1 px).
-    let mut out = Vec::with_capacity(w * h);
-    for y in 1..=h {
-        out.extend(
-            d[y * pw + 1..y * pw + 1 + w].iter().map(|&v| if v == 0 { 0.0 } else { v as f32 / 3.0 - 0.5 }),
-        );
+    for v in d.iter_mut() {
+        *v = if *v == 0.0 { 0.0 } else { *v / 3.0 - 0.5 };
     }
-    out
+    d
 }
 
-/// `cur[i] = min(cur[i], other[i] + 3, other[i - 1] + 4, other[i + 1] + 4)` for the inner
-/// pixels of a padded row (background stays 0: it is the minimum).
+/// `a.min(b)` for values that are never NaN; compiles to one `minps` lane.
+#[inline(always)]
+fn min(a: f32, b: f32) -> f32 {
+    if b < a { b } else { a }
+}
+
+/// `cur[i] = min(cur[i], other[i] + 3, other[i - 1] + 4, other[i + 1] + 4)` over a row, with
+/// background (0) outside it (background stays 0: it is the minimum).
 #[inline]
-fn vertical(cur: &mut [u32], other: &[u32]) {
+fn vertical(cur: &mut [f32], other: &[f32]) {
     let n = cur.len();
+    let side = |i: usize| if i < n { other[i] } else { 0.0 };
+    if n <= 2 {
+        for i in 0..n {
+            let l = if i > 0 { other[i - 1] } else { 0.0 };
+            cur[i] = min(min(min(cur[i], other[i] + 3.0), l + 4.0), side(i + 1) + 4.0);
+        }
+        return;
+    }
+    cur[0] = min(min(min(cur[0], other[0] + 3.0), 4.0), other[1] + 4.0);
+    cur[n - 1] = min(min(min(cur[n - 1], other[n - 1] + 3.0), other[n - 2] + 4.0), 4.0);
     for ((c, o), (l, r)) in
         cur[1..n - 1].iter_mut().zip(&other[1..n - 1]).zip(other[..n - 2].iter().zip(&other[2..]))
     {
-        *c = (*c).min(o + 3).min(l + 4).min(r + 4);
+        *c = min(min(min(*c, o + 3.0), l + 4.0), r + 4.0);
     }
 }
 
 /// `cur[i] = min(cur[i], cur[i ∓ 1] + 3)` left to right (or right to left with `reverse`) along
-/// each ink run of the padded row `cur`; `ink` is the unpadded row of the bitmap. Runs start
-/// next to background (0), so each run is independent.
+/// each ink run of the row `cur`; `ink` is the row of the bitmap. Runs start next to background
+/// (0) or the image edge (background outside), so each run is independent. The chain runs on
+/// integers (the values are integers), which is quicker than on f32.
 #[inline]
-fn along_row(cur: &mut [u32], ink: &[u8], reverse: bool) {
+fn along_row(cur: &mut [f32], ink: &[u8], reverse: bool) {
     let w = ink.len();
     let mut x = 0;
     while x < w {
@@ -74,19 +88,17 @@ fn along_row(cur: &mut [u32], ink: &[u8], reverse: bool) {
         while end < w && ink[end] != 0 {
             end = find_ne(ink, end, ink[end]);
         }
-        // Padded indices x + 1 ..= end of the run; the pixel before (after) it is background.
-        let run = &mut cur[x + 1..end + 1];
+        let run = &mut cur[x..end];
+        let mut prev = 0i32;
         if reverse {
-            let mut prev = 0u32;
             for v in run.iter_mut().rev() {
-                prev = (*v).min(prev + 3);
-                *v = prev;
+                prev = (*v as i32).min(prev + 3);
+                *v = prev as f32;
             }
         } else {
-            let mut prev = 0u32;
             for v in run.iter_mut() {
-                prev = (*v).min(prev + 3);
-                *v = prev;
+                prev = (*v as i32).min(prev + 3);
+                *v = prev as f32;
             }
         }
         x = end;

@@ -251,7 +251,10 @@ pub fn prepare_timed(
         return Err(GlyphError::TooLarge { width: w, height: h, pixels, limit: cfg.max_pixels });
     }
     let mut t = Instant::now();
-    let gray = to_gray(img);
+    let gray = match img {
+        DynamicImage::ImageLuma8(g) => std::borrow::Cow::Borrowed(g),
+        other => std::borrow::Cow::Owned(other.to_luma8()),
+    };
     times.gray_s += lap(&mut t);
     // Ink mask at input resolution.
     let mask = match cfg.threshold {
