@@ -122,12 +122,19 @@ pub fn thin(b: &Bitmap) -> Bitmap {
         }
         idle = if changed.is_empty() { idle + 1 } else { 0 };
         for &k in &changed {
-            img.words[k] &= !del[k];
+            let d = del[k];
+            img.words[k] &= !d;
             del[k] = 0;
+            // A word sees its left and right words only through their edge bits.
+            let (left, right) = (d & 1 != 0, d >> 63 != 0);
             for r in [k - stride, k, k + stride] {
-                last_change[r - 1] = step_no;
                 last_change[r] = step_no;
-                last_change[r + 1] = step_no;
+                if left {
+                    last_change[r - 1] = step_no;
+                }
+                if right {
+                    last_change[r + 1] = step_no;
+                }
             }
         }
         step_no += 1;
