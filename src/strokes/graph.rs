@@ -132,12 +132,14 @@ impl SkeletonGraph {
         for &i in on {
             deg[i] = neigh(at_index(i)).count() as u8;
         }
-        let mut node_of = vec![usize::MAX; w * h];
+        // Node id of each pixel (u32: half the memory to clear per glyph), NONE if none.
+        const NONE: u32 = u32::MAX;
+        let mut node_of = vec![NONE; w * h];
         let mut g = SkeletonGraph::default();
         // Junction clusters and ends.
         for &i in on {
             let p = at_index(i);
-            if skel.data[idx(p)] == 0 || node_of[idx(p)] != usize::MAX {
+            if skel.data[idx(p)] == 0 || node_of[idx(p)] != NONE {
                 continue;
             }
             let d = deg[idx(p)];
@@ -146,7 +148,7 @@ impl SkeletonGraph {
             }
             let id = g.nodes.len();
             let mut pixels = vec![p];
-            node_of[idx(p)] = id;
+            node_of[idx(p)] = id as u32;
             let kind = match d {
                 0 => NodeKind::Isolated,
                 1 => NodeKind::End,
@@ -155,8 +157,8 @@ impl SkeletonGraph {
                     while k < pixels.len() {
                         let q = pixels[k];
                         for r in neigh(q) {
-                            if deg[idx(r)] >= 3 && node_of[idx(r)] == usize::MAX {
-                                node_of[idx(r)] = id;
+                            if deg[idx(r)] >= 3 && node_of[idx(r)] == NONE {
+                                node_of[idx(r)] = id as u32;
                                 pixels.push(r);
                             }
                         }
@@ -175,14 +177,14 @@ impl SkeletonGraph {
             for q in pix {
                 for r in neigh(q).collect::<Vec<_>>() {
                     let rn = node_of[idx(r)];
-                    if rn == n {
+                    if rn == n as u32 {
                         continue;
                     }
-                    if rn != usize::MAX {
+                    if rn != NONE {
                         let key = (idx(q).min(idx(r)), idx(q).max(idx(r)));
                         if !direct.contains(&key) {
                             direct.push(key);
-                            g.add_edge(n, rn, vec![q, r]);
+                            g.add_edge(n, rn as usize, vec![q, r]);
                         }
                         continue;
                     }
@@ -193,15 +195,14 @@ impl SkeletonGraph {
                     visited[idx(r)] = true;
                     let (mut prev, mut cur) = (q, r);
                     let end = loop {
-                        let next = neigh(cur).find(|&s| {
-                            s != prev && s != q && (node_of[idx(s)] != usize::MAX || !visited[idx(s)])
-                        });
+                        let next = neigh(cur)
+                            .find(|&s| s != prev && s != q && (node_of[idx(s)] != NONE || !visited[idx(s)]));
                         match next {
                             None => break None,
                             Some(s) => {
                                 chain.push(s);
-                                if node_of[idx(s)] != usize::MAX {
-                                    break Some(node_of[idx(s)]);
+                                if node_of[idx(s)] != NONE {
+                                    break Some(node_of[idx(s)] as usize);
                                 }
                                 visited[idx(s)] = true;
                                 prev = cur;
@@ -220,11 +221,11 @@ impl SkeletonGraph {
         // Closed rings without any node: start a corner node at their first pixel.
         for &i in on {
             let p = at_index(i);
-            if skel.data[idx(p)] == 0 || visited[idx(p)] || node_of[idx(p)] != usize::MAX {
+            if skel.data[idx(p)] == 0 || visited[idx(p)] || node_of[idx(p)] != NONE {
                 continue;
             }
             let id = g.nodes.len();
-            node_of[idx(p)] = id;
+            node_of[idx(p)] = id as u32;
             g.nodes.push(make_node(NodeKind::Corner, vec![p], dist, w));
             let mut chain = vec![p];
             let (mut prev, mut cur) = (p, p);
