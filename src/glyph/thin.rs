@@ -59,23 +59,22 @@ fn planes(up: [u64; 3], mid: [u64; 3], down: [u64; 3]) -> [u64; 8] {
 #[inline(always)]
 fn deletable(up: [u64; 3], mid: [u64; 3], down: [u64; 3], step: usize) -> u64 {
     let p = planes(up, mid, down);
-    // At least two ink neighbours, and at least two background ones (B ≤ 6).
-    let (mut one, mut two, mut zero1, mut zero2) = (0u64, 0u64, 0u64, 0u64);
-    // Exactly one 0 → 1 transition in the cycle P1..P8, P1.
+    // Exactly one 0 → 1 transition in the cycle P1..P8, P1 (A = 1): then the ink neighbours
+    // form one arc, so B ≥ 2 iff two neighbouring ones are ink, and B ≤ 6 iff two neighbouring
+    // ones are background.
     let (mut t1, mut t2) = (0u64, 0u64);
+    let (mut two_ink, mut no_two_bg) = (0u64, !0u64);
     for k in 0..8 {
-        let v = p[k];
-        two |= one & v;
-        one |= v;
-        zero2 |= zero1 & !v;
-        zero1 |= !v;
-        let t = !v & p[(k + 1) % 8];
+        let (v, next) = (p[k], p[(k + 1) % 8]);
+        two_ink |= v & next;
+        no_two_bg &= v | next;
+        let t = next & !v;
         t2 |= t1 & t;
         t1 |= t;
     }
     let (n, e, s, w) = (p[0], p[2], p[4], p[6]);
     let cond = if step == 0 { !(n & e & s) & !(e & s & w) } else { !(n & e & w) & !(n & s & w) };
-    mid[1] & two & zero2 & t1 & !t2 & cond
+    mid[1] & two_ink & !no_two_bg & t1 & !t2 & cond
 }
 
 /// [`deletable`] for the equivalence test.
