@@ -2,7 +2,8 @@
 //! character's outlines, extracts its strokes and scores them against the reference medians
 //! (strokes-benchmark.md §4.2), overall, per stroke-count bucket and for a held-out split
 //! (every 5th character, never used for tuning); measures extraction throughput on one thread.
-//! The clock runs around `extract_image` only (image → strokes), not around loading or rendering
+//! The clocks (wall, and the thread's CPU time, which other processes on the machine do not
+//! inflate) run around `extract_image` only (image → strokes), not around loading or rendering
 //! the reference glyph or scoring. `--stages` adds a second, separately timed pass that calls the
 //! pipeline's steps one by one and prints the mean time of each. The output digest (FNV-1a over
 //! every character's `--json` document, binary and skeleton images) shows that a faster build
@@ -116,6 +117,18 @@ impl StageTimes {
     }
 }
 
+/// CPU time of the calling thread, s (immune to other processes sharing the cores; the same
+/// clock as `bench vision`).
+fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
 fn lap(t: &mut Instant) -> f64 {
     let now = Instant::now();
     let s = now.duration_since(*t).as_secs_f64();
@@ -143,6 +156,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let mut scores: Vec<(char, usize, CharScore)> = Vec::new();
     let mut failures = 0usize;
     let mut extract_s = 0.0f64;
+    let mut extract_cpu_s = 0.0f64;
     let mut digest = Fnv::new();
     let mut stages = StageTimes::default();
     let total = chars.len();
@@ -151,9 +165,10 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         let rc = load_char(&args.data, ch).map_err(CommandError::input)?;
         let img = DynamicImage::ImageLuma8(render_char(&rc, args.size));
         let gt = rc.medians_px(args.size);
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), thread_cpu_s());
         let res = crate::strokes::extract_image(&img, cfg);
         extract_s += t0.elapsed().as_secs_f64();
+        extract_cpu_s += thread_cpu_s() - c0;
         if args.stages {
             stages.run(&img, cfg);
         }
@@ -214,6 +229,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let held: Vec<&CharScore> = scores.iter().filter(|s| s.1 % 5 == 4).map(|s| &s.2).collect();
     let tune: Vec<&CharScore> = scores.iter().filter(|s| s.1 % 5 != 4).map(|s| &s.2).collect();
     let glyphs_per_s = total as f64 / extract_s.max(1e-9);
+    let glyphs_per_cpu_s = total as f64 / extract_cpu_s.max(1e-9);
     let buckets: Vec<(&str, Summary)> = BUCKETS
         .iter()
         .map(|&(lo, hi, name)| {
@@ -230,7 +246,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     if args.json {
         let mut doc = serde_json::json!({
             "size": args.size, "tau_px": tau, "chars": total, "failures": failures,
-            "glyphs_per_s": glyphs_per_s, "output_digest": digest,
+            "glyphs_per_s": glyphs_per_s, "glyphs_per_cpu_s": glyphs_per_cpu_s, "output_digest": digest,
             "all": s_all, "tuning_split": s_tune, "held_out": s_held,
             "buckets": buckets.iter().map(|(n, s)| serde_json::json!({"strokes": n, "summary": s})).collect::<Vec<_>>(),
         });
@@ -261,8 +277,10 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     }
     println!("output digest: {digest}");
     println!(
-        "throughput: {glyphs_per_s:.0} glyphs/s (extraction only, one thread, {:.3} ms per glyph)",
-        1000.0 * extract_s / total as f64
+        "throughput: {glyphs_per_s:.0} glyphs/s (extraction only, one thread, {:.3} ms per glyph; \
+         by thread CPU time {glyphs_per_cpu_s:.0} glyphs/s, {:.3} ms)",
+        1000.0 * extract_s / total as f64,
+        1000.0 * extract_cpu_s / total as f64
     );
     Ok(())
 }
