@@ -79,7 +79,7 @@ tracking:
   max_reprojection_px: 2.0     # marker reprojection error above this = measurement rejected
   min_markers: 2               # fewest markers for a pose
   still_memory_frames: 40      # still board: filter memory grows to this many frames (less noise); 0 = fixed alpha, beta
-  maneuver_sigma: 4.5          # residual beyond this many noise sigmas = the board moves: gains restart at alpha, beta
+  maneuver_sigma: 3            # residual (or 4-frame mean residual) beyond this many noise sigmas = the board moves: gains restart at alpha, beta
   smoothing_hz: 6              # setpoint smoother bandwidth (pen acceleration within limits); its lag is predicted away
   still_speed_mm_s: 10         # the board is still (memory may grow) below this estimated speed
   still_rate_deg_s: 5          # ... and below this estimated rotation rate

@@ -281,3 +281,91 @@ fn real_camera_is_refused_in_the_simulated_session() {
     let e = run_simulated(&p, &skill(&p), &opts).unwrap_err();
     assert!(e.to_string().contains("camera.kind opencv"), "{e}");
 }
+
+/// `board` mode with perfect tracking under a pose step: the DMP lives in board coordinates, so
+/// the commanded board points are exactly those of a run without the step, and once the
+/// setpoint smoother and the arm have settled the pen writes exactly where it would have on the
+/// unmoved board (board frame, within 0.01 mm), although the board moved 3 mm and 2° in the base
+/// frame.
+#[test]
+fn board_mode_is_exact_in_the_board_frame_under_a_pose_step() {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+    use scribe::session::control::PenState;
+    use scribe::session::record::pen_tip_on_board;
+
+    let mut p = sim_profile(DisturbanceKind::None);
+    p.session.mode = SessionMode::Board;
+    p.tracking.predict = false;
+    // The step itself is "infinitely fast": keep the speed check and the tool limits out of
+    // the way (they have their own tests); this test is about where the pen writes.
+    p.tracking.max_board_speed_mm_s = 1e9;
+    p.tracking.max_board_rate_deg_s = 1e9;
+    p.robot.limits.max_tool_speed_mm_s = 1e6;
+    p.robot.limits.max_tool_accel_mm_s2 = 1e9;
+    p.robot.limits.max_joint_step_deg = 90.0;
+    let perfect = SessionOptions { perfect_tracking: true, ..Default::default() };
+    let (still, still_log, _d0) = run_logged(&p, perfect.clone());
+    assert!(still.report.completed);
+
+    // Step in the middle of the second stroke.
+    let (first, last) = {
+        let t: Vec<f64> = still_log
+            .ticks
+            .iter()
+            .filter(|t| t.segment.and_then(|k| k.stroke()) == Some(1) && t.pen == PenState::Down)
+            .map(|t| t.t_s)
+            .collect();
+        (t[0], t[t.len() - 1])
+    };
+    let t_step = first + 0.2 * (last - first);
+    assert!(last - t_step > 0.8, "the stroke must go on long enough after the step: {first}..{last}");
+    let nominal = p.board.base_from_board.isometry();
+    let stepped = nominal
+        * Isometry3::from_parts(
+            Translation3::new(2.0, -2.2, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 2f64.to_radians()),
+        );
+    let dir = tempfile::tempdir().unwrap();
+    let track = dir.path().join("step.jsonl");
+    let line = |t: f64, pose: &Isometry3<f64>| {
+        serde_json::json!({ "t_s": t, "base_from_board": pose }).to_string() + "\n"
+    };
+    std::fs::write(
+        &track,
+        [line(0.0, &nominal), line(t_step, &nominal), line(t_step + 1e-3, &stepped), line(1e4, &stepped)]
+            .concat(),
+    )
+    .unwrap();
+    p.session.disturbance = DisturbanceKind::Replay;
+    p.session.disturbance_file = Some(track);
+    let (moved, moved_log, _d1) = run_logged(&p, perfect);
+    assert!(moved.report.completed, "{:?}", moved.final_state);
+    assert_eq!(still_log.ticks.len(), moved_log.ticks.len());
+
+    let (mut compared, mut max_moved_mm) = (0, 0.0f64);
+    for (a, b) in still_log.ticks.iter().zip(&moved_log.ticks) {
+        // The plan in board coordinates does not see the board move at all.
+        assert_eq!(a.target_board_mm, b.target_board_mm, "t = {}", a.t_s);
+        if b.t_s > t_step && b.t_s < t_step + 0.02 {
+            // Just after the step the base-frame command really moved: 2 to 3 mm away.
+            let (ta, tb) = (a.tool_base_mm.unwrap(), b.tool_base_mm.unwrap());
+            let d = ((ta[0] - tb[0]).powi(2) + (ta[1] - tb[1]).powi(2)).sqrt();
+            assert!(d < 3.5, "{d}");
+        }
+        if b.t_s > t_step + 0.5 && b.pen == PenState::Down {
+            let (pa, pb) = (
+                pen_tip_on_board(&still_log.header, a).unwrap(),
+                pen_tip_on_board(&moved_log.header, b).unwrap(),
+            );
+            let d = ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2) + (pa[2] - pb[2]).powi(2)).sqrt();
+            assert!(d < 0.01, "t = {}: pen on the board {pa:?} vs {pb:?} ({d} mm)", b.t_s);
+            let base_a = a.tool_base_mm.unwrap();
+            let base_b = b.tool_base_mm.unwrap();
+            let moved_mm = ((base_a[0] - base_b[0]).powi(2) + (base_a[1] - base_b[1]).powi(2)).sqrt();
+            max_moved_mm = max_moved_mm.max(moved_mm);
+            compared += 1;
+        }
+    }
+    assert!(compared > 50, "{compared} pen-down ticks compared after the step");
+    assert!(max_moved_mm > 1.0, "the base-frame commands differ by up to {max_moved_mm} mm");
+}

@@ -85,7 +85,10 @@ impl BoardEstimate {
 /// least-squares gains α_k = 2(2k−1)/(k(k+1)), β_k = 6/(k(k+1)) (never above `alpha`, `beta`)
 /// up to k = `still_memory_frames`, so a still board is averaged over many frames while a
 /// moving one is followed with the fast gains. A maneuver is a residual beyond
-/// `maneuver_sigma` times the expected noise, in translation or rotation; the gains stay fast
+/// `maneuver_sigma` times the expected noise, in translation or rotation, or a mean residual of
+/// the last 4 frames beyond `maneuver_sigma` times the noise of such a mean (σ/2): the start of
+/// a gentle push drifts away from the long-memory estimate a few frames before any single
+/// residual is large. The gains stay fast
 /// while the estimated speed or rate is above `still_speed_mm_s` / `still_rate_deg_s`.
 #[derive(Debug, Clone)]
 pub struct PoseFilter {
@@ -99,8 +102,15 @@ pub struct PoseFilter {
     still_rate_rad_s: f64,
     /// Frames since the last maneuver (growing-memory index).
     k: u32,
+    /// Residuals (translation mm, rotation rad) of the last frames since the last maneuver.
+    recent: [(Vector3<f64>, Vector3<f64>); RECENT_FRAMES],
+    /// Frames written into `recent` since the last maneuver.
+    recent_next: usize,
     state: Option<BoardEstimate>,
 }
+
+/// Frames over which the mean residual is checked for a slow maneuver.
+const RECENT_FRAMES: usize = 4;
 
 /// Growing-memory least-squares gains of frame `k` (k ≥ 1).
 fn growing_memory_gains(k: u32) -> (f64, f64) {
@@ -123,6 +133,8 @@ impl PoseFilter {
             still_speed_mm_s: cfg.still_speed_mm_s,
             still_rate_rad_s: cfg.still_rate_deg_s.to_radians(),
             k: 0,
+            recent: [(Vector3::zeros(), Vector3::zeros()); RECENT_FRAMES],
+            recent_next: 0,
             state: None,
         }
     }
@@ -136,17 +148,31 @@ impl PoseFilter {
     pub fn reset(&mut self) {
         self.state = None;
         self.k = 0;
+        self.recent_next = 0;
     }
 
     /// The gains for this update given the residual norms (mm, rad).
-    fn gains(&mut self, residual_mm: f64, residual_rad: f64, prev: &BoardEstimate) -> (f64, f64) {
+    fn gains(&mut self, rp: &Vector3<f64>, rr: &Vector3<f64>, prev: &BoardEstimate) -> (f64, f64) {
         if self.memory_frames == 0 {
             return (self.alpha, self.beta);
         }
         let moving = prev.speed_mm_s() > self.still_speed_mm_s
             || prev.angular_velocity_rad_s.norm() > self.still_rate_rad_s;
-        if moving || residual_mm > self.maneuver_mm || residual_rad > self.maneuver_rad {
+        // The mean residual of the last frames: a slow drift away from the long-memory
+        // estimate shows there long before a single residual is large (noise shrinks by √n).
+        self.recent[self.recent_next % RECENT_FRAMES] = (*rp, *rr);
+        self.recent_next += 1;
+        let drift = self.recent_next >= RECENT_FRAMES && {
+            let n = RECENT_FRAMES as f64;
+            let (sp, sr) = self
+                .recent
+                .iter()
+                .fold((Vector3::zeros(), Vector3::zeros()), |(a, b), (p, r)| (a + p, b + r));
+            (sp / n).norm() > self.maneuver_mm / n.sqrt() || (sr / n).norm() > self.maneuver_rad / n.sqrt()
+        };
+        if moving || drift || rp.norm() > self.maneuver_mm || rr.norm() > self.maneuver_rad {
             self.k = 0;
+            self.recent_next = 0;
         }
         if self.k == 0 {
             // A maneuver (or the first update): the fast gains; memory grows from here.
@@ -191,7 +217,7 @@ impl PoseFilter {
                 let predicted = prev.predict(m.stamp_s);
                 let rp = m.base_from_board.translation.vector - predicted.translation.vector;
                 let rr = (m.base_from_board.rotation * predicted.rotation.inverse()).scaled_axis();
-                let (alpha, beta) = self.gains(rp.norm(), rr.norm(), &prev);
+                let (alpha, beta) = self.gains(&rp, &rr, &prev);
                 let t = predicted.translation.vector + rp * alpha;
                 let r = UnitQuaternion::from_scaled_axis(rr * alpha) * predicted.rotation;
                 BoardEstimate {
@@ -285,6 +311,28 @@ mod tests {
         }
         let e = f.estimate().unwrap();
         assert!((e.linear_velocity_mm_s.x - 30.0).abs() < 5.0, "{e:?}");
+    }
+
+    #[test]
+    fn a_gentle_push_from_rest_is_noticed_within_a_few_frames() {
+        // Still for 4 s (the memory grows long), then 6 mm/s: below the still speed, and no
+        // single residual is beyond the maneuver threshold at first.
+        let cfg = TrackingConfig::default();
+        let mut rng = fastrand::Rng::with_seed(5);
+        let mut f = PoseFilter::new(&cfg);
+        let pos = |t: f64| if t < 4.0 { 0.0 } else { 6.0 * (t - 4.0) };
+        let mut worst_after: f64 = 0.0;
+        for i in 0..240 {
+            let t = i as f64 / 30.0;
+            let mut p = Isometry3::translation(pos(t), 0.0, 0.0);
+            p.translation.vector += Vector3::new(rng.f64() - 0.5, rng.f64() - 0.5, rng.f64() - 0.5) * 0.6;
+            let e = f.update(&PoseMeasurement { base_from_board: p, stamp_s: t }).unwrap();
+            if t > 4.0 {
+                worst_after = worst_after.max((e.base_from_board.translation.vector.x - pos(t)).abs());
+            }
+        }
+        // 0.48 mm with the mean-residual check, 0.72 mm with single residuals only.
+        assert!(worst_after < 0.6, "the estimate lags the push by {worst_after} mm");
     }
 
     #[test]

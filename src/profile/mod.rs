@@ -327,8 +327,9 @@ pub struct TrackingConfig {
     /// shrink frame by frame (growing-memory least squares) down to those of this many frames;
     /// a maneuver restarts them at `alpha`, `beta`. 0 = fixed gains `alpha`, `beta`.
     pub still_memory_frames: u32,
-    /// A residual beyond this many expected noise sigmas (translation or rotation) is a
-    /// maneuver: the filter's gains restart at `alpha`, `beta`.
+    /// A residual beyond this many expected noise sigmas (translation or rotation), or a mean
+    /// residual of the last 4 frames beyond this many sigmas of such a mean, is a maneuver: the
+    /// filter's gains restart at `alpha`, `beta`.
     pub maneuver_sigma: f64,
     /// The board counts as still (the adaptive memory may grow) below this estimated speed, mm/s.
     pub still_speed_mm_s: f64,
@@ -593,7 +594,7 @@ impl Default for TrackingConfig {
             max_reprojection_px: 2.0,
             min_markers: 2,
             still_memory_frames: 40,
-            maneuver_sigma: 4.5,
+            maneuver_sigma: 3.0,
             smoothing_hz: 6.0,
             still_speed_mm_s: 10.0,
             still_rate_deg_s: 5.0,
