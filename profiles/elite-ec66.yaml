@@ -80,7 +80,7 @@ tracking:
   min_markers: 2               # fewest markers for a pose
   still_memory_frames: 40      # still board: filter memory grows to this many frames (less noise); 0 = fixed alpha, beta
   maneuver_sigma: 3            # residual (or 4-frame mean residual) beyond this many noise sigmas = the board moves: gains restart at alpha, beta
-  smoothing_hz: 6              # setpoint smoother bandwidth (pen acceleration within limits); its lag is predicted away
+  smoothing_hz: 15             # setpoint smoother bandwidth; its lag is predicted away; the board motion it adds to the pen is capped at half max_tool_accel
   still_speed_mm_s: 10         # the board is still (memory may grow) below this estimated speed
   still_rate_deg_s: 5          # ... and below this estimated rotation rate
   expected_noise_mm: 0.2       # expected pose noise of the camera, translation (1 sigma)

@@ -368,4 +368,23 @@ fn board_mode_is_exact_in_the_board_frame_under_a_pose_step() {
     }
     assert!(compared > 50, "{compared} pen-down ticks compared after the step");
     assert!(max_moved_mm > 1.0, "the base-frame commands differ by up to {max_moved_mm} mm");
+
+    // Seen by the camera, with the profile's tool limits and prediction: the jump of the
+    // estimate is spread out by the setpoint smoother (its share of the pen's acceleration is
+    // capped) instead of tripping the acceleration limit.
+    let defaults = Profile::sim();
+    p.robot.limits = defaults.robot.limits.clone();
+    p.tracking = defaults.tracking.clone();
+    let (limited, limited_log, _d2) = run_logged(&p, SessionOptions::default());
+    assert!(limited.report.completed, "{:?}", limited.final_state);
+    let period = p.control_period_s();
+    let tools: Vec<[f64; 3]> = limited_log.ticks.iter().filter_map(|t| t.tool_base_mm).collect();
+    let max_accel = tools
+        .windows(3)
+        .map(|w| {
+            (0..3).map(|i| (w[2][i] - 2.0 * w[1][i] + w[0][i]).powi(2)).sum::<f64>().sqrt()
+                / (period * period)
+        })
+        .fold(0.0f64, f64::max);
+    assert!(max_accel <= defaults.robot.limits.max_tool_accel_mm_s2, "{max_accel} mm/s²");
 }

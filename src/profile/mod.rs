@@ -337,7 +337,9 @@ pub struct TrackingConfig {
     pub still_rate_deg_s: f64,
     /// Bandwidth of the critically damped smoother between the (predicted) estimate and the
     /// setpoints, Hz: spreads each camera correction over several ticks so the pen's
-    /// acceleration stays within the limits; its lag (1/(π·f)) is added to the prediction.
+    /// acceleration stays within the limits; its lag (1/(π·f)) is added to the prediction. The
+    /// acceleration it adds to the pen tip is capped at half `robot.limits.max_tool_accel_mm_s2`
+    /// (a sharp correction is spread out rather than tripping the limit).
     pub smoothing_hz: f64,
     /// Expected measurement noise of a board pose, translation (1 sigma per axis), mm.
     pub expected_noise_mm: f64,
@@ -595,7 +597,7 @@ impl Default for TrackingConfig {
             min_markers: 2,
             still_memory_frames: 40,
             maneuver_sigma: 3.0,
-            smoothing_hz: 6.0,
+            smoothing_hz: 15.0,
             still_speed_mm_s: 10.0,
             still_rate_deg_s: 5.0,
             expected_noise_mm: 0.2,

@@ -138,6 +138,8 @@ pub struct Controller {
     blend_s: f64,
     /// Critically damped smoother of the board pose: natural frequency, rad/s.
     smooth_omega: f64,
+    /// Largest pen-tip acceleration the smoother may add, mm/s² (half the tool limit).
+    smooth_accel_budget_mm_s2: f64,
     /// Smoothed pose and its twist (base frame: mm/s, rad/s).
     smoothed: Option<(Isometry3<f64>, Vector3<f64>, Vector3<f64>)>,
     /// Transitions caused between ticks (arm failures), emitted with the next tick.
@@ -214,6 +216,7 @@ impl Controller {
             last_estimate: None,
             blend_s: 1.0 / profile.camera.fps,
             smooth_omega: std::f64::consts::TAU * profile.tracking.smoothing_hz,
+            smooth_accel_budget_mm_s2: 0.5 * profile.robot.limits.max_tool_accel_mm_s2,
             smoothed: None,
             last_board_mm: start_board_mm,
         })
@@ -475,6 +478,8 @@ impl Controller {
             return u;
         };
         let (om, dt) = (self.smooth_omega, self.period_s);
+        // The pen point relative to the board origin, base frame: where the acceleration counts.
+        let lever = x.rotation * Vector3::new(self.last_board_mm[0], self.last_board_mm[1], 0.0);
         // Exact enough for ω·dt < 1: semi-implicit Euler with sub-steps.
         let n = ((om * dt) / 0.2).ceil().max(1.0) as usize;
         let h = dt / n as f64;
@@ -482,8 +487,19 @@ impl Controller {
         for _ in 0..n {
             let et = u.translation.vector - x.translation.vector;
             let er = (u.rotation * x.rotation.inverse()).scaled_axis();
-            v += (et * (om * om) - v * (2.0 * om)) * h;
-            w += (er * (om * om) - w * (2.0 * om)) * h;
+            let mut at = et * (om * om) - v * (2.0 * om);
+            let mut ar = er * (om * om) - w * (2.0 * om);
+            // Saturate: the board motion may take at most `smooth_accel_budget_mm_s2` of the
+            // pen's acceleration (the rest is the stroke's own), so a sharp camera correction
+            // is spread out instead of tripping the tool limits.
+            let pen_accel = (at + ar.cross(&lever)).norm();
+            if pen_accel > self.smooth_accel_budget_mm_s2 {
+                let k = self.smooth_accel_budget_mm_s2 / pen_accel;
+                at *= k;
+                ar *= k;
+            }
+            v += at * h;
+            w += ar * h;
             x = Isometry3::from_parts(
                 Translation3::from(x.translation.vector + v * h),
                 UnitQuaternion::from_scaled_axis(w * h) * x.rotation,
