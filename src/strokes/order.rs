@@ -4,12 +4,17 @@
 //! (十, 中, 丰), and of two strokes starting at the same point the one that turns (横折 of a
 //! frame) comes after the other (口). Constraints are resolved by a topological sort that, among
 //! the strokes whose predecessors are written, takes the smallest key (a cycle falls back to the
-//! key).
+//! key). Before all of these the character is cut into components where the strokes' extents
+//! leave a gap (left before right, then top before bottom, recursively); the rules then apply
+//! within a component.
 
 use super::decision::{Decision, Stage};
 use super::trace::BasicStroke;
 use super::{Stroke, dist};
 use crate::profile::ExtractionConfig;
+
+/// Two components may overlap by this fraction of the character size and still be apart.
+pub const COMPONENT_OVERLAP: f64 = 0.05;
 
 fn key(s: &Stroke) -> f64 {
     let p = s.points_px.first().copied().unwrap_or([0.0, 0.0]);
@@ -72,6 +77,74 @@ fn turns(s: &Stroke) -> bool {
     s.kind.contains('折') || (s.basic.len() > 1 && s.kind != "line")
 }
 
+/// Bounding box of a stroke, `[x0, y0, x1, y1]` image px.
+fn bbox(s: &Stroke) -> [f64; 4] {
+    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    for p in &s.points_px {
+        b[0] = b[0].min(p[0]);
+        b[1] = b[1].min(p[1]);
+        b[2] = b[2].max(p[0]);
+        b[3] = b[3].max(p[1]);
+    }
+    b
+}
+
+/// Splits `ids` along one axis (0 = x: left/right columns, 1 = y: top/bottom rows) where the
+/// strokes' extents leave a gap, allowing `tol` px of overlap; the parts in writing order, or
+/// None if there is no such gap.
+fn cut(ids: &[usize], boxes: &[[f64; 4]], axis: usize, tol: f64) -> Option<Vec<Vec<usize>>> {
+    let mut v: Vec<usize> = ids.to_vec();
+    v.sort_by(|&a, &b| boxes[a][axis].total_cmp(&boxes[b][axis]));
+    let mut parts: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut reach = f64::NEG_INFINITY;
+    for &i in &v {
+        let (lo, hi) = (boxes[i][axis], boxes[i][axis + 2]);
+        let cur = parts.last_mut()?;
+        if !cur.is_empty() && lo >= reach - tol {
+            parts.push(vec![i]);
+            reach = hi;
+        } else {
+            cur.push(i);
+            reach = reach.max(hi);
+        }
+    }
+    (parts.len() > 1).then_some(parts)
+}
+
+/// The character split into components in writing order (standard rule: left before right,
+/// top before bottom), recursively; each leaf is a group of stroke indices.
+fn components(
+    ids: Vec<usize>,
+    boxes: &[[f64; 4]],
+    tol: f64,
+    log: &mut Vec<Decision>,
+    out: &mut Vec<Vec<usize>>,
+) {
+    if ids.len() > 1 {
+        let axes =
+            [(0, "left_before_right", "columns, left first"), (1, "top_before_bottom", "rows, top first")];
+        for (axis, rule, what) in axes {
+            if let Some(parts) = cut(&ids, boxes, axis, tol) {
+                let names: Vec<String> = parts
+                    .iter()
+                    .map(|p| p.iter().map(|i| format!("S{i}")).collect::<Vec<_>>().join(" "))
+                    .collect();
+                log.push(Decision::new(
+                    Stage::Order,
+                    rule,
+                    ids.iter().map(|i| format!("S{i}")).collect(),
+                    format!("{} components apart ({what}): {}", parts.len(), names.join(" | ")),
+                ));
+                for p in parts {
+                    components(p, boxes, tol, log, out);
+                }
+                return;
+            }
+        }
+    }
+    out.push(ids);
+}
+
 /// Orders the strokes for writing; records each placement.
 pub fn order(
     strokes: Vec<Stroke>,
@@ -118,16 +191,39 @@ pub fn order(
         }
     }
     let keys: Vec<f64> = strokes.iter().map(key).collect();
+    // Components first (each stroke's group rank), then the rules and the key within a group.
+    let mut rank = vec![0usize; n];
+    if cfg.order_rules && n > 1 {
+        let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
+        let ext = strokes
+            .iter()
+            .map(bbox)
+            .fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |a, b| {
+                [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
+            });
+        let size = (ext[2] - ext[0]).max(ext[3] - ext[1]).max(1.0);
+        let mut groups = Vec::new();
+        components((0..n).collect(), &boxes, COMPONENT_OVERLAP * size, log, &mut groups);
+        for (g, ids) in groups.iter().enumerate() {
+            for &i in ids {
+                rank[i] = g;
+            }
+        }
+        // A rule between two components gives way to the component order.
+        for i in 0..n {
+            before[i].retain(|&(p, _)| rank[p] == rank[i]);
+        }
+    }
+    let cmp = |a: &usize, b: &usize| rank[*a].cmp(&rank[*b]).then(keys[*a].total_cmp(&keys[*b]));
     let mut done = vec![false; n];
     let mut out_idx = Vec::with_capacity(n);
     for step in 0..n {
         let ready = (0..n).filter(|&i| !done[i] && before[i].iter().all(|&(p, _)| done[p]));
-        let pick = ready.min_by(|&a, &b| keys[a].total_cmp(&keys[b]));
+        let pick = ready.min_by(cmp);
         let (i, forced) = match pick {
             Some(i) => (i, false),
             None => {
-                let Some(i) = (0..n).filter(|&i| !done[i]).min_by(|&a, &b| keys[a].total_cmp(&keys[b]))
-                else {
+                let Some(i) = (0..n).filter(|&i| !done[i]).min_by(cmp) else {
                     break;
                 };
                 (i, true)
