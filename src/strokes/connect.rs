@@ -150,26 +150,24 @@ pub fn connect(
             );
             continue;
         }
-        // A counter-clockwise turn (down then right, 竖折) where a stroke end overshot the other
-        // (a pruned spur) is two strokes meeting at a frame corner (口), not one turning stroke.
+        // A counter-clockwise turn (down then right, 竖折) at a corner that closes a cycle of the
+        // skeleton is two strokes meeting at a frame corner (口, 日, 田: the bottom is written
+        // last), not one turning stroke; an open 竖折 (山, 凵) is on no cycle.
         if !hook && turn > 45.0 {
             let (first, second) = if a_then_b { (a, b) } else { (b, a) };
             let fin = out_dir(&basics[first.basic], first.last, reach);
             let so = out_dir(&basics[second.basic], second.last, reach);
             let cross = fin[0] * -so[1] - fin[1] * -so[0];
-            let c = g.nodes[n].centre;
-            let near_spur =
-                g.spur_sites.iter().any(|s| dist(*s, c) < 1.5 * g.nodes[n].radius.max(g.median_radius));
             // ... unless the second piece rises to the right: a 竖提 (民, 讠) turns up sharply.
             let rises = -so[1] < -0.2 * so[0].abs() && -so[0] > 0.0;
-            if cross < 0.0 && near_spur && !rises {
+            if cross < 0.0 && !rises && g.on_cycle(n) {
                 log.push(
                     Decision::new(
                         Stage::Connect,
-                        "no_join_overlap",
+                        "no_join_frame",
                         vec![format!("B{}", a.basic), format!("B{}", b.basic)],
                         format!(
-                            "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise where one overshoots the other: two strokes",
+                            "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise that closes a frame: two strokes",
                             first.basic, second.basic
                         ),
                     )

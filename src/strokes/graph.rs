@@ -281,6 +281,58 @@ impl SkeletonGraph {
         if self.edges[e].a == n { self.edges[e].b } else { self.edges[e].a }
     }
 
+    /// Whether node `n` lies on a cycle of the graph (two of its edges are not bridges): a
+    /// corner of a closed frame (口, 日) rather than of an open turn (山, 凵).
+    pub fn on_cycle(&self, n: usize) -> bool {
+        let bridge = self.bridges();
+        self.nodes[n].edges.iter().filter(|&&e| self.edges[e].alive && !bridge[e]).count() >= 2
+    }
+
+    /// Bridge flag of every edge (removing it disconnects the graph); loops are never bridges.
+    pub fn bridges(&self) -> Vec<bool> {
+        let (nn, ne) = (self.nodes.len(), self.edges.len());
+        let mut bridge = vec![false; ne];
+        let mut disc = vec![usize::MAX; nn];
+        let mut low = vec![0usize; nn];
+        let mut t = 0usize;
+        for root in 0..nn {
+            if !self.nodes[root].alive || disc[root] != usize::MAX {
+                continue;
+            }
+            // Iterative DFS: (node, edge it was entered by, next incident edge index).
+            let mut stack: Vec<(usize, usize, usize)> = vec![(root, usize::MAX, 0)];
+            disc[root] = t;
+            low[root] = t;
+            t += 1;
+            while let Some(&mut (u, via, ref mut k)) = stack.last_mut() {
+                if let Some(&e) = self.nodes[u].edges.get(*k) {
+                    *k += 1;
+                    if e == via || !self.edges[e].alive {
+                        continue;
+                    }
+                    let v = self.other(e, u);
+                    if disc[v] == usize::MAX {
+                        disc[v] = t;
+                        low[v] = t;
+                        t += 1;
+                        stack.push((v, e, 0));
+                    } else {
+                        low[u] = low[u].min(disc[v]);
+                    }
+                } else {
+                    stack.pop();
+                    if let Some(&(p, _, _)) = stack.last() {
+                        low[p] = low[p].min(low[u]);
+                        if low[u] > disc[p] && via != usize::MAX {
+                            bridge[via] = true;
+                        }
+                    }
+                }
+            }
+        }
+        bridge
+    }
+
     /// Width scale at a node: its diameter, at least the median stroke width, work px.
     fn node_width(&self, n: usize) -> f64 {
         (2.0 * self.nodes[n].radius).max(2.0 * self.median_radius * 0.75)
