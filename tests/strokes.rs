@@ -49,6 +49,22 @@ fn golden_yong_five_strokes() {
 }
 
 #[test]
+fn golden_kou_frame_closed_last() {
+    // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
+    assert_golden('口', 3);
+}
+
+#[test]
+fn golden_xiao_middle_before_sides() {
+    assert_golden('小', 3);
+}
+
+#[test]
+fn golden_mu_left_falling_before_right_falling() {
+    assert_golden('木', 4);
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);

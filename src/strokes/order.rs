@@ -61,6 +61,20 @@ fn local_dir(s: &Stroke, i: usize, reach: usize) -> [f64; 2] {
     [b[0] - a[0], b[1] - a[1]]
 }
 
+/// Strokes starting within this many stroke widths of each other: 撇 before 捺.
+pub const PIE_NA_START_WIDTHS: f64 = 2.0;
+
+/// Whether a stroke falls to the left (撇: Some(true)) or to the right (捺, 点: Some(false)),
+/// from its start to its end; None when it is flat, vertical or rising.
+fn falls(s: &Stroke) -> Option<bool> {
+    let (a, b) = (s.points_px[0], s.points_px[s.points_px.len() - 1]);
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    if dy <= 0.0 || dx.abs() < 0.36 * dy || dy < 0.27 * dx.abs() {
+        return None;
+    }
+    Some(dx < 0.0)
+}
+
 fn is_flat(d: [f64; 2]) -> bool {
     d[0].abs() > 0.0 && d[1].abs() < 0.3 * d[0].abs()
 }
@@ -111,6 +125,25 @@ fn cut(ids: &[usize], boxes: &[[f64; 4]], axis: usize, tol: f64) -> Option<Vec<V
     (parts.len() > 1).then_some(parts)
 }
 
+/// Three columns whose middle is one stroke, taller than both sides and reaching above and
+/// below their centres: the middle is written first (小, 水, 承).
+fn middle_first(parts: &[Vec<usize>], boxes: &[[f64; 4]]) -> bool {
+    if parts.len() != 3 || parts[1].len() != 1 {
+        return false;
+    }
+    let m = boxes[parts[1][0]];
+    let ext = |p: &[usize]| {
+        p.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |a, &i| {
+            let b = boxes[i];
+            [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
+        })
+    };
+    [ext(&parts[0]), ext(&parts[2])].iter().all(|s| {
+        let cy = 0.5 * (s[1] + s[3]);
+        m[3] - m[1] > 1.5 * (s[3] - s[1]) && m[1] < cy && m[3] > cy
+    })
+}
+
 /// The character split into components in writing order (standard rule: left before right,
 /// top before bottom), recursively; each leaf is a group of stroke indices.
 fn components(
@@ -135,6 +168,16 @@ fn components(
                     ids.iter().map(|i| format!("S{i}")).collect(),
                     format!("{} components apart ({what}): {}", parts.len(), names.join(" | ")),
                 ));
+                let mut parts = parts;
+                if axis == 0 && middle_first(&parts, boxes) {
+                    log.push(Decision::new(
+                        Stage::Order,
+                        "middle_before_sides",
+                        parts[1].iter().map(|i| format!("S{i}")).collect(),
+                        "a tall middle stroke between two sides: the middle first (小, 水)".to_string(),
+                    ));
+                    parts.swap(0, 1);
+                }
                 for p in parts {
                     components(p, boxes, tol, log, out);
                 }
@@ -166,6 +209,20 @@ pub fn order(
                     continue;
                 }
                 let w = 0.5 * (width(a) + width(b));
+                let (sa, sb) = (a.points_px[0], b.points_px[0]);
+                if dist(sa, sb) < PIE_NA_START_WIDTHS * w {
+                    match (falls(a), falls(b)) {
+                        (Some(true), Some(false)) => {
+                            before[j].push((i, "left_falling_before_right_falling"));
+                            continue;
+                        }
+                        (Some(false), Some(true)) => {
+                            before[i].push((j, "left_falling_before_right_falling"));
+                            continue;
+                        }
+                        _ => {}
+                    }
+                }
                 if let Some((ia, ib)) = crossing(a, b) {
                     let reach = (1.5 * w).max(8.0) as usize;
                     let da = local_dir(a, ia, reach);
@@ -179,7 +236,6 @@ pub fn order(
                         continue;
                     }
                 }
-                let (sa, sb) = (a.points_px[0], b.points_px[0]);
                 if dist(sa, sb) < 1.5 * w {
                     match (turns(a), turns(b)) {
                         (true, false) => before[i].push((j, "frame_side_before_turn")),
