@@ -13,6 +13,10 @@ use super::trace::BasicStroke;
 use super::{Stroke, dist};
 use crate::profile::ExtractionConfig;
 
+/// A component spans at least this fraction of its group across the cut (height of a column,
+/// width of a row).
+pub const COMPONENT_MIN_EXTENT: f64 = 0.3;
+
 /// Two components may overlap by this fraction of the character size and still be apart.
 pub const COMPONENT_OVERLAP: f64 = 0.05;
 
@@ -120,6 +124,28 @@ fn cut(ids: &[usize], boxes: &[[f64; 4]], axis: usize, tol: f64) -> Option<Vec<V
         } else {
             cur.push(i);
             reach = reach.max(hi);
+        }
+    }
+    // A part much smaller across the cut than the whole (the dots of 疒, a side stroke of a box)
+    // is no component of its own: it joins its neighbour before it (or after it, if first).
+    {
+        let c = 1 - axis;
+        let ext = |p: &[usize]| {
+            let lo = p.iter().map(|&i| boxes[i][c]).fold(f64::INFINITY, f64::min);
+            let hi = p.iter().map(|&i| boxes[i][c + 2]).fold(f64::NEG_INFINITY, f64::max);
+            hi - lo
+        };
+        let full = ext(ids);
+        let mut k = 0;
+        while parts.len() > 1 && k < parts.len() {
+            if ext(&parts[k]) < COMPONENT_MIN_EXTENT * full {
+                let p = parts.remove(k);
+                let into = if k == 0 { 0 } else { k - 1 };
+                parts[into].extend(p);
+                k = 0;
+            } else {
+                k += 1;
+            }
         }
     }
     (parts.len() > 1).then_some(parts)
