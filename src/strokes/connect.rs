@@ -125,8 +125,9 @@ pub fn connect(
         // (the half of 田's bottom that turns off the 横折 continues through the middle vertical).
         let short = if la < lb { a } else { b };
         let tip_free = g.nodes[end_node(&basics[short.basic], !short.last)].kind == NodeKind::End;
-        let hook = la.min(lb) < hook_len
-            || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb) && long_in && short_back && tip_free);
+        let hook = tip_free
+            && (la.min(lb) < hook_len
+                || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb) && long_in && short_back));
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
         // Both pieces keep their natural writing direction in the joined stroke: A then B, or
         // B then A. A hook only needs the long piece to run into the joint.
