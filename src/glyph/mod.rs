@@ -5,15 +5,19 @@
 
 mod binarize;
 mod clean;
+mod components;
 mod distance;
 mod load;
+mod packed;
 pub mod thin;
 
 pub use binarize::{adaptive_mask, otsu_threshold};
-pub use clean::{fill_pinholes, remove_specks};
+pub use components::{fill_pinholes, remove_specks};
 pub use distance::distance_transform;
 pub use load::{load_bytes, load_file};
 pub use thin::thin;
+
+use std::time::Instant;
 
 use image::{DynamicImage, GrayImage};
 use serde::{Deserialize, Serialize};
@@ -106,6 +110,20 @@ impl Bitmap {
         self.data.iter().filter(|&&v| v != 0).count()
     }
 
+    /// Indices (`y · width + x`) of the ink pixels in raster order; fast on sparse images.
+    pub fn ink_indices(&self) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut i = 0;
+        loop {
+            i = components::find_ne(&self.data, i, 0);
+            if i >= self.data.len() {
+                return out;
+            }
+            out.push(i);
+            i += 1;
+        }
+    }
+
     /// As a gray image, ink black on white.
     pub fn to_gray(&self) -> GrayImage {
         let raw: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();
@@ -159,9 +177,71 @@ pub fn to_gray(img: &DynamicImage) -> GrayImage {
     }
 }
 
+/// Time spent in each step of [`prepare_timed`], s, summed over the calls that share it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PrepareTimes {
+    /// Conversion to gray.
+    pub gray_s: f64,
+    /// Threshold (Otsu, fixed or adaptive) to the ink mask, and the ink count.
+    pub threshold_s: f64,
+    /// Speck removal at input resolution and the ink box.
+    pub input_specks_s: f64,
+    /// Crop and scale to work size.
+    pub scale_s: f64,
+    /// Specks and pinholes at work size.
+    pub clean_s: f64,
+    /// Distance transform.
+    pub distance_s: f64,
+    /// Thinning.
+    pub thin_s: f64,
+}
+
+impl PrepareTimes {
+    /// Sum of all steps, s.
+    pub fn total_s(&self) -> f64 {
+        self.gray_s
+            + self.threshold_s
+            + self.input_specks_s
+            + self.scale_s
+            + self.clean_s
+            + self.distance_s
+            + self.thin_s
+    }
+
+    /// The steps as (name, seconds), in pipeline order.
+    pub fn steps(&self) -> [(&'static str, f64); 7] {
+        [
+            ("gray", self.gray_s),
+            ("threshold", self.threshold_s),
+            ("input specks + box", self.input_specks_s),
+            ("crop + scale", self.scale_s),
+            ("specks + pinholes", self.clean_s),
+            ("distance", self.distance_s),
+            ("thin", self.thin_s),
+        ]
+    }
+}
+
+/// Seconds since `*t`, and restarts `*t`.
+fn lap(t: &mut Instant) -> f64 {
+    let now = Instant::now();
+    let s = now.duration_since(*t).as_secs_f64();
+    *t = now;
+    s
+}
+
 /// The whole preparation: gray → binary (profile threshold) → ink box → crop with margin and scale
 /// to work size → specks and pinholes → skeleton and distance transform.
 pub fn prepare(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Glyph, GlyphError> {
+    prepare_timed(img, cfg, &mut PrepareTimes::default())
+}
+
+/// [`prepare`], adding the time of each step to `times`.
+pub fn prepare_timed(
+    img: &DynamicImage,
+    cfg: &ExtractionConfig,
+    times: &mut PrepareTimes,
+) -> Result<Glyph, GlyphError> {
     let (w, h) = (img.width(), img.height());
     if w == 0 || h == 0 {
         return Err(GlyphError::ZeroSize { width: w, height: h });
@@ -170,7 +250,12 @@ pub fn prepare(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Glyph, Glyp
     if pixels > cfg.max_pixels {
         return Err(GlyphError::TooLarge { width: w, height: h, pixels, limit: cfg.max_pixels });
     }
-    let gray = to_gray(img);
+    let mut t = Instant::now();
+    let gray = match img {
+        DynamicImage::ImageLuma8(g) => std::borrow::Cow::Borrowed(g),
+        other => std::borrow::Cow::Owned(other.to_luma8()),
+    };
+    times.gray_s += lap(&mut t);
     // Ink mask at input resolution.
     let mask = match cfg.threshold {
         ThresholdMode::Otsu => {
@@ -193,7 +278,8 @@ pub fn prepare(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Glyph, Glyp
     if share > 0.9 {
         return Err(GlyphError::AllInk { percent: share * 100.0 });
     }
-    clean::crop_scale(&mask, cfg)
+    times.threshold_s += lap(&mut t);
+    clean::crop_scale(mask, ink, cfg, times, &mut t)
 }
 
 /// Ink (1) where gray ≤ t.
@@ -204,3 +290,9 @@ fn threshold_mask(gray: &GrayImage, t: u8) -> Bitmap {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod reference;
+
+#[cfg(test)]
+mod equivalence_tests;
