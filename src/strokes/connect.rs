@@ -121,8 +121,13 @@ pub fn connect(
         let (na, nb) = (natural[a.basic], natural[b.basic]);
         let (long_in, short_back) =
             if la < lb { (nb == b.last, na == a.last) } else { (na == a.last, nb == b.last) };
-        let hook = la.min(lb) < hook_len
-            || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb) && long_in && short_back);
+        // ... and a hook is the tip of its stroke: its far end is a line end, not a junction
+        // (the half of 田's bottom that turns off the 横折 continues through the middle vertical).
+        let short = if la < lb { a } else { b };
+        let tip_free = g.nodes[end_node(&basics[short.basic], !short.last)].kind == NodeKind::End;
+        let hook = tip_free
+            && (la.min(lb) < hook_len
+                || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb) && long_in && short_back));
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
         // Both pieces keep their natural writing direction in the joined stroke: A then B, or
         // B then A. A hook only needs the long piece to run into the joint.
@@ -146,26 +151,24 @@ pub fn connect(
             );
             continue;
         }
-        // A counter-clockwise turn (down then right, 竖折) where a stroke end overshot the other
-        // (a pruned spur) is two strokes meeting at a frame corner (口), not one turning stroke.
+        // A counter-clockwise turn (down then right, 竖折) at a corner that closes a cycle of the
+        // skeleton is two strokes meeting at a frame corner (口, 日, 田: the bottom is written
+        // last), not one turning stroke; an open 竖折 (山, 凵) is on no cycle.
         if !hook && turn > 45.0 {
             let (first, second) = if a_then_b { (a, b) } else { (b, a) };
             let fin = out_dir(&basics[first.basic], first.last, reach);
             let so = out_dir(&basics[second.basic], second.last, reach);
             let cross = fin[0] * -so[1] - fin[1] * -so[0];
-            let c = g.nodes[n].centre;
-            let near_spur =
-                g.spur_sites.iter().any(|s| dist(*s, c) < 1.5 * g.nodes[n].radius.max(g.median_radius));
             // ... unless the second piece rises to the right: a 竖提 (民, 讠) turns up sharply.
             let rises = -so[1] < -0.2 * so[0].abs() && -so[0] > 0.0;
-            if cross < 0.0 && near_spur && !rises {
+            if cross < 0.0 && !rises && g.on_cycle(n) {
                 log.push(
                     Decision::new(
                         Stage::Connect,
-                        "no_join_overlap",
+                        "no_join_frame",
                         vec![format!("B{}", a.basic), format!("B{}", b.basic)],
                         format!(
-                            "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise where one overshoots the other: two strokes",
+                            "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise that closes a frame: two strokes",
                             first.basic, second.basic
                         ),
                     )

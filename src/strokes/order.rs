@@ -4,12 +4,21 @@
 //! (十, 中, 丰), and of two strokes starting at the same point the one that turns (横折 of a
 //! frame) comes after the other (口). Constraints are resolved by a topological sort that, among
 //! the strokes whose predecessors are written, takes the smallest key (a cycle falls back to the
-//! key).
+//! key). Before all of these the character is cut into components where the strokes' extents
+//! leave a gap (left before right, then top before bottom, recursively); the rules then apply
+//! within a component.
 
 use super::decision::{Decision, Stage};
 use super::trace::BasicStroke;
 use super::{Stroke, dist};
 use crate::profile::ExtractionConfig;
+
+/// A component spans at least this fraction of its group across the cut (height of a column,
+/// width of a row).
+pub const COMPONENT_MIN_EXTENT: f64 = 0.3;
+
+/// Two components may overlap by this fraction of the character size and still be apart.
+pub const COMPONENT_OVERLAP: f64 = 0.05;
 
 fn key(s: &Stroke) -> f64 {
     let p = s.points_px.first().copied().unwrap_or([0.0, 0.0]);
@@ -56,6 +65,20 @@ fn local_dir(s: &Stroke, i: usize, reach: usize) -> [f64; 2] {
     [b[0] - a[0], b[1] - a[1]]
 }
 
+/// Strokes starting within this many stroke widths of each other: 撇 before 捺.
+pub const PIE_NA_START_WIDTHS: f64 = 2.0;
+
+/// Whether a stroke falls to the left (撇: Some(true)) or to the right (捺, 点: Some(false)),
+/// from its start to its end; None when it is flat, vertical or rising.
+fn falls(s: &Stroke) -> Option<bool> {
+    let (a, b) = (s.points_px[0], s.points_px[s.points_px.len() - 1]);
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    if dy <= 0.0 || dx.abs() < 0.36 * dy || dy < 0.27 * dx.abs() {
+        return None;
+    }
+    Some(dx < 0.0)
+}
+
 fn is_flat(d: [f64; 2]) -> bool {
     d[0].abs() > 0.0 && d[1].abs() < 0.3 * d[0].abs()
 }
@@ -70,6 +93,125 @@ fn interior(s: &Stroke, i: usize, margin: f64) -> bool {
 /// Whether a stroke's first piece is a flat horizontal followed by a turn (横折).
 fn turns(s: &Stroke) -> bool {
     s.kind.contains('折') || (s.basic.len() > 1 && s.kind != "line")
+}
+
+/// Bounding box of a stroke, `[x0, y0, x1, y1]` image px.
+fn bbox(s: &Stroke) -> [f64; 4] {
+    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    for p in &s.points_px {
+        b[0] = b[0].min(p[0]);
+        b[1] = b[1].min(p[1]);
+        b[2] = b[2].max(p[0]);
+        b[3] = b[3].max(p[1]);
+    }
+    b
+}
+
+/// Splits `ids` along one axis (0 = x: left/right columns, 1 = y: top/bottom rows) where the
+/// strokes' extents leave a gap, allowing `tol` px of overlap; the parts in writing order, or
+/// None if there is no such gap.
+fn cut(ids: &[usize], boxes: &[[f64; 4]], axis: usize, tol: f64) -> Option<Vec<Vec<usize>>> {
+    let mut v: Vec<usize> = ids.to_vec();
+    v.sort_by(|&a, &b| boxes[a][axis].total_cmp(&boxes[b][axis]));
+    let mut parts: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut reach = f64::NEG_INFINITY;
+    for &i in &v {
+        let (lo, hi) = (boxes[i][axis], boxes[i][axis + 2]);
+        let cur = parts.last_mut()?;
+        if !cur.is_empty() && lo >= reach - tol {
+            parts.push(vec![i]);
+            reach = hi;
+        } else {
+            cur.push(i);
+            reach = reach.max(hi);
+        }
+    }
+    // A part much smaller across the cut than the whole (the dots of 疒, a side stroke of a box)
+    // is no component of its own: it joins its neighbour before it (or after it, if first).
+    {
+        let c = 1 - axis;
+        let ext = |p: &[usize]| {
+            let lo = p.iter().map(|&i| boxes[i][c]).fold(f64::INFINITY, f64::min);
+            let hi = p.iter().map(|&i| boxes[i][c + 2]).fold(f64::NEG_INFINITY, f64::max);
+            hi - lo
+        };
+        let full = ext(ids);
+        let mut k = 0;
+        while parts.len() > 1 && k < parts.len() {
+            if ext(&parts[k]) < COMPONENT_MIN_EXTENT * full {
+                let p = parts.remove(k);
+                let into = if k == 0 { 0 } else { k - 1 };
+                parts[into].extend(p);
+                k = 0;
+            } else {
+                k += 1;
+            }
+        }
+    }
+    (parts.len() > 1).then_some(parts)
+}
+
+/// Three columns whose middle is one stroke, taller than both sides and reaching above and
+/// below their centres: the middle is written first (小, 水, 承).
+fn middle_first(parts: &[Vec<usize>], boxes: &[[f64; 4]]) -> bool {
+    if parts.len() != 3 || parts[1].len() != 1 {
+        return false;
+    }
+    let m = boxes[parts[1][0]];
+    let ext = |p: &[usize]| {
+        p.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |a, &i| {
+            let b = boxes[i];
+            [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
+        })
+    };
+    [ext(&parts[0]), ext(&parts[2])].iter().all(|s| {
+        let cy = 0.5 * (s[1] + s[3]);
+        m[3] - m[1] > 1.5 * (s[3] - s[1]) && m[1] < cy && m[3] > cy
+    })
+}
+
+/// The character split into components in writing order (standard rule: left before right,
+/// top before bottom), recursively; each leaf is a group of stroke indices.
+fn components(
+    ids: Vec<usize>,
+    boxes: &[[f64; 4]],
+    tol: f64,
+    log: &mut Vec<Decision>,
+    out: &mut Vec<Vec<usize>>,
+) {
+    if ids.len() > 1 {
+        let axes =
+            [(0, "left_before_right", "columns, left first"), (1, "top_before_bottom", "rows, top first")];
+        for (axis, rule, what) in axes {
+            if let Some(parts) = cut(&ids, boxes, axis, tol) {
+                let names: Vec<String> = parts
+                    .iter()
+                    .map(|p| p.iter().map(|i| format!("S{i}")).collect::<Vec<_>>().join(" "))
+                    .collect();
+                log.push(Decision::new(
+                    Stage::Order,
+                    rule,
+                    ids.iter().map(|i| format!("S{i}")).collect(),
+                    format!("{} components apart ({what}): {}", parts.len(), names.join(" | ")),
+                ));
+                let mut parts = parts;
+                if axis == 0 && middle_first(&parts, boxes) {
+                    log.push(Decision::new(
+                        Stage::Order,
+                        "middle_before_sides",
+                        parts[1].iter().map(|i| format!("S{i}")).collect(),
+                        "a tall middle stroke between two sides: the middle first (小, 水)".to_string(),
+                    ));
+                    parts.swap(0, 1);
+                }
+                for p in parts {
+                    components(p, boxes, tol, log, out);
+                }
+                return;
+            }
+        }
+    }
+    out.push(ids);
 }
 
 /// Orders the strokes for writing; records each placement.
@@ -93,6 +235,20 @@ pub fn order(
                     continue;
                 }
                 let w = 0.5 * (width(a) + width(b));
+                let (sa, sb) = (a.points_px[0], b.points_px[0]);
+                if dist(sa, sb) < PIE_NA_START_WIDTHS * w {
+                    match (falls(a), falls(b)) {
+                        (Some(true), Some(false)) => {
+                            before[j].push((i, "left_falling_before_right_falling"));
+                            continue;
+                        }
+                        (Some(false), Some(true)) => {
+                            before[i].push((j, "left_falling_before_right_falling"));
+                            continue;
+                        }
+                        _ => {}
+                    }
+                }
                 if let Some((ia, ib)) = crossing(a, b) {
                     let reach = (1.5 * w).max(8.0) as usize;
                     let da = local_dir(a, ia, reach);
@@ -106,7 +262,6 @@ pub fn order(
                         continue;
                     }
                 }
-                let (sa, sb) = (a.points_px[0], b.points_px[0]);
                 if dist(sa, sb) < 1.5 * w {
                     match (turns(a), turns(b)) {
                         (true, false) => before[i].push((j, "frame_side_before_turn")),
@@ -118,16 +273,39 @@ pub fn order(
         }
     }
     let keys: Vec<f64> = strokes.iter().map(key).collect();
+    // Components first (each stroke's group rank), then the rules and the key within a group.
+    let mut rank = vec![0usize; n];
+    if cfg.order_rules && n > 1 {
+        let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
+        let ext = strokes
+            .iter()
+            .map(bbox)
+            .fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |a, b| {
+                [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
+            });
+        let size = (ext[2] - ext[0]).max(ext[3] - ext[1]).max(1.0);
+        let mut groups = Vec::new();
+        components((0..n).collect(), &boxes, COMPONENT_OVERLAP * size, log, &mut groups);
+        for (g, ids) in groups.iter().enumerate() {
+            for &i in ids {
+                rank[i] = g;
+            }
+        }
+        // A rule between two components gives way to the component order.
+        for i in 0..n {
+            before[i].retain(|&(p, _)| rank[p] == rank[i]);
+        }
+    }
+    let cmp = |a: &usize, b: &usize| rank[*a].cmp(&rank[*b]).then(keys[*a].total_cmp(&keys[*b]));
     let mut done = vec![false; n];
     let mut out_idx = Vec::with_capacity(n);
     for step in 0..n {
         let ready = (0..n).filter(|&i| !done[i] && before[i].iter().all(|&(p, _)| done[p]));
-        let pick = ready.min_by(|&a, &b| keys[a].total_cmp(&keys[b]));
+        let pick = ready.min_by(cmp);
         let (i, forced) = match pick {
             Some(i) => (i, false),
             None => {
-                let Some(i) = (0..n).filter(|&i| !done[i]).min_by(|&a, &b| keys[a].total_cmp(&keys[b]))
-                else {
+                let Some(i) = (0..n).filter(|&i| !done[i]).min_by(cmp) else {
                     break;
                 };
                 (i, true)
