@@ -36,3 +36,15 @@ pub fn run(cmd: &BenchCommand, ctx: &Context) -> CommandResult {
         BenchCommand::Live(args) => bench_live::run(args, ctx),
     }
 }
+
+/// CPU time of the calling thread, s: immune to other processes sharing the cores (the
+/// benchmarks report it beside wall-clock figures).
+pub(super) fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec through a valid pointer.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}

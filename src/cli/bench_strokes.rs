@@ -17,6 +17,7 @@ use clap::Args as ClapArgs;
 use image::DynamicImage;
 
 use super::Context;
+use super::bench::thread_cpu_s;
 use crate::command::{CommandError, CommandResult};
 use crate::glyph::{self, PrepareTimes};
 use crate::profile::ExtractionConfig;
@@ -115,18 +116,6 @@ impl StageTimes {
         ]);
         v
     }
-}
-
-/// CPU time of the calling thread, s (immune to other processes sharing the cores; the same
-/// clock as `bench vision`).
-fn thread_cpu_s() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    if rc != 0 {
-        return f64::NAN;
-    }
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 fn lap(t: &mut Instant) -> f64 {

@@ -16,6 +16,7 @@ use crate::board::render::{BoardTexture, RenderEffects, gray_to_mat, render};
 use crate::command::{CommandError, CommandResult};
 
 use super::Context;
+use super::bench::thread_cpu_s;
 
 /// Arguments of `scribe bench vision`.
 #[derive(Debug, Args)]
@@ -46,17 +47,6 @@ const TARGET_TRANSLATION_MM: f64 = 1.0;
 const TARGET_ROTATION_DEG: f64 = 0.3;
 /// Target: detection + pose time per frame, ms.
 const TARGET_TIME_MS: f64 = 5.0;
-
-/// CPU time of the calling thread, s (immune to other processes sharing the cores).
-fn thread_cpu_s() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes one timespec through a valid pointer.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    if rc != 0 {
-        return f64::NAN;
-    }
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {

@@ -230,31 +230,15 @@ pub mod components {
 pub mod scale {
     use crate::glyph::{Bitmap, Similarity};
 
-    /// The crop and scale to work size, area average (downsampling) or bilinear (upsampling) on f64
-    /// samples of the whole padded mask.
+    /// The crop and scale to work size: bilinear (upsampling) on f64 samples of the whole padded
+    /// mask; downsampling (area average) is the production code's.
     pub fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usize, wh: usize) -> Bitmap {
         let (w, h) = (mask.width, mask.height);
         let scale = image_from_work.scale;
         let mut binary = Bitmap::new(ww, wh);
         if scale > 1.0 {
-            // Downsampling: area average over the source box.
-            for j in 0..wh {
-                let sy0 = image_from_work.ty + j as f64 * scale;
-                let (ya, yb) = clamp_range(sy0, sy0 + scale, h);
-                for i in 0..ww {
-                    let sx0 = image_from_work.tx + i as f64 * scale;
-                    let (xa, xb) = clamp_range(sx0, sx0 + scale, w);
-                    if ya >= yb || xa >= xb {
-                        continue;
-                    }
-                    let mut s = 0u32;
-                    for y in ya..yb {
-                        s += mask.data[y * w + xa..y * w + xb].iter().map(|&v| v as u32).sum::<u32>();
-                    }
-                    let n = ((yb - ya) * (xb - xa)) as u32;
-                    binary.data[j * ww + i] = (2 * s >= n) as u8;
-                }
-            }
+            // Downsampling was not changed by the fast version: the same code serves both.
+            return crate::glyph::clean::scale_to_work(mask, image_from_work, ww, wh);
         } else {
             // Upsampling: bilinear of the mask, threshold one half. The source column (floor and
             // fraction) of every work column is computed once.
@@ -293,12 +277,6 @@ pub mod scale {
             }
         }
         binary
-    }
-
-    fn clamp_range(a: f64, b: f64, n: usize) -> (usize, usize) {
-        let a = a.round().max(0.0) as usize;
-        let b = (b.round().max(0.0) as usize).min(n);
-        (a.min(n), b)
     }
 }
 
