@@ -21,8 +21,9 @@ use super::bench::thread_cpu_s;
 use crate::command::{CommandError, CommandResult};
 use crate::glyph::{self, PrepareTimes};
 use crate::profile::ExtractionConfig;
+use crate::strokes::degrade::{change_weight, scan_like};
 use crate::strokes::graph::SkeletonGraph;
-use crate::strokes::reference::{list_chars, load_char, render_char};
+use crate::strokes::reference::{list_chars, load_char, render_char_rotated, rotate_px};
 use crate::strokes::score::{CharScore, Summary, score_char, summarize};
 use crate::strokes::{connect, order, trace};
 
@@ -53,6 +54,23 @@ pub struct Args {
     /// Also time each pipeline step (a second pass, not counted in the throughput).
     #[arg(long)]
     pub stages: bool,
+    /// Robustness: rotate each glyph (and its reference medians) by this many degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub rotate_deg: f64,
+    /// Robustness: strokes this many px thicker on each side (negative: thinner).
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub weight_px: i32,
+    /// Robustness: scan-like image (grey ink on unevenly lit paper) with Gaussian noise of this
+    /// many grey levels (seeded per character); 0 = clean black on white.
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+}
+
+/// The reference character rendered at `args.size` with the robustness options applied
+/// (rotation, stroke weight, scan-like noise), black ink on white unless `--noise`.
+fn degraded(rc: &crate::strokes::reference::RefChar, args: &Args) -> image::GrayImage {
+    let img = change_weight(&render_char_rotated(rc, args.size, args.rotate_deg), args.weight_px);
+    if args.noise > 0.0 { scan_like(&img, args.noise, rc.ch as u64) } else { img }
 }
 
 /// 64-bit FNV-1a, a stable digest of the extraction output.
@@ -129,8 +147,38 @@ const BUCKETS: [(usize, usize, &str); 5] =
     [(1, 3, "1-3"), (4, 6, "4-6"), (7, 9, "7-9"), (10, 13, "10-13"), (14, 99, "14+")];
 
 /// Runs `scribe bench strokes`.
+/// The robustness options in force, for the summary line ("" when none).
+fn degradation_text(args: &Args) -> String {
+    let mut parts = Vec::new();
+    if args.rotate_deg != 0.0 {
+        parts.push(format!("rotated {}°", args.rotate_deg));
+    }
+    if args.weight_px != 0 {
+        parts.push(format!("stroke weight {:+} px", args.weight_px));
+    }
+    if args.noise > 0.0 {
+        parts.push(format!("scan-like, noise σ {} grey levels", args.noise));
+    }
+    if parts.is_empty() { String::new() } else { format!(" ({})", parts.join(", ")) }
+}
+
 pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let cfg = &ctx.profile.extraction;
+    if !(args.rotate_deg.is_finite() && args.rotate_deg.abs() <= 180.0) {
+        return Err(CommandError::input(format!(
+            "--rotate-deg must be within ±180, got {}",
+            args.rotate_deg
+        )));
+    }
+    if !(args.noise.is_finite() && (0.0..=255.0).contains(&args.noise)) {
+        return Err(CommandError::input(format!(
+            "--noise must be in [0, 255] grey levels, got {}",
+            args.noise
+        )));
+    }
+    if args.weight_px.abs() > 32 {
+        return Err(CommandError::input(format!("--weight-px must be within ±32, got {}", args.weight_px)));
+    }
     let mut chars = list_chars(&args.data).map_err(CommandError::input)?;
     if let Some(only) = &args.chars {
         chars = only.chars().filter(|c| !c.is_whitespace()).collect();
@@ -152,8 +200,9 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let mut err = std::io::stderr();
     for (i, &ch) in chars.iter().enumerate() {
         let rc = load_char(&args.data, ch).map_err(CommandError::input)?;
-        let img = DynamicImage::ImageLuma8(render_char(&rc, args.size));
-        let gt = rc.medians_px(args.size);
+        let img = DynamicImage::ImageLuma8(degraded(&rc, args));
+        let gt: Vec<Vec<[f64; 2]>> =
+            rc.medians_px(args.size).iter().map(|m| rotate_px(m, args.size, args.rotate_deg)).collect();
         let (t0, c0) = (Instant::now(), thread_cpu_s());
         let res = crate::strokes::extract_image(&img, cfg);
         extract_s += t0.elapsed().as_secs_f64();
@@ -235,6 +284,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     if args.json {
         let mut doc = serde_json::json!({
             "size": args.size, "tau_px": tau, "chars": total, "failures": failures,
+            "rotate_deg": args.rotate_deg, "weight_px": args.weight_px, "noise": args.noise,
             "glyphs_per_s": glyphs_per_s, "glyphs_per_cpu_s": glyphs_per_cpu_s, "output_digest": digest,
             "all": s_all, "tuning_split": s_tune, "held_out": s_held,
             "buckets": buckets.iter().map(|(n, s)| serde_json::json!({"strokes": n, "summary": s})).collect::<Vec<_>>(),
@@ -247,8 +297,9 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         return Ok(());
     }
     println!(
-        "stroke extraction: {total} characters at {} px, τ = {tau:.1} px, {failures} extraction failures",
-        args.size
+        "stroke extraction: {total} characters at {} px, τ = {tau:.1} px, {failures} extraction failures{}",
+        args.size,
+        degradation_text(args)
     );
     println!("{}", header());
     println!("{}", row("all", &s_all));

@@ -10,6 +10,7 @@
 
 pub mod connect;
 pub mod decision;
+pub mod degrade;
 pub mod edit;
 pub mod graph;
 pub mod order;

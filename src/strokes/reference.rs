@@ -176,6 +176,12 @@ fn add_path(pb: &mut tiny_skia::PathBuilder, d: &str, stroke: usize) -> Result<(
 /// Renders the union of the character's outlines at `size` × `size` px, black ink on white,
 /// non-zero fill, no anti-aliasing. Outlines that fail to parse are skipped.
 pub fn render_char(c: &RefChar, size: u32) -> GrayImage {
+    render_char_rotated(c, size, 0.0)
+}
+
+/// [`render_char`] with the glyph rotated by `rotate_deg` about the image centre (clockwise on
+/// screen, y down), as [`rotate_px`] maps the medians.
+pub fn render_char_rotated(c: &RefChar, size: u32, rotate_deg: f64) -> GrayImage {
     let size = size.max(1);
     let mut out = GrayImage::from_pixel(size, size, image::Luma([255]));
     let Some(mut pm) = tiny_skia::Pixmap::new(size, size) else { return out };
@@ -183,7 +189,12 @@ pub fn render_char(c: &RefChar, size: u32) -> GrayImage {
     paint.set_color_rgba8(0, 0, 0, 255);
     paint.anti_alias = false;
     let s = size as f32 / 1024.0;
-    let t = tiny_skia::Transform::from_row(s, 0.0, 0.0, -s, 0.0, 900.0 * s);
+    let half = size as f32 / 2.0;
+    let t = tiny_skia::Transform::from_row(s, 0.0, 0.0, -s, 0.0, 900.0 * s).post_rotate_at(
+        rotate_deg as f32,
+        half,
+        half,
+    );
     for (k, d) in c.outlines.iter().enumerate() {
         let mut pb = tiny_skia::PathBuilder::new();
         if add_path(&mut pb, d, k).is_err() {
@@ -200,6 +211,20 @@ pub fn render_char(c: &RefChar, size: u32) -> GrayImage {
         }
     }
     out
+}
+
+/// Points in image px rotated by `rotate_deg` about the centre of a `size` × `size` image, as
+/// [`render_char_rotated`] rotates the glyph.
+pub fn rotate_px(points: &[[f64; 2]], size: u32, rotate_deg: f64) -> Vec<[f64; 2]> {
+    let c = size as f64 / 2.0;
+    let (sn, cs) = rotate_deg.to_radians().sin_cos();
+    points
+        .iter()
+        .map(|p| {
+            let (x, y) = (p[0] - c, p[1] - c);
+            [c + x * cs - y * sn, c + x * sn + y * cs]
+        })
+        .collect()
 }
 
 /// The embedded demo character 中 (U+4E2D).
