@@ -17,6 +17,7 @@ pub mod command;
 pub mod dmp;
 pub mod glyph;
 pub mod logging;
+pub mod polyline;
 pub mod profile;
 pub mod session;
 pub mod strokes;

@@ -191,19 +191,7 @@ impl Demo {
         }
         let m = segments as usize;
         // Resample uniformly in arc length (linear interpolation between the given points).
-        let mut q = Vec::with_capacity(m + 1);
-        let mut qw = Vec::with_capacity(m + 1);
-        let mut seg = 0;
-        for j in 0..=m {
-            let s = length * j as f64 / m as f64;
-            while seg + 2 < pts.len() && arc[seg + 1] < s {
-                seg += 1;
-            }
-            let span = arc[seg + 1] - arc[seg];
-            let u = if span > 0.0 { ((s - arc[seg]) / span).clamp(0.0, 1.0) } else { 0.0 };
-            q.push(lerp2(pts[seg], pts[seg + 1], u));
-            qw.push(wid[seg] + (wid[seg + 1] - wid[seg]) * u);
-        }
+        let (q, qw) = crate::polyline::resample_arc(&pts, &wid, &arc, m);
         // Pace per resampled segment: 1 (min-jerk) or width / mean width.
         let use_width = cfg.timing == Timing::Width && widths.is_some();
         let mean_w = qw.iter().sum::<f64>() / qw.len() as f64;
@@ -290,10 +278,6 @@ fn gradient(t: &[f64], y: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, DmpError> {
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
-
-fn lerp2(a: [f64; 2], b: [f64; 2], u: f64) -> [f64; 2] {
-    [a[0] + (b[0] - a[0]) * u, a[1] + (b[1] - a[1]) * u]
 }
 
 /// Uniform Catmull-Rom between q[j] and q[j+1] at fraction u (ends use mirrored neighbours).

@@ -219,21 +219,7 @@ pub fn resample_step(p: &[[f64; 2]], vals: &[f64], step: f64) -> (Vec<[f64; 2]>,
         let l = cum.last().copied().unwrap_or(0.0) + dist(w[0], w[1]);
         cum.push(l);
     }
-    let mut out = Vec::with_capacity(n + 1);
-    let mut out_v = Vec::with_capacity(n + 1);
-    let mut j = 0;
-    for k in 0..=n {
-        let s = len * k as f64 / n as f64;
-        while j + 2 < p.len() && cum[j + 1] < s {
-            j += 1;
-        }
-        let seg = cum[j + 1] - cum[j];
-        let t = if seg > 0.0 { ((s - cum[j]) / seg).clamp(0.0, 1.0) } else { 0.0 };
-        out.push([p[j][0] + t * (p[j + 1][0] - p[j][0]), p[j][1] + t * (p[j + 1][1] - p[j][1])]);
-        let (a, b) = (vals.get(j).copied().unwrap_or(0.0), vals.get(j + 1).copied().unwrap_or(0.0));
-        out_v.push(a + t * (b - a));
-    }
-    (out, out_v)
+    crate::polyline::resample_arc(p, vals, &cum, n)
 }
 
 #[cfg(test)]
