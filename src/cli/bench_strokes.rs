@@ -69,7 +69,8 @@ pub struct Args {
 /// The reference character rendered at `args.size` with the robustness options applied
 /// (rotation, stroke weight, scan-like noise), black ink on white unless `--noise`.
 fn degraded(rc: &crate::strokes::reference::RefChar, args: &Args) -> image::GrayImage {
-    let img = change_weight(&render_char_rotated(rc, args.size, args.rotate_deg), args.weight_px);
+    let img = render_char_rotated(rc, args.size, args.rotate_deg);
+    let img = if args.weight_px != 0 { change_weight(&img, args.weight_px) } else { img };
     if args.noise > 0.0 { scan_like(&img, args.noise, rc.ch as u64) } else { img }
 }
 

@@ -109,6 +109,8 @@ pub fn connect(
     }
     // link[basic][end] = (other basic, other end, turn)
     let mut link: Vec<[Option<(EndRef, f64)>; 2]> = vec![[None, None]; basics.len()];
+    // The graph does not change while joining: its bridges are found once.
+    let bridge = g.bridges();
     for (turn, a, b, n) in cands {
         if link[a.basic][a.last as usize].is_some() || link[b.basic][b.last as usize].is_some() {
             continue;
@@ -161,7 +163,7 @@ pub fn connect(
             let cross = fin[0] * -so[1] - fin[1] * -so[0];
             // ... unless the second piece rises to the right: a 竖提 (民, 讠) turns up sharply.
             let rises = -so[1] < -0.2 * so[0].abs() && -so[0] > 0.0;
-            if cross < 0.0 && !rises && g.on_cycle(n) {
+            if cross < 0.0 && !rises && g.on_cycle(n, &bridge) {
                 log.push(
                     Decision::new(
                         Stage::Connect,

@@ -273,10 +273,15 @@ impl SkeletonGraph {
     }
 
     /// Whether node `n` lies on a cycle of the graph (two of its edges are not bridges): a
-    /// corner of a closed frame (口, 日) rather than of an open turn (山, 凵).
-    pub fn on_cycle(&self, n: usize) -> bool {
-        let bridge = self.bridges();
-        self.nodes[n].edges.iter().filter(|&&e| self.edges[e].alive && !bridge[e]).count() >= 2
+    /// corner of a closed frame (口, 日) rather than of an open turn (山, 凵). `bridge` is
+    /// [`Self::bridges`] of this graph (computed once by the caller, not per node).
+    pub fn on_cycle(&self, n: usize, bridge: &[bool]) -> bool {
+        self.nodes[n]
+            .edges
+            .iter()
+            .filter(|&&e| self.edges[e].alive && !bridge.get(e).copied().unwrap_or(false))
+            .count()
+            >= 2
     }
 
     /// Bridge flag of every edge (removing it disconnects the graph); loops are never bridges.

@@ -95,16 +95,17 @@ fn turns(s: &Stroke) -> bool {
     s.kind.contains('折') || (s.basic.len() > 1 && s.kind != "line")
 }
 
+/// The empty box (the identity of [`union`]).
+const NO_BOX: [f64; 4] = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+
+/// The smallest box holding boxes `a` and `b`, `[x0, y0, x1, y1]` image px.
+fn union(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
+}
+
 /// Bounding box of a stroke, `[x0, y0, x1, y1]` image px.
 fn bbox(s: &Stroke) -> [f64; 4] {
-    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
-    for p in &s.points_px {
-        b[0] = b[0].min(p[0]);
-        b[1] = b[1].min(p[1]);
-        b[2] = b[2].max(p[0]);
-        b[3] = b[3].max(p[1]);
-    }
-    b
+    s.points_px.iter().fold(NO_BOX, |b, p| union(b, [p[0], p[1], p[0], p[1]]))
 }
 
 /// Splits `ids` along one axis (0 = x: left/right columns, 1 = y: top/bottom rows) where the
@@ -158,12 +159,7 @@ fn middle_first(parts: &[Vec<usize>], boxes: &[[f64; 4]]) -> bool {
         return false;
     }
     let m = boxes[parts[1][0]];
-    let ext = |p: &[usize]| {
-        p.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |a, &i| {
-            let b = boxes[i];
-            [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
-        })
-    };
+    let ext = |p: &[usize]| p.iter().fold(NO_BOX, |a, &i| union(a, boxes[i]));
     [ext(&parts[0]), ext(&parts[2])].iter().all(|s| {
         let cy = 0.5 * (s[1] + s[3]);
         m[3] - m[1] > 1.5 * (s[3] - s[1]) && m[1] < cy && m[3] > cy
@@ -277,12 +273,7 @@ pub fn order(
     let mut rank = vec![0usize; n];
     if cfg.order_rules && n > 1 {
         let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
-        let ext = strokes
-            .iter()
-            .map(bbox)
-            .fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |a, b| {
-                [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])]
-            });
+        let ext = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
         let size = (ext[2] - ext[0]).max(ext[3] - ext[1]).max(1.0);
         let mut groups = Vec::new();
         components((0..n).collect(), &boxes, COMPONENT_OVERLAP * size, log, &mut groups);
