@@ -116,3 +116,37 @@ fn turning_stroke_is_one_stroke() {
     assert!(s.points_px[0][0] < 45.0);
     assert!(s.points_px[s.points_px.len() - 1][1] > 150.0);
 }
+
+#[test]
+fn junction_pairs_the_straight_branches_only() {
+    // 有's corner: a 撇 passes a junction where a vertical and a horizontal start. The 撇's
+    // halves are paired (straight through); the vertical (41° off the upper half) and the
+    // horizontal have no partner, so each is a stroke of its own and the 撇 is one stroke.
+    let img = draw(
+        220,
+        220,
+        &[
+            (170.0, 20.0, 105.0, 95.0, 7.0),
+            (105.0, 95.0, 40.0, 170.0, 7.0),
+            (105.0, 95.0, 105.0, 200.0, 7.0),
+            (105.0, 95.0, 200.0, 95.0, 7.0),
+        ],
+    );
+    let cfg = ExtractionConfig::default();
+    let g = crate::glyph::prepare(&img, &cfg).unwrap();
+    let graph = graph::SkeletonGraph::build(&g.skeleton, &g.distance, &cfg, &mut Vec::new());
+    let pairs = trace::junction_pairs(&graph);
+    // Thinning may split the crossing into two junctions joined by a short edge: either way
+    // exactly the vertical and the horizontal are left without a partner.
+    let unpaired = pairs.iter().flatten().filter(|p| p.1.is_none()).count();
+    assert!(pairs.iter().any(|p| p.len() >= 3), "a junction: {pairs:?}");
+    assert_eq!(unpaired, 2, "the vertical and the horizontal are unpaired: {pairs:?}");
+    let ex = extract_image(&img, &cfg).unwrap();
+    assert_eq!(ex.strokes.len(), 3, "{:#?}", ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>());
+    let pie = ex.strokes.iter().any(|s| {
+        let (a, b) = (s.points_px[0], s.points_px[s.points_px.len() - 1]);
+        a[1] < 40.0 && b[0] < 60.0 && b[1] > 150.0
+    });
+    assert!(pie, "the 撇 runs from the top through the junction to the bottom left");
+    assert!(ex.decisions.iter().any(|d| d.rule == "junction_pairs"));
+}

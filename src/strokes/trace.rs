@@ -3,7 +3,10 @@
 //! every step (v > 0 down, h > 0 right). Where the skeleton branches it searches the neighbouring
 //! branches in the order of their alignment with D (Fig. 6: aligned first, never backwards) and
 //! takes the best one within [`ALIGN_MAX_DEG`], consuming its pixels; so a trace crosses an
-//! intersection straight on. It stops when no unconsumed, aligned continuation is found.
+//! intersection straight on. At a junction the branches are first paired by the local geometry
+//! ([`junction_pairs`]: the straightest pair first), and only the branch paired with the one the
+//! trace arrived on is a legal continuation; so a stroke does not run on into another that merely
+//! starts at its side. It stops when no unconsumed, paired and aligned continuation is found.
 //! Pixels are work px; the output points are mapped to input image px.
 
 use serde::{Deserialize, Serialize};
@@ -69,6 +72,82 @@ pub fn search_order(d: (i32, i32)) -> Vec<usize> {
     xs.into_iter().map(|(x, _)| x).collect()
 }
 
+/// Largest deviation from straight on (degrees) for two branches of a junction to be paired:
+/// beyond it neither is the other's continuation, as for the trace's D ([`ALIGN_MAX_DEG`]).
+pub const PAIR_MAX_DEG: f64 = ALIGN_MAX_DEG;
+
+/// Direction of branch `e` leaving junction `n`, measured just outside the junction blob: from
+/// the first pixel a node radius away from the centre to the pixel a stroke width further on
+/// (work px). Inside the blob the thinned skeleton bends towards the other branches.
+pub fn branch_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
+    let p = g.oriented(e, n);
+    let c = g.nodes[n].centre;
+    let r0 = g.nodes[n].radius.max(1.0);
+    let span = (2.0 * g.median_radius).max(4.0);
+    let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let last = *p.last().unwrap_or(&p[0]);
+    let a = p.iter().copied().find(|&q| d(q) >= r0).unwrap_or(last);
+    let b = p.iter().copied().find(|&q| d(q) >= r0 + span).unwrap_or(last);
+    let v = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
+    if v[0] == 0.0 && v[1] == 0.0 { [last[0] as f64 - c[0], last[1] as f64 - c[1]] } else { v }
+}
+
+/// One branch of a junction: its edge and its partner's edge with the deviation from straight
+/// on (degrees), if paired.
+pub type BranchPair = (usize, Option<(usize, f64)>);
+
+/// The pairing of the branches at every junction: `pairs[n]` lists, for each edge at junction
+/// `n` (loops left out), its partner — the branch that continues it straight through — and the
+/// deviation from straight on, degrees. The straightest pair is taken first, then the
+/// straightest of the remaining branches, and so on: a branch continues into another only when
+/// neither has a straighter partner; the unpaired branches end or start a stroke there (有: the
+/// 撇 runs on through 月's corner, and 月's left side and top start there). Non-junction nodes
+/// have an empty list.
+pub fn junction_pairs(g: &SkeletonGraph) -> Vec<Vec<BranchPair>> {
+    let mut out = vec![Vec::new(); g.nodes.len()];
+    for (n, node) in g.nodes.iter().enumerate() {
+        if !node.alive || node.kind != NodeKind::Junction {
+            continue;
+        }
+        let br: Vec<usize> = node
+            .edges
+            .iter()
+            .copied()
+            .filter(|&e| g.edges[e].alive && g.edges[e].a != g.edges[e].b)
+            .collect();
+        let dirs: Vec<[f64; 2]> = br.iter().map(|&e| branch_dir(g, e, n)).collect();
+        let k = br.len();
+        let mut dev = vec![vec![f64::INFINITY; k]; k];
+        for i in 0..k {
+            for j in 0..k {
+                if i != j {
+                    dev[i][j] = angle_between(dirs[i], [-dirs[j][0], -dirs[j][1]]);
+                }
+            }
+        }
+        let mate = straightest_pairs(&dev);
+        out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
+    }
+    out
+}
+
+/// The pairing: the straightest pair of branches first, then the straightest of the rest, and
+/// so on, each below [`PAIR_MAX_DEG`]; `dev[i][j]` is the deviation from straight on, degrees.
+fn straightest_pairs(dev: &[Vec<f64>]) -> Vec<Option<usize>> {
+    let k = dev.len();
+    let mut pairs: Vec<(f64, usize, usize)> =
+        (0..k).flat_map(|i| (i + 1..k).map(move |j| (i, j))).map(|(i, j)| (dev[i][j], i, j)).collect();
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut mate = vec![None; k];
+    for (d, i, j) in pairs {
+        if d < PAIR_MAX_DEG && mate[i].is_none() && mate[j].is_none() {
+            mate[i] = Some(j);
+            mate[j] = Some(i);
+        }
+    }
+    mate
+}
+
 /// Why a trace ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "reason")]
@@ -82,6 +161,9 @@ pub enum StopReason {
     },
     /// A lone pixel.
     Isolated,
+    /// At a junction, the branch it arrived on is paired with no other branch
+    /// ([`junction_pairs`]): the stroke ends there, the other branches are other strokes.
+    Unpaired,
 }
 
 /// A basic stroke: a nearly straight piece traced with one direction vector.
@@ -103,6 +185,12 @@ pub struct BasicStroke {
     pub end_node: usize,
     /// Why it ended.
     pub stop: StopReason,
+    /// Graph edge it started on (`usize::MAX` for a lone pixel).
+    #[serde(skip)]
+    pub start_edge: usize,
+    /// Graph edge it ended on (`usize::MAX` for a lone pixel).
+    #[serde(skip)]
+    pub end_edge: usize,
     /// Length, work px.
     pub length: f64,
 }
@@ -110,6 +198,8 @@ pub struct BasicStroke {
 /// Traces all basic strokes of the graph; every alive edge ends up in exactly one.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
+    let pairs = junction_pairs(g);
+    log_pairs(g, &pairs, t, log);
     let mut consumed = vec![false; g.edges.len()];
     let mut out: Vec<BasicStroke> = Vec::new();
     // End points, top-left first (raster order: top row first, then left).
@@ -124,7 +214,17 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
         if g.nodes[n].kind == NodeKind::Isolated {
             let p = g.nodes[n].pixels[0];
             let id = out.len();
-            out.push(finish(id, vec![p], vec![[0, 0]], n, n, StopReason::Isolated, dist, w, t));
+            out.push(finish(
+                id,
+                vec![p],
+                vec![[0, 0]],
+                (n, usize::MAX),
+                (n, usize::MAX),
+                StopReason::Isolated,
+                dist,
+                w,
+                t,
+            ));
             log.push(Decision::new(
                 Stage::Trace,
                 "isolated",
@@ -134,7 +234,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
             continue;
         }
         let Some(&e) = g.nodes[n].edges.iter().find(|&&e| !consumed[e]) else { continue };
-        let b = trace_one(g, n, e, &mut consumed, out.len(), dist, w, t, log);
+        let b = trace_one(g, &pairs, n, e, &mut consumed, out.len(), dist, w, t, log);
         out.push(b);
     }
     // Whatever is left (edges between junctions, rings): start at the top-left free edge end.
@@ -152,7 +252,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
             }
         }
         let Some((e, n, _)) = best else { break };
-        let b = trace_one(g, n, e, &mut consumed, out.len(), dist, w, t, log);
+        let b = trace_one(g, &pairs, n, e, &mut consumed, out.len(), dist, w, t, log);
         out.push(b);
     }
     out
@@ -189,9 +289,49 @@ fn leave_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
     [target[0] as f64 - c[0], target[1] as f64 - c[1]]
 }
 
+/// Records the pairing of every junction with more than two branches.
+fn log_pairs(g: &SkeletonGraph, pairs: &[Vec<BranchPair>], t: &Similarity, log: &mut Vec<Decision>) {
+    for (n, ps) in pairs.iter().enumerate() {
+        if ps.len() < 3 {
+            continue;
+        }
+        let c = g.nodes[n].centre;
+        let toward = |e: usize| {
+            let d = branch_dir(g, e, n);
+            let a = d[1].atan2(d[0]).to_degrees();
+            format!("{:.0}°", -a)
+        };
+        let mut said = Vec::new();
+        let mut alone = Vec::new();
+        for &(e, m) in ps {
+            match m {
+                Some((f, dev)) if e < f => {
+                    said.push(format!("{} with {} ({dev:.0}° off straight)", toward(e), toward(f)))
+                }
+                Some(_) => {}
+                None => alone.push(toward(e)),
+            }
+        }
+        let text = format!(
+            "junction N{n}: branches paired straight through: {}; {}",
+            if said.is_empty() { "none".to_string() } else { said.join(", ") },
+            if alone.is_empty() {
+                "every branch has a partner".to_string()
+            } else {
+                format!("unpaired (a stroke ends or starts here): {}", alone.join(", "))
+            }
+        );
+        log.push(
+            Decision::new(Stage::Trace, "junction_pairs", vec![format!("N{n}")], text)
+                .at(t.apply([c[0] + 0.5, c[1] + 0.5])),
+        );
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn trace_one(
     g: &SkeletonGraph,
+    pairs: &[Vec<BranchPair>],
     start: usize,
     first_edge: usize,
     consumed: &mut [bool],
@@ -247,10 +387,22 @@ fn trace_one(
         }
         // Fig. 6 at the branch point: unconsumed branches, most aligned with D first.
         let dv = [d.1 as f64, d.0 as f64];
+        // At a junction only the branch paired with the one it arrived on may continue it.
+        let paired = pairs[far].iter().find(|p| p.0 == edge).map(|p| p.1.map(|m| m.0));
+        if kind == NodeKind::Junction && g.edges[edge].a != g.edges[edge].b {
+            match paired {
+                Some(Some(m)) if !consumed[m] => {}
+                _ => {
+                    node = far;
+                    break StopReason::Unpaired;
+                }
+            }
+        }
         let mut cands: Vec<(usize, f64)> = g.nodes[far]
             .edges
             .iter()
             .filter(|&&e| !consumed[e] && g.edges[e].alive)
+            .filter(|&&e| kind != NodeKind::Junction || paired.is_none_or(|m| m == Some(e)))
             .map(|&e| (e, angle_between(dv, leave_dir(g, e, far))))
             .collect();
         cands.sort_by(|a, b| a.1.total_cmp(&b.1));
@@ -280,7 +432,7 @@ fn trace_one(
             None => break StopReason::NoAlignedBranch { best_angle_deg: None },
         }
     };
-    let b = finish(id, pixels, hist, start, node, stop, dist, w, t);
+    let b = finish(id, pixels, hist, (start, first_edge), (node, edge), stop, dist, w, t);
     let why = match &b.stop {
         StopReason::EndPoint => "reached a line end".to_string(),
         StopReason::NoAlignedBranch { best_angle_deg: Some(a) } => {
@@ -288,6 +440,9 @@ fn trace_one(
         }
         StopReason::NoAlignedBranch { best_angle_deg: None } => "every branch was already traced".to_string(),
         StopReason::Isolated => "lone pixel".to_string(),
+        StopReason::Unpaired => {
+            "at a junction where its branch pairs with no other (the others are other strokes)".to_string()
+        }
     };
     let dl = b.d_history.last().copied().unwrap_or([0, 0]);
     log.push(
@@ -314,8 +469,8 @@ fn finish(
     id: usize,
     pixels: Vec<[i32; 2]>,
     d_history: Vec<[i32; 2]>,
-    start_node: usize,
-    end_node: usize,
+    (start_node, start_edge): (usize, usize),
+    (end_node, end_edge): (usize, usize),
     stop: StopReason,
     dist: &[f32],
     w: usize,
@@ -330,5 +485,17 @@ fn finish(
         })
         .collect();
     let length = chain_length(&pixels);
-    BasicStroke { id, pixels, points_px, width_px, d_history, start_node, end_node, stop, length }
+    BasicStroke {
+        id,
+        pixels,
+        points_px,
+        width_px,
+        d_history,
+        start_node,
+        end_node,
+        stop,
+        start_edge,
+        end_edge,
+        length,
+    }
 }
