@@ -2,7 +2,10 @@
 //! of up to `join_max_turn_deg` at a shared corner or junction makes a turning stroke (折, 弯);
 //! a short basic stroke (below `hook_ratio` of the median length) that touches another one is a
 //! hook: its points are ordered away from the stroke it touches (reversed if needed) and it is
-//! appended at the end; a basic stroke that touches nothing stays alone (a dot, or a plain line).
+//! appended at the end — so is a piece up to [`HOOK_BACK_RATIO`] of the stroke it turns back
+//! from sharply, ending in a free tip (子's 竖钩); a basic stroke that touches nothing stays
+//! alone (a dot, or a plain line). At a junction, two nearly straight ends are joined only if the
+//! tracer's pairing paired their branches.
 //! Then each stroke gets its writing direction: a hook goes last; otherwise the paper's rule,
 //! top-to-bottom for vertical-ish pieces and left-to-right for horizontal-ish ones, except that a
 //! flat rising/falling diagonal (提 or a flat 撇) starts at its thicker end.
@@ -12,6 +15,10 @@ use super::graph::{NodeKind, SkeletonGraph, angle_between};
 use super::trace::{BasicStroke, PAIR_MAX_DEG, junction_pairs};
 use super::{BasicRef, Stroke, dist, resample_step};
 use crate::profile::ExtractionConfig;
+
+/// A piece that turns back sharply (over 60°) from the stroke it hangs from, ends in a free tip
+/// and is at most this fraction of that stroke's length is its hook (子's 竖钩, 卯's 横折钩).
+pub const HOOK_BACK_RATIO: f64 = 0.5;
 
 /// One end of a basic stroke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -152,7 +159,7 @@ pub fn connect(
         let tip_free = g.nodes[end_node(&basics[short.basic], !short.last)].kind == NodeKind::End;
         let hook = tip_free
             && (la.min(lb) < hook_len
-                || (turn > 60.0 && la.min(lb) < cfg.hook_ratio * la.max(lb) && long_in && short_back));
+                || (turn > 60.0 && la.min(lb) < HOOK_BACK_RATIO * la.max(lb) && long_in && short_back));
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
         // Both pieces keep their natural writing direction in the joined stroke: A then B, or
         // B then A. A hook only needs the long piece to run into the joint.

@@ -150,3 +150,17 @@ fn junction_pairs_the_straight_branches_only() {
     assert!(pie, "the 撇 runs from the top through the junction to the bottom left");
     assert!(ex.decisions.iter().any(|d| d.rule == "junction_pairs"));
 }
+
+#[test]
+fn long_hook_turning_back_is_joined() {
+    // 子's 竖钩: the hook is 0.4 of its vertical, longer than 0.3 of the median piece, but it
+    // turns back sharply from the vertical and ends in a free tip: one stroke, hook last.
+    let img = draw(200, 220, &[(110.0, 20.0, 110.0, 140.0, 7.0), (110.0, 140.0, 75.0, 112.0, 6.0)]);
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    assert_eq!(ex.strokes.len(), 1, "{:#?}", ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>());
+    let s = &ex.strokes[0];
+    let (a, b) = (s.points_px[0], s.points_px[s.points_px.len() - 1]);
+    assert!(a[1] < 40.0, "starts at the top: {a:?}");
+    assert!(b[0] < 90.0 && b[1] < 130.0, "ends at the hook tip: {b:?}");
+    assert!(ex.decisions.iter().any(|d| d.rule == "join_hook"));
+}
