@@ -97,6 +97,25 @@ pub fn line_steps(a: [i32; 2], b: [i32; 2]) -> Vec<[i32; 2]> {
         .collect()
 }
 
+/// `RawScratch::state` of a skeleton pixel that is in no node and not yet walked.
+const FREE: u32 = u32::MAX;
+/// `RawScratch::state` of a chain pixel already walked (node ids are below this).
+const VISITED: u32 = u32::MAX - 1;
+
+/// Per-pixel tables of [`SkeletonGraph::raw`], kept per thread and reused from glyph to glyph
+/// (they are only read at skeleton pixels, which each build writes first).
+#[derive(Default)]
+struct RawScratch {
+    /// 8-neighbour code of each skeleton pixel (bit k: `NEIGHBOURS[k]` is a skeleton pixel).
+    code: Vec<u8>,
+    /// Node id, [`FREE`] or [`VISITED`] of each skeleton pixel.
+    state: Vec<u32>,
+}
+
+thread_local! {
+    static RAW_SCRATCH: std::cell::RefCell<RawScratch> = std::cell::RefCell::new(RawScratch::default());
+}
+
 impl SkeletonGraph {
     /// Builds and cleans the graph of `skel`, using `dist` (half widths) for the scale of every
     /// clean-up rule; records each clean-up in `log`.
@@ -106,8 +125,11 @@ impl SkeletonGraph {
         let mut g = Self::raw(skel, dist, &on);
         g.work_width = skel.width;
         let mut radii: Vec<f64> = on.iter().map(|&i| dist[i] as f64).collect();
-        radii.sort_by(f64::total_cmp);
-        g.median_radius = radii.get(radii.len() / 2).copied().unwrap_or(1.0).max(1.0);
+        // The element a full sort would put in the middle (the order is total).
+        let mid = radii.len() / 2;
+        let median =
+            if radii.is_empty() { None } else { Some(*radii.select_nth_unstable_by(mid, f64::total_cmp).1) };
+        g.median_radius = median.unwrap_or(1.0).max(1.0);
         for _ in 0..4 {
             let a = g.prune_spurs(dist, skel.width, cfg, log);
             let b = g.merge_junctions(cfg, log);
@@ -120,35 +142,63 @@ impl SkeletonGraph {
         g
     }
 
-    /// The graph straight from the skeleton pixels.
+    /// The graph straight from the skeleton pixels (`on`: their indices in raster order).
+    /// Per-pixel tables live in a per-thread [`RawScratch`]; only skeleton pixels are read or
+    /// written, so nothing is cleared between glyphs.
     fn raw(skel: &Bitmap, dist: &[f32], on: &[usize]) -> Self {
+        RAW_SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut scratch) => Self::raw_in(skel, dist, on, &mut scratch),
+            Err(_) => Self::raw_in(skel, dist, on, &mut RawScratch::default()),
+        })
+    }
+
+    fn raw_in(skel: &Bitmap, dist: &[f32], on: &[usize], scratch: &mut RawScratch) -> Self {
         let (w, h) = (skel.width, skel.height);
         let idx = |p: [i32; 2]| p[1] as usize * w + p[0] as usize;
-        let neigh = |p: [i32; 2]| {
-            NEIGHBOURS.iter().map(move |&(dx, dy)| [p[0] + dx, p[1] + dy]).filter(|q| skel.get(q[0], q[1]))
-        };
         let at_index = |i: usize| [(i % w) as i32, (i / w) as i32];
-        let mut deg = vec![0u8; w * h];
-        for &i in on {
-            deg[i] = neigh(at_index(i)).count() as u8;
+        if scratch.code.len() < w * h {
+            scratch.code.resize(w * h, 0);
+            scratch.state.resize(w * h, FREE);
         }
-        // Node id of each pixel (u32: half the memory to clear per glyph), NONE if none.
-        const NONE: u32 = u32::MAX;
-        let mut node_of = vec![NONE; w * h];
+        // `code`: which of the eight neighbours (bit k = NEIGHBOURS[k]) are skeleton pixels.
+        let code = &mut scratch.code[..w * h];
+        // `state`: node id, or FREE / VISITED (a chain pixel already walked).
+        let state = &mut scratch.state[..w * h];
+        for &i in on {
+            let p = at_index(i);
+            let mut c = 0u8;
+            for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
+                c |= (skel.get(p[0] + dx, p[1] + dy) as u8) << k;
+            }
+            code[i] = c;
+            state[i] = FREE;
+        }
+        let code = &*code;
+        // Skeleton neighbours of skeleton pixel `p`, in NEIGHBOURS order.
+        let neigh = |p: [i32; 2]| {
+            let c = code[idx(p)];
+            NEIGHBOURS
+                .iter()
+                .enumerate()
+                .filter(move |&(k, _)| (c >> k) & 1 != 0)
+                .map(move |(_, &(dx, dy))| [p[0] + dx, p[1] + dy])
+        };
+        let deg = |i: usize| code[i].count_ones();
+        let is_node = |v: u32| v < VISITED;
         let mut g = SkeletonGraph::default();
         // Junction clusters and ends.
         for &i in on {
             let p = at_index(i);
-            if skel.data[idx(p)] == 0 || node_of[idx(p)] != NONE {
+            if state[i] != FREE {
                 continue;
             }
-            let d = deg[idx(p)];
+            let d = deg(i);
             if d == 2 {
                 continue;
             }
             let id = g.nodes.len();
             let mut pixels = vec![p];
-            node_of[idx(p)] = id as u32;
+            state[i] = id as u32;
             let kind = match d {
                 0 => NodeKind::Isolated,
                 1 => NodeKind::End,
@@ -157,8 +207,8 @@ impl SkeletonGraph {
                     while k < pixels.len() {
                         let q = pixels[k];
                         for r in neigh(q) {
-                            if deg[idx(r)] >= 3 && node_of[idx(r)] == NONE {
-                                node_of[idx(r)] = id as u32;
+                            if deg(idx(r)) >= 3 && state[idx(r)] == FREE {
+                                state[idx(r)] = id as u32;
                                 pixels.push(r);
                             }
                         }
@@ -170,17 +220,16 @@ impl SkeletonGraph {
             g.nodes.push(make_node(kind, pixels, dist, w));
         }
         // Chains.
-        let mut visited = vec![false; w * h];
         let mut direct: Vec<(usize, usize)> = Vec::new();
         for n in 0..g.nodes.len() {
-            let pix = g.nodes[n].pixels.clone();
-            for q in pix {
-                for r in neigh(q).collect::<Vec<_>>() {
-                    let rn = node_of[idx(r)];
+            for qi in 0..g.nodes[n].pixels.len() {
+                let q = g.nodes[n].pixels[qi];
+                for r in neigh(q) {
+                    let rn = state[idx(r)];
                     if rn == n as u32 {
                         continue;
                     }
-                    if rn != NONE {
+                    if is_node(rn) {
                         let key = (idx(q).min(idx(r)), idx(q).max(idx(r)));
                         if !direct.contains(&key) {
                             direct.push(key);
@@ -188,23 +237,22 @@ impl SkeletonGraph {
                         }
                         continue;
                     }
-                    if visited[idx(r)] {
+                    if rn == VISITED {
                         continue;
                     }
                     let mut chain = vec![q, r];
-                    visited[idx(r)] = true;
+                    state[idx(r)] = VISITED;
                     let (mut prev, mut cur) = (q, r);
                     let end = loop {
-                        let next = neigh(cur)
-                            .find(|&s| s != prev && s != q && (node_of[idx(s)] != NONE || !visited[idx(s)]));
+                        let next = neigh(cur).find(|&s| s != prev && s != q && state[idx(s)] != VISITED);
                         match next {
                             None => break None,
                             Some(s) => {
                                 chain.push(s);
-                                if node_of[idx(s)] != NONE {
-                                    break Some(node_of[idx(s)] as usize);
+                                if is_node(state[idx(s)]) {
+                                    break Some(state[idx(s)] as usize);
                                 }
-                                visited[idx(s)] = true;
+                                state[idx(s)] = VISITED;
                                 prev = cur;
                                 cur = s;
                             }
@@ -221,22 +269,22 @@ impl SkeletonGraph {
         // Closed rings without any node: start a corner node at their first pixel.
         for &i in on {
             let p = at_index(i);
-            if skel.data[idx(p)] == 0 || visited[idx(p)] || node_of[idx(p)] != NONE {
+            if state[i] != FREE {
                 continue;
             }
             let id = g.nodes.len();
-            node_of[idx(p)] = id as u32;
+            state[i] = id as u32;
             g.nodes.push(make_node(NodeKind::Corner, vec![p], dist, w));
             let mut chain = vec![p];
             let (mut prev, mut cur) = (p, p);
-            while let Some(s) = neigh(cur).find(|&s| s != prev && !visited[idx(s)] && s != p) {
-                visited[idx(s)] = true;
+            while let Some(s) = neigh(cur).find(|&s| s != prev && state[idx(s)] == FREE && s != p) {
+                state[idx(s)] = VISITED;
                 chain.push(s);
                 prev = cur;
                 cur = s;
             }
             chain.push(p);
-            visited[idx(p)] = true;
+            // The start pixel is a node now: a later ring never walks into it.
             g.add_edge(id, id, chain);
         }
         g
@@ -436,8 +484,12 @@ impl SkeletonGraph {
                 if na.kind != NodeKind::Junction || nb.kind != NodeKind::Junction {
                     continue;
                 }
-                let len = chain_length(&ed.pixels);
                 let limit = cfg.junction_merge_ratio * 0.5 * (self.node_width(ed.a) + self.node_width(ed.b));
+                // Every step is at least 1 px (and a float sum of such steps is never less).
+                if ed.pixels.len().saturating_sub(1) as f64 >= limit {
+                    continue;
+                }
+                let len = chain_length(&ed.pixels);
                 if len < limit && best.is_none_or(|b| len < b.1) {
                     best = Some((e, len, limit));
                 }
@@ -502,11 +554,13 @@ impl SkeletonGraph {
                 if !self.edges[e1].alive {
                     continue;
                 }
-                let l1 = chain_length(&self.edges[e1].pixels);
-                if self.edges[e1].a == self.edges[e1].b
+                // Lengths are measured only where a ring is found (most edges are in none).
+                let loop_edge = self.edges[e1].a == self.edges[e1].b;
+                if loop_edge
                     && self.nodes[n].kind == NodeKind::Junction
-                    && l1 < limit
+                    && chain_length(&self.edges[e1].pixels) < limit
                 {
+                    let l1 = chain_length(&self.edges[e1].pixels);
                     self.remove_edge(e1);
                     changed = true;
                     log.push(Decision::new(
@@ -526,6 +580,7 @@ impl SkeletonGraph {
                     if a1 == b1 || !((a1 == a2 && b1 == b2) || (a1 == b2 && b1 == a2)) {
                         continue;
                     }
+                    let l1 = chain_length(&self.edges[e1].pixels);
                     let l2 = chain_length(&self.edges[e2].pixels);
                     if l1 + l2 < limit {
                         let drop = if l1 >= l2 { e1 } else { e2 };
@@ -574,6 +629,9 @@ impl SkeletonGraph {
             let hi = if self.nodes[self.edges[e].b].kind == NodeKind::Corner { 2 * l } else { l };
             if n > lo + hi {
                 for i in lo..n - hi {
+                    if !may_turn_more(p[i - l], p[i], p[i + l], CORNER_COS_BOUND) {
+                        continue;
+                    }
                     let t = turn_deg(p[i - l], p[i], p[i + l]);
                     if t > CORNER_TURN_DEG && best.is_none_or(|b| t > b.1) {
                         best = Some((i, t));
@@ -627,6 +685,22 @@ fn refine_corner(p: &[[i32; 2]], i: usize, l: usize) -> usize {
     best.0.clamp(1, p.len() - 2)
 }
 
+/// A cosine a little above cos([`CORNER_TURN_DEG`]): a turn whose cosine is above it is
+/// certainly under [`CORNER_TURN_DEG`] as [`turn_deg`] computes it (the margin, 1e-9, is far
+/// larger than the rounding of `acos` and the conversion to degrees).
+const CORNER_COS_BOUND: f64 = 0.642_787_609_686_539_3 + 1e-9;
+
+/// Whether the turn at `b` between `a→b` and `b→c` may exceed the angle whose cosine is
+/// `cos_bound` (false: it certainly does not), without the arc cosine of [`turn_deg`].
+fn may_turn_more(a: [i32; 2], b: [i32; 2], c: [i32; 2], cos_bound: f64) -> bool {
+    let u = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
+    let v = [(c[0] - b[0]) as f64, (c[1] - b[1]) as f64];
+    let nu = (u[0] * u[0] + u[1] * u[1]).sqrt();
+    let nv = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    // A zero vector is a turn of 0.
+    nu != 0.0 && nv != 0.0 && (u[0] * v[0] + u[1] * v[1]) / (nu * nv) <= cos_bound
+}
+
 /// Turn angle at `b` between `a→b` and `b→c`, degrees (0 = straight on).
 pub fn turn_deg(a: [i32; 2], b: [i32; 2], c: [i32; 2]) -> f64 {
     let u = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
@@ -656,4 +730,28 @@ fn make_node_r(kind: NodeKind, pixels: Vec<[i32; 2]>, radius: f64) -> Node {
         pixels.iter().map(|p| p[1] as f64).sum::<f64>() / n,
     ];
     Node { kind, pixels, centre, radius, edges: Vec::new(), alive: true }
+}
+
+#[cfg(test)]
+mod speed_tests {
+    use super::*;
+
+    #[test]
+    fn corner_cosine_bound_matches_the_angle() {
+        assert!((CORNER_COS_BOUND - 1e-9 - CORNER_TURN_DEG.to_radians().cos()).abs() < 1e-15);
+        // Every integer turn in a 17×17 neighbourhood: when the bound says no, turn_deg agrees.
+        let r = 8;
+        for ux in -r..=r {
+            for uy in -r..=r {
+                for vx in -r..=r {
+                    for vy in -r..=r {
+                        let (a, b, c) = ([0, 0], [ux, uy], [ux + vx, uy + vy]);
+                        if !may_turn_more(a, b, c, CORNER_COS_BOUND) {
+                            assert!(turn_deg(a, b, c) <= CORNER_TURN_DEG, "{a:?} {b:?} {c:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -30,11 +30,45 @@ fn width(s: &Stroke) -> f64 {
     if s.width_px.is_empty() { 1.0 } else { s.width_px.iter().sum::<f64>() / s.width_px.len() as f64 }
 }
 
-/// Where `a` and `b` cross (segment intersection), with the index along each.
-fn crossing(a: &Stroke, b: &Stroke) -> Option<(usize, usize)> {
-    let step = 3;
-    let pa: Vec<(usize, [f64; 2])> = a.points_px.iter().copied().enumerate().step_by(step).collect();
-    let pb: Vec<(usize, [f64; 2])> = b.points_px.iter().copied().enumerate().step_by(step).collect();
+/// Every third point of a stroke with its index: the polyline [`crossing`] tests.
+fn crossing_samples(s: &Stroke) -> Vec<(usize, [f64; 2])> {
+    s.points_px.iter().copied().enumerate().step_by(3).collect()
+}
+
+/// Margin of the box test in [`crossing`], image px: segments whose boxes are farther apart
+/// than this cannot pass [`seg_intersect`] (only four points collinear to within rounding
+/// could, where its answer is rounding noise).
+const CROSSING_BOX_MARGIN_PX: f64 = 1e-6;
+
+/// Where the sampled strokes `pa` and `pb` ([`crossing_samples`]) cross (segment
+/// intersection), with the index along each: the first crossing segment of `pa`, then of `pb`.
+fn crossing(pa: &[(usize, [f64; 2])], pb: &[(usize, [f64; 2])]) -> Option<(usize, usize)> {
+    let m = CROSSING_BOX_MARGIN_PX;
+    for wa in pa.windows(2) {
+        let (p1, p2) = (wa[0].1, wa[1].1);
+        let (x0, x1) = (p1[0].min(p2[0]) - m, p1[0].max(p2[0]) + m);
+        let (y0, y1) = (p1[1].min(p2[1]) - m, p1[1].max(p2[1]) + m);
+        for wb in pb.windows(2) {
+            let (q1, q2) = (wb[0].1, wb[1].1);
+            // Box test first (cheap), then the exact test.
+            if (q1[0] < x0 && q2[0] < x0)
+                || (q1[0] > x1 && q2[0] > x1)
+                || (q1[1] < y0 && q2[1] < y0)
+                || (q1[1] > y1 && q2[1] > y1)
+            {
+                continue;
+            }
+            if seg_intersect(p1, p2, q1, q2) {
+                return Some((wa[0].0, wb[0].0));
+            }
+        }
+    }
+    None
+}
+
+/// [`crossing`] without the box test, for the equivalence test.
+#[cfg(test)]
+fn crossing_plain(pa: &[(usize, [f64; 2])], pb: &[(usize, [f64; 2])]) -> Option<(usize, usize)> {
     for wa in pa.windows(2) {
         for wb in pb.windows(2) {
             if seg_intersect(wa[0].1, wa[1].1, wb[0].1, wb[1].1) {
@@ -221,6 +255,7 @@ pub fn order(
     // before[i] = strokes that must come before i, with the rule.
     let mut before: Vec<Vec<(usize, &'static str)>> = vec![Vec::new(); n];
     if cfg.order_rules {
+        let samples: Vec<Vec<(usize, [f64; 2])>> = strokes.iter().map(crossing_samples).collect();
         for i in 0..n {
             for j in 0..n {
                 if i >= j {
@@ -245,7 +280,7 @@ pub fn order(
                         _ => {}
                     }
                 }
-                if let Some((ia, ib)) = crossing(a, b) {
+                if let Some((ia, ib)) = crossing(&samples[i], &samples[j]) {
                     let reach = (1.5 * w).max(8.0) as usize;
                     let da = local_dir(a, ia, reach);
                     let db = local_dir(b, ib, reach);
@@ -346,4 +381,43 @@ pub fn order(
     }
     let mut slots: Vec<Option<Stroke>> = strokes.into_iter().map(Some).collect();
     out_idx.into_iter().filter_map(|i| slots[i].take()).collect()
+}
+
+#[cfg(test)]
+mod crossing_tests {
+    use super::*;
+
+    /// The box test never changes the answer: random walks (some collinear, axis-aligned, on
+    /// a half-pixel grid or anywhere) against the plain all-pairs test.
+    #[test]
+    fn box_test_keeps_every_crossing() {
+        let mut rng = fastrand::Rng::with_seed(5);
+        let walk = |rng: &mut fastrand::Rng, grid: bool| -> Vec<(usize, [f64; 2])> {
+            let n = rng.usize(0..30);
+            let mut p = [rng.f64() * 40.0, rng.f64() * 40.0];
+            let step = [rng.f64() * 4.0 - 2.0, rng.f64() * 4.0 - 2.0];
+            (0..n)
+                .map(|i| {
+                    if rng.u8(..4) == 0 {
+                        p = [p[0] + rng.f64() * 6.0 - 3.0, p[1] + rng.f64() * 6.0 - 3.0];
+                    } else {
+                        p = [p[0] + step[0], p[1] + step[1]];
+                    }
+                    if grid {
+                        p = [(2.0 * p[0]).round() / 2.0, (2.0 * p[1]).round() / 2.0];
+                    }
+                    (3 * i, p)
+                })
+                .collect()
+        };
+        let mut found = 0;
+        for k in 0..20_000 {
+            let grid = k % 2 == 0;
+            let (a, b) = (walk(&mut rng, grid), walk(&mut rng, grid));
+            let got = crossing(&a, &b);
+            assert_eq!(got, crossing_plain(&a, &b), "{a:?} {b:?}");
+            found += got.is_some() as usize;
+        }
+        assert!(found > 1000, "the test must see crossings ({found})");
+    }
 }
