@@ -108,14 +108,18 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
     // The source columns (floor and next) and fraction of every work column, computed once.
     let mut ca = Vec::with_capacity(ww);
     let mut cb = Vec::with_capacity(ww);
-    let mut fx = Vec::with_capacity(ww);
+    // `across[i][c]`: the horizontal interpolation `(1 - ax)·f0 + ax·f1` of the two-pixel code
+    // c (bits f0, f1) at work column i, the same expression as on the f64 samples.
+    let mut across = Vec::with_capacity(ww);
     for i in 0..ww {
         let sx = image_from_work.tx + (i as f64 + 0.5) * scale - 0.5;
         let f = sx.floor();
         let ix = f as i32;
         ca.push(inside(ix, w));
         cb.push(inside(ix + 1, w));
-        fx.push(sx - f);
+        let ax = sx - f;
+        let bit = |c: u8, k: u8| ((c >> k) & 1) as f64;
+        across.push([0u8, 1, 2, 3].map(|c| (1.0 - ax) * bit(c, 0) + ax * bit(c, 1)));
     }
     // `pair[r]`: for padded source row r, at every work column, the two source pixels as
     // bits 0 and 1 (computed the first time the row is used).
@@ -161,11 +165,9 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
             if i >= ww {
                 break;
             }
-            let q = pa[i] | pb[i] << 2;
-            let ax = fx[i];
             // The bilinear value, term for term as on f64 samples.
-            let f = |bit: u8| ((q >> bit) & 1) as f64;
-            let b = (1.0 - ay) * ((1.0 - ax) * f(0) + ax * f(1)) + ay * ((1.0 - ax) * f(2) + ax * f(3));
+            let t = &across[i];
+            let b = (1.0 - ay) * t[pa[i] as usize] + ay * t[pb[i] as usize];
             out[i] = (b >= 0.5) as u8;
             i += 1;
         }

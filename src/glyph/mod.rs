@@ -105,9 +105,19 @@ impl Bitmap {
         self.data[y * self.width + x] = v as u8;
     }
 
-    /// Number of ink pixels.
+    /// Number of ink pixels (eight at a time: the top bit of each non-zero byte, counted).
     pub fn count(&self) -> usize {
-        self.data.iter().filter(|&&v| v != 0).count()
+        let mut chunks = self.data.chunks_exact(8);
+        let mut n = 0usize;
+        for c in &mut chunks {
+            let mut a = [0u8; 8];
+            a.copy_from_slice(c);
+            let v = u64::from_le_bytes(a);
+            let hi =
+                ((v & 0x7f7f_7f7f_7f7f_7f7f).wrapping_add(0x7f7f_7f7f_7f7f_7f7f) | v) & 0x8080_8080_8080_8080;
+            n += hi.count_ones() as usize;
+        }
+        n + chunks.remainder().iter().filter(|&&v| v != 0).count()
     }
 
     /// Indices (`y · width + x`) of the ink pixels in raster order; fast on sparse images.

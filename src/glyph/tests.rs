@@ -168,3 +168,13 @@ fn ink_indices_are_the_ink_pixels_in_raster_order() {
         assert_eq!(b.ink_indices(), slow);
     }
 }
+
+#[test]
+fn ink_count_counts_every_non_zero_byte() {
+    let mut rng = fastrand::Rng::with_seed(3);
+    for n in 0..200 {
+        let data: Vec<u8> = (0..n).map(|_| if rng.bool() { 0 } else { rng.u8(..) }).collect();
+        let b = Bitmap { width: n, height: 1, data };
+        assert_eq!(b.count(), b.data.iter().filter(|&&v| v != 0).count());
+    }
+}
