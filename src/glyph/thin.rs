@@ -89,50 +89,54 @@ pub fn thin(b: &Bitmap) -> Bitmap {
     let (stride, rows) = (img.stride, img.rows);
     // Words of the padded image: guard word at both ends of every row, guard row above and below.
     let n = img.words.len();
-    // The sub-iteration of the last deletion in or next to each word (-1: none yet, and every
-    // word is evaluated in the first two sub-iterations).
-    let mut last_change = vec![-1i64; n];
+    // Per word, the sub-iteration of the last deletion in or next to it, plus two (`stamp`: 1 =
+    // none yet, so every word is evaluated in the first two sub-iterations). A word is
+    // evaluated in sub-iteration s only if its stamp is at least s.
+    let mut stamp = vec![1u32; n];
     let mut del = vec![0u64; n];
     let mut changed: Vec<usize> = Vec::new();
-    let mut step_no: i64 = 0;
+    let mut step_no: u32 = 0;
     // Consecutive sub-iterations without a deletion; two end the thinning.
     let mut idle = 0;
     while idle < 2 {
         let step = (step_no & 1) as usize;
         changed.clear();
-        {
+        for y in 1..rows - 1 {
+            let row = y * stride;
+            let st = &stamp[row..row + stride];
             let wd = &img.words;
-            for y in 1..rows - 1 {
-                let row = y * stride;
-                for k in row + 1..row + stride - 1 {
-                    if last_change[k] < step_no - 2 || wd[k] == 0 {
-                        continue;
-                    }
-                    let up = [wd[k - stride - 1], wd[k - stride], wd[k - stride + 1]];
-                    let mid = [wd[k - 1], wd[k], wd[k + 1]];
-                    let down = [wd[k + stride - 1], wd[k + stride], wd[k + stride + 1]];
-                    let d = deletable(up, mid, down, step);
-                    if d != 0 {
-                        del[k] = d;
-                        changed.push(k);
-                    }
+            let (up, mid, down) =
+                (&wd[row - stride..row], &wd[row..row + stride], &wd[row + stride..row + 2 * stride]);
+            for x in 1..stride - 1 {
+                if st[x] < step_no || mid[x] == 0 {
+                    continue;
+                }
+                let d = deletable(
+                    [up[x - 1], up[x], up[x + 1]],
+                    [mid[x - 1], mid[x], mid[x + 1]],
+                    [down[x - 1], down[x], down[x + 1]],
+                    step,
+                );
+                if d != 0 {
+                    del[row + x] = d;
+                    changed.push(row + x);
                 }
             }
         }
         idle = if changed.is_empty() { idle + 1 } else { 0 };
+        let mark = step_no + 2;
         for &k in &changed {
             let d = del[k];
             img.words[k] &= !d;
-            del[k] = 0;
             // A word sees its left and right words only through their edge bits.
             let (left, right) = (d & 1 != 0, d >> 63 != 0);
             for r in [k - stride, k, k + stride] {
-                last_change[r] = step_no;
+                stamp[r] = mark;
                 if left {
-                    last_change[r - 1] = step_no;
+                    stamp[r - 1] = mark;
                 }
                 if right {
-                    last_change[r + 1] = step_no;
+                    stamp[r + 1] = mark;
                 }
             }
         }

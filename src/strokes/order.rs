@@ -44,10 +44,15 @@ const CROSSING_BOX_MARGIN_PX: f64 = 1e-6;
 /// intersection), with the index along each: the first crossing segment of `pa`, then of `pb`.
 fn crossing(pa: &[(usize, [f64; 2])], pb: &[(usize, [f64; 2])]) -> Option<(usize, usize)> {
     let m = CROSSING_BOX_MARGIN_PX;
+    // The box of all of `pb`: a segment of `pa` apart from it crosses none of `pb`.
+    let bb = pb.iter().fold(NO_BOX, |b, &(_, q)| union(b, [q[0], q[1], q[0], q[1]]));
     for wa in pa.windows(2) {
         let (p1, p2) = (wa[0].1, wa[1].1);
         let (x0, x1) = (p1[0].min(p2[0]) - m, p1[0].max(p2[0]) + m);
         let (y0, y1) = (p1[1].min(p2[1]) - m, p1[1].max(p2[1]) + m);
+        if bb[2] < x0 || bb[0] > x1 || bb[3] < y0 || bb[1] > y1 {
+            continue;
+        }
         for wb in pb.windows(2) {
             let (q1, q2) = (wb[0].1, wb[1].1);
             // Box test first (cheap), then the exact test.
