@@ -35,23 +35,26 @@ pub fn otsu_threshold(gray: &GrayImage) -> Option<u8> {
     Some(best_t as u8)
 }
 
-/// Gray-level histogram. Four interleaved tables, so that runs of equal pixels (the paper) do
-/// not wait on one counter.
+/// Gray-level histogram. Eight interleaved tables, so that runs of equal pixels (the paper) do
+/// not wait on one counter. The tables count u32 in blocks of 2³¹ pixels (at most 2²⁸ per
+/// counter) and are summed into u64.
 fn histogram(px: &[u8]) -> [u64; 256] {
-    let mut t = [[0u64; 256]; 4];
-    let mut chunks = px.chunks_exact(4);
-    for c in &mut chunks {
-        t[0][c[0] as usize] += 1;
-        t[1][c[1] as usize] += 1;
-        t[2][c[2] as usize] += 1;
-        t[3][c[3] as usize] += 1;
-    }
-    for &g in chunks.remainder() {
-        t[0][g as usize] += 1;
-    }
     let mut hist = [0u64; 256];
-    for (i, h) in hist.iter_mut().enumerate() {
-        *h = t[0][i] + t[1][i] + t[2][i] + t[3][i];
+    // 2³¹ pixels per block: at most 2²⁸ per table and counter.
+    for block in px.chunks(1 << 31) {
+        let mut t = [[0u32; 256]; 8];
+        let mut chunks = block.chunks_exact(8);
+        for c in &mut chunks {
+            for (k, &g) in c.iter().enumerate() {
+                t[k][g as usize] += 1;
+            }
+        }
+        for &g in chunks.remainder() {
+            t[0][g as usize] += 1;
+        }
+        for (i, h) in hist.iter_mut().enumerate() {
+            *h += t.iter().map(|tk| tk[i] as u64).sum::<u64>();
+        }
     }
     hist
 }

@@ -155,7 +155,16 @@ impl SkeletonGraph {
     fn raw_in(skel: &Bitmap, dist: &[f32], on: &[usize], scratch: &mut RawScratch) -> Self {
         let (w, h) = (skel.width, skel.height);
         let idx = |p: [i32; 2]| p[1] as usize * w + p[0] as usize;
-        let at_index = |i: usize| [(i % w) as i32, (i / w) as i32];
+        // (index, [x, y]) of every skeleton pixel, in raster order, without a division.
+        let pixels_of = || {
+            let mut y = 0usize;
+            on.iter().map(move |&i| {
+                while i >= (y + 1) * w {
+                    y += 1;
+                }
+                (i, [(i - y * w) as i32, y as i32])
+            })
+        };
         if scratch.code.len() < w * h {
             scratch.code.resize(w * h, 0);
             scratch.state.resize(w * h, FREE);
@@ -164,11 +173,21 @@ impl SkeletonGraph {
         let code = &mut scratch.code[..w * h];
         // `state`: node id, or FREE / VISITED (a chain pixel already walked).
         let state = &mut scratch.state[..w * h];
-        for &i in on {
-            let p = at_index(i);
+        let data = &skel.data;
+        for (i, p) in pixels_of() {
             let mut c = 0u8;
-            for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
-                c |= (skel.get(p[0] + dx, p[1] + dy) as u8) << k;
+            if p[0] >= 1 && p[1] >= 1 && (p[0] as usize) + 1 < w && (p[1] as usize) + 1 < h {
+                // Inside the frame: the neighbours by offset.
+                let at = |dx: i32, dy: i32| {
+                    (data[(i as isize + dy as isize * w as isize + dx as isize) as usize] != 0) as u8
+                };
+                for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
+                    c |= at(dx, dy) << k;
+                }
+            } else {
+                for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
+                    c |= (skel.get(p[0] + dx, p[1] + dy) as u8) << k;
+                }
             }
             code[i] = c;
             state[i] = FREE;
@@ -187,8 +206,7 @@ impl SkeletonGraph {
         let is_node = |v: u32| v < VISITED;
         let mut g = SkeletonGraph::default();
         // Junction clusters and ends.
-        for &i in on {
-            let p = at_index(i);
+        for (i, p) in pixels_of() {
             if state[i] != FREE {
                 continue;
             }
@@ -267,8 +285,7 @@ impl SkeletonGraph {
             }
         }
         // Closed rings without any node: start a corner node at their first pixel.
-        for &i in on {
-            let p = at_index(i);
+        for (i, p) in pixels_of() {
             if state[i] != FREE {
                 continue;
             }
