@@ -111,10 +111,13 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
     // `across[i][c]`: the horizontal interpolation `(1 - ax)·f0 + ax·f1` of the two-pixel code
     // c (bits f0, f1) at work column i, the same expression as on the f64 samples.
     let mut across = Vec::with_capacity(ww);
+    // The floor source column of every work column (non-decreasing).
+    let mut ixs = Vec::with_capacity(ww);
     for i in 0..ww {
         let sx = image_from_work.tx + (i as f64 + 0.5) * scale - 0.5;
         let f = sx.floor();
         let ix = f as i32;
+        ixs.push(ix);
         ca.push(inside(ix, w));
         cb.push(inside(ix + 1, w));
         let ax = sx - f;
@@ -133,10 +136,22 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
             if r == 0 {
                 return; // outside: background, already 0
             }
-            for (d, &v) in src[1..=w].iter_mut().zip(&mask.data[(r - 1) * w..r * w]) {
+            let row = &mask.data[(r - 1) * w..r * w];
+            let first = find_ne(row, 0, 0);
+            if first >= w {
+                return; // no ink: background, already 0
+            }
+            let last = rfind_ne(row, 0);
+            // Only work columns whose floor column is in first - 1 ..= last see ink; they read
+            // the source columns first - 1 ..= last + 1 (clamped), copied here.
+            let (xa, xb) = (first.saturating_sub(1), (last + 2).min(w));
+            for (d, &v) in src[xa + 1..=xb].iter_mut().zip(&row[xa..xb]) {
                 *d = (v != 0) as u8;
             }
-            for ((p, &a), &b) in pair[r * ww..(r + 1) * ww].iter_mut().zip(&ca).zip(&cb) {
+            let lo = ixs.partition_point(|&ix| ix < first as i32 - 1);
+            let hi = ixs.partition_point(|&ix| ix <= last as i32);
+            let out = &mut pair[r * ww + lo..r * ww + hi];
+            for ((p, &a), &b) in out.iter_mut().zip(&ca[lo..hi]).zip(&cb[lo..hi]) {
                 *p = src[a] | src[b] << 1;
             }
         }

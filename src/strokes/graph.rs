@@ -750,8 +750,203 @@ fn make_node_r(kind: NodeKind, pixels: Vec<[i32; 2]>, radius: f64) -> Node {
 }
 
 #[cfg(test)]
+impl SkeletonGraph {
+    /// The straightforward construction the fast [`SkeletonGraph::raw`] must match: dense
+    /// per-pixel tables, neighbours by bounds-checked lookups.
+    fn raw_reference(skel: &Bitmap, dist: &[f32], on: &[usize]) -> Self {
+        let (w, h) = (skel.width, skel.height);
+        let idx = |p: [i32; 2]| p[1] as usize * w + p[0] as usize;
+        let neigh = |p: [i32; 2]| {
+            NEIGHBOURS.iter().map(move |&(dx, dy)| [p[0] + dx, p[1] + dy]).filter(|q| skel.get(q[0], q[1]))
+        };
+        let at_index = |i: usize| [(i % w) as i32, (i / w) as i32];
+        let mut deg = vec![0u8; w * h];
+        for &i in on {
+            deg[i] = neigh(at_index(i)).count() as u8;
+        }
+        // Node id of each pixel (u32: half the memory to clear per glyph), NONE if none.
+        const NONE: u32 = u32::MAX;
+        let mut node_of = vec![NONE; w * h];
+        let mut g = SkeletonGraph::default();
+        // Junction clusters and ends.
+        for &i in on {
+            let p = at_index(i);
+            if skel.data[idx(p)] == 0 || node_of[idx(p)] != NONE {
+                continue;
+            }
+            let d = deg[idx(p)];
+            if d == 2 {
+                continue;
+            }
+            let id = g.nodes.len();
+            let mut pixels = vec![p];
+            node_of[idx(p)] = id as u32;
+            let kind = match d {
+                0 => NodeKind::Isolated,
+                1 => NodeKind::End,
+                _ => {
+                    let mut k = 0;
+                    while k < pixels.len() {
+                        let q = pixels[k];
+                        for r in neigh(q) {
+                            if deg[idx(r)] >= 3 && node_of[idx(r)] == NONE {
+                                node_of[idx(r)] = id as u32;
+                                pixels.push(r);
+                            }
+                        }
+                        k += 1;
+                    }
+                    NodeKind::Junction
+                }
+            };
+            g.nodes.push(make_node(kind, pixels, dist, w));
+        }
+        // Chains.
+        let mut visited = vec![false; w * h];
+        let mut direct: Vec<(usize, usize)> = Vec::new();
+        for n in 0..g.nodes.len() {
+            let pix = g.nodes[n].pixels.clone();
+            for q in pix {
+                for r in neigh(q).collect::<Vec<_>>() {
+                    let rn = node_of[idx(r)];
+                    if rn == n as u32 {
+                        continue;
+                    }
+                    if rn != NONE {
+                        let key = (idx(q).min(idx(r)), idx(q).max(idx(r)));
+                        if !direct.contains(&key) {
+                            direct.push(key);
+                            g.add_edge(n, rn as usize, vec![q, r]);
+                        }
+                        continue;
+                    }
+                    if visited[idx(r)] {
+                        continue;
+                    }
+                    let mut chain = vec![q, r];
+                    visited[idx(r)] = true;
+                    let (mut prev, mut cur) = (q, r);
+                    let end = loop {
+                        let next = neigh(cur)
+                            .find(|&s| s != prev && s != q && (node_of[idx(s)] != NONE || !visited[idx(s)]));
+                        match next {
+                            None => break None,
+                            Some(s) => {
+                                chain.push(s);
+                                if node_of[idx(s)] != NONE {
+                                    break Some(node_of[idx(s)] as usize);
+                                }
+                                visited[idx(s)] = true;
+                                prev = cur;
+                                cur = s;
+                            }
+                        }
+                    };
+                    match end {
+                        Some(m) => g.add_edge(n, m, chain),
+                        // A chain that runs back to its own start cluster through `q`.
+                        None => g.add_edge(n, n, chain),
+                    };
+                }
+            }
+        }
+        // Closed rings without any node: start a corner node at their first pixel.
+        for &i in on {
+            let p = at_index(i);
+            if skel.data[idx(p)] == 0 || visited[idx(p)] || node_of[idx(p)] != NONE {
+                continue;
+            }
+            let id = g.nodes.len();
+            node_of[idx(p)] = id as u32;
+            g.nodes.push(make_node(NodeKind::Corner, vec![p], dist, w));
+            let mut chain = vec![p];
+            let (mut prev, mut cur) = (p, p);
+            while let Some(s) = neigh(cur).find(|&s| s != prev && !visited[idx(s)] && s != p) {
+                visited[idx(s)] = true;
+                chain.push(s);
+                prev = cur;
+                cur = s;
+            }
+            chain.push(p);
+            visited[idx(p)] = true;
+            g.add_edge(id, id, chain);
+        }
+        g
+    }
+}
+
+#[cfg(test)]
 mod speed_tests {
     use super::*;
+
+    fn describe(g: &SkeletonGraph) -> String {
+        format!("{:?}\n{:?}", g.nodes, g.edges)
+    }
+
+    /// Random thick strokes, rectangles (rings after thinning) and pixels on the border.
+    fn random_skeleton(rng: &mut fastrand::Rng) -> (Bitmap, Vec<f32>) {
+        let (w, h) = (rng.usize(8..90), rng.usize(8..90));
+        let mut b = Bitmap::new(w, h);
+        for _ in 0..rng.usize(1..6) {
+            let (x0, y0) = (rng.f64() * w as f64, rng.f64() * h as f64);
+            let (x1, y1) = (rng.f64() * w as f64, rng.f64() * h as f64);
+            let r = rng.f64() * 4.0 + 0.5;
+            let ring = rng.u8(..4) == 0;
+            for y in 0..h {
+                for x in 0..w {
+                    let (px, py) = (x as f64, y as f64);
+                    let on = if ring {
+                        let inside = |m: f64| {
+                            px >= x0.min(x1) - m
+                                && px <= x0.max(x1) + m
+                                && py >= y0.min(y1) - m
+                                && py <= y0.max(y1) + m
+                        };
+                        inside(r) && !inside(-r)
+                    } else {
+                        let (dx, dy) = (x1 - x0, y1 - y0);
+                        let t = (((px - x0) * dx + (py - y0) * dy) / (dx * dx + dy * dy).max(1e-9))
+                            .clamp(0.0, 1.0);
+                        (px - x0 - t * dx).hypot(py - y0 - t * dy) <= r
+                    };
+                    if on {
+                        b.set(x, y, true);
+                    }
+                }
+            }
+        }
+        let dist = crate::glyph::distance_transform(&b);
+        let mut skel = crate::glyph::thin(&b);
+        // Lone pixels and pixels on the frame.
+        for _ in 0..rng.usize(0..4) {
+            let (x, y) = (rng.usize(0..w), rng.usize(0..h));
+            let (x, y) = match rng.u8(..3) {
+                0 => (0, y),
+                1 => (x, h - 1),
+                _ => (x, y),
+            };
+            skel.set(x, y, true);
+        }
+        (skel, dist)
+    }
+
+    #[test]
+    fn raw_graph_matches_the_reference() {
+        let mut rng = fastrand::Rng::with_seed(17);
+        let mut kinds = [0usize; 4];
+        for k in 0..400 {
+            let (skel, dist) = random_skeleton(&mut rng);
+            let on = skel.ink_indices();
+            let fast = SkeletonGraph::raw(&skel, &dist, &on);
+            let slow = SkeletonGraph::raw_reference(&skel, &dist, &on);
+            assert_eq!(describe(&fast), describe(&slow), "shape {k}");
+            for n in &fast.nodes {
+                kinds[n.kind as usize] += 1;
+            }
+        }
+        // Ends, junctions, ring corners and lone pixels were all seen.
+        assert!(kinds.iter().all(|&c| c > 0), "{kinds:?}");
+    }
 
     #[test]
     fn corner_cosine_bound_matches_the_angle() {
