@@ -124,37 +124,46 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
         let bit = |c: u8, k: u8| ((c >> k) & 1) as f64;
         across.push([0u8, 1, 2, 3].map(|c| (1.0 - ax) * bit(c, 0) + ax * bit(c, 1)));
     }
-    // `pair[r]`: for padded source row r, at every work column, the two source pixels as
-    // bits 0 and 1 (computed the first time the row is used).
-    let mut pair = vec![0u8; (h + 2) * ww];
-    let mut have = vec![false; h + 2];
+    // `pair_row(r, out)`: for padded source row r, at every work column, the two source pixels
+    // as bits 0 and 1.
     // One source row padded with background at both ends.
     let mut src = vec![0u8; pw];
-    let mut pair_row = |r: usize, pair: &mut [u8]| {
-        if !have[r] {
-            have[r] = true;
-            if r == 0 {
-                return; // outside: background, already 0
-            }
-            let row = &mask.data[(r - 1) * w..r * w];
-            let first = find_ne(row, 0, 0);
-            if first >= w {
-                return; // no ink: background, already 0
-            }
-            let last = rfind_ne(row, 0);
-            // Only work columns whose floor column is in first - 1 ..= last see ink; they read
-            // the source columns first - 1 ..= last + 1 (clamped), copied here.
-            let (xa, xb) = (first.saturating_sub(1), (last + 2).min(w));
-            for (d, &v) in src[xa + 1..=xb].iter_mut().zip(&row[xa..xb]) {
-                *d = (v != 0) as u8;
-            }
-            let lo = ixs.partition_point(|&ix| ix < first as i32 - 1);
-            let hi = ixs.partition_point(|&ix| ix <= last as i32);
-            let out = &mut pair[r * ww + lo..r * ww + hi];
-            for ((p, &a), &b) in out.iter_mut().zip(&ca[lo..hi]).zip(&cb[lo..hi]) {
-                *p = src[a] | src[b] << 1;
-            }
+    let mut pair_row = |r: usize, out: &mut [u8]| {
+        out.fill(0);
+        if r == 0 {
+            return; // outside: background
         }
+        let row = &mask.data[(r - 1) * w..r * w];
+        let first = find_ne(row, 0, 0);
+        if first >= w {
+            return; // no ink: background
+        }
+        let last = rfind_ne(row, 0);
+        // Only work columns whose floor column is in first - 1 ..= last see ink; they read
+        // the source columns first - 1 ..= last + 1 (clamped), copied here.
+        let (xa, xb) = (first.saturating_sub(1), (last + 2).min(w));
+        for (d, &v) in src[xa + 1..=xb].iter_mut().zip(&row[xa..xb]) {
+            *d = (v != 0) as u8;
+        }
+        let lo = ixs.partition_point(|&ix| ix < first as i32 - 1);
+        let hi = ixs.partition_point(|&ix| ix <= last as i32);
+        for ((p, &a), &b) in out[lo..hi].iter_mut().zip(&ca[lo..hi]).zip(&cb[lo..hi]) {
+            *p = src[a] | src[b] << 1;
+        }
+    };
+    // The last two pair rows computed (consecutive work rows mostly read the same two), and
+    // which source row each holds.
+    let mut slots = [vec![0u8; ww], vec![0u8; ww]];
+    let mut held = [usize::MAX; 2];
+    // The slot holding row r, computing it (into the slot not holding `keep`) if needed.
+    let mut slot_for = |r: usize, keep: usize, slots: &mut [Vec<u8>; 2]| {
+        if let Some(s) = held.iter().position(|&h| h == r) {
+            return s;
+        }
+        let s = if held[0] == keep { 1 } else { 0 };
+        pair_row(r, &mut slots[s]);
+        held[s] = r;
+        s
     };
     // Per work row: the four source pixels as a 4-bit code, and where they are mixed.
     let mut mixed = vec![0u8; ww];
@@ -163,9 +172,9 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
         let fy = sy.floor();
         let (iy, ay) = (fy as i32, sy - fy);
         let (ra, rb) = (inside(iy, h), inside(iy + 1, h));
-        pair_row(ra, &mut pair);
-        pair_row(rb, &mut pair);
-        let (pa, pb) = (&pair[ra * ww..(ra + 1) * ww], &pair[rb * ww..(rb + 1) * ww]);
+        let sa = slot_for(ra, rb, &mut slots);
+        let sb = slot_for(rb, ra, &mut slots);
+        let (pa, pb) = (&slots[sa][..], &slots[sb][..]);
         let out = &mut binary.data[j * ww..(j + 1) * ww];
         for (((o, m), &a), &b) in out.iter_mut().zip(mixed.iter_mut()).zip(pa).zip(pb) {
             let q = a | b << 2;
