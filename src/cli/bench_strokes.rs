@@ -102,7 +102,8 @@ struct StageTimes {
 }
 
 impl StageTimes {
-    /// Runs the steps of `extract_image` one by one (as `strokes::extract_glyph` does), timing each.
+    /// Runs the steps of `extract_image` one by one (as `strokes::extract_owned_glyph` does),
+    /// timing each.
     fn run(&mut self, img: &DynamicImage, cfg: &ExtractionConfig) {
         let Ok(g) = glyph::prepare_timed(img, cfg, &mut self.prepare) else {
             return;
@@ -120,7 +121,7 @@ impl StageTimes {
         self.connect_s += lap(&mut t);
         let strokes = order::order(strokes, &basics, cfg, &mut log);
         self.order_s += lap(&mut t);
-        std::hint::black_box((g.binary.to_gray(), g.skeleton.to_gray(), strokes));
+        std::hint::black_box((g.binary.into_gray(), g.skeleton.into_gray(), strokes));
         self.images_s += lap(&mut t);
     }
 

@@ -134,6 +134,16 @@ impl Bitmap {
         }
     }
 
+    /// As a gray image, ink black on white, converted in place (no new buffer).
+    pub fn into_gray(self) -> GrayImage {
+        let (w, h) = (self.width as u32, self.height as u32);
+        let mut raw = self.data;
+        for v in raw.iter_mut() {
+            *v = if *v != 0 { 0 } else { 255 };
+        }
+        GrayImage::from_raw(w, h, raw).unwrap_or_else(|| GrayImage::new(w, h))
+    }
+
     /// As a gray image, ink black on white.
     pub fn to_gray(&self) -> GrayImage {
         let raw: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();

@@ -178,3 +178,13 @@ fn ink_count_counts_every_non_zero_byte() {
         assert_eq!(b.count(), b.data.iter().filter(|&&v| v != 0).count());
     }
 }
+
+#[test]
+fn gray_in_place_is_the_copy() {
+    let mut rng = fastrand::Rng::with_seed(4);
+    let mut b = Bitmap::new(37, 11);
+    for v in b.data.iter_mut() {
+        *v = rng.u8(..3);
+    }
+    assert_eq!(b.to_gray(), b.clone().into_gray());
+}

@@ -158,7 +158,16 @@ struct JsonDoc<'a> {
 /// Extracts ordered, directed strokes from a glyph image (dark ink on a light background).
 pub fn extract_image(img: &DynamicImage, cfg: &ExtractionConfig) -> Result<Extraction, ExtractError> {
     let g = glyph::prepare(img, cfg)?;
-    extract_glyph(&g, cfg, true)
+    extract_owned_glyph(g, cfg)
+}
+
+/// [`extract_glyph`] with the images, from a glyph it owns: the binary and skeleton images are
+/// converted in place rather than copied.
+pub fn extract_owned_glyph(g: glyph::Glyph, cfg: &ExtractionConfig) -> Result<Extraction, ExtractError> {
+    let mut ex = extract_glyph(&g, cfg, false)?;
+    ex.binary = Some(g.binary.into_gray());
+    ex.skeleton = Some(g.skeleton.into_gray());
+    Ok(ex)
 }
 
 /// Loads an image file (header checked first) and extracts its strokes.
