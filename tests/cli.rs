@@ -63,3 +63,13 @@ fn console_without_terminal_points_to_headless_write() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("scribe write"), "{err}");
 }
+
+#[test]
+fn bench_live_rejects_an_impossible_camera_override_before_running() {
+    for args in [["--camera-latency-ms", "-5"], ["--camera-fps", "0"], ["--camera-latency-ms", "nan"]] {
+        let out = scribe().args(["bench", "live"]).args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(args[0]), "{args:?}: {err}");
+    }
+}

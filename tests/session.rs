@@ -388,3 +388,52 @@ fn board_mode_is_exact_in_the_board_frame_under_a_pose_step() {
         .fold(0.0f64, f64::max);
     assert!(max_accel <= defaults.robot.limits.max_tool_accel_mm_s2, "{max_accel} mm/s²");
 }
+
+/// 中 on the sim arm (24 ms lag, 125 Hz) under the paper disturbance with `seed`: the setting
+/// of `scribe bench live` on the simulated clock.
+fn zhong_session(seed: u64) -> (scribe::session::live::SessionResult, Log, tempfile::TempDir, Profile) {
+    let mut p = sim_profile(DisturbanceKind::Paper);
+    p.robot.control_rate_hz = 125.0;
+    p.session.sim_arm_lag_ms = 24.0;
+    p.session.seed = seed;
+    p.session.auto_resume = true;
+    let img = scribe::strokes::reference::render_char(&scribe::strokes::reference::demo_char(), 256);
+    let ex = scribe::strokes::extract_image(&image::DynamicImage::ImageLuma8(img), &p.extraction).unwrap();
+    let pts: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+    let w: Vec<Vec<f64>> = ex.strokes.iter().map(|s| s.width_px.clone()).collect();
+    let skill = Skill::from_strokes_px(&pts, &w, ex.bbox_px(), &p).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = SessionOptions { out_dir: Some(dir.path().into()), auto_start: true, ..Default::default() };
+    let r = run_simulated(&p, &skill, &opts).unwrap();
+    let log = Log::read(&dir.path().join("session.jsonl")).unwrap();
+    (r, log, dir, p)
+}
+
+#[test]
+fn summed_stroke_and_board_accelerations_are_shaped_instead_of_stopping_the_session() {
+    // Seeds 6 and 14 stopped on "pen tip acceleration over the limit" before the shaper (the
+    // stroke's acceleration at a corner plus the board correction's, each within its budget).
+    for seed in [6, 14] {
+        let (r, log, _d, p) = zhong_session(seed);
+        assert!(r.report.completed, "seed {seed}: {:?}", r.final_state);
+        let dt = p.control_period_s();
+        let tools: Vec<nalgebra::Vector3<f64>> =
+            log.ticks.iter().filter_map(|t| t.tool_base_mm.map(nalgebra::Vector3::from)).collect();
+        let worst =
+            tools.windows(3).map(|w| ((w[2] - w[1]) - (w[1] - w[0])).norm() / (dt * dt)).fold(0.0, f64::max);
+        assert!(worst <= p.robot.limits.max_tool_accel_mm_s2 + 1e-6, "seed {seed}: {worst} mm/s²");
+        // The shaper did act: some setpoint is not the board point mapped through the pose.
+        let shaped = log
+            .ticks
+            .iter()
+            .filter(|t| {
+                t.tool_base_mm.is_some_and(|tb| {
+                    let wanted = t.used_base_from_board * nalgebra::Point3::from(t.target_board_mm);
+                    (wanted.coords - nalgebra::Vector3::from(tb)).norm() > 1e-6
+                })
+            })
+            .count();
+        assert!(shaped > 0, "seed {seed}: the shaper never acted");
+        println!("seed {seed}: {} shaped ticks, RMS {:.3} mm", shaped, r.report.rms_mm);
+    }
+}

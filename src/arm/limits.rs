@@ -156,6 +156,26 @@ impl Limits {
         Ok(())
     }
 
+    /// The tool point (base, mm) nearest to `tool_base_mm` whose acceleration from the accepted
+    /// history stays within `fraction` of `max_tool_accel_mm_s2`: the point itself when it is
+    /// within already, when there is no history yet or when it is not finite (the check then
+    /// reports it). A stream shaper for sums of accelerations that are each within budget (the
+    /// stroke's own and the board's): it only ever removes acceleration; [`Limits::check`] still
+    /// guards every other limit.
+    pub fn accel_bounded(&self, tool_base_mm: &Point3<f64>, fraction: f64) -> Point3<f64> {
+        let (Some((p0, _)), Some(v0)) = (&self.last, &self.last_velocity) else {
+            return *tool_base_mm;
+        };
+        let constant_velocity = p0 + v0 * self.period_s;
+        let excess = tool_base_mm - constant_velocity;
+        let accel = excess.norm() / (self.period_s * self.period_s);
+        let max = fraction.clamp(0.0, 1.0) * self.cfg.max_tool_accel_mm_s2;
+        if !accel.is_finite() || accel <= max {
+            return *tool_base_mm;
+        }
+        constant_velocity + excess * (max / accel)
+    }
+
     /// Checks the next streamed setpoint (tool point in base mm, joints rad) against every limit;
     /// it becomes the reference for the next one only if it passes.
     pub fn check(&mut self, tool_base_mm: &Point3<f64>, joints: &JointsRad) -> Result<(), LimitViolation> {
@@ -386,6 +406,28 @@ mod tests {
         }
         // A rejected setpoint does not become the reference.
         l.check(&p(0.0, -400.0, 100.0), &Q).unwrap();
+    }
+
+    #[test]
+    fn accel_bounded_only_removes_acceleration_beyond_the_budget() {
+        let mut l = limits();
+        let max = l.config().max_tool_accel_mm_s2;
+        let dt = l.period_s();
+        l.start_from(&p(0.0, 0.0, 300.0), &[0.0; 6]);
+        // Within the budget: unchanged.
+        let gentle = p(0.5 * max * dt * dt, 0.0, 300.0);
+        assert_eq!(l.accel_bounded(&gentle, 0.9), gentle);
+        // Beyond it: pulled back along the same direction to exactly the budget, and accepted.
+        let sharp = p(3.0 * max * dt * dt, 0.0, 300.0);
+        let b = l.accel_bounded(&sharp, 0.9);
+        assert!((b.x - 0.9 * max * dt * dt).abs() < 1e-9 && b.y == 0.0 && b.z == 300.0, "{b:?}");
+        assert!(l.check(&sharp, &[0.0; 6]).is_err());
+        assert!(l.check(&b, &[0.0; 6]).is_ok());
+        // Without history nothing is changed; non-finite points are left for the check.
+        let fresh = limits();
+        assert_eq!(fresh.accel_bounded(&sharp, 0.9), sharp);
+        let nan = p(f64::NAN, 0.0, 0.0);
+        assert!(l.accel_bounded(&nan, 0.9).x.is_nan());
     }
 
     #[test]

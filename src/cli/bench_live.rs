@@ -32,6 +32,14 @@ pub struct Args {
     /// Print the rows as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Sensitivity: the camera's capture-to-estimate latency for every row, ms (default: the
+    /// profile's `camera.latency_ms`).
+    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
+    pub camera_latency_ms: Option<f64>,
+    /// Sensitivity: the camera's frame rate for every row, Hz (default: the profile's
+    /// `camera.fps`).
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
+    pub camera_fps: Option<f64>,
 }
 
 /// The name of the rendered-camera row (feature `opencv`).
@@ -52,6 +60,18 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     base.robot.control_rate_hz = 125.0;
     base.session.seed = args.seed;
     base.session.auto_resume = true;
+    if let Some(ms) = args.camera_latency_ms {
+        if !(ms.is_finite() && (0.0..=1000.0).contains(&ms)) {
+            return Err(CommandError::input(format!("--camera-latency-ms {ms}: must be 0..1000 ms")));
+        }
+        base.camera.latency_ms = ms;
+    }
+    if let Some(hz) = args.camera_fps {
+        if !(hz.is_finite() && (1.0..=1000.0).contains(&hz)) {
+            return Err(CommandError::input(format!("--camera-fps {hz}: must be 1..1000 Hz")));
+        }
+        base.camera.fps = hz;
+    }
     let skill = skill_for_char('中', None, &base)?;
     #[allow(unused_mut)]
     let mut rows: Vec<RowSpec> = vec![

@@ -158,6 +158,9 @@ impl std::fmt::Debug for Controller {
     }
 }
 
+/// Share of `max_tool_accel_mm_s2` the setpoint shaper lets through (the rest is margin).
+const ACCEL_SHAPING_FRACTION: f64 = 0.95;
+
 fn smooth(x: f64) -> f64 {
     super::plan::min_jerk(x)
 }
@@ -406,11 +409,15 @@ impl Controller {
             transitions: Vec::new(),
         };
         if matches!(state, SafetyState::Writing | SafetyState::Holding { .. }) {
+            // The stroke's acceleration and the board correction's are each within budget, but
+            // their sum may not be: shape the pen point to stay under the limit (95 %) rather
+            // than stop the session; every other limit is still checked below.
+            let wanted = pose * Point3::from(board_pt);
+            let tool = self.limits.accel_bounded(&wanted, ACCEL_SHAPING_FRACTION);
             let tcp = Isometry3::from_parts(
-                Translation3::from((pose * Point3::from(board_pt)).coords),
+                Translation3::from(tool.coords),
                 pose.rotation * self.board_from_tool_rot,
             );
-            let tool = tcp * Point3::origin();
             out.tool_base_mm = Some([tool.x, tool.y, tool.z]);
             match self.kin.ik(&tcp, &self.last_joints) {
                 Err(e) => {
