@@ -67,7 +67,8 @@ fn find(parent: &mut [u32], mut i: u32) -> u32 {
 /// component is on the first or last row or column.
 fn relabel(b: &mut Bitmap, value: u8, conn8: bool, replace: u8, keep: impl Fn(u32, bool) -> bool) {
     let (w, h) = (b.width, b.height);
-    let mut runs: Vec<Run> = Vec::new();
+    // About four runs of each kind per row is typical for a glyph: few reallocations.
+    let mut runs: Vec<Run> = Vec::with_capacity(4 * h);
     // runs[row_start[y]..row_start[y + 1]] are the runs of row y, left to right.
     let mut row_start: Vec<usize> = Vec::with_capacity(h + 1);
     for y in 0..h {
@@ -114,15 +115,15 @@ fn relabel(b: &mut Bitmap, value: u8, conn8: bool, replace: u8, keep: impl Fn(u3
     }
     let mut area = vec![0u32; runs.len()];
     let mut border = vec![false; runs.len()];
-    let mut root = vec![0u32; runs.len()];
     for (k, run) in runs.iter().enumerate() {
+        // Afterwards parent[k] is the root of run k.
         let r = find(&mut parent, k as u32);
-        root[k] = r;
+        parent[k] = r;
         area[r as usize] += run.x1 - run.x0;
         border[r as usize] |=
             run.x0 == 0 || run.x1 as usize == w || run.row == 0 || run.row as usize + 1 == h;
     }
-    for (run, &r) in runs.iter().zip(&root) {
+    for (run, &r) in runs.iter().zip(&parent) {
         if !keep(area[r as usize], border[r as usize]) {
             let y = run.row as usize;
             b.data[y * w + run.x0 as usize..y * w + run.x1 as usize].fill(replace);
