@@ -282,6 +282,11 @@ fn px_scale(b: &BasicStroke) -> f64 {
     1.0
 }
 
+/// How much wider one end of a flat diagonal must be to be its start (a 提 or a flat 撇 starts
+/// with the brush pressed and tapers away). A rising 横's end knob is no thicker than about 1.5×
+/// its start: a tilted glyph's 横 (paper turned anticlockwise) must not be read from the knob.
+const THICK_END_RATIO: f64 = 1.6;
+
 /// Whether a single piece, run from `a` to `b` with widths `wa`, `wb`, goes the writing way.
 pub fn forward_piece(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> bool {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
@@ -293,10 +298,10 @@ pub fn forward_piece(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> bool {
         // Flatter: 提 (rising, starts bottom-left) or a flat 撇 (starts top-right): both
         // start at the thick end; if the width does not tell, left to right.
         if dy.abs() > 0.27 * dx.abs() {
-            if wa > 1.15 * wb {
+            if wa > THICK_END_RATIO * wb {
                 return true;
             }
-            if wb > 1.15 * wa {
+            if wb > THICK_END_RATIO * wa {
                 return false;
             }
         }

@@ -116,3 +116,18 @@ fn turning_stroke_is_one_stroke() {
     assert!(s.points_px[0][0] < 45.0);
     assert!(s.points_px[s.points_px.len() - 1][1] > 150.0);
 }
+
+#[test]
+fn a_flat_diagonal_starts_at_a_clearly_thicker_end_only() {
+    use crate::strokes::connect::forward_piece;
+    // Rising to the right by about 19° (a 横 on paper turned anticlockwise, or a 提).
+    let (left, right) = ([20.0, 100.0], [60.0, 86.0]);
+    // A 横's end knob, 1.3× its start: still written left to right.
+    assert!(forward_piece(left, right, 4.0, 5.2));
+    assert!(!forward_piece(right, left, 5.2, 4.0));
+    // A flat 撇: pressed at the top right (2.5×), tapering to the bottom left.
+    assert!(!forward_piece(left, right, 2.0, 5.0));
+    assert!(forward_piece(right, left, 5.0, 2.0));
+    // A 提: pressed at the bottom left, rising: left to right.
+    assert!(forward_piece(left, right, 5.0, 2.0));
+}
