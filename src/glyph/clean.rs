@@ -108,34 +108,62 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
     // The source columns (floor and next) and fraction of every work column, computed once.
     let mut ca = Vec::with_capacity(ww);
     let mut cb = Vec::with_capacity(ww);
-    let mut fx = Vec::with_capacity(ww);
+    // `across[i][c]`: the horizontal interpolation `(1 - ax)·f0 + ax·f1` of the two-pixel code
+    // c (bits f0, f1) at work column i, the same expression as on the f64 samples.
+    let mut across = Vec::with_capacity(ww);
+    // The floor source column of every work column (non-decreasing).
+    let mut ixs = Vec::with_capacity(ww);
     for i in 0..ww {
         let sx = image_from_work.tx + (i as f64 + 0.5) * scale - 0.5;
         let f = sx.floor();
         let ix = f as i32;
+        ixs.push(ix);
         ca.push(inside(ix, w));
         cb.push(inside(ix + 1, w));
-        fx.push(sx - f);
+        let ax = sx - f;
+        let bit = |c: u8, k: u8| ((c >> k) & 1) as f64;
+        across.push([0u8, 1, 2, 3].map(|c| (1.0 - ax) * bit(c, 0) + ax * bit(c, 1)));
     }
-    // `pair[r]`: for padded source row r, at every work column, the two source pixels as
-    // bits 0 and 1 (computed the first time the row is used).
-    let mut pair = vec![0u8; (h + 2) * ww];
-    let mut have = vec![false; h + 2];
+    // `pair_row(r, out)`: for padded source row r, at every work column, the two source pixels
+    // as bits 0 and 1.
     // One source row padded with background at both ends.
     let mut src = vec![0u8; pw];
-    let mut pair_row = |r: usize, pair: &mut [u8]| {
-        if !have[r] {
-            have[r] = true;
-            if r == 0 {
-                return; // outside: background, already 0
-            }
-            for (d, &v) in src[1..=w].iter_mut().zip(&mask.data[(r - 1) * w..r * w]) {
-                *d = (v != 0) as u8;
-            }
-            for ((p, &a), &b) in pair[r * ww..(r + 1) * ww].iter_mut().zip(&ca).zip(&cb) {
-                *p = src[a] | src[b] << 1;
-            }
+    let mut pair_row = |r: usize, out: &mut [u8]| {
+        out.fill(0);
+        if r == 0 {
+            return; // outside: background
         }
+        let row = &mask.data[(r - 1) * w..r * w];
+        let first = find_ne(row, 0, 0);
+        if first >= w {
+            return; // no ink: background
+        }
+        let last = rfind_ne(row, 0);
+        // Only work columns whose floor column is in first - 1 ..= last see ink; they read
+        // the source columns first - 1 ..= last + 1 (clamped), copied here.
+        let (xa, xb) = (first.saturating_sub(1), (last + 2).min(w));
+        for (d, &v) in src[xa + 1..=xb].iter_mut().zip(&row[xa..xb]) {
+            *d = (v != 0) as u8;
+        }
+        let lo = ixs.partition_point(|&ix| ix < first as i32 - 1);
+        let hi = ixs.partition_point(|&ix| ix <= last as i32);
+        for ((p, &a), &b) in out[lo..hi].iter_mut().zip(&ca[lo..hi]).zip(&cb[lo..hi]) {
+            *p = src[a] | src[b] << 1;
+        }
+    };
+    // The last two pair rows computed (consecutive work rows mostly read the same two), and
+    // which source row each holds.
+    let mut slots = [vec![0u8; ww], vec![0u8; ww]];
+    let mut held = [usize::MAX; 2];
+    // The slot holding row r, computing it (into the slot not holding `keep`) if needed.
+    let mut slot_for = |r: usize, keep: usize, slots: &mut [Vec<u8>; 2]| {
+        if let Some(s) = held.iter().position(|&h| h == r) {
+            return s;
+        }
+        let s = if held[0] == keep { 1 } else { 0 };
+        pair_row(r, &mut slots[s]);
+        held[s] = r;
+        s
     };
     // Per work row: the four source pixels as a 4-bit code, and where they are mixed.
     let mut mixed = vec![0u8; ww];
@@ -144,9 +172,9 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
         let fy = sy.floor();
         let (iy, ay) = (fy as i32, sy - fy);
         let (ra, rb) = (inside(iy, h), inside(iy + 1, h));
-        pair_row(ra, &mut pair);
-        pair_row(rb, &mut pair);
-        let (pa, pb) = (&pair[ra * ww..(ra + 1) * ww], &pair[rb * ww..(rb + 1) * ww]);
+        let sa = slot_for(ra, rb, &mut slots);
+        let sb = slot_for(rb, ra, &mut slots);
+        let (pa, pb) = (&slots[sa][..], &slots[sb][..]);
         let out = &mut binary.data[j * ww..(j + 1) * ww];
         for (((o, m), &a), &b) in out.iter_mut().zip(mixed.iter_mut()).zip(pa).zip(pb) {
             let q = a | b << 2;
@@ -161,11 +189,9 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
             if i >= ww {
                 break;
             }
-            let q = pa[i] | pb[i] << 2;
-            let ax = fx[i];
             // The bilinear value, term for term as on f64 samples.
-            let f = |bit: u8| ((q >> bit) & 1) as f64;
-            let b = (1.0 - ay) * ((1.0 - ax) * f(0) + ax * f(1)) + ay * ((1.0 - ax) * f(2) + ax * f(3));
+            let t = &across[i];
+            let b = (1.0 - ay) * t[pa[i] as usize] + ay * t[pb[i] as usize];
             out[i] = (b >= 0.5) as u8;
             i += 1;
         }

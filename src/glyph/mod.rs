@@ -105,9 +105,19 @@ impl Bitmap {
         self.data[y * self.width + x] = v as u8;
     }
 
-    /// Number of ink pixels.
+    /// Number of ink pixels (eight at a time: the top bit of each non-zero byte, counted).
     pub fn count(&self) -> usize {
-        self.data.iter().filter(|&&v| v != 0).count()
+        let mut chunks = self.data.chunks_exact(8);
+        let mut n = 0usize;
+        for c in &mut chunks {
+            let mut a = [0u8; 8];
+            a.copy_from_slice(c);
+            let v = u64::from_le_bytes(a);
+            let hi =
+                ((v & 0x7f7f_7f7f_7f7f_7f7f).wrapping_add(0x7f7f_7f7f_7f7f_7f7f) | v) & 0x8080_8080_8080_8080;
+            n += hi.count_ones() as usize;
+        }
+        n + chunks.remainder().iter().filter(|&&v| v != 0).count()
     }
 
     /// Indices (`y · width + x`) of the ink pixels in raster order; fast on sparse images.
@@ -122,6 +132,16 @@ impl Bitmap {
             out.push(i);
             i += 1;
         }
+    }
+
+    /// As a gray image, ink black on white, converted in place (no new buffer).
+    pub fn into_gray(self) -> GrayImage {
+        let (w, h) = (self.width as u32, self.height as u32);
+        let mut raw = self.data;
+        for v in raw.iter_mut() {
+            *v = if *v != 0 { 0 } else { 255 };
+        }
+        GrayImage::from_raw(w, h, raw).unwrap_or_else(|| GrayImage::new(w, h))
     }
 
     /// As a gray image, ink black on white.

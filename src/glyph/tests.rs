@@ -168,3 +168,23 @@ fn ink_indices_are_the_ink_pixels_in_raster_order() {
         assert_eq!(b.ink_indices(), slow);
     }
 }
+
+#[test]
+fn ink_count_counts_every_non_zero_byte() {
+    let mut rng = fastrand::Rng::with_seed(3);
+    for n in 0..200 {
+        let data: Vec<u8> = (0..n).map(|_| if rng.bool() { 0 } else { rng.u8(..) }).collect();
+        let b = Bitmap { width: n, height: 1, data };
+        assert_eq!(b.count(), b.data.iter().filter(|&&v| v != 0).count());
+    }
+}
+
+#[test]
+fn gray_in_place_is_the_copy() {
+    let mut rng = fastrand::Rng::with_seed(4);
+    let mut b = Bitmap::new(37, 11);
+    for v in b.data.iter_mut() {
+        *v = rng.u8(..3);
+    }
+    assert_eq!(b.to_gray(), b.clone().into_gray());
+}
