@@ -113,9 +113,7 @@ impl Bitmap {
             let mut a = [0u8; 8];
             a.copy_from_slice(c);
             let v = u64::from_le_bytes(a);
-            let hi =
-                ((v & 0x7f7f_7f7f_7f7f_7f7f).wrapping_add(0x7f7f_7f7f_7f7f_7f7f) | v) & 0x8080_8080_8080_8080;
-            n += hi.count_ones() as usize;
+            n += packed::nonzero_byte_high_bits(v).count_ones() as usize;
         }
         n + chunks.remainder().iter().filter(|&&v| v != 0).count()
     }

@@ -72,6 +72,12 @@ const SPREAD: [u64; 256] = {
     t
 };
 
+/// Eight pixels (bytes, little-endian in `v`) → the top bit of each byte set where the byte is
+/// non-zero, the other bits clear.
+pub(super) fn nonzero_byte_high_bits(v: u64) -> u64 {
+    ((v & 0x7f7f_7f7f_7f7f_7f7f).wrapping_add(0x7f7f_7f7f_7f7f_7f7f) | v) & 0x8080_8080_8080_8080
+}
+
 /// Up to 64 pixels (bytes, non-zero = ink) to one word, pixel i → bit i.
 fn pack64(px: &[u8]) -> u64 {
     let mut word = 0u64;
@@ -82,8 +88,7 @@ fn pack64(px: &[u8]) -> u64 {
         a.copy_from_slice(c);
         let v = u64::from_le_bytes(a);
         // High bit of every non-zero byte, then gathered: byte i's bit → bit 56 + i.
-        let hi =
-            ((v & 0x7f7f_7f7f_7f7f_7f7f).wrapping_add(0x7f7f_7f7f_7f7f_7f7f) | v) & 0x8080_8080_8080_8080;
+        let hi = nonzero_byte_high_bits(v);
         let bits = ((hi >> 7).wrapping_mul(0x0102_0408_1020_4080)) >> 56;
         word |= bits << shift;
         shift += 8;
