@@ -6,7 +6,8 @@
 //! the strokes whose predecessors are written, takes the smallest key (a cycle falls back to the
 //! key). Before all of these the character is cut into components where the strokes' extents
 //! leave a gap (left before right, then top before bottom, recursively); the rules then apply
-//! within a component.
+//! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
+//! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
 
 use super::decision::{Decision, Stage};
 use super::trace::BasicStroke;
@@ -150,7 +151,13 @@ fn bbox(s: &Stroke) -> [f64; 4] {
 /// Splits `ids` along one axis (0 = x: left/right columns, 1 = y: top/bottom rows) where the
 /// strokes' extents leave a gap, allowing `tol` px of overlap; the parts in writing order, or
 /// None if there is no such gap.
-fn cut(ids: &[usize], boxes: &[[f64; 4]], axis: usize, tol: f64) -> Option<Vec<Vec<usize>>> {
+fn cut(
+    ids: &[usize],
+    boxes: &[[f64; 4]],
+    roof: &[Vec<bool>],
+    axis: usize,
+    tol: f64,
+) -> Option<Vec<Vec<usize>>> {
     let mut v: Vec<usize> = ids.to_vec();
     v.sort_by(|&a, &b| boxes[a][axis].total_cmp(&boxes[b][axis]));
     let mut parts: Vec<Vec<usize>> = vec![Vec::new()];
@@ -164,6 +171,19 @@ fn cut(ids: &[usize], boxes: &[[f64; 4]], axis: usize, tol: f64) -> Option<Vec<V
         } else {
             cur.push(i);
             reach = reach.max(hi);
+        }
+    }
+    // A 撇 starting where a 横 of the next column starts is the side of an enclosure under that
+    // roof (广, 疒, 厂): no columns there.
+    if axis == 0 {
+        let mut k = 0;
+        while k + 1 < parts.len() {
+            if parts[k].iter().any(|&i| parts[k + 1].iter().any(|&j| roof[i][j])) {
+                let p = parts.remove(k + 1);
+                parts[k].extend(p);
+            } else {
+                k += 1;
+            }
         }
     }
     // A part much smaller across the cut than the whole (the dots of 疒, a side stroke of a box)
@@ -191,6 +211,35 @@ fn cut(ids: &[usize], boxes: &[[f64; 4]], axis: usize, tol: f64) -> Option<Vec<V
     (parts.len() > 1).then_some(parts)
 }
 
+/// `roof[i][j]`: stroke `i` is a 撇 or 竖撇 (ending below and left of its start) that starts where the flat horizontal `j` starts, within
+/// [`PIE_NA_START_WIDTHS`] stroke widths: the left side and roof of an enclosure (广, 疒, 厂).
+fn roofs(strokes: &[Stroke]) -> Vec<Vec<bool>> {
+    let n = strokes.len();
+    let mut r = vec![vec![false; n]; n];
+    for i in 0..n {
+        let pi = &strokes[i].points_px;
+        if pi.len() < 2 {
+            continue;
+        }
+        // Down and to the left (a 撇 or 竖撇).
+        let (dx, dy) = (pi[pi.len() - 1][0] - pi[0][0], pi[pi.len() - 1][1] - pi[0][1]);
+        if dy <= 0.0 || dx > -0.1 * dy {
+            continue;
+        }
+        for j in 0..n {
+            let pj = &strokes[j].points_px;
+            if i == j || pj.len() < 2 {
+                continue;
+            }
+            let d = [pj[pj.len() - 1][0] - pj[0][0], pj[pj.len() - 1][1] - pj[0][1]];
+            let w = 0.5 * (width(&strokes[i]) + width(&strokes[j]));
+            r[i][j] =
+                is_flat(d) && d[0] > 0.0 && dist(strokes[i].points_px[0], pj[0]) < PIE_NA_START_WIDTHS * w;
+        }
+    }
+    r
+}
+
 /// Three columns whose middle is one stroke, taller than both sides and reaching above and
 /// below their centres: the middle is written first (小, 水, 承).
 fn middle_first(parts: &[Vec<usize>], boxes: &[[f64; 4]]) -> bool {
@@ -210,6 +259,7 @@ fn middle_first(parts: &[Vec<usize>], boxes: &[[f64; 4]]) -> bool {
 fn components(
     ids: Vec<usize>,
     boxes: &[[f64; 4]],
+    roof: &[Vec<bool>],
     tol: f64,
     log: &mut Vec<Decision>,
     out: &mut Vec<Vec<usize>>,
@@ -218,7 +268,7 @@ fn components(
         let axes =
             [(0, "left_before_right", "columns, left first"), (1, "top_before_bottom", "rows, top first")];
         for (axis, rule, what) in axes {
-            if let Some(parts) = cut(&ids, boxes, axis, tol) {
+            if let Some(parts) = cut(&ids, boxes, roof, axis, tol) {
                 let names: Vec<String> = parts
                     .iter()
                     .map(|p| p.iter().map(|i| format!("S{i}")).collect::<Vec<_>>().join(" "))
@@ -240,7 +290,7 @@ fn components(
                     parts.swap(0, 1);
                 }
                 for p in parts {
-                    components(p, boxes, tol, log, out);
+                    components(p, boxes, roof, tol, log, out);
                 }
                 return;
             }
@@ -316,7 +366,8 @@ pub fn order(
         let ext = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
         let size = (ext[2] - ext[0]).max(ext[3] - ext[1]).max(1.0);
         let mut groups = Vec::new();
-        components((0..n).collect(), &boxes, COMPONENT_OVERLAP * size, log, &mut groups);
+        let roof = roofs(&strokes);
+        components((0..n).collect(), &boxes, &roof, COMPONENT_OVERLAP * size, log, &mut groups);
         for (g, ids) in groups.iter().enumerate() {
             for &i in ids {
                 rank[i] = g;

@@ -179,3 +179,31 @@ fn a_flat_diagonal_starts_at_a_clearly_thicker_end_only() {
     // A 提: pressed at the bottom left, rising: left to right.
     assert!(forward_piece(left, right, 5.0, 2.0));
 }
+
+#[test]
+fn enclosure_roof_is_no_column_cut() {
+    // 广: a 撇 hangs from the left end of the roof 横 and a vertical stands inside, apart from
+    // the 撇. The 撇 is not a column of its own: the roof is written first, then the 撇, then
+    // what it encloses.
+    let img = draw(
+        220,
+        220,
+        &[
+            (60.0, 50.0, 190.0, 50.0, 7.0),
+            (60.0, 50.0, 58.0, 120.0, 7.0),
+            (58.0, 120.0, 25.0, 200.0, 7.0),
+            (125.0, 85.0, 125.0, 190.0, 7.0),
+        ],
+    );
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    let texts = ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>();
+    assert_eq!(ex.strokes.len(), 3, "{texts:#?}");
+    let first = &ex.strokes[0].points_px;
+    assert!(
+        first[first.len() - 1][0] > 170.0 && first[first.len() - 1][1] < 70.0,
+        "the roof first: {texts:#?}"
+    );
+    let side = &ex.strokes[1].points_px;
+    assert!(side[side.len() - 1][0] < 40.0 && side[side.len() - 1][1] > 180.0, "then the 撇: {texts:#?}");
+    assert!(ex.strokes[2].points_px[0][0] > 110.0, "then what it encloses: {texts:#?}");
+}
