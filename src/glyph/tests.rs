@@ -188,3 +188,32 @@ fn gray_in_place_is_the_copy() {
     }
     assert_eq!(b.to_gray(), b.clone().into_gray());
 }
+
+#[test]
+fn thinning_keeps_a_thick_stroke_at_45_degrees() {
+    // A 45° band 16 px wide: plain Zhang-Suen (B ≥ 2) peels it to a two-pixel diagonal and then
+    // deletes that whole; with B ≥ 3 a one-pixel line of about its length stays.
+    let (w, h) = (120usize, 120usize);
+    let mut b = Bitmap::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            // Distance from the segment (20, 20)–(100, 100).
+            let t = (((x as f64 - 20.0) + (y as f64 - 20.0)) / 160.0).clamp(0.0, 1.0);
+            let (cx, cy) = (20.0 + 80.0 * t, 20.0 + 80.0 * t);
+            if (x as f64 - cx).hypot(y as f64 - cy) <= 8.0 {
+                b.set(x, y, true);
+            }
+        }
+    }
+    let s = thin(&b);
+    // 80·√2 ≈ 113 px of centre line, 8-connected along the diagonal: about 80 pixels.
+    assert!(s.count() >= 70, "the diagonal's skeleton is {} px", s.count());
+    for y in 0..h as i32 {
+        for x in 0..w as i32 {
+            if s.get(x, y) {
+                let n = neighbours(&s, x, y);
+                assert!(n == 1 || n == 2, "pixel ({x},{y}) has {n} neighbours");
+            }
+        }
+    }
+}

@@ -1,5 +1,9 @@
-//! Zhang-Suen thinning (1984) to a one-pixel, 8-connected skeleton, followed by removal of the
-//! redundant corner pixels of 4-connected staircases, so every line pixel has two neighbours.
+//! Zhang-Suen thinning (1984) with Lü and Wang's correction (1986: a pixel needs B ≥ 3 ink
+//! neighbours, not 2, to be deleted) to a one-pixel, 8-connected skeleton, followed by removal
+//! of the redundant corner pixels of 4-connected staircases, so every line pixel has two
+//! neighbours. With B ≥ 2 a stroke at 45° is peeled to a two-pixel diagonal that one iteration
+//! then deletes whole, and every line end is eroded by about a stroke width; B ≥ 3 keeps both
+//! (an exact 45° stroke may stay two pixels thick in places).
 //!
 //! The image is bit-packed (64 pixels per word) and each sub-iteration evaluates the deletion
 //! rule on 64 pixels at once with bitwise logic (the rule is [`LUT`], checked bit for bit by a
@@ -33,13 +37,13 @@ const fn zs_lut(step: usize) -> [bool; 256] {
         let (n, e, s, w) = (code & 1, (code >> 2) & 1, (code >> 4) & 1, (code >> 6) & 1);
         let cond =
             if step == 0 { n * e * s == 0 && e * s * w == 0 } else { n * e * w == 0 && n * s * w == 0 };
-        lut[code] = b >= 2 && b <= 6 && a == 1 && cond;
+        lut[code] = b >= 3 && b <= 6 && a == 1 && cond;
         code += 1;
     }
     lut
 }
 
-/// Zhang-Suen deletion rule of sub-iteration 0 and 1, indexed by the neighbour code: 2 ≤ B ≤ 6
+/// Zhang-Suen deletion rule of sub-iteration 0 and 1, indexed by the neighbour code: 3 ≤ B ≤ 6
 /// ink neighbours, A = 1 background-to-ink transition around the pixel, and the sub-iteration's
 /// condition on N, E, S, W.
 pub const LUT: [[bool; 256]; 2] = [zs_lut(0), zs_lut(1)];
@@ -60,13 +64,13 @@ fn planes(up: [u64; 3], mid: [u64; 3], down: [u64; 3]) -> [u64; 8] {
 fn deletable(up: [u64; 3], mid: [u64; 3], down: [u64; 3], step: usize) -> u64 {
     let p = planes(up, mid, down);
     // Exactly one 0 → 1 transition in the cycle P1..P8, P1 (A = 1): then the ink neighbours
-    // form one arc, so B ≥ 2 iff two neighbouring ones are ink, and B ≤ 6 iff two neighbouring
+    // form one arc, so B ≥ 3 iff three neighbouring ones are ink, and B ≤ 6 iff two neighbouring
     // ones are background.
     let (mut t1, mut t2) = (0u64, 0u64);
-    let (mut two_ink, mut no_two_bg) = (0u64, !0u64);
+    let (mut three_ink, mut no_two_bg) = (0u64, !0u64);
     for k in 0..8 {
         let (v, next) = (p[k], p[(k + 1) % 8]);
-        two_ink |= v & next;
+        three_ink |= v & next & p[(k + 2) % 8];
         no_two_bg &= v | next;
         let t = next & !v;
         t2 |= t1 & t;
@@ -74,7 +78,7 @@ fn deletable(up: [u64; 3], mid: [u64; 3], down: [u64; 3], step: usize) -> u64 {
     }
     let (n, e, s, w) = (p[0], p[2], p[4], p[6]);
     let cond = if step == 0 { !(n & e & s) & !(e & s & w) } else { !(n & e & w) & !(n & s & w) };
-    mid[1] & two_ink & !no_two_bg & t1 & !t2 & cond
+    mid[1] & three_ink & !no_two_bg & t1 & !t2 & cond
 }
 
 /// [`deletable`] for the equivalence test.

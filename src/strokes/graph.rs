@@ -11,6 +11,11 @@ use crate::profile::ExtractionConfig;
 
 use super::decision::{Decision, Stage};
 
+/// No corner is split closer than this many median stroke radii (about 1.5 stroke widths) to a
+/// free line end: a sharp turn there is the brush's entry or exit shape (the thinning keeps
+/// stroke ends), and a hook that short stays part of its stroke.
+const SERIF_RADII: f64 = 3.0;
+
 /// Turn (degrees) over about half a stroke width above which an edge is split at a corner.
 pub const CORNER_TURN_DEG: f64 = 50.0;
 
@@ -642,8 +647,16 @@ impl SkeletonGraph {
             let n = p.len();
             let mut best: Option<(usize, f64)> = None;
             // Keep clear of corners already split (a rounded corner turns in two halves).
-            let lo = if self.nodes[self.edges[e].a].kind == NodeKind::Corner { 2 * l } else { l };
-            let hi = if self.nodes[self.edges[e].b].kind == NodeKind::Corner { 2 * l } else { l };
+            // Near a line end a sharp turn is the brush's entry or exit (a serif), not a corner
+            // between two strokes: keep SERIF_RADII median radii clear of free ends.
+            let serif = (SERIF_RADII * self.median_radius).round() as usize;
+            let keep = |kind: NodeKind| match kind {
+                NodeKind::Corner => 2 * l,
+                NodeKind::End => l.max(serif),
+                _ => l,
+            };
+            let lo = keep(self.nodes[self.edges[e].a].kind);
+            let hi = keep(self.nodes[self.edges[e].b].kind);
             if n > lo + hi {
                 for i in lo..n - hi {
                     if !may_turn_more(p[i - l], p[i], p[i + l], CORNER_COS_BOUND) {

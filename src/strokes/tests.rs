@@ -207,3 +207,28 @@ fn enclosure_roof_is_no_column_cut() {
     assert!(side[side.len() - 1][0] < 40.0 && side[side.len() - 1][1] > 180.0, "then the 撇: {texts:#?}");
     assert!(ex.strokes[2].points_px[0][0] > 110.0, "then what it encloses: {texts:#?}");
 }
+
+#[test]
+fn a_thick_45_degree_stroke_meeting_a_horizontal_is_kept() {
+    let img = draw(220, 220, &[(30.0, 90.0, 190.0, 90.0, 8.0), (110.0, 90.0, 30.0, 170.0, 8.0)]);
+    let cfg = ExtractionConfig::default();
+    // The skeleton keeps the diagonal to its far end (plain Zhang-Suen left a stub).
+    let g = crate::glyph::prepare(&img, &cfg).unwrap();
+    let lowest = (0..g.skeleton.height as i32)
+        .rev()
+        .find(|&y| (0..g.skeleton.width as i32).any(|x| g.skeleton.get(x, y)))
+        .unwrap();
+    let far = g.image_from_work.apply([0.0, f64::from(lowest)])[1];
+    assert!(far > 160.0, "the skeleton ends at image y = {far}");
+    let ex = extract_image(&img, &cfg).unwrap();
+    assert_eq!(ex.strokes.len(), 2, "{:#?}", ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_short_sharp_turn_at_a_line_end_stays_part_of_the_stroke() {
+    // A vertical with the brush's entry tick at its top (20 px, turning 60°): one stroke.
+    let img = draw(200, 220, &[(100.0, 50.0, 100.0, 190.0, 8.0), (100.0, 50.0, 83.0, 40.0, 7.0)]);
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    assert_eq!(ex.strokes.len(), 1, "{:#?}", ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>());
+    assert!(ex.decisions.iter().all(|d| d.rule != "corner_split"));
+}
