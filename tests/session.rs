@@ -411,8 +411,9 @@ fn zhong_session(seed: u64) -> (scribe::session::live::SessionResult, Log, tempf
 
 #[test]
 fn summed_stroke_and_board_accelerations_are_shaped_instead_of_stopping_the_session() {
-    // Seeds 6 and 14 stopped on "pen tip acceleration over the limit" before the shaper (the
-    // stroke's acceleration at a corner plus the board correction's, each within its budget).
+    // Seeds where the stroke's acceleration at a corner plus the board correction's (each
+    // within its budget) pass the limit: before the shaper these sessions stopped on "pen tip
+    // acceleration over the limit".
     for seed in [6, 14] {
         let (r, log, _d, p) = zhong_session(seed);
         assert!(r.report.completed, "seed {seed}: {:?}", r.final_state);
@@ -422,18 +423,24 @@ fn summed_stroke_and_board_accelerations_are_shaped_instead_of_stopping_the_sess
         let worst =
             tools.windows(3).map(|w| ((w[2] - w[1]) - (w[1] - w[0])).norm() / (dt * dt)).fold(0.0, f64::max);
         assert!(worst <= p.robot.limits.max_tool_accel_mm_s2 + 1e-6, "seed {seed}: {worst} mm/s²");
-        // The shaper did act: some setpoint is not the board point mapped through the pose.
-        let shaped = log
+        // Without the shaper the session would have stopped: some tick wanted the board point
+        // mapped through the pose, at an acceleration over the limit.
+        let max = p.robot.limits.max_tool_accel_mm_s2;
+        let prevented = log
             .ticks
-            .iter()
-            .filter(|t| {
-                t.tool_base_mm.is_some_and(|tb| {
-                    let wanted = t.used_base_from_board * nalgebra::Point3::from(t.target_board_mm);
-                    (wanted.coords - nalgebra::Vector3::from(tb)).norm() > 1e-6
-                })
+            .windows(3)
+            .filter(|w| {
+                let (Some(a), Some(b), Some(_)) = (w[0].tool_base_mm, w[1].tool_base_mm, w[2].tool_base_mm)
+                else {
+                    return false;
+                };
+                let wanted =
+                    (w[2].used_base_from_board * nalgebra::Point3::from(w[2].target_board_mm)).coords;
+                let (a, b) = (nalgebra::Vector3::from(a), nalgebra::Vector3::from(b));
+                ((wanted - b) - (b - a)).norm() / (dt * dt) > max
             })
             .count();
-        assert!(shaped > 0, "seed {seed}: the shaper never acted");
-        println!("seed {seed}: {} shaped ticks, RMS {:.3} mm", shaped, r.report.rms_mm);
+        assert!(prevented > 0, "seed {seed}: no tick needed the shaper");
+        println!("seed {seed}: {prevented} ticks shaped under the limit, RMS {:.3} mm", r.report.rms_mm);
     }
 }
