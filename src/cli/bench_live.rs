@@ -60,17 +60,22 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     base.robot.control_rate_hz = 125.0;
     base.session.seed = args.seed;
     base.session.auto_resume = true;
+    // The overrides pass the profile's own rules for these keys.
+    let overrides = [
+        ("--camera-latency-ms", "camera.latency_ms", args.camera_latency_ms),
+        ("--camera-fps", "camera.fps", args.camera_fps),
+    ];
     if let Some(ms) = args.camera_latency_ms {
-        if !(ms.is_finite() && (0.0..=1000.0).contains(&ms)) {
-            return Err(CommandError::input(format!("--camera-latency-ms {ms}: must be 0..1000 ms")));
-        }
         base.camera.latency_ms = ms;
     }
     if let Some(hz) = args.camera_fps {
-        if !(hz.is_finite() && (1.0..=1000.0).contains(&hz)) {
-            return Err(CommandError::input(format!("--camera-fps {hz}: must be 1..1000 Hz")));
-        }
         base.camera.fps = hz;
+    }
+    let violations = base.validate();
+    for (option, key, value) in overrides {
+        if let (Some(v), Some(bad)) = (value, violations.iter().find(|x| x.key == key)) {
+            return Err(CommandError::input(format!("{option} {v}: {}", bad.message)));
+        }
     }
     let skill = skill_for_char('中', None, &base)?;
     #[allow(unused_mut)]

@@ -19,7 +19,7 @@ use image::DynamicImage;
 use super::Context;
 use super::bench::thread_cpu_s;
 use crate::command::{CommandError, CommandResult};
-use crate::glyph::{self, PrepareTimes};
+use crate::glyph::{self, PrepareTimes, lap};
 use crate::profile::ExtractionConfig;
 use crate::strokes::degrade::{change_weight, scan_like};
 use crate::strokes::graph::SkeletonGraph;
@@ -136,13 +136,6 @@ impl StageTimes {
         ]);
         v
     }
-}
-
-fn lap(t: &mut Instant) -> f64 {
-    let now = Instant::now();
-    let s = now.duration_since(*t).as_secs_f64();
-    *t = now;
-    s
 }
 
 const BUCKETS: [(usize, usize, &str); 5] =

@@ -9,6 +9,24 @@ use super::{
 };
 use crate::profile::ExtractionConfig;
 
+/// The work frame of the ink box `[x0, y0, x1, y1]` (input px, exclusive ends): its longer side
+/// scaled to `work_size_px` with `crop_margin_px` around; returns `image_from_work` and the work
+/// image's width and height, px.
+pub(super) fn work_frame(ink_box: [usize; 4], cfg: &ExtractionConfig) -> (Similarity, usize, usize) {
+    let [x0, y0, x1, y1] = ink_box;
+    let side = (x1 - x0).max(y1 - y0) as f64;
+    let work = cfg.work_size_px.max(8) as f64;
+    let margin = cfg.crop_margin_px as f64;
+    // image px per work px
+    let scale = side / work;
+    let ww = ((x1 - x0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
+    let wh = ((y1 - y0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
+    // work pixel centre (i + 0.5) ↦ image coordinate (x0 + (i + 0.5 - margin)·scale)
+    let image_from_work =
+        Similarity { scale, tx: x0 as f64 - margin * scale, ty: y0 as f64 - margin * scale };
+    (image_from_work, ww, wh)
+}
+
 /// From the ink mask at input resolution: drop specks relative to the total ink, find the ink box,
 /// crop it with the margin and scale its longer side to `work_size_px`, clean, thin, measure.
 /// Adds the time of each step to `times` (`t`: the start of the current step).
@@ -39,16 +57,7 @@ pub(super) fn crop_scale(
         return Err(GlyphError::NoInk);
     }
     times.input_specks_s += lap(t);
-    let side = (x1 - x0).max(y1 - y0) as f64;
-    let work = cfg.work_size_px.max(8) as f64;
-    let margin = cfg.crop_margin_px as f64;
-    // image px per work px
-    let scale = side / work;
-    let ww = ((x1 - x0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
-    let wh = ((y1 - y0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
-    // work pixel centre (i + 0.5) ↦ image coordinate (x0 + (i + 0.5 - margin)·scale)
-    let image_from_work =
-        Similarity { scale, tx: x0 as f64 - margin * scale, ty: y0 as f64 - margin * scale };
+    let (image_from_work, ww, wh) = work_frame([x0, y0, x1, y1], cfg);
     let mut binary = scale_to_work(&mask, &image_from_work, ww, wh);
     times.scale_s += lap(t);
     remove_specks(&mut binary, cfg.speck_area_px);

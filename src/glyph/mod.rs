@@ -217,13 +217,7 @@ pub struct PrepareTimes {
 impl PrepareTimes {
     /// Sum of all steps, s.
     pub fn total_s(&self) -> f64 {
-        self.gray_s
-            + self.threshold_s
-            + self.input_specks_s
-            + self.scale_s
-            + self.clean_s
-            + self.distance_s
-            + self.thin_s
+        self.steps().iter().map(|(_, s)| s).sum()
     }
 
     /// The steps as (name, seconds), in pipeline order.
@@ -241,7 +235,7 @@ impl PrepareTimes {
 }
 
 /// Seconds since `*t`, and restarts `*t`.
-fn lap(t: &mut Instant) -> f64 {
+pub(crate) fn lap(t: &mut Instant) -> f64 {
     let now = Instant::now();
     let s = now.duration_since(*t).as_secs_f64();
     *t = now;

@@ -334,7 +334,7 @@ pub fn prepare(
     img: &image::DynamicImage,
     cfg: &crate::profile::ExtractionConfig,
 ) -> Result<crate::glyph::Glyph, crate::glyph::GlyphError> {
-    use crate::glyph::{Bitmap, Glyph, GlyphError, Similarity, otsu_threshold, to_gray};
+    use crate::glyph::{Bitmap, Glyph, GlyphError, otsu_threshold, to_gray};
     use crate::profile::ThresholdMode;
     let gray = to_gray(img);
     let t = match cfg.threshold {
@@ -363,14 +363,7 @@ pub fn prepare(
     if x0 == usize::MAX {
         return Err(GlyphError::NoInk);
     }
-    let side = (x1 - x0).max(y1 - y0) as f64;
-    let work = cfg.work_size_px.max(8) as f64;
-    let margin = cfg.crop_margin_px as f64;
-    let scale = side / work;
-    let ww = ((x1 - x0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
-    let wh = ((y1 - y0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
-    let image_from_work =
-        Similarity { scale, tx: x0 as f64 - margin * scale, ty: y0 as f64 - margin * scale };
+    let (image_from_work, ww, wh) = crate::glyph::clean::work_frame([x0, y0, x1, y1], cfg);
     let mut binary = scale::scale_to_work(&mask, &image_from_work, ww, wh);
     components::remove_specks(&mut binary, cfg.speck_area_px);
     components::fill_pinholes(&mut binary, cfg.pinhole_area_px);
