@@ -2,10 +2,13 @@
 //! their start point (key `y + 0.5·x`, image px). With `order_rules` the standard rules are
 //! added as constraints: a flat horizontal is written before a stroke that crosses it
 //! (十, 中, 丰), and of two strokes starting at the same point the one that turns (横折 of a
-//! frame) comes after the other (口). Constraints are resolved by a topological sort that, among
+//! frame, by its pieces or by its shape when the corner was traced through) comes after the
+//! other (口). Constraints are resolved by a topological sort that, among
 //! the strokes whose predecessors are written, takes the smallest key (a cycle falls back to the
 //! key). Before all of these the character is cut into components where the strokes' extents
-//! leave a gap (left before right, then top before bottom, recursively); the rules then apply
+//! leave a gap (left before right, then top before bottom, recursively; an overlap is a gap
+//! only when it is small beside the part before it, so the thin side of a box stays with the
+//! box); the rules then apply
 //! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
 //! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
 
@@ -20,6 +23,9 @@ pub const COMPONENT_MIN_EXTENT: f64 = 0.3;
 
 /// Two components may overlap by this fraction of the character size and still be apart.
 pub const COMPONENT_OVERLAP: f64 = 0.05;
+
+/// ... and by at most this fraction of the extent of the part before the cut.
+pub const COMPONENT_OVERLAP_OF_PART: f64 = 0.25;
 
 fn key(s: &Stroke) -> f64 {
     let p = s.points_px.first().copied().unwrap_or([0.0, 0.0]);
@@ -130,9 +136,37 @@ fn interior(s: &Stroke, i: usize, margin: f64) -> bool {
     before > margin && after > margin
 }
 
-/// Whether a stroke's first piece is a flat horizontal followed by a turn (横折).
+/// Whether a stroke's first piece is a flat horizontal followed by a turn (横折): by its
+/// pieces, or by its shape ([`turns_down`]) when the corner was traced through as one piece.
 fn turns(s: &Stroke) -> bool {
-    s.kind.contains('折') || (s.basic.len() > 1 && s.kind != "line")
+    s.kind.contains('折') || (s.basic.len() > 1 && s.kind != "line") || turns_down(s)
+}
+
+/// A corner counts when it stands this fraction of the chord's length off the chord.
+pub const TURN_CORNER_OFFSET: f64 = 0.25;
+
+/// Whether a stroke runs flat to the right, then turns down at a corner (the shape of a
+/// 横折, the top and right side of a frame): its point farthest from the chord stands
+/// [`TURN_CORNER_OFFSET`] of the chord off it, the piece before it is flat and rightwards and
+/// the piece after it falls steeply.
+fn turns_down(s: &Stroke) -> bool {
+    let p = &s.points_px;
+    let (Some(&a), Some(&b)) = (p.first(), p.last()) else {
+        return false;
+    };
+    let chord = dist(a, b);
+    if chord <= 0.0 {
+        return false;
+    }
+    let off = |q: [f64; 2]| ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])).abs() / chord;
+    let Some(&c) = p.iter().max_by(|x, y| off(**x).total_cmp(&off(**y))) else {
+        return false;
+    };
+    if off(c) < TURN_CORNER_OFFSET * chord {
+        return false;
+    }
+    let (d1, d2) = ([c[0] - a[0], c[1] - a[1]], [b[0] - c[0], b[1] - c[1]]);
+    is_flat(d1) && d1[0] > 0.0 && d2[1] > 0.0 && d2[0].abs() < 0.6 * d2[1]
 }
 
 /// The empty box (the identity of [`union`]).
@@ -162,13 +196,21 @@ fn cut(
     v.sort_by(|&a, &b| boxes[a][axis].total_cmp(&boxes[b][axis]));
     let mut parts: Vec<Vec<usize>> = vec![Vec::new()];
     let mut reach = f64::NEG_INFINITY;
+    let mut start = f64::NEG_INFINITY;
     for &i in &v {
         let (lo, hi) = (boxes[i][axis], boxes[i][axis + 2]);
         let cur = parts.last_mut()?;
-        if !cur.is_empty() && lo >= reach - tol {
+        // Overlap is allowed only when it is small beside the part's own extent: a thin part
+        // (the side of a box) overlapped by a stroke starting on it is not apart from it.
+        let overlap = (reach - lo).max(0.0);
+        if !cur.is_empty() && overlap <= tol && overlap <= COMPONENT_OVERLAP_OF_PART * (reach - start) {
             parts.push(vec![i]);
             reach = hi;
+            start = lo;
         } else {
+            if cur.is_empty() {
+                start = lo;
+            }
             cur.push(i);
             reach = reach.max(hi);
         }
@@ -475,5 +517,61 @@ mod crossing_tests {
             found += got.is_some() as usize;
         }
         assert!(found > 1000, "the test must see crossings ({found})");
+    }
+}
+
+#[cfg(test)]
+mod rule_tests {
+    use super::*;
+
+    /// A stroke along the polyline `corners` (image px), one point per pixel or so, 6 px wide.
+    pub(super) fn stroke(corners: &[[f64; 2]]) -> Stroke {
+        let mut points = vec![corners[0]];
+        for w in corners.windows(2) {
+            let n = dist(w[0], w[1]).ceil().max(1.0) as usize;
+            for k in 1..=n {
+                let t = k as f64 / n as f64;
+                points.push([w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])]);
+            }
+        }
+        let width_px = vec![6.0; points.len()];
+        Stroke { points_px: points, width_px, basic: Vec::new(), kind: "line".to_string() }
+    }
+
+    /// The order of `strokes` as input indices, with the decisions.
+    pub(super) fn order_of(strokes: &[Stroke]) -> (Vec<usize>, Vec<Decision>) {
+        let mut log = Vec::new();
+        let out = order(strokes.to_vec(), &[], &ExtractionConfig::default(), &mut log);
+        let idx = out.iter().filter_map(|s| strokes.iter().position(|t| t == s)).collect();
+        (idx, log)
+    }
+
+    /// 口 whose 横折 was traced as one piece (kind `line`): the left side first, then the
+    /// 横折 that starts where it starts, then the closing bottom.
+    #[test]
+    fn traced_through_frame_corner_comes_after_the_side() {
+        let s = [
+            stroke(&[[10.0, 10.0], [60.0, 10.0], [60.0, 60.0]]),
+            stroke(&[[10.0, 10.0], [10.0, 60.0]]),
+            stroke(&[[10.0, 60.0], [60.0, 60.0]]),
+        ];
+        assert!(turns_down(&s[0]) && !turns_down(&s[1]) && !turns_down(&s[2]));
+        // A 竖钩 and a 撇 do not turn down from a flat start.
+        assert!(!turns_down(&stroke(&[[10.0, 10.0], [10.0, 60.0], [2.0, 52.0]])));
+        assert!(!turns_down(&stroke(&[[40.0, 10.0], [35.0, 40.0], [10.0, 60.0]])));
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![1, 0, 2]);
+        assert!(log.iter().any(|d| d.rule == "order_rules" && d.text.contains("frame_side_before_turn")));
+    }
+
+    /// The thin left side of a box with the strokes starting on it is no column of its own
+    /// (the overlap is all of its width); two real columns overlapping a little are.
+    #[test]
+    fn thin_side_is_not_cut_off_as_a_column() {
+        let roof = vec![vec![false; 2]; 2];
+        let side_and_inside = [[10.0, 10.0, 11.0, 50.0], [10.5, 20.0, 50.0, 50.0]];
+        assert!(cut(&[0, 1], &side_and_inside, &roof, 0, 5.0).is_none());
+        let columns = [[0.0, 0.0, 40.0, 50.0], [38.0, 0.0, 80.0, 50.0]];
+        assert_eq!(cut(&[0, 1], &columns, &roof, 0, 5.0), Some(vec![vec![0], vec![1]]));
     }
 }
