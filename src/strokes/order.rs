@@ -8,7 +8,8 @@
 //! key). Before all of these the character is cut into components where the strokes' extents
 //! leave a gap (left before right, then top before bottom, recursively; an overlap is a gap
 //! only when it is small beside the part before it, so the thin side of a box stays with the
-//! box); the rules then apply
+//! box). A bottom-left enclosure (辶, 廴: a narrow left column of a few strokes and a sweep
+//! from its foot under the rest) is written after its inside. The rules then apply
 //! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
 //! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
 
@@ -298,15 +299,26 @@ fn middle_first(parts: &[Vec<usize>], boxes: &[[f64; 4]]) -> bool {
 
 /// The character split into components in writing order (standard rule: left before right,
 /// top before bottom), recursively; each leaf is a group of stroke indices.
-fn components(
-    ids: Vec<usize>,
-    boxes: &[[f64; 4]],
-    roof: &[Vec<bool>],
-    tol: f64,
-    log: &mut Vec<Decision>,
-    out: &mut Vec<Vec<usize>>,
-) {
+fn components(ids: Vec<usize>, geo: &Geometry, tol: f64, log: &mut Vec<Decision>, out: &mut Vec<Vec<usize>>) {
+    let (boxes, roof) = (&geo.boxes[..], &geo.roof[..]);
     if ids.len() > 1 {
+        if let Some((inside, enclosure)) = bottom_left_enclosure(&ids, geo, tol) {
+            let names = |p: &[usize]| p.iter().map(|i| format!("S{i}")).collect::<Vec<_>>();
+            log.push(Decision::new(
+                Stage::Order,
+                "enclosure_last",
+                names(&enclosure),
+                format!(
+                    "a bottom-left enclosure (辶, 廴: a narrow left column and a sweep under the rest) \
+                     is written after its inside: {} | {}",
+                    names(&inside).join(" "),
+                    names(&enclosure).join(" ")
+                ),
+            ));
+            components(inside, geo, tol, log, out);
+            out.push(enclosure);
+            return;
+        }
         let axes =
             [(0, "left_before_right", "columns, left first"), (1, "top_before_bottom", "rows, top first")];
         for (axis, rule, what) in axes {
@@ -332,7 +344,7 @@ fn components(
                     parts.swap(0, 1);
                 }
                 for p in parts {
-                    components(p, boxes, roof, tol, log, out);
+                    components(p, geo, tol, log, out);
                 }
                 return;
             }
@@ -340,6 +352,64 @@ fn components(
     }
     out.push(ids);
 }
+
+/// What [`components`] needs of each stroke: its box, its start and end (image px), and
+/// [`roofs`].
+struct Geometry {
+    boxes: Vec<[f64; 4]>,
+    ends: Vec<([f64; 2], [f64; 2])>,
+    roof: Vec<Vec<bool>>,
+}
+
+/// The left column of a bottom-left enclosure has at most this many strokes (辶: 点, 横折折撇
+/// and in the traditional form one more 点; 廴: 横折折撇).
+pub const ENCLOSURE_MAX_COLUMN_STROKES: usize = 3;
+
+/// A bottom-left enclosure (辶, 廴) in `ids`: a sweep (the 捺 that starts at the left and runs
+/// along the bottom to the right, under at least [`ENCLOSURE_SWEEP_SPAN`] of the width) and a
+/// narrow left column of at most [`ENCLOSURE_MAX_COLUMN_STROKES`] strokes, apart from the
+/// rest (the inside) as a column cut, which the sweep runs under. Returns (inside, enclosure).
+fn bottom_left_enclosure(ids: &[usize], geo: &Geometry, tol: f64) -> Option<(Vec<usize>, Vec<usize>)> {
+    if ids.len() < 3 {
+        return None;
+    }
+    let all = ids.iter().fold(NO_BOX, |a, &i| union(a, geo.boxes[i]));
+    let (w, h) = (all[2] - all[0], all[3] - all[1]);
+    let sweep = ids.iter().copied().find(|&i| {
+        let (a, b) = geo.ends[i];
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        dx >= ENCLOSURE_SWEEP_SPAN * w
+            && dy.abs() < dx
+            && a[0] <= all[0] + 0.3 * w
+            && b[1] >= all[3] - 0.25 * h
+            && geo.boxes[i][1] >= all[1] + 0.5 * h
+    })?;
+    let rest: Vec<usize> = ids.iter().copied().filter(|&i| i != sweep).collect();
+    let parts = cut(&rest, &geo.boxes, &geo.roof, 0, tol)?;
+    let column = &parts[0];
+    let cb = column.iter().fold(NO_BOX, |a, &i| union(a, geo.boxes[i]));
+    let inside: Vec<usize> = parts[1..].iter().flatten().copied().collect();
+    let ib = inside.iter().fold(NO_BOX, |a, &i| union(a, geo.boxes[i]));
+    let (a, b) = geo.ends[sweep];
+    let fits = column.len() <= ENCLOSURE_MAX_COLUMN_STROKES
+        && a[0] <= 0.5 * (cb[0] + cb[2])
+        && a[1] >= 0.5 * (cb[1] + cb[3])
+        && cb[2] < ib[0]
+        && cb[2] - cb[0] > 0.12 * w
+        && cb[2] - cb[0] < 0.4 * w
+        && cb[3] - cb[1] > 0.4 * h
+        && a[0] <= ib[0] + tol
+        && b[0] >= 0.5 * (ib[0] + ib[2])
+        && ib[3] <= geo.boxes[sweep][3] + tol;
+    fits.then(|| {
+        let mut enclosure = column.clone();
+        enclosure.push(sweep);
+        (inside, enclosure)
+    })
+}
+
+/// The sweep of a bottom-left enclosure spans at least this fraction of the group's width.
+pub const ENCLOSURE_SWEEP_SPAN: f64 = 0.5;
 
 /// Orders the strokes for writing; records each placement.
 pub fn order(
@@ -408,8 +478,15 @@ pub fn order(
         let ext = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
         let size = (ext[2] - ext[0]).max(ext[3] - ext[1]).max(1.0);
         let mut groups = Vec::new();
-        let roof = roofs(&strokes);
-        components((0..n).collect(), &boxes, &roof, COMPONENT_OVERLAP * size, log, &mut groups);
+        let ends = strokes
+            .iter()
+            .map(|s| match (s.points_px.first(), s.points_px.last()) {
+                (Some(&a), Some(&b)) => (a, b),
+                _ => ([0.0, 0.0], [0.0, 0.0]),
+            })
+            .collect();
+        let geo = Geometry { boxes, ends, roof: roofs(&strokes) };
+        components((0..n).collect(), &geo, COMPONENT_OVERLAP * size, log, &mut groups);
         for (g, ids) in groups.iter().enumerate() {
             for &i in ids {
                 rank[i] = g;
@@ -573,5 +650,29 @@ mod rule_tests {
         assert!(cut(&[0, 1], &side_and_inside, &roof, 0, 5.0).is_none());
         let columns = [[0.0, 0.0, 40.0, 50.0], [38.0, 0.0, 80.0, 50.0]];
         assert_eq!(cut(&[0, 1], &columns, &roof, 0, 5.0), Some(vec![vec![0], vec![1]]));
+    }
+
+    /// 辶 around an inside of a 横 and a 竖: the inside first (横 before the crossing 竖), then
+    /// the 点, the 横折折撇 and the sweep under it all; a bottom 横 starting at the right of a
+    /// narrow left column (亻 over the 横 of 隹) is no sweep.
+    #[test]
+    fn bottom_left_enclosure_is_written_after_its_inside() {
+        let mut s = vec![
+            stroke(&[[10.0, 10.0], [14.0, 16.0]]),
+            stroke(&[[5.0, 25.0], [20.0, 25.0], [8.0, 50.0], [18.0, 58.0]]),
+            stroke(&[[5.0, 62.0], [40.0, 68.0], [90.0, 72.0]]),
+            stroke(&[[35.0, 20.0], [80.0, 20.0]]),
+            stroke(&[[55.0, 10.0], [55.0, 55.0]]),
+        ];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![3, 4, 0, 1, 2]);
+        let d = log.iter().find(|d| d.rule == "enclosure_last").expect("the enclosure is found");
+        let mut subjects = d.subjects.clone();
+        subjects.sort();
+        assert_eq!(subjects, ["S0", "S1", "S2"]);
+        s[2] = stroke(&[[18.0, 62.0], [40.0, 68.0], [90.0, 72.0]]);
+        let (idx, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.rule == "enclosure_last"));
+        assert_eq!(idx[..2], [0, 1]);
     }
 }
