@@ -9,7 +9,8 @@
 //! leave a gap (left before right, then top before bottom, recursively; an overlap is a gap
 //! only when it is small beside the part before it, so the thin side of a box stays with the
 //! box). A bottom-left enclosure (辶, 廴: a narrow left column of a few strokes and a sweep
-//! from its foot under the rest) is written after its inside. The rules then apply
+//! from its foot under the rest) is written after its inside, and the dot of 戈 (top right,
+//! beside a 斜钩) goes last in its component. The rules then apply
 //! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
 //! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
 
@@ -353,6 +354,49 @@ fn components(ids: Vec<usize>, geo: &Geometry, tol: f64, log: &mut Vec<Decision>
     out.push(ids);
 }
 
+/// A dot is at most this fraction of its component's size long.
+pub const DOT_MAX_FRACTION: f64 = 0.2;
+
+/// The dots of 戈 in a component of at least three strokes (standard rule: the dot at the top
+/// right goes last, 戈, 我, 武, 成): short strokes falling steeply to the right whose centre
+/// lies in the right 40 % and the top 35 % of the component's box, right of the start of a
+/// 斜钩 ([`slants_right_under`]). (Without the 斜钩 the rule lost more than it won: the short
+/// strokes at the right of small components are of many kinds.)
+fn top_right_dots(ids: &[usize], boxes: &[[f64; 4]], strokes: &[Stroke]) -> Vec<usize> {
+    if ids.len() < 3 {
+        return Vec::new();
+    }
+    let g = ids.iter().fold(NO_BOX, |a, &i| union(a, boxes[i]));
+    let (w, h) = (g[2] - g[0], g[3] - g[1]);
+    ids.iter()
+        .copied()
+        .filter(|&i| {
+            let p = &strokes[i].points_px;
+            let (Some(&a), Some(&b)) = (p.first(), p.last()) else {
+                return false;
+            };
+            let c = [0.5 * (boxes[i][0] + boxes[i][2]), 0.5 * (boxes[i][1] + boxes[i][3])];
+            strokes[i].length_px() <= DOT_MAX_FRACTION * w.max(h)
+                && b[0] > a[0]
+                && b[1] > a[1]
+                && !is_flat([b[0] - a[0], b[1] - a[1]])
+                && c[0] >= g[0] + 0.6 * w
+                && c[1] <= g[1] + 0.35 * h
+                && ids.iter().any(|&j| slants_right_under(&strokes[j], c, h))
+        })
+        .collect()
+}
+
+/// Whether `s` is a 斜钩 (a long stroke falling to the right, at least half the component
+/// height `h` tall) that starts left of the point `c` and ends below it: `c` is the place of
+/// the dot of 戈.
+fn slants_right_under(s: &Stroke, c: [f64; 2], h: f64) -> bool {
+    let (Some(&a), Some(&b)) = (s.points_px.first(), s.points_px.last()) else {
+        return false;
+    };
+    b[1] - a[1] >= 0.5 * h && b[0] - a[0] >= 0.3 * (b[1] - a[1]) && a[0] < c[0] && b[1] > c[1]
+}
+
 /// What [`components`] needs of each stroke: its box, its start and end (image px), and
 /// [`roofs`].
 struct Geometry {
@@ -473,6 +517,8 @@ pub fn order(
     let keys: Vec<f64> = strokes.iter().map(key).collect();
     // Components first (each stroke's group rank), then the rules and the key within a group.
     let mut rank = vec![0usize; n];
+    // Strokes written last within their group.
+    let mut last = vec![false; n];
     if cfg.order_rules && n > 1 {
         let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
         let ext = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
@@ -492,12 +538,25 @@ pub fn order(
                 rank[i] = g;
             }
         }
+        for ids in &groups {
+            for i in top_right_dots(ids, &geo.boxes, &strokes) {
+                last[i] = true;
+                log.push(Decision::new(
+                    Stage::Order,
+                    "top_right_dot_last",
+                    vec![format!("S{i}")],
+                    format!("S{i} is the dot at the top right of its component, beside a 斜钩 (戈, 我, 武): it goes last there"),
+                ));
+            }
+        }
         // A rule between two components gives way to the component order.
         for i in 0..n {
             before[i].retain(|&(p, _)| rank[p] == rank[i]);
         }
     }
-    let cmp = |a: &usize, b: &usize| rank[*a].cmp(&rank[*b]).then(keys[*a].total_cmp(&keys[*b]));
+    let cmp = |a: &usize, b: &usize| {
+        rank[*a].cmp(&rank[*b]).then(last[*a].cmp(&last[*b])).then(keys[*a].total_cmp(&keys[*b]))
+    };
     let mut done = vec![false; n];
     let mut out_idx = Vec::with_capacity(n);
     for step in 0..n {
@@ -516,7 +575,13 @@ pub fn order(
         out_idx.push(i);
         let rules: Vec<String> = before[i].iter().map(|&(p, r)| format!("after S{p} ({r})")).collect();
         let p0 = strokes[i].points_px.first().copied().unwrap_or([0.0, 0.0]);
-        let text = if forced {
+        let text = if last[i] && !forced {
+            format!(
+                "#{}: S{i}, the dot at the top right of its component after the rest of it{}",
+                step + 1,
+                if rules.is_empty() { String::new() } else { format!(" ({})", rules.join(", ")) }
+            )
+        } else if forced {
             format!(
                 "#{}: S{i}, the top-left-most left (rules in a cycle, key y + 0.5x = {:.0})",
                 step + 1,
@@ -543,6 +608,8 @@ pub fn order(
                 Stage::Order,
                 if forced {
                     "order_cycle"
+                } else if last[i] {
+                    "top_right_dot_last"
                 } else if rules.is_empty() {
                     "top_down_left_right"
                 } else {
@@ -674,5 +741,23 @@ mod rule_tests {
         let (idx, log) = order_of(&s);
         assert!(!log.iter().any(|d| d.rule == "enclosure_last"));
         assert_eq!(idx[..2], [0, 1]);
+    }
+
+    /// 戈: 横, 斜钩 (after the 横 it crosses), 撇, and the dot at the top right last; with a
+    /// 竖 in place of the 斜钩 the dot is not moved.
+    #[test]
+    fn dot_of_ge_goes_last() {
+        let mut s = vec![
+            stroke(&[[10.0, 40.0], [80.0, 35.0]]),
+            stroke(&[[35.0, 10.0], [75.0, 80.0], [80.0, 70.0]]),
+            stroke(&[[60.0, 50.0], [20.0, 85.0]]),
+            stroke(&[[65.0, 15.0], [72.0, 22.0]]),
+        ];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![0, 1, 2, 3]);
+        assert!(log.iter().any(|d| d.rule == "top_right_dot_last" && d.subjects == ["S3"]));
+        s[1] = stroke(&[[35.0, 10.0], [35.0, 80.0]]);
+        let (_, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.rule == "top_right_dot_last"));
     }
 }
