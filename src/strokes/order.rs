@@ -1,7 +1,7 @@
 //! Writing order. The paper's rule is the base: strokes are taken top-to-bottom, left-to-right by
 //! their start point (key `y + 0.5·x`, image px). With `order_rules` the standard rules are
-//! added as constraints: a flat horizontal is written before a stroke that crosses it
-//! (十, 中, 丰), and of two strokes starting at the same point the one that turns (横折 of a
+//! added as constraints: a horizontal (level within the slope of a rising Kai 横) is written
+//! before a steeper stroke that crosses it (十, 中, 丰, 木), and of two strokes starting at the same point the one that turns (横折 of a
 //! frame, by its pieces or by its shape when the corner was traced through) comes after the
 //! other (口). Constraints are resolved by a topological sort that, among
 //! the strokes whose predecessors are written, takes the smallest key (a cycle falls back to the
@@ -125,6 +125,16 @@ fn falls(s: &Stroke) -> Option<bool> {
         return None;
     }
     Some(dx < 0.0)
+}
+
+/// A 横 at a crossing rises (Kai) or falls by at most this slope (|dy| / |dx|): a horizontal
+/// of [`is_level`].
+pub const CROSSING_LEVEL_SLOPE: f64 = 0.5;
+
+/// Whether the direction `d` is that of a 横 at a crossing: [`CROSSING_LEVEL_SLOPE`] (Kai 横
+/// rise to the right, near a junction the traced centre line more so).
+fn is_level(d: [f64; 2]) -> bool {
+    d[0].abs() > 0.0 && d[1].abs() < CROSSING_LEVEL_SLOPE * d[0].abs()
 }
 
 fn is_flat(d: [f64; 2]) -> bool {
@@ -495,7 +505,7 @@ pub fn order(
                     let reach = (1.5 * w).max(8.0) as usize;
                     let da = local_dir(a, ia, reach);
                     let db = local_dir(b, ib, reach);
-                    let (fa, fb) = (is_flat(da), is_flat(db));
+                    let (fa, fb) = (is_level(da), is_level(db));
                     if fa && !fb && interior(b, ib, w) && interior(a, ia, 0.5 * w) {
                         before[j].push((i, "horizontal_before_crossing"));
                         continue;
@@ -759,5 +769,16 @@ mod rule_tests {
         s[1] = stroke(&[[35.0, 10.0], [35.0, 80.0]]);
         let (_, log) = order_of(&s);
         assert!(!log.iter().any(|d| d.rule == "top_right_dot_last"));
+    }
+
+    /// 十 in Kai: the 横 rises to the right (slope 0.4); it is still written before the 竖
+    /// that starts above it and crosses it. A 撇-steep stroke is no 横.
+    #[test]
+    fn rising_horizontal_before_the_vertical_crossing_it() {
+        let s = [stroke(&[[50.0, 10.0], [50.0, 90.0]]), stroke(&[[10.0, 60.0], [90.0, 28.0]])];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![1, 0]);
+        assert!(log.iter().any(|d| d.text.contains("after S1 (horizontal_before_crossing)")));
+        assert!(is_level([80.0, -32.0]) && !is_level([80.0, -45.0]));
     }
 }
