@@ -10,7 +10,8 @@
 //! only when it is small beside the part before it, so the thin side of a box stays with the
 //! box). A bottom-left enclosure (辶, 廴: a narrow left column of a few strokes and a sweep
 //! from its foot under the rest) is written after its inside, and the dot of 戈 (top right,
-//! beside a 斜钩) goes last in its component. The rules then apply
+//! beside a 斜钩) goes last in its component. What a 竖折 encloses from the bottom left (匚,
+//! 凵) is written before it, the right side of 凵 after it. The rules then apply
 //! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
 //! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
 
@@ -364,6 +365,30 @@ fn components(ids: Vec<usize>, geo: &Geometry, tol: f64, log: &mut Vec<Decision>
     out.push(ids);
 }
 
+/// The corner of a 竖折 that encloses from the bottom left (匚, 凵: 区, 凶, 巨): the stroke
+/// falls steeply at least 3 widths, then runs level to the right at least 3 widths; None for
+/// other shapes. The strokes inside it (standard rule: inside before the bottom-left
+/// enclosure) are written before it, and a 竖 ending at its end (the right side of 凵) after it.
+/// (Taken only for a stroke joined at a sharp 折: with the round 竖弯 too, 84 characters
+/// fired for +62/−28 pairs, against 57 for +56/−6.)
+fn l_corner(s: &Stroke) -> Option<[f64; 2]> {
+    let p = &s.points_px;
+    let (&a, &b) = (p.first()?, p.last()?);
+    let chord = dist(a, b);
+    if chord <= 0.0 {
+        return None;
+    }
+    let off = |q: [f64; 2]| ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])).abs() / chord;
+    let &c = p.iter().max_by(|x, y| off(**x).total_cmp(&off(**y)))?;
+    if off(c) < TURN_CORNER_OFFSET * chord {
+        return None;
+    }
+    let (d1, d2) = ([c[0] - a[0], c[1] - a[1]], [b[0] - c[0], b[1] - c[1]]);
+    let w = width(s);
+    let steep = d1[1] > 3.0 * w && d1[0].abs() < 0.5 * d1[1];
+    (steep && is_level(d2) && d2[0] > 3.0 * w).then_some(c)
+}
+
 /// A dot is at most this fraction of its component's size long.
 pub const DOT_MAX_FRACTION: f64 = 0.2;
 
@@ -520,6 +545,31 @@ pub fn order(
                         (false, true) => before[j].push((i, "frame_side_before_turn")),
                         _ => {}
                     }
+                }
+            }
+        }
+        for k in 0..n {
+            // A sharp 折 only: a round 竖弯(钩) (尢 of 尴) encloses what is written after it.
+            if !strokes[k].kind.contains('折') {
+                continue;
+            }
+            let Some(corner) = l_corner(&strokes[k]) else {
+                continue;
+            };
+            let p = &strokes[k].points_px;
+            let (a, e) = (p[0], p[p.len() - 1]);
+            let w = width(&strokes[k]);
+            for j in 0..n {
+                if j == k || strokes[j].points_px.len() < 2 {
+                    continue;
+                }
+                let b = bbox(&strokes[j]);
+                let q = &strokes[j].points_px;
+                let cy = 0.5 * (b[1] + b[3]);
+                if b[0] >= corner[0] - w && b[2] <= e[0] + w && cy > a[1] && b[3] < corner[1] - 0.5 * w {
+                    before[k].push((j, "inside_before_bottom_left_corner"));
+                } else if dist(q[q.len() - 1], e) < 1.5 * w && q[q.len() - 1][1] - q[0][1] > 2.0 * w {
+                    before[j].push((k, "inside_before_bottom_left_corner"));
                 }
             }
         }
@@ -780,5 +830,27 @@ mod rule_tests {
         assert_eq!(idx, vec![1, 0]);
         assert!(log.iter().any(|d| d.text.contains("after S1 (horizontal_before_crossing)")));
         assert!(is_level([80.0, -32.0]) && !is_level([80.0, -45.0]));
+    }
+
+    /// 凶 with its 竖折 joined at a 折: the 撇 and 点 inside, then the 竖折, then the right
+    /// side ending at its end; the same shape as one traced `line` (no 折) is not taken.
+    #[test]
+    fn inside_before_the_bottom_left_corner() {
+        let mut l = stroke(&[[10.0, 20.0], [10.0, 80.0], [80.0, 80.0]]);
+        l.kind = "折".to_string();
+        let s = vec![
+            stroke(&[[50.0, 30.0], [25.0, 70.0]]),
+            stroke(&[[35.0, 40.0], [65.0, 70.0]]),
+            l,
+            stroke(&[[80.0, 15.0], [80.0, 80.0]]),
+        ];
+        assert!(l_corner(&s[2]).is_some() && l_corner(&s[0]).is_none());
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![0, 1, 2, 3]);
+        assert!(log.iter().any(|d| d.text.contains("after S0 (inside_before_bottom_left_corner)")));
+        let mut s = s;
+        s[2].kind = "line".to_string();
+        let (_, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.text.contains("inside_before_bottom_left_corner")));
     }
 }
