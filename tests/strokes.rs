@@ -65,6 +65,16 @@ fn golden_mu_left_falling_before_right_falling() {
 }
 
 #[test]
+fn golden_zai_pie_then_vertical_hook_is_two_strokes() {
+    // 仔's 子: the 横撇 ends where the 竖钩 starts, a corner no compound stroke turns (a 撇 then
+    // straight down). All five strokes are found and matched; the order is 9 of 10 pairs (the
+    // 子's 横 crosses the 竖钩 and is written before it), so it is not asserted.
+    let (gt, s) = golden('仔');
+    assert_eq!(gt, 5);
+    assert_eq!((s.n_pred, s.matched, s.direction_ok), (5, 5, 5), "{s:?}");
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);

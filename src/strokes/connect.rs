@@ -41,6 +41,20 @@ fn out_dir(b: &BasicStroke, last: bool, reach: f64) -> [f64; 2] {
     [(tip[0] - inner[0]) as f64, (tip[1] - inner[1]) as f64]
 }
 
+/// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
+const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
+
+/// Whether a piece running `into` a joint (image px, y down) is a 撇 (down-left, at least about
+/// 27° off vertical) and the next piece leaves it `out` straight down (within about 17° to the
+/// left and 27° to the right, a Kai 竖's entry): a turn no
+/// standard compound stroke makes (after a 撇 come only 撇折's rightward and 撇点's down-right
+/// pieces).
+pub(crate) fn pie_then_down(into: [f64; 2], out: [f64; 2]) -> bool {
+    let pie = into[1] > 0.0 && -into[0] > 0.5 * into[1];
+    let down = out[1] > 0.0 && -0.3 * out[1] < out[0] && out[0] < 0.5 * out[1];
+    pie && down
+}
+
 fn end_node(b: &BasicStroke, last: bool) -> usize {
     if last { b.end_node } else { b.start_node }
 }
@@ -201,6 +215,29 @@ pub fn connect(
                         vec![format!("B{}", a.basic), format!("B{}", b.basic)],
                         format!(
                             "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise that closes a frame: two strokes",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
+        }
+        // No compound stroke turns from a 撇 straight down: 了's and 子's 横撇 ends where the
+        // 竖钩 starts (their skeletons bend there), two strokes.
+        if !hook && turn > PIE_THEN_DOWN_MIN_TURN_DEG {
+            let (first, second) = if a_then_b { (a, b) } else { (b, a) };
+            let fin = out_dir(&basics[first.basic], first.last, reach);
+            let so = out_dir(&basics[second.basic], second.last, reach);
+            if pie_then_down(fin, [-so[0], -so[1]]) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_join_pie_then_down",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        format!(
+                            "B{} runs down-left (a 撇) into N{n} and B{} leaves it straight down (turn {turn:.0}°): no stroke turns so, two strokes",
                             first.basic, second.basic
                         ),
                     )

@@ -232,3 +232,17 @@ fn a_short_sharp_turn_at_a_line_end_stays_part_of_the_stroke() {
     assert_eq!(ex.strokes.len(), 1, "{:#?}", ex.decisions.iter().map(|d| &d.text).collect::<Vec<_>>());
     assert!(ex.decisions.iter().all(|d| d.rule != "corner_split"));
 }
+
+#[test]
+fn only_a_straight_down_piece_after_a_pie_is_rejected() {
+    use super::connect::pie_then_down;
+    // 撇 then straight down: rejected; 撇 then right (撇折, 么) or down-right (撇点, 女): allowed.
+    assert!(pie_then_down([-40.0, 40.0], [0.0, 50.0]));
+    assert!(pie_then_down([-60.0, 30.0], [-10.0, 50.0]));
+    assert!(!pie_then_down([-40.0, 40.0], [50.0, 0.0]));
+    assert!(!pie_then_down([-40.0, 40.0], [30.0, 30.0]));
+    // A steep 撇 (under about 27° off vertical) going on down is a 竖撇 traced on, not a 撇.
+    assert!(!pie_then_down([-10.0, 50.0], [0.0, 50.0]));
+    // A vertical then a 撇 (竖撇) is the other way round.
+    assert!(!pie_then_down([0.0, 50.0], [-40.0, 40.0]));
+}
