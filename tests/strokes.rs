@@ -75,6 +75,25 @@ fn golden_zai_pie_then_vertical_hook_is_two_strokes() {
 }
 
 #[test]
+fn golden_zheng_sharp_shu_ti_is_one_stroke() {
+    // 钲's 钅 ends in a 竖提 that turns up sharply (141°, past `join_max_turn_deg`); all ten
+    // strokes are found and matched. The order is 43 of 45 pairs (not asserted).
+    let (gt, s) = golden('钲');
+    assert_eq!(gt, 10);
+    assert_eq!((s.n_pred, s.matched, s.direction_ok), (10, 10, 10), "{s:?}");
+}
+
+#[test]
+fn golden_zhuang_nv_pie_dian_is_one_stroke() {
+    // 妝's 女: the 撇点 turns down-right at the corner of the triangle it closes with the 撇 and
+    // the 横; a frame's closing bottom is flat, so this corner is no frame corner and the 撇点
+    // stays one stroke. All seven strokes are found and matched (order 17 of 21, not asserted).
+    let (gt, s) = golden('妝');
+    assert_eq!(gt, 7);
+    assert_eq!((s.n_pred, s.matched, s.direction_ok), (7, 7, 7), "{s:?}");
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);

@@ -41,6 +41,17 @@ fn out_dir(b: &BasicStroke, last: bool, reach: f64) -> [f64; 2] {
     [(tip[0] - inner[0]) as f64, (tip[1] - inner[1]) as f64]
 }
 
+/// Largest turn of a 竖提 (straight down, then up to the right), degrees.
+const TI_MAX_TURN_DEG: f64 = 160.0;
+
+/// Whether a piece running `into` a joint (image px, y down) runs straight down (within about
+/// 27°) and the next one leaves it `out` rising to the right (more than about 11°): a 竖提.
+pub(crate) fn down_then_rise(into: [f64; 2], out: [f64; 2]) -> bool {
+    let down = into[1] > 0.0 && into[0].abs() < 0.5 * into[1];
+    let rises = out[0] > 0.0 && -out[1] > 0.2 * out[0];
+    down && rises
+}
+
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
 const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
@@ -207,7 +218,10 @@ pub fn connect(
             let cross = fin[0] * -so[1] - fin[1] * -so[0];
             // ... unless the second piece rises to the right: a 竖提 (民, 讠) turns up sharply.
             let rises = -so[1] < -0.2 * so[0].abs() && -so[0] > 0.0;
-            if cross < 0.0 && !rises && g.on_cycle(n, &bridge) {
+            // ... and a frame's closing bottom is flat: 女's 撇点 turns down-right (steeper than
+            // about 27°) at the corner its own triangle closes, and stays one stroke.
+            let steep = so[1].abs() > 0.5 * so[0].abs();
+            if cross < 0.0 && !rises && !steep && g.on_cycle(n, &bridge) {
                 log.push(
                     Decision::new(
                         Stage::Connect,
@@ -247,7 +261,15 @@ pub fn connect(
                 continue;
             }
         }
-        let ok = turn <= cfg.join_max_turn_deg || hook;
+        // A 竖提 (钅, 讠) turns from straight down sharply up to the right, often past the
+        // largest turn: allowed up to TI_MAX_TURN_DEG.
+        let ti = turn <= TI_MAX_TURN_DEG && {
+            let (first, second) = if a_then_b { (a, b) } else { (b, a) };
+            let fin = out_dir(&basics[first.basic], first.last, reach);
+            let so = out_dir(&basics[second.basic], second.last, reach);
+            down_then_rise(fin, [-so[0], -so[1]])
+        };
+        let ok = turn <= cfg.join_max_turn_deg || hook || ti;
         if !ok {
             log.push(
                 Decision::new(

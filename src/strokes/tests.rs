@@ -246,3 +246,14 @@ fn only_a_straight_down_piece_after_a_pie_is_rejected() {
     // A vertical then a 撇 (竖撇) is the other way round.
     assert!(!pie_then_down([0.0, 50.0], [-40.0, 40.0]));
 }
+
+#[test]
+fn shu_ti_turns_down_then_up_to_the_right() {
+    use super::connect::down_then_rise;
+    assert!(down_then_rise([0.0, 50.0], [40.0, -50.0]));
+    assert!(down_then_rise([10.0, 50.0], [50.0, -15.0]));
+    // Down then flat right (竖折), down then up to the left, right then up: not a 竖提.
+    assert!(!down_then_rise([0.0, 50.0], [50.0, 0.0]));
+    assert!(!down_then_rise([0.0, 50.0], [-40.0, -50.0]));
+    assert!(!down_then_rise([50.0, 0.0], [40.0, -50.0]));
+}
