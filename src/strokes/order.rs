@@ -9,8 +9,9 @@
 //! leave a gap (left before right, then top before bottom, recursively; an overlap is a gap
 //! only when it is small beside the part before it, so the thin side of a box stays with the
 //! box). A bottom-left enclosure (辶, 廴: a narrow left column of a few strokes and a sweep
-//! from its foot under the rest) is written after its inside, and the dot of 戈 (top right,
-//! beside a 斜钩) goes last in its component. What a 竖折 encloses from the bottom left (匚,
+//! from its foot under the rest) is written after its inside, and a top-right dot (beside a
+//! 斜钩 as in 戈, or free at the top right of the character as in 尤) goes last in its
+//! component. What a 竖折 encloses from the bottom left (匚,
 //! 凵) is written before it, the right side of 凵 after it. The rules then apply
 //! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
 //! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
@@ -392,16 +393,19 @@ fn l_corner(s: &Stroke) -> Option<[f64; 2]> {
 /// A dot is at most this fraction of its component's size long.
 pub const DOT_MAX_FRACTION: f64 = 0.2;
 
-/// The dots of 戈 in a component of at least three strokes (standard rule: the dot at the top
-/// right goes last, 戈, 我, 武, 成): short strokes falling steeply to the right whose centre
-/// lies in the right 40 % and the top 35 % of the component's box, right of the start of a
-/// 斜钩 ([`slants_right_under`]). (Without the 斜钩 the rule lost more than it won: the short
-/// strokes at the right of small components are of many kinds.)
+/// The top-right dots in a component of at least three strokes (standard rule: the dot at the
+/// top right goes last, 戈, 我, 武, 成, 尤, 求, 甫): short strokes falling steeply to the right
+/// whose centre lies in the right 40 % and the top 35 % of the component's box, and either
+/// right of the start of a 斜钩 ([`slants_right_under`]: the dot of 戈) or free-standing (no
+/// other stroke's box within a stroke width) in the right 30 % and the top 30 % of the whole
+/// character. (Any top-right dot of a component lost more than it won: the short strokes at
+/// the right of small components are of many kinds.)
 fn top_right_dots(ids: &[usize], boxes: &[[f64; 4]], strokes: &[Stroke]) -> Vec<usize> {
     if ids.len() < 3 {
         return Vec::new();
     }
     let g = ids.iter().fold(NO_BOX, |a, &i| union(a, boxes[i]));
+    let all = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
     let (w, h) = (g[2] - g[0], g[3] - g[1]);
     ids.iter()
         .copied()
@@ -417,7 +421,17 @@ fn top_right_dots(ids: &[usize], boxes: &[[f64; 4]], strokes: &[Stroke]) -> Vec<
                 && !is_flat([b[0] - a[0], b[1] - a[1]])
                 && c[0] >= g[0] + 0.6 * w
                 && c[1] <= g[1] + 0.35 * h
-                && ids.iter().any(|&j| slants_right_under(&strokes[j], c, h))
+                && (ids.iter().any(|&j| slants_right_under(&strokes[j], c, h))
+                    || (c[0] >= all[0] + 0.7 * (all[2] - all[0])
+                        && c[1] <= all[1] + 0.3 * (all[3] - all[1])
+                        && ids.iter().all(|&j| {
+                            let m = width(&strokes[i]);
+                            j == i
+                                || boxes[j][0] > boxes[i][2] + m
+                                || boxes[j][2] < boxes[i][0] - m
+                                || boxes[j][1] > boxes[i][3] + m
+                                || boxes[j][3] < boxes[i][1] - m
+                        })))
         })
         .collect()
 }
@@ -605,7 +619,7 @@ pub fn order(
                     Stage::Order,
                     "top_right_dot_last",
                     vec![format!("S{i}")],
-                    format!("S{i} is the dot at the top right of its component, beside a 斜钩 (戈, 我, 武): it goes last there"),
+                    format!("S{i} is the dot at the top right of its component (beside a 斜钩, 戈 我 武, or free at the top right of the character, 尤 求): it goes last there"),
                 ));
             }
         }
@@ -804,7 +818,7 @@ mod rule_tests {
     }
 
     /// 戈: 横, 斜钩 (after the 横 it crosses), 撇, and the dot at the top right last; with a
-    /// 竖 in place of the 斜钩 the dot is not moved.
+    /// 竖 in place of the 斜钩 (and the dot not free) the dot is not moved.
     #[test]
     fn dot_of_ge_goes_last() {
         let mut s = vec![
@@ -816,6 +830,8 @@ mod rule_tests {
         let (idx, log) = order_of(&s);
         assert_eq!(idx, vec![0, 1, 2, 3]);
         assert!(log.iter().any(|d| d.rule == "top_right_dot_last" && d.subjects == ["S3"]));
+        // A 竖 in place of the 斜钩, and a 横 near enough that the dot is not free.
+        s[0] = stroke(&[[10.0, 30.0], [80.0, 26.0]]);
         s[1] = stroke(&[[35.0, 10.0], [35.0, 80.0]]);
         let (_, log) = order_of(&s);
         assert!(!log.iter().any(|d| d.rule == "top_right_dot_last"));
@@ -852,5 +868,23 @@ mod rule_tests {
         s[2].kind = "line".to_string();
         let (_, log) = order_of(&s);
         assert!(!log.iter().any(|d| d.text.contains("inside_before_bottom_left_corner")));
+    }
+
+    /// A free dot at the top right of the character goes last (尤, 求); touching the 横 it is
+    /// not moved.
+    #[test]
+    fn free_top_right_dot_goes_last() {
+        let mut s = vec![
+            stroke(&[[10.0, 30.0], [80.0, 30.0]]),
+            stroke(&[[40.0, 10.0], [40.0, 90.0]]),
+            stroke(&[[70.0, 8.0], [76.0, 14.0]]),
+            stroke(&[[10.0, 70.0], [80.0, 70.0]]),
+        ];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![0, 3, 1, 2]);
+        assert!(log.iter().any(|d| d.rule == "top_right_dot_last" && d.subjects == ["S2"]));
+        s[2] = stroke(&[[70.0, 23.0], [76.0, 29.0]]);
+        let (_, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.rule == "top_right_dot_last"));
     }
 }
