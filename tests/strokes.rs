@@ -100,7 +100,7 @@ fn golden_jiu_two_strokes() {
 }
 
 #[test]
-#[ignore = "extractor not there yet: 我 7 strokes matched, order 14/21 pairs"]
+#[ignore = "extractor not there yet: 我 7 strokes matched, order 18/21 pairs (the 斜钩, starting highest, is written before the 竖钩 and the 提 of 手)"]
 fn golden_wo_seven_strokes() {
     assert_golden('我', 7);
 }
