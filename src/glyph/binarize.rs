@@ -7,6 +7,11 @@ use super::Bitmap;
 /// Otsu's threshold: ink is gray ≤ the returned level. `None` when the image has (almost) no
 /// contrast (range below 24 gray levels), i.e. there is nothing to separate.
 pub fn otsu_threshold(gray: &GrayImage) -> Option<u8> {
+    otsu_with_histogram(gray).map(|(t, _)| t)
+}
+
+/// [`otsu_threshold`] and the gray-level histogram it was computed from.
+pub(super) fn otsu_with_histogram(gray: &GrayImage) -> Option<(u8, [u64; 256])> {
     let hist = histogram(gray.as_raw());
     let lo = hist.iter().position(|&c| c > 0)?;
     let hi = 255 - hist.iter().rev().position(|&c| c > 0)?;
@@ -32,21 +37,31 @@ pub fn otsu_threshold(gray: &GrayImage) -> Option<u8> {
             best_t = t;
         }
     }
-    Some(best_t as u8)
+    Some((best_t as u8, hist))
 }
 
 /// Gray-level histogram. Eight interleaved tables, so that runs of equal pixels (the paper) do
-/// not wait on one counter. The tables count u32 in blocks of 2³¹ pixels (at most 2²⁸ per
-/// counter) and are summed into u64.
+/// not wait on one counter; eight pixels at a time that are all white (255) or all black (0),
+/// most of a clean scan, are counted at once. The tables count u32 in blocks of 2³¹ pixels (at
+/// most 2²⁸ per counter, 2³¹ for the white and black counts) and are summed into u64.
 fn histogram(px: &[u8]) -> [u64; 256] {
     let mut hist = [0u64; 256];
     // 2³¹ pixels per block: at most 2²⁸ per table and counter.
     for block in px.chunks(1 << 31) {
         let mut t = [[0u32; 256]; 8];
+        let (mut white, mut black) = (0u32, 0u32);
         let mut chunks = block.chunks_exact(8);
         for c in &mut chunks {
-            for (k, &g) in c.iter().enumerate() {
-                t[k][g as usize] += 1;
+            let mut a = [0u8; 8];
+            a.copy_from_slice(c);
+            match u64::from_le_bytes(a) {
+                u64::MAX => white += 8,
+                0 => black += 8,
+                _ => {
+                    for (k, &g) in c.iter().enumerate() {
+                        t[k][g as usize] += 1;
+                    }
+                }
             }
         }
         for &g in chunks.remainder() {
@@ -55,6 +70,8 @@ fn histogram(px: &[u8]) -> [u64; 256] {
         for (i, h) in hist.iter_mut().enumerate() {
             *h += t.iter().map(|tk| tk[i] as u64).sum::<u64>();
         }
+        hist[255] += white as u64;
+        hist[0] += black as u64;
     }
     hist
 }
@@ -94,8 +111,15 @@ mod tests {
     #[test]
     fn histogram_counts_every_pixel() {
         let mut rng = fastrand::Rng::with_seed(3);
-        for n in [0, 1, 3, 4, 5, 1000] {
-            let px: Vec<u8> = (0..n).map(|_| if rng.bool() { 255 } else { rng.u8(..) }).collect();
+        for n in [0, 1, 3, 4, 5, 1000, 5000] {
+            // Runs of white and of black (counted eight at a time) between gray pixels.
+            let px: Vec<u8> = (0..n)
+                .map(|i| match (i / 37) % 3 {
+                    0 => 255,
+                    1 if rng.u8(..8) != 0 => 0,
+                    _ => rng.u8(..),
+                })
+                .collect();
             let mut slow = [0u64; 256];
             for &g in &px {
                 slow[g as usize] += 1;

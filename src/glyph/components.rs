@@ -5,10 +5,21 @@
 use super::Bitmap;
 
 /// Index of the first pixel of `row` at or after `start` that differs from `v`, or `row.len()`.
-/// Compares eight pixels at a time.
+/// Compares eight pixels at a time, and skips 32 at a time through long stretches of `v`.
 #[inline]
 pub(super) fn find_ne(row: &[u8], mut start: usize, v: u8) -> usize {
     let pat = u64::from_ne_bytes([v; 8]);
+    let word = |i: usize| {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(&row[i..i + 8]);
+        u64::from_le_bytes(a) ^ pat
+    };
+    while start + 32 <= row.len() {
+        if (word(start) | word(start + 8) | word(start + 16) | word(start + 24)) != 0 {
+            break;
+        }
+        start += 32;
+    }
     while start + 8 <= row.len() {
         let mut a = [0u8; 8];
         a.copy_from_slice(&row[start..start + 8]);
@@ -149,8 +160,9 @@ mod tests {
     fn finding_the_next_and_last_different_pixel() {
         let mut rng = fastrand::Rng::with_seed(11);
         for _ in 0..2000 {
-            let n = rng.usize(0..40);
-            let row: Vec<u8> = (0..n).map(|_| (rng.u8(..10) == 0) as u8).collect();
+            let n = rng.usize(0..120);
+            let sparse = rng.u8(..60) + 2;
+            let row: Vec<u8> = (0..n).map(|_| (rng.u8(..sparse) == 0) as u8).collect();
             let v = rng.u8(..2);
             let start = rng.usize(0..=n);
             let slow = (start..n).find(|&i| row[i] != v).unwrap_or(n);

@@ -1,96 +1,159 @@
 //! Distance transform: for every ink pixel, the Euclidean-ish (chamfer 3-4) distance to the
 //! nearest background pixel, work px. Twice the value at a skeleton pixel is the stroke width.
 //!
-//! The two raster passes work in the output buffer itself (chamfer values are small integers,
-//! exact in f32). Each pass is split into a part from the previous row (independent per pixel,
-//! so it vectorises) and a part along the row; both run only over the ink runs of the row
-//! (found once), as background stays 0.
+//! The two raster passes work on integer chamfer values (i16 when the image is small enough for
+//! every value to fit, which is every glyph at work size; i32 otherwise) in a buffer padded with
+//! background. Each pass is split into a part from the previous row (independent per pixel, so
+//! it vectorises: eight i16 lanes per SSE2 instruction), done over the row's span from its first
+//! to its last ink pixel, and a part along the ink runs of the row (found once); background stays
+//! 0. The backward pass writes the px value of each ink pixel as it finishes it.
 
 use super::Bitmap;
 use super::components::find_ne;
 
+/// Images whose longer side is at most this many px use i16 chamfer values: every value the
+/// passes compute is at most 3 · (side) + 4 ≤ 30 004 < `i16::MAX`.
+const MAX_SIDE_I16: usize = 10_000;
+
+/// An integer chamfer value (i16 or i32).
+trait Chamfer: Copy + Ord + std::ops::Add<Output = Self> {
+    /// Background.
+    const ZERO: Self;
+    /// Straight step.
+    const THREE: Self;
+    /// Diagonal step.
+    const FOUR: Self;
+    /// Not reached yet: above every value a pass computes.
+    const INF: Self;
+    /// The value as f32 (exact: the values are far below 2²⁴).
+    fn to_f32(self) -> f32;
+    /// The value as an index (values are never negative).
+    fn index(self) -> usize;
+}
+
+impl Chamfer for i16 {
+    const ZERO: Self = 0;
+    const THREE: Self = 3;
+    const FOUR: Self = 4;
+    const INF: Self = i16::MAX;
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    #[inline(always)]
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl Chamfer for i32 {
+    const ZERO: Self = 0;
+    const THREE: Self = 3;
+    const FOUR: Self = 4;
+    // Larger than any chamfer distance of an image within `extraction.max_pixels`, and exact in f32.
+    const INF: Self = 1 << 30;
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    #[inline(always)]
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
 /// Chamfer (3, 4) distance to the background, in px (≈ Euclidean within 8 %); 0 on background.
 /// Outside the image counts as background.
 pub fn distance_transform(b: &Bitmap) -> Vec<f32> {
+    if b.width.max(b.height) <= MAX_SIDE_I16 { chamfer::<i16>(b) } else { chamfer::<i32>(b) }
+}
+
+/// [`distance_transform`] with i32 values whatever the size, for the equivalence test.
+#[cfg(test)]
+pub(super) fn distance_transform_i32(b: &Bitmap) -> Vec<f32> {
+    chamfer::<i32>(b)
+}
+
+fn chamfer<T: Chamfer>(b: &Bitmap) -> Vec<f32> {
     let (w, h) = (b.width, b.height);
-    // Larger than any chamfer distance, and still exact after adding 4.
-    const INF: f32 = 8_000_000.0;
-    let mut d: Vec<f32> = b.data.iter().map(|&v| if v != 0 { INF } else { 0.0 }).collect();
+    let mut out = vec![0.0f32; w * h];
     if w == 0 || h == 0 {
-        return d;
+        return out;
     }
-    // The ink runs of every row (background stays 0 in both passes: it is the minimum), found
-    // once: runs[row_start[y]..row_start[y + 1]] are row y's, as (x0, x1).
-    let mut runs: Vec<(usize, usize)> = Vec::new();
+    // Padded with a background row above and below and a background column left and right
+    // (outside the image counts as background): pixel (x, y) is d[(y + 1) · pw + x + 1].
+    let pw = w + 2;
+    let mut d: Vec<T> = vec![T::ZERO; pw * (h + 2)];
+    // The ink runs of every row, found once: runs[row_start[y]..row_start[y + 1]] are row y's,
+    // as (x0, x1) in image columns.
+    let mut runs: Vec<(usize, usize)> = Vec::with_capacity(4 * h);
     let mut row_start = Vec::with_capacity(h + 1);
     for y in 0..h {
         row_start.push(runs.len());
-        ink_runs(&b.data[y * w..(y + 1) * w], &mut runs);
+        let row = &b.data[y * w..(y + 1) * w];
+        ink_runs(row, &mut runs);
+        let dst = &mut d[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
+        for (o, &v) in dst.iter_mut().zip(row) {
+            *o = if v != 0 { T::INF } else { T::ZERO };
+        }
     }
     row_start.push(runs.len());
-    // The row outside the image: background.
-    let outside = vec![0.0f32; w];
+    // The span of columns of row y from its first ink run to its last (None: no ink).
+    let span = |y: usize| {
+        let rs = &runs[row_start[y]..row_start[y + 1]];
+        Some((rs.first()?.0, rs.last()?.1))
+    };
     // Forward: d = min(d, W + 3, N + 3, NW + 4, NE + 4); the row above is final.
     for y in 0..h {
-        let (above, cur) = d.split_at_mut(y * w);
-        let above = if y == 0 { &outside[..] } else { &above[(y - 1) * w..] };
-        let cur = &mut cur[..w];
-        for &(x0, x1) in &runs[row_start[y]..row_start[y + 1]] {
-            vertical(cur, above, x0, x1);
-            along_run(&mut cur[x0..x1], false);
+        let Some((x0, x1)) = span(y) else { continue };
+        let (above, cur) = d.split_at_mut((y + 1) * pw);
+        vertical(&mut cur[..pw], &above[y * pw..], x0, x1);
+        for &(r0, r1) in &runs[row_start[y]..row_start[y + 1]] {
+            along_run(&mut cur[r0 + 1..r1 + 1]);
         }
     }
-    // Backward: d = min(d, E + 3, S + 3, SE + 4, SW + 4); the row below is final.
-    for y in (0..h).rev() {
-        let (cur, below) = d.split_at_mut((y + 1) * w);
-        let below = if y + 1 == h { &outside[..] } else { &below[..w] };
-        let cur = &mut cur[y * w..];
-        for &(x0, x1) in &runs[row_start[y]..row_start[y + 1]] {
-            vertical(cur, below, x0, x1);
-            along_run(&mut cur[x0..x1], true);
-        }
-    }
-    // A pixel next to the background is at distance ~0.5 px from the edge; chamfer gives 3 (=1 px).
-    for v in d.iter_mut() {
-        *v = if *v == 0.0 { 0.0 } else { *v / 3.0 - 0.5 };
-    }
-    d
-}
-
-/// `a.min(b)` for values that are never NaN; compiles to one `minps` lane.
-#[inline(always)]
-fn min(a: f32, b: f32) -> f32 {
-    if b < a { b } else { a }
-}
-
-/// `cur[i] = min(cur[i], other[i] + 3, other[i - 1] + 4, other[i + 1] + 4)` for `i` in
-/// `x0..x1`, with background (0) outside the row.
-#[inline]
-fn vertical(cur: &mut [f32], other: &[f32], x0: usize, x1: usize) {
-    let n = cur.len();
-    let one = |cur: &mut [f32], i: usize| {
-        let l = if i > 0 { other[i - 1] } else { 0.0 };
-        let r = if i + 1 < n { other[i + 1] } else { 0.0 };
-        cur[i] = min(min(min(cur[i], other[i] + 3.0), l + 4.0), r + 4.0);
+    // A pixel next to the background is at distance ~0.5 px from the edge; chamfer gives 3 (= 1 px).
+    // `px[v]` is that conversion of every value the passes can give (at most 3 · side + 4), for
+    // i16 values; i32 values (huge images) are converted one by one.
+    let px: Vec<f32> = if w.max(h) <= MAX_SIDE_I16 {
+        (0..3 * w.max(h) as u32 + 5).map(|v| v as f32 / 3.0 - 0.5).collect()
+    } else {
+        Vec::new()
     };
-    // The pixels with both neighbours inside the row, in one loop that vectorises.
-    let (a, b) = (x0.max(1), x1.min(n.saturating_sub(1)));
-    if a >= b {
-        for i in x0..x1 {
-            one(cur, i);
+    // Backward: d = min(d, E + 3, S + 3, SE + 4, SW + 4); the row below is final. The final value
+    // of an ink pixel goes to `out` at once. Background stays 0.
+    for y in (0..h).rev() {
+        let Some((x0, x1)) = span(y) else { continue };
+        let (cur, below) = d.split_at_mut((y + 2) * pw);
+        let cur = &mut cur[(y + 1) * pw..];
+        vertical(cur, &below[..pw], x0, x1);
+        let out = &mut out[y * w..(y + 1) * w];
+        for &(r0, r1) in &runs[row_start[y]..row_start[y + 1]] {
+            let mut prev = T::ZERO;
+            for (v, o) in cur[r0 + 1..r1 + 1].iter_mut().zip(&mut out[r0..r1]).rev() {
+                prev = (*v).min(prev + T::THREE);
+                *v = prev;
+                *o = match px.get(prev.index()) {
+                    Some(&p) => p,
+                    None => prev.to_f32() / 3.0 - 0.5,
+                };
+            }
         }
-        return;
     }
-    for i in x0..a {
-        one(cur, i);
-    }
-    for ((c, o), (l, r)) in
+    out
+}
+
+/// `cur[i] = min(cur[i], other[i] + 3, other[i - 1] + 4, other[i + 1] + 4)` for the image
+/// columns `x0..x1` of one padded row (`cur`, `other`: `w + 2` values, column x at x + 1).
+/// Background pixels in the span stay 0 (every other value is positive), so the span is done
+/// whole, in one loop that vectorises.
+#[inline]
+fn vertical<T: Chamfer>(cur: &mut [T], other: &[T], x0: usize, x1: usize) {
+    let (a, b) = (x0 + 1, x1 + 1);
+    for ((c, &o), (&l, &r)) in
         cur[a..b].iter_mut().zip(&other[a..b]).zip(other[a - 1..b - 1].iter().zip(&other[a + 1..b + 1]))
     {
-        *c = min(min(min(*c, o + 3.0), l + 4.0), r + 4.0);
-    }
-    for i in b..x1 {
-        one(cur, i);
+        *c = (*c).min(o + T::THREE).min(l + T::FOUR).min(r + T::FOUR);
     }
 }
 
@@ -112,22 +175,13 @@ fn ink_runs(row: &[u8], runs: &mut Vec<(usize, usize)>) {
     }
 }
 
-/// `run[i] = min(run[i], run[i ∓ 1] + 3)` left to right (or right to left with `reverse`) along
-/// one ink run, which starts next to background (0) or the image edge (background outside), so
-/// each run is independent. The chain runs on integers (the values are integers), which is
-/// quicker than on f32.
+/// `run[i] = min(run[i], run[i - 1] + 3)` left to right along one ink run, which starts next to
+/// background (0), so each run is independent.
 #[inline]
-fn along_run(run: &mut [f32], reverse: bool) {
-    let mut prev = 0i32;
-    if reverse {
-        for v in run.iter_mut().rev() {
-            prev = (*v as i32).min(prev + 3);
-            *v = prev as f32;
-        }
-    } else {
-        for v in run.iter_mut() {
-            prev = (*v as i32).min(prev + 3);
-            *v = prev as f32;
-        }
+fn along_run<T: Chamfer>(run: &mut [T]) {
+    let mut prev = T::ZERO;
+    for v in run.iter_mut() {
+        prev = (*v).min(prev + T::THREE);
+        *v = prev;
     }
 }

@@ -170,11 +170,14 @@ fn distance_transform_matches_the_reference() {
     let mut shapes: Vec<Bitmap> = (0..300).map(|_| random_shape(&mut rng)).collect();
     shapes.extend(rendered_glyphs());
     for (case, b) in shapes.iter().enumerate() {
-        let (fast, slow) = (distance_transform(b), reference::distance::distance_transform(b));
-        // Bit for bit, not just equal as floats.
-        let same =
-            fast.len() == slow.len() && fast.iter().zip(&slow).all(|(a, b)| a.to_bits() == b.to_bits());
-        assert!(same, "distance, case {case} ({}x{})", b.width, b.height);
+        let slow = reference::distance::distance_transform(b);
+        // Both value widths (i16 for every image here, i32 above 10 000 px a side).
+        for (fast, what) in [(distance_transform(b), "i16"), (distance::distance_transform_i32(b), "i32")] {
+            // Bit for bit, not just equal as floats.
+            let same =
+                fast.len() == slow.len() && fast.iter().zip(&slow).all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "distance ({what}), case {case} ({}x{})", b.width, b.height);
+        }
     }
 }
 

@@ -269,20 +269,27 @@ pub fn prepare_timed(
     };
     times.gray_s += lap(&mut t);
     // Ink mask at input resolution.
-    let mask = match cfg.threshold {
+    // The mask and its ink count (for Otsu: from the histogram, the pixels at or below t).
+    let (mask, ink) = match cfg.threshold {
         ThresholdMode::Otsu => {
-            let t = otsu_threshold(&gray).ok_or(GlyphError::NoInk)?;
-            threshold_mask(&gray, t)
+            let (t, hist) = binarize::otsu_with_histogram(&gray).ok_or(GlyphError::NoInk)?;
+            let ink = hist[..=t as usize].iter().sum::<u64>() as usize;
+            (threshold_mask(&gray, t), ink)
         }
-        ThresholdMode::Fixed => threshold_mask(&gray, cfg.fixed_threshold),
+        ThresholdMode::Fixed => {
+            let mask = threshold_mask(&gray, cfg.fixed_threshold);
+            let ink = mask.count();
+            (mask, ink)
+        }
         ThresholdMode::Adaptive => {
             if otsu_threshold(&gray).is_none() {
                 return Err(GlyphError::NoInk);
             }
-            adaptive_mask(&gray, cfg.adaptive_window_px.max(3), cfg.adaptive_offset)
+            let mask = adaptive_mask(&gray, cfg.adaptive_window_px.max(3), cfg.adaptive_offset);
+            let ink = mask.count();
+            (mask, ink)
         }
     };
-    let ink = mask.count();
     if ink == 0 {
         return Err(GlyphError::NoInk);
     }

@@ -198,14 +198,17 @@ impl SkeletonGraph {
             state[i] = FREE;
         }
         let code = &*code;
-        // Skeleton neighbours of skeleton pixel `p`, in NEIGHBOURS order.
+        // Skeleton neighbours of skeleton pixel `p`, in NEIGHBOURS order (the set bits of its code).
         let neigh = |p: [i32; 2]| {
-            let c = code[idx(p)];
-            NEIGHBOURS
-                .iter()
-                .enumerate()
-                .filter(move |&(k, _)| (c >> k) & 1 != 0)
-                .map(move |(_, &(dx, dy))| [p[0] + dx, p[1] + dy])
+            let mut c = code[idx(p)];
+            std::iter::from_fn(move || {
+                if c == 0 {
+                    return None;
+                }
+                let (dx, dy) = NEIGHBOURS[c.trailing_zeros() as usize];
+                c &= c - 1;
+                Some([p[0] + dx, p[1] + dy])
+            })
         };
         let deg = |i: usize| code[i].count_ones();
         let is_node = |v: u32| v < VISITED;
@@ -659,7 +662,9 @@ impl SkeletonGraph {
             let hi = keep(self.nodes[self.edges[e].b].kind);
             if n > lo + hi {
                 for i in lo..n - hi {
-                    if !may_turn_more(p[i - l], p[i], p[i + l], CORNER_COS_BOUND) {
+                    if surely_turns_less(p[i - l], p[i], p[i + l])
+                        || !may_turn_more(p[i - l], p[i], p[i + l], CORNER_COS_BOUND)
+                    {
                         continue;
                     }
                     let t = turn_deg(p[i - l], p[i], p[i + l]);
@@ -719,6 +724,21 @@ fn refine_corner(p: &[[i32; 2]], i: usize, l: usize) -> usize {
 /// certainly under [`CORNER_TURN_DEG`] as [`turn_deg`] computes it (the margin, 1e-9, is far
 /// larger than the rounding of `acos` and the conversion to degrees).
 const CORNER_COS_BOUND: f64 = 0.642_787_609_686_539_3 + 1e-9;
+
+/// A square cosine a little above [`CORNER_COS_BOUND`]² (0.413 175 91…): margin 4 · 10⁻⁶.
+const CORNER_COS2_BOUND: f64 = 0.413_18;
+
+/// Whether the turn at `b` between `a→b` and `b→c` is certainly under [`CORNER_TURN_DEG`] (so
+/// [`may_turn_more`] is false), from integers without a square root: u·v > 0 and
+/// (u·v)² > [`CORNER_COS2_BOUND`] · |u|² · |v|² (exact products: the coordinates are small; the
+/// margin is far larger than the rounding of [`may_turn_more`]). False says nothing.
+fn surely_turns_less(a: [i32; 2], b: [i32; 2], c: [i32; 2]) -> bool {
+    let u = [(b[0] - a[0]) as i64, (b[1] - a[1]) as i64];
+    let v = [(c[0] - b[0]) as i64, (c[1] - b[1]) as i64];
+    let dot = u[0] * v[0] + u[1] * v[1];
+    let (nu2, nv2) = (u[0] * u[0] + u[1] * u[1], v[0] * v[0] + v[1] * v[1]);
+    dot > 0 && (dot * dot) as f64 > CORNER_COS2_BOUND * (nu2 * nv2) as f64
+}
 
 /// Whether the turn at `b` between `a→b` and `b→c` may exceed the angle whose cosine is
 /// `cos_bound` (false: it certainly does not), without the arc cosine of [`turn_deg`].
@@ -964,6 +984,7 @@ mod speed_tests {
     #[test]
     fn corner_cosine_bound_matches_the_angle() {
         assert!((CORNER_COS_BOUND - 1e-9 - CORNER_TURN_DEG.to_radians().cos()).abs() < 1e-15);
+        const { assert!(CORNER_COS2_BOUND > CORNER_COS_BOUND * CORNER_COS_BOUND + 3e-6) };
         // Every integer turn in a 17×17 neighbourhood: when the bound says no, turn_deg agrees.
         let r = 8;
         for ux in -r..=r {
@@ -973,6 +994,10 @@ mod speed_tests {
                         let (a, b, c) = ([0, 0], [ux, uy], [ux + vx, uy + vy]);
                         if !may_turn_more(a, b, c, CORNER_COS_BOUND) {
                             assert!(turn_deg(a, b, c) <= CORNER_TURN_DEG, "{a:?} {b:?} {c:?}");
+                        }
+                        // The integer pre-check only ever skips what may_turn_more rules out.
+                        if surely_turns_less(a, b, c) {
+                            assert!(!may_turn_more(a, b, c, CORNER_COS_BOUND), "{a:?} {b:?} {c:?}");
                         }
                     }
                 }
