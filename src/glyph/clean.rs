@@ -62,7 +62,8 @@ pub(super) fn crop_scale(
     times.scale_s += lap(t);
     remove_specks(&mut binary, cfg.speck_area_px);
     fill_pinholes(&mut binary, cfg.pinhole_area_px);
-    if binary.count() == 0 {
+    // Any ink left (the first ink pixel, not a count).
+    if find_ne(&binary.data, 0, 0) == binary.data.len() {
         return Err(GlyphError::NoInk);
     }
     times.clean_s += lap(t);

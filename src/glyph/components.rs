@@ -5,21 +5,10 @@
 use super::Bitmap;
 
 /// Index of the first pixel of `row` at or after `start` that differs from `v`, or `row.len()`.
-/// Compares eight pixels at a time, and skips 32 at a time through long stretches of `v`.
+/// Compares eight pixels at a time.
 #[inline]
 pub(super) fn find_ne(row: &[u8], mut start: usize, v: u8) -> usize {
     let pat = u64::from_ne_bytes([v; 8]);
-    let word = |i: usize| {
-        let mut a = [0u8; 8];
-        a.copy_from_slice(&row[i..i + 8]);
-        u64::from_le_bytes(a) ^ pat
-    };
-    while start + 32 <= row.len() {
-        if (word(start) | word(start + 8) | word(start + 16) | word(start + 24)) != 0 {
-            break;
-        }
-        start += 32;
-    }
     while start + 8 <= row.len() {
         let mut a = [0u8; 8];
         a.copy_from_slice(&row[start..start + 8]);
