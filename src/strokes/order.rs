@@ -1,11 +1,18 @@
 //! Writing order. The paper's rule is the base: strokes are taken top-to-bottom, left-to-right by
 //! their start point (key `y + 0.5·x`, image px). With `order_rules` the standard rules are
-//! added as constraints: a flat horizontal is written before a stroke that crosses it
-//! (十, 中, 丰), and of two strokes starting at the same point the one that turns (横折 of a
-//! frame) comes after the other (口). Constraints are resolved by a topological sort that, among
+//! added as constraints: a horizontal (level within the slope of a rising Kai 横) is written
+//! before a steeper stroke that crosses it (十, 中, 丰, 木), and of two strokes starting at the same point the one that turns (横折 of a
+//! frame, by its pieces or by its shape when the corner was traced through) comes after the
+//! other (口). Constraints are resolved by a topological sort that, among
 //! the strokes whose predecessors are written, takes the smallest key (a cycle falls back to the
 //! key). Before all of these the character is cut into components where the strokes' extents
-//! leave a gap (left before right, then top before bottom, recursively); the rules then apply
+//! leave a gap (left before right, then top before bottom, recursively; an overlap is a gap
+//! only when it is small beside the part before it, so the thin side of a box stays with the
+//! box). A bottom-left enclosure (辶, 廴: a narrow left column of a few strokes and a sweep
+//! from its foot under the rest) is written after its inside, and a top-right dot (beside a
+//! 斜钩 as in 戈, or free at the top right of the character as in 尤) goes last in its
+//! component. What a 竖折 encloses from the bottom left (匚,
+//! 凵) is written before it, the right side of 凵 after it. The rules then apply
 //! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
 //! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
 
@@ -20,6 +27,9 @@ pub const COMPONENT_MIN_EXTENT: f64 = 0.3;
 
 /// Two components may overlap by this fraction of the character size and still be apart.
 pub const COMPONENT_OVERLAP: f64 = 0.05;
+
+/// ... and by at most this fraction of the extent of the part before the cut.
+pub const COMPONENT_OVERLAP_OF_PART: f64 = 0.25;
 
 fn key(s: &Stroke) -> f64 {
     let p = s.points_px.first().copied().unwrap_or([0.0, 0.0]);
@@ -119,6 +129,16 @@ fn falls(s: &Stroke) -> Option<bool> {
     Some(dx < 0.0)
 }
 
+/// A 横 at a crossing rises (Kai) or falls by at most this slope (|dy| / |dx|): a horizontal
+/// of [`is_level`].
+pub const CROSSING_LEVEL_SLOPE: f64 = 0.5;
+
+/// Whether the direction `d` is that of a 横 at a crossing: [`CROSSING_LEVEL_SLOPE`] (Kai 横
+/// rise to the right, near a junction the traced centre line more so).
+fn is_level(d: [f64; 2]) -> bool {
+    d[0].abs() > 0.0 && d[1].abs() < CROSSING_LEVEL_SLOPE * d[0].abs()
+}
+
 fn is_flat(d: [f64; 2]) -> bool {
     d[0].abs() > 0.0 && d[1].abs() < 0.3 * d[0].abs()
 }
@@ -130,9 +150,37 @@ fn interior(s: &Stroke, i: usize, margin: f64) -> bool {
     before > margin && after > margin
 }
 
-/// Whether a stroke's first piece is a flat horizontal followed by a turn (横折).
+/// Whether a stroke's first piece is a flat horizontal followed by a turn (横折): by its
+/// pieces, or by its shape ([`turns_down`]) when the corner was traced through as one piece.
 fn turns(s: &Stroke) -> bool {
-    s.kind.contains('折') || (s.basic.len() > 1 && s.kind != "line")
+    s.kind.contains('折') || (s.basic.len() > 1 && s.kind != "line") || turns_down(s)
+}
+
+/// A corner counts when it stands this fraction of the chord's length off the chord.
+pub const TURN_CORNER_OFFSET: f64 = 0.25;
+
+/// Whether a stroke runs flat to the right, then turns down at a corner (the shape of a
+/// 横折, the top and right side of a frame): its point farthest from the chord stands
+/// [`TURN_CORNER_OFFSET`] of the chord off it, the piece before it is flat and rightwards and
+/// the piece after it falls steeply.
+fn turns_down(s: &Stroke) -> bool {
+    let p = &s.points_px;
+    let (Some(&a), Some(&b)) = (p.first(), p.last()) else {
+        return false;
+    };
+    let chord = dist(a, b);
+    if chord <= 0.0 {
+        return false;
+    }
+    let off = |q: [f64; 2]| ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])).abs() / chord;
+    let Some(&c) = p.iter().max_by(|x, y| off(**x).total_cmp(&off(**y))) else {
+        return false;
+    };
+    if off(c) < TURN_CORNER_OFFSET * chord {
+        return false;
+    }
+    let (d1, d2) = ([c[0] - a[0], c[1] - a[1]], [b[0] - c[0], b[1] - c[1]]);
+    is_flat(d1) && d1[0] > 0.0 && d2[1] > 0.0 && d2[0].abs() < 0.6 * d2[1]
 }
 
 /// The empty box (the identity of [`union`]).
@@ -162,13 +210,21 @@ fn cut(
     v.sort_by(|&a, &b| boxes[a][axis].total_cmp(&boxes[b][axis]));
     let mut parts: Vec<Vec<usize>> = vec![Vec::new()];
     let mut reach = f64::NEG_INFINITY;
+    let mut start = f64::NEG_INFINITY;
     for &i in &v {
         let (lo, hi) = (boxes[i][axis], boxes[i][axis + 2]);
         let cur = parts.last_mut()?;
-        if !cur.is_empty() && lo >= reach - tol {
+        // Overlap is allowed only when it is small beside the part's own extent: a thin part
+        // (the side of a box) overlapped by a stroke starting on it is not apart from it.
+        let overlap = (reach - lo).max(0.0);
+        if !cur.is_empty() && overlap <= tol && overlap <= COMPONENT_OVERLAP_OF_PART * (reach - start) {
             parts.push(vec![i]);
             reach = hi;
+            start = lo;
         } else {
+            if cur.is_empty() {
+                start = lo;
+            }
             cur.push(i);
             reach = reach.max(hi);
         }
@@ -256,15 +312,26 @@ fn middle_first(parts: &[Vec<usize>], boxes: &[[f64; 4]]) -> bool {
 
 /// The character split into components in writing order (standard rule: left before right,
 /// top before bottom), recursively; each leaf is a group of stroke indices.
-fn components(
-    ids: Vec<usize>,
-    boxes: &[[f64; 4]],
-    roof: &[Vec<bool>],
-    tol: f64,
-    log: &mut Vec<Decision>,
-    out: &mut Vec<Vec<usize>>,
-) {
+fn components(ids: Vec<usize>, geo: &Geometry, tol: f64, log: &mut Vec<Decision>, out: &mut Vec<Vec<usize>>) {
+    let (boxes, roof) = (&geo.boxes[..], &geo.roof[..]);
     if ids.len() > 1 {
+        if let Some((inside, enclosure)) = bottom_left_enclosure(&ids, geo, tol) {
+            let names = |p: &[usize]| p.iter().map(|i| format!("S{i}")).collect::<Vec<_>>();
+            log.push(Decision::new(
+                Stage::Order,
+                "enclosure_last",
+                names(&enclosure),
+                format!(
+                    "a bottom-left enclosure (辶, 廴: a narrow left column and a sweep under the rest) \
+                     is written after its inside: {} | {}",
+                    names(&inside).join(" "),
+                    names(&enclosure).join(" ")
+                ),
+            ));
+            components(inside, geo, tol, log, out);
+            out.push(enclosure);
+            return;
+        }
         let axes =
             [(0, "left_before_right", "columns, left first"), (1, "top_before_bottom", "rows, top first")];
         for (axis, rule, what) in axes {
@@ -290,7 +357,7 @@ fn components(
                     parts.swap(0, 1);
                 }
                 for p in parts {
-                    components(p, boxes, roof, tol, log, out);
+                    components(p, geo, tol, log, out);
                 }
                 return;
             }
@@ -298,6 +365,144 @@ fn components(
     }
     out.push(ids);
 }
+
+/// The corner of a 竖折 that encloses from the bottom left (匚, 凵: 区, 凶, 巨): the stroke
+/// falls steeply at least 3 widths, then runs level to the right at least 3 widths; None for
+/// other shapes. The strokes inside it (standard rule: inside before the bottom-left
+/// enclosure) are written before it, and a 竖 ending at its end (the right side of 凵) after it.
+/// (Taken only for a stroke joined at a sharp 折: with the round 竖弯 too, 84 characters
+/// fired for +62/−28 pairs, against 57 for +56/−6.)
+fn l_corner(s: &Stroke) -> Option<[f64; 2]> {
+    let p = &s.points_px;
+    let (&a, &b) = (p.first()?, p.last()?);
+    let chord = dist(a, b);
+    if chord <= 0.0 {
+        return None;
+    }
+    let off = |q: [f64; 2]| ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])).abs() / chord;
+    let &c = p.iter().max_by(|x, y| off(**x).total_cmp(&off(**y)))?;
+    if off(c) < TURN_CORNER_OFFSET * chord {
+        return None;
+    }
+    let (d1, d2) = ([c[0] - a[0], c[1] - a[1]], [b[0] - c[0], b[1] - c[1]]);
+    let w = width(s);
+    let steep = d1[1] > 3.0 * w && d1[0].abs() < 0.5 * d1[1];
+    (steep && is_level(d2) && d2[0] > 3.0 * w).then_some(c)
+}
+
+/// A dot is at most this fraction of its component's size long.
+pub const DOT_MAX_FRACTION: f64 = 0.2;
+
+/// The top-right dots in a component of at least three strokes (standard rule: the dot at the
+/// top right goes last, 戈, 我, 武, 成, 尤, 求, 甫): short strokes falling steeply to the right
+/// whose centre lies in the right 40 % and the top 35 % of the component's box, and either
+/// right of the start of a 斜钩 ([`slants_right_under`]: the dot of 戈) or free-standing (no
+/// other stroke's box within a stroke width) in the right 30 % and the top 30 % of the whole
+/// character. (Any top-right dot of a component lost more than it won: the short strokes at
+/// the right of small components are of many kinds.)
+fn top_right_dots(ids: &[usize], boxes: &[[f64; 4]], strokes: &[Stroke]) -> Vec<usize> {
+    if ids.len() < 3 {
+        return Vec::new();
+    }
+    let g = ids.iter().fold(NO_BOX, |a, &i| union(a, boxes[i]));
+    let all = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
+    let (w, h) = (g[2] - g[0], g[3] - g[1]);
+    ids.iter()
+        .copied()
+        .filter(|&i| {
+            let p = &strokes[i].points_px;
+            let (Some(&a), Some(&b)) = (p.first(), p.last()) else {
+                return false;
+            };
+            let c = [0.5 * (boxes[i][0] + boxes[i][2]), 0.5 * (boxes[i][1] + boxes[i][3])];
+            strokes[i].length_px() <= DOT_MAX_FRACTION * w.max(h)
+                && b[0] > a[0]
+                && b[1] > a[1]
+                && !is_flat([b[0] - a[0], b[1] - a[1]])
+                && c[0] >= g[0] + 0.6 * w
+                && c[1] <= g[1] + 0.35 * h
+                && (ids.iter().any(|&j| slants_right_under(&strokes[j], c, h))
+                    || (c[0] >= all[0] + 0.7 * (all[2] - all[0])
+                        && c[1] <= all[1] + 0.3 * (all[3] - all[1])
+                        && ids.iter().all(|&j| {
+                            let m = width(&strokes[i]);
+                            j == i
+                                || boxes[j][0] > boxes[i][2] + m
+                                || boxes[j][2] < boxes[i][0] - m
+                                || boxes[j][1] > boxes[i][3] + m
+                                || boxes[j][3] < boxes[i][1] - m
+                        })))
+        })
+        .collect()
+}
+
+/// Whether `s` is a 斜钩 (a long stroke falling to the right, at least half the component
+/// height `h` tall) that starts left of the point `c` and ends below it: `c` is the place of
+/// the dot of 戈.
+fn slants_right_under(s: &Stroke, c: [f64; 2], h: f64) -> bool {
+    let (Some(&a), Some(&b)) = (s.points_px.first(), s.points_px.last()) else {
+        return false;
+    };
+    b[1] - a[1] >= 0.5 * h && b[0] - a[0] >= 0.3 * (b[1] - a[1]) && a[0] < c[0] && b[1] > c[1]
+}
+
+/// What [`components`] needs of each stroke: its box, its start and end (image px), and
+/// [`roofs`].
+struct Geometry {
+    boxes: Vec<[f64; 4]>,
+    ends: Vec<([f64; 2], [f64; 2])>,
+    roof: Vec<Vec<bool>>,
+}
+
+/// The left column of a bottom-left enclosure has at most this many strokes (辶: 点, 横折折撇
+/// and in the traditional form one more 点; 廴: 横折折撇).
+pub const ENCLOSURE_MAX_COLUMN_STROKES: usize = 3;
+
+/// A bottom-left enclosure (辶, 廴) in `ids`: a sweep (the 捺 that starts at the left and runs
+/// along the bottom to the right, under at least [`ENCLOSURE_SWEEP_SPAN`] of the width) and a
+/// narrow left column of at most [`ENCLOSURE_MAX_COLUMN_STROKES`] strokes, apart from the
+/// rest (the inside) as a column cut, which the sweep runs under. Returns (inside, enclosure).
+fn bottom_left_enclosure(ids: &[usize], geo: &Geometry, tol: f64) -> Option<(Vec<usize>, Vec<usize>)> {
+    if ids.len() < 3 {
+        return None;
+    }
+    let all = ids.iter().fold(NO_BOX, |a, &i| union(a, geo.boxes[i]));
+    let (w, h) = (all[2] - all[0], all[3] - all[1]);
+    let sweep = ids.iter().copied().find(|&i| {
+        let (a, b) = geo.ends[i];
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        dx >= ENCLOSURE_SWEEP_SPAN * w
+            && dy.abs() < dx
+            && a[0] <= all[0] + 0.3 * w
+            && b[1] >= all[3] - 0.25 * h
+            && geo.boxes[i][1] >= all[1] + 0.5 * h
+    })?;
+    let rest: Vec<usize> = ids.iter().copied().filter(|&i| i != sweep).collect();
+    let parts = cut(&rest, &geo.boxes, &geo.roof, 0, tol)?;
+    let column = &parts[0];
+    let cb = column.iter().fold(NO_BOX, |a, &i| union(a, geo.boxes[i]));
+    let inside: Vec<usize> = parts[1..].iter().flatten().copied().collect();
+    let ib = inside.iter().fold(NO_BOX, |a, &i| union(a, geo.boxes[i]));
+    let (a, b) = geo.ends[sweep];
+    let fits = column.len() <= ENCLOSURE_MAX_COLUMN_STROKES
+        && a[0] <= 0.5 * (cb[0] + cb[2])
+        && a[1] >= 0.5 * (cb[1] + cb[3])
+        && cb[2] < ib[0]
+        && cb[2] - cb[0] > 0.12 * w
+        && cb[2] - cb[0] < 0.4 * w
+        && cb[3] - cb[1] > 0.4 * h
+        && a[0] <= ib[0] + tol
+        && b[0] >= 0.5 * (ib[0] + ib[2])
+        && ib[3] <= geo.boxes[sweep][3] + tol;
+    fits.then(|| {
+        let mut enclosure = column.clone();
+        enclosure.push(sweep);
+        (inside, enclosure)
+    })
+}
+
+/// The sweep of a bottom-left enclosure spans at least this fraction of the group's width.
+pub const ENCLOSURE_SWEEP_SPAN: f64 = 0.5;
 
 /// Orders the strokes for writing; records each placement.
 pub fn order(
@@ -339,7 +544,7 @@ pub fn order(
                     let reach = (1.5 * w).max(8.0) as usize;
                     let da = local_dir(a, ia, reach);
                     let db = local_dir(b, ib, reach);
-                    let (fa, fb) = (is_flat(da), is_flat(db));
+                    let (fa, fb) = (is_level(da), is_level(db));
                     if fa && !fb && interior(b, ib, w) && interior(a, ia, 0.5 * w) {
                         before[j].push((i, "horizontal_before_crossing"));
                         continue;
@@ -357,20 +562,65 @@ pub fn order(
                 }
             }
         }
+        for k in 0..n {
+            // A sharp 折 only: a round 竖弯(钩) (尢 of 尴) encloses what is written after it.
+            if !strokes[k].kind.contains('折') {
+                continue;
+            }
+            let Some(corner) = l_corner(&strokes[k]) else {
+                continue;
+            };
+            let p = &strokes[k].points_px;
+            let (a, e) = (p[0], p[p.len() - 1]);
+            let w = width(&strokes[k]);
+            for j in 0..n {
+                if j == k || strokes[j].points_px.len() < 2 {
+                    continue;
+                }
+                let b = bbox(&strokes[j]);
+                let q = &strokes[j].points_px;
+                let cy = 0.5 * (b[1] + b[3]);
+                if b[0] >= corner[0] - w && b[2] <= e[0] + w && cy > a[1] && b[3] < corner[1] - 0.5 * w {
+                    before[k].push((j, "inside_before_bottom_left_corner"));
+                } else if dist(q[q.len() - 1], e) < 1.5 * w && q[q.len() - 1][1] - q[0][1] > 2.0 * w {
+                    before[j].push((k, "inside_before_bottom_left_corner"));
+                }
+            }
+        }
     }
     let keys: Vec<f64> = strokes.iter().map(key).collect();
     // Components first (each stroke's group rank), then the rules and the key within a group.
     let mut rank = vec![0usize; n];
+    // Strokes written last within their group.
+    let mut last = vec![false; n];
     if cfg.order_rules && n > 1 {
         let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
         let ext = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
         let size = (ext[2] - ext[0]).max(ext[3] - ext[1]).max(1.0);
         let mut groups = Vec::new();
-        let roof = roofs(&strokes);
-        components((0..n).collect(), &boxes, &roof, COMPONENT_OVERLAP * size, log, &mut groups);
+        let ends = strokes
+            .iter()
+            .map(|s| match (s.points_px.first(), s.points_px.last()) {
+                (Some(&a), Some(&b)) => (a, b),
+                _ => ([0.0, 0.0], [0.0, 0.0]),
+            })
+            .collect();
+        let geo = Geometry { boxes, ends, roof: roofs(&strokes) };
+        components((0..n).collect(), &geo, COMPONENT_OVERLAP * size, log, &mut groups);
         for (g, ids) in groups.iter().enumerate() {
             for &i in ids {
                 rank[i] = g;
+            }
+        }
+        for ids in &groups {
+            for i in top_right_dots(ids, &geo.boxes, &strokes) {
+                last[i] = true;
+                log.push(Decision::new(
+                    Stage::Order,
+                    "top_right_dot_last",
+                    vec![format!("S{i}")],
+                    format!("S{i} is the dot at the top right of its component (beside a 斜钩, 戈 我 武, or free at the top right of the character, 尤 求): it goes last there"),
+                ));
             }
         }
         // A rule between two components gives way to the component order.
@@ -378,7 +628,9 @@ pub fn order(
             before[i].retain(|&(p, _)| rank[p] == rank[i]);
         }
     }
-    let cmp = |a: &usize, b: &usize| rank[*a].cmp(&rank[*b]).then(keys[*a].total_cmp(&keys[*b]));
+    let cmp = |a: &usize, b: &usize| {
+        rank[*a].cmp(&rank[*b]).then(last[*a].cmp(&last[*b])).then(keys[*a].total_cmp(&keys[*b]))
+    };
     let mut done = vec![false; n];
     let mut out_idx = Vec::with_capacity(n);
     for step in 0..n {
@@ -397,7 +649,13 @@ pub fn order(
         out_idx.push(i);
         let rules: Vec<String> = before[i].iter().map(|&(p, r)| format!("after S{p} ({r})")).collect();
         let p0 = strokes[i].points_px.first().copied().unwrap_or([0.0, 0.0]);
-        let text = if forced {
+        let text = if last[i] && !forced {
+            format!(
+                "#{}: S{i}, the dot at the top right of its component after the rest of it{}",
+                step + 1,
+                if rules.is_empty() { String::new() } else { format!(" ({})", rules.join(", ")) }
+            )
+        } else if forced {
             format!(
                 "#{}: S{i}, the top-left-most left (rules in a cycle, key y + 0.5x = {:.0})",
                 step + 1,
@@ -424,6 +682,8 @@ pub fn order(
                 Stage::Order,
                 if forced {
                     "order_cycle"
+                } else if last[i] {
+                    "top_right_dot_last"
                 } else if rules.is_empty() {
                     "top_down_left_right"
                 } else {
@@ -475,5 +735,156 @@ mod crossing_tests {
             found += got.is_some() as usize;
         }
         assert!(found > 1000, "the test must see crossings ({found})");
+    }
+}
+
+#[cfg(test)]
+mod rule_tests {
+    use super::*;
+
+    /// A stroke along the polyline `corners` (image px), one point per pixel or so, 6 px wide.
+    pub(super) fn stroke(corners: &[[f64; 2]]) -> Stroke {
+        let mut points = vec![corners[0]];
+        for w in corners.windows(2) {
+            let n = dist(w[0], w[1]).ceil().max(1.0) as usize;
+            for k in 1..=n {
+                let t = k as f64 / n as f64;
+                points.push([w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])]);
+            }
+        }
+        let width_px = vec![6.0; points.len()];
+        Stroke { points_px: points, width_px, basic: Vec::new(), kind: "line".to_string() }
+    }
+
+    /// The order of `strokes` as input indices, with the decisions.
+    pub(super) fn order_of(strokes: &[Stroke]) -> (Vec<usize>, Vec<Decision>) {
+        let mut log = Vec::new();
+        let out = order(strokes.to_vec(), &[], &ExtractionConfig::default(), &mut log);
+        let idx = out.iter().filter_map(|s| strokes.iter().position(|t| t == s)).collect();
+        (idx, log)
+    }
+
+    /// 口 whose 横折 was traced as one piece (kind `line`): the left side first, then the
+    /// 横折 that starts where it starts, then the closing bottom.
+    #[test]
+    fn traced_through_frame_corner_comes_after_the_side() {
+        let s = [
+            stroke(&[[10.0, 10.0], [60.0, 10.0], [60.0, 60.0]]),
+            stroke(&[[10.0, 10.0], [10.0, 60.0]]),
+            stroke(&[[10.0, 60.0], [60.0, 60.0]]),
+        ];
+        assert!(turns_down(&s[0]) && !turns_down(&s[1]) && !turns_down(&s[2]));
+        // A 竖钩 and a 撇 do not turn down from a flat start.
+        assert!(!turns_down(&stroke(&[[10.0, 10.0], [10.0, 60.0], [2.0, 52.0]])));
+        assert!(!turns_down(&stroke(&[[40.0, 10.0], [35.0, 40.0], [10.0, 60.0]])));
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![1, 0, 2]);
+        assert!(log.iter().any(|d| d.rule == "order_rules" && d.text.contains("frame_side_before_turn")));
+    }
+
+    /// The thin left side of a box with the strokes starting on it is no column of its own
+    /// (the overlap is all of its width); two real columns overlapping a little are.
+    #[test]
+    fn thin_side_is_not_cut_off_as_a_column() {
+        let roof = vec![vec![false; 2]; 2];
+        let side_and_inside = [[10.0, 10.0, 11.0, 50.0], [10.5, 20.0, 50.0, 50.0]];
+        assert!(cut(&[0, 1], &side_and_inside, &roof, 0, 5.0).is_none());
+        let columns = [[0.0, 0.0, 40.0, 50.0], [38.0, 0.0, 80.0, 50.0]];
+        assert_eq!(cut(&[0, 1], &columns, &roof, 0, 5.0), Some(vec![vec![0], vec![1]]));
+    }
+
+    /// 辶 around an inside of a 横 and a 竖: the inside first (横 before the crossing 竖), then
+    /// the 点, the 横折折撇 and the sweep under it all; a bottom 横 starting at the right of a
+    /// narrow left column (亻 over the 横 of 隹) is no sweep.
+    #[test]
+    fn bottom_left_enclosure_is_written_after_its_inside() {
+        let mut s = vec![
+            stroke(&[[10.0, 10.0], [14.0, 16.0]]),
+            stroke(&[[5.0, 25.0], [20.0, 25.0], [8.0, 50.0], [18.0, 58.0]]),
+            stroke(&[[5.0, 62.0], [40.0, 68.0], [90.0, 72.0]]),
+            stroke(&[[35.0, 20.0], [80.0, 20.0]]),
+            stroke(&[[55.0, 10.0], [55.0, 55.0]]),
+        ];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![3, 4, 0, 1, 2]);
+        let d = log.iter().find(|d| d.rule == "enclosure_last").expect("the enclosure is found");
+        let mut subjects = d.subjects.clone();
+        subjects.sort();
+        assert_eq!(subjects, ["S0", "S1", "S2"]);
+        s[2] = stroke(&[[18.0, 62.0], [40.0, 68.0], [90.0, 72.0]]);
+        let (idx, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.rule == "enclosure_last"));
+        assert_eq!(idx[..2], [0, 1]);
+    }
+
+    /// 戈: 横, 斜钩 (after the 横 it crosses), 撇, and the dot at the top right last; with a
+    /// 竖 in place of the 斜钩 (and the dot not free) the dot is not moved.
+    #[test]
+    fn dot_of_ge_goes_last() {
+        let mut s = vec![
+            stroke(&[[10.0, 40.0], [80.0, 35.0]]),
+            stroke(&[[35.0, 10.0], [75.0, 80.0], [80.0, 70.0]]),
+            stroke(&[[60.0, 50.0], [20.0, 85.0]]),
+            stroke(&[[65.0, 15.0], [72.0, 22.0]]),
+        ];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![0, 1, 2, 3]);
+        assert!(log.iter().any(|d| d.rule == "top_right_dot_last" && d.subjects == ["S3"]));
+        // A 竖 in place of the 斜钩, and a 横 near enough that the dot is not free.
+        s[0] = stroke(&[[10.0, 30.0], [80.0, 26.0]]);
+        s[1] = stroke(&[[35.0, 10.0], [35.0, 80.0]]);
+        let (_, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.rule == "top_right_dot_last"));
+    }
+
+    /// 十 in Kai: the 横 rises to the right (slope 0.4); it is still written before the 竖
+    /// that starts above it and crosses it. A 撇-steep stroke is no 横.
+    #[test]
+    fn rising_horizontal_before_the_vertical_crossing_it() {
+        let s = [stroke(&[[50.0, 10.0], [50.0, 90.0]]), stroke(&[[10.0, 60.0], [90.0, 28.0]])];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![1, 0]);
+        assert!(log.iter().any(|d| d.text.contains("after S1 (horizontal_before_crossing)")));
+        assert!(is_level([80.0, -32.0]) && !is_level([80.0, -45.0]));
+    }
+
+    /// 凶 with its 竖折 joined at a 折: the 撇 and 点 inside, then the 竖折, then the right
+    /// side ending at its end; the same shape as one traced `line` (no 折) is not taken.
+    #[test]
+    fn inside_before_the_bottom_left_corner() {
+        let mut l = stroke(&[[10.0, 20.0], [10.0, 80.0], [80.0, 80.0]]);
+        l.kind = "折".to_string();
+        let s = vec![
+            stroke(&[[50.0, 30.0], [25.0, 70.0]]),
+            stroke(&[[35.0, 40.0], [65.0, 70.0]]),
+            l,
+            stroke(&[[80.0, 15.0], [80.0, 80.0]]),
+        ];
+        assert!(l_corner(&s[2]).is_some() && l_corner(&s[0]).is_none());
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![0, 1, 2, 3]);
+        assert!(log.iter().any(|d| d.text.contains("after S0 (inside_before_bottom_left_corner)")));
+        let mut s = s;
+        s[2].kind = "line".to_string();
+        let (_, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.text.contains("inside_before_bottom_left_corner")));
+    }
+
+    /// A free dot at the top right of the character goes last (尤, 求); touching the 横 it is
+    /// not moved.
+    #[test]
+    fn free_top_right_dot_goes_last() {
+        let mut s = vec![
+            stroke(&[[10.0, 30.0], [80.0, 30.0]]),
+            stroke(&[[40.0, 10.0], [40.0, 90.0]]),
+            stroke(&[[70.0, 8.0], [76.0, 14.0]]),
+            stroke(&[[10.0, 70.0], [80.0, 70.0]]),
+        ];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![0, 3, 1, 2]);
+        assert!(log.iter().any(|d| d.rule == "top_right_dot_last" && d.subjects == ["S2"]));
+        s[2] = stroke(&[[70.0, 23.0], [76.0, 29.0]]);
+        let (_, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.rule == "top_right_dot_last"));
     }
 }
