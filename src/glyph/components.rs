@@ -149,8 +149,9 @@ mod tests {
     fn finding_the_next_and_last_different_pixel() {
         let mut rng = fastrand::Rng::with_seed(11);
         for _ in 0..2000 {
-            let n = rng.usize(0..40);
-            let row: Vec<u8> = (0..n).map(|_| (rng.u8(..10) == 0) as u8).collect();
+            let n = rng.usize(0..120);
+            let sparse = rng.u8(..60) + 2;
+            let row: Vec<u8> = (0..n).map(|_| (rng.u8(..sparse) == 0) as u8).collect();
             let v = rng.u8(..2);
             let start = rng.usize(0..=n);
             let slow = (start..n).find(|&i| row[i] != v).unwrap_or(n);
