@@ -24,6 +24,13 @@ fn golden(ch: char) -> (usize, scribe::strokes::score::CharScore) {
     (rc.medians.len(), s)
 }
 
+/// All `n` strokes of `ch` found, matched and directed right (the order is not asserted).
+fn assert_strokes_found(ch: char, n: usize) {
+    let (gt, s) = golden(ch);
+    assert_eq!(gt, n, "fixture {ch} has {gt} strokes");
+    assert_eq!((s.n_pred, s.matched, s.direction_ok), (n, n, n), "{ch}: {s:?}");
+}
+
 fn assert_golden(ch: char, n: usize) {
     let (gt, s) = golden(ch);
     assert_eq!(gt, n, "fixture {ch} has {gt} strokes");
@@ -69,18 +76,14 @@ fn golden_zai_pie_then_vertical_hook_is_two_strokes() {
     // 仔's 子: the 横撇 ends where the 竖钩 starts, a corner no compound stroke turns (a 撇 then
     // straight down). All five strokes are found and matched; the order is 9 of 10 pairs (the
     // 子's 横 crosses the 竖钩 and is written before it), so it is not asserted.
-    let (gt, s) = golden('仔');
-    assert_eq!(gt, 5);
-    assert_eq!((s.n_pred, s.matched, s.direction_ok), (5, 5, 5), "{s:?}");
+    assert_strokes_found('仔', 5);
 }
 
 #[test]
 fn golden_zheng_sharp_shu_ti_is_one_stroke() {
     // 钲's 钅 ends in a 竖提 that turns up sharply (141°, past `join_max_turn_deg`); all ten
     // strokes are found and matched. The order is 43 of 45 pairs (not asserted).
-    let (gt, s) = golden('钲');
-    assert_eq!(gt, 10);
-    assert_eq!((s.n_pred, s.matched, s.direction_ok), (10, 10, 10), "{s:?}");
+    assert_strokes_found('钲', 10);
 }
 
 #[test]
@@ -88,9 +91,7 @@ fn golden_zhuang_nv_pie_dian_is_one_stroke() {
     // 妝's 女: the 撇点 turns down-right at the corner of the triangle it closes with the 撇 and
     // the 横; a frame's closing bottom is flat, so this corner is no frame corner and the 撇点
     // stays one stroke. All seven strokes are found and matched (order 17 of 21, not asserted).
-    let (gt, s) = golden('妝');
-    assert_eq!(gt, 7);
-    assert_eq!((s.n_pred, s.matched, s.direction_ok), (7, 7, 7), "{s:?}");
+    assert_strokes_found('妝', 7);
 }
 
 #[test]

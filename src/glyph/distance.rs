@@ -31,36 +31,29 @@ trait Chamfer: Copy + Ord + std::ops::Add<Output = Self> {
     fn index(self) -> usize;
 }
 
-impl Chamfer for i16 {
-    const ZERO: Self = 0;
-    const THREE: Self = 3;
-    const FOUR: Self = 4;
-    const INF: Self = i16::MAX;
-    #[inline(always)]
-    fn to_f32(self) -> f32 {
-        self as f32
-    }
-    #[inline(always)]
-    fn index(self) -> usize {
-        self as usize
-    }
+/// Implements [`Chamfer`] for an integer type with the given "not reached" value.
+macro_rules! chamfer_int {
+    ($t:ty, $inf:expr) => {
+        impl Chamfer for $t {
+            const ZERO: Self = 0;
+            const THREE: Self = 3;
+            const FOUR: Self = 4;
+            const INF: Self = $inf;
+            #[inline(always)]
+            fn to_f32(self) -> f32 {
+                self as f32
+            }
+            #[inline(always)]
+            fn index(self) -> usize {
+                self as usize
+            }
+        }
+    };
 }
 
-impl Chamfer for i32 {
-    const ZERO: Self = 0;
-    const THREE: Self = 3;
-    const FOUR: Self = 4;
-    // Larger than any chamfer distance of an image within `extraction.max_pixels`, and exact in f32.
-    const INF: Self = 1 << 30;
-    #[inline(always)]
-    fn to_f32(self) -> f32 {
-        self as f32
-    }
-    #[inline(always)]
-    fn index(self) -> usize {
-        self as usize
-    }
-}
+chamfer_int!(i16, i16::MAX);
+// Larger than any chamfer distance of an image within `extraction.max_pixels`, and exact in f32.
+chamfer_int!(i32, 1 << 30);
 
 /// Chamfer (3, 4) distance to the background, in px (≈ Euclidean within 8 %); 0 on background.
 /// Outside the image counts as background.
