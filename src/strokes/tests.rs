@@ -257,3 +257,30 @@ fn shu_ti_turns_down_then_up_to_the_right() {
     assert!(!down_then_rise([0.0, 50.0], [-40.0, -50.0]));
     assert!(!down_then_rise([50.0, 0.0], [40.0, -50.0]));
 }
+
+#[test]
+fn offset_verticals_at_a_horizontal_are_two_strokes() {
+    // 蚩: 山's middle 竖 ends on the long 横 and 虫's 竖 starts under it, a stroke width to the
+    // side. Parallel, but their lines pass too far apart to be one stroke running through.
+    let segs = |dx: f64| {
+        [
+            (20.0, 100.0, 180.0, 100.0, 7.0),
+            (90.0, 20.0, 90.0, 100.0, 7.0),
+            (90.0 + dx, 100.0, 90.0 + dx, 180.0, 7.0),
+        ]
+    };
+    let ex = extract_image(&draw(200, 200, &segs(16.0)), &ExtractionConfig::default()).unwrap();
+    let texts: Vec<_> = ex.decisions.iter().map(|d| &d.text).collect();
+    assert_eq!(ex.strokes.len(), 3, "{texts:#?}");
+    // In line, they are one 竖 crossing the 横 (十).
+    let ex = extract_image(&draw(200, 200, &segs(0.0)), &ExtractionConfig::default()).unwrap();
+    assert_eq!(ex.strokes.len(), 2);
+}
+
+#[test]
+fn branch_offset_is_the_mean_distance_between_the_lines() {
+    use super::trace::branch_offset;
+    // Two branches leaving up and down, 6 px apart sideways.
+    assert!((branch_offset([0.0, 0.0], [0.0, -1.0], [6.0, 2.0], [0.0, 1.0]) - 6.0).abs() < 1e-9);
+    assert!(branch_offset([0.0, 0.0], [0.0, -1.0], [0.0, 4.0], [0.0, 1.0]).abs() < 1e-9);
+}

@@ -80,6 +80,12 @@ pub const PAIR_MAX_DEG: f64 = ALIGN_MAX_DEG;
 /// the first pixel a node radius away from the centre to the pixel a stroke width further on
 /// (work px). Inside the blob the thinned skeleton bends towards the other branches.
 pub fn branch_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
+    branch_ray(g, e, n).1
+}
+
+/// Where branch `e` leaves junction `n` (its first pixel outside the junction, work px) and its
+/// direction there (see [`branch_dir`]).
+fn branch_ray(g: &SkeletonGraph, e: usize, n: usize) -> ([f64; 2], [f64; 2]) {
     let p = g.oriented(e, n);
     let c = g.nodes[n].centre;
     let r0 = g.nodes[n].radius.max(1.0);
@@ -89,7 +95,28 @@ pub fn branch_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
     let a = p.iter().copied().find(|&q| d(q) >= r0).unwrap_or(last);
     let b = p.iter().copied().find(|&q| d(q) >= r0 + span).unwrap_or(last);
     let v = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
-    if v[0] == 0.0 && v[1] == 0.0 { [last[0] as f64 - c[0], last[1] as f64 - c[1]] } else { v }
+    let dir = if v[0] == 0.0 && v[1] == 0.0 { [last[0] as f64 - c[0], last[1] as f64 - c[1]] } else { v };
+    ([a[0] as f64, a[1] as f64], dir)
+}
+
+/// Two branches of a junction whose lines pass farther apart than this many median stroke
+/// radii (their mean offset, at the junction's edge) are not one stroke running straight
+/// through, however parallel: two strokes meeting a third from either side (蚩: 山's middle
+/// 竖 and 虫's 竖 at the long 横).
+pub const PAIR_MAX_OFFSET_RADII: f64 = 1.5;
+
+/// ... but never less than this, work px (thin strokes' small radii).
+pub const PAIR_MIN_OFFSET_PX: f64 = 8.0;
+
+/// Lateral offset of two branches leaving a junction at `a` and `b` with directions `da`,
+/// `db` (work px): the mean distance of each start from the other's line.
+pub fn branch_offset(a: [f64; 2], da: [f64; 2], b: [f64; 2], db: [f64; 2]) -> f64 {
+    let v = [b[0] - a[0], b[1] - a[1]];
+    let perp = |d: [f64; 2]| {
+        let l = d[0].hypot(d[1]).max(1e-9);
+        (v[0] * d[1] - v[1] * d[0]).abs() / l
+    };
+    0.5 * (perp(da) + perp(db))
 }
 
 /// One branch of a junction: its edge and its partner's edge with the deviation from straight
@@ -101,7 +128,8 @@ pub type BranchPair = (usize, Option<(usize, f64)>);
 /// deviation from straight on, degrees. The straightest pair is taken first, then the
 /// straightest of the remaining branches, and so on: a branch continues into another only when
 /// neither has a straighter partner; the unpaired branches end or start a stroke there (有: the
-/// 撇 runs on through 月's corner, and 月's left side and top start there). Non-junction nodes
+/// 撇 runs on through 月's corner, and 月's left side and top start there). Two branches whose
+/// lines pass more than [`PAIR_MAX_OFFSET_RADII`] apart are never paired. Non-junction nodes
 /// have an empty list.
 pub fn junction_pairs(g: &SkeletonGraph) -> Vec<Vec<BranchPair>> {
     let mut out = vec![Vec::new(); g.nodes.len()];
@@ -115,13 +143,15 @@ pub fn junction_pairs(g: &SkeletonGraph) -> Vec<Vec<BranchPair>> {
             .copied()
             .filter(|&e| g.edges[e].alive && g.edges[e].a != g.edges[e].b)
             .collect();
-        let dirs: Vec<[f64; 2]> = br.iter().map(|&e| branch_dir(g, e, n)).collect();
+        let rays: Vec<([f64; 2], [f64; 2])> = br.iter().map(|&e| branch_ray(g, e, n)).collect();
         let k = br.len();
+        let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
         let mut dev = vec![vec![f64::INFINITY; k]; k];
         for i in 0..k {
             for j in 0..k {
-                if i != j {
-                    dev[i][j] = angle_between(dirs[i], [-dirs[j][0], -dirs[j][1]]);
+                let ((a, da), (b, db)) = (rays[i], rays[j]);
+                if i != j && branch_offset(a, da, b, db) <= max_offset {
+                    dev[i][j] = angle_between(da, [-db[0], -db[1]]);
                 }
             }
         }
