@@ -1,5 +1,6 @@
 //! Stroke-extraction failure classes over a reference set (a development aid, not a benchmark):
-//! `cargo run --release --example strokes_diag -- DATA_DIR [chars] [--list CLASS]`.
+//! `cargo run --release --example strokes_diag -- DATA_DIR [chars] [--list CLASS] [--pairs 'order h<h']`
+//! (`--pairs` prints each inversion of that class: the two reference strokes' ends, image px).
 //! Matches predicted to reference strokes as the scorer does and classifies every miss: a
 //! reference stroke cut into pieces (`split`), a predicted stroke spanning several reference
 //! strokes (`merged`), and the order inversions by the shapes of the two strokes.
@@ -90,9 +91,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data = Path::new(args.get(1).map(String::as_str).unwrap_or("/work/shared/data/hanzi"));
     let mut chars = list_chars(data)?;
     let mut list: Option<String> = None;
+    let mut pairs_of: Option<String> = None;
     let mut i = 2;
     while i < args.len() {
-        if args[i] == "--list" {
+        if args[i] == "--pairs" {
+            pairs_of = args.get(i + 1).cloned();
+            i += 2;
+        } else if args[i] == "--list" {
             list = args.get(i + 1).cloned();
             i += 2;
         } else {
@@ -194,7 +199,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for a in 0..pairs.len() {
             for b in a + 1..pairs.len() {
                 if pairs[a].1 > pairs[b].1 {
-                    add(format!("order {}<{}", shapes[pairs[a].0], shapes[pairs[b].0]), ch);
+                    let k = format!("order {}<{}", shapes[pairs[a].0], shapes[pairs[b].0]);
+                    if pairs_of.as_deref().is_some_and(|c| k == c) {
+                        let (ga, gb) = (&gt[pairs[a].0], &gt[pairs[b].0]);
+                        let (ea, eb) = (ga[ga.len() - 1], gb[gb.len() - 1]);
+                        println!(
+                            "{ch} ref #{} ({:.0},{:.0})->({:.0},{:.0}) before #{} ({:.0},{:.0})->({:.0},{:.0}); written S{} after S{}",
+                            pairs[a].0,
+                            ga[0][0],
+                            ga[0][1],
+                            ea[0],
+                            ea[1],
+                            pairs[b].0,
+                            gb[0][0],
+                            gb[0][1],
+                            eb[0],
+                            eb[1],
+                            pairs[a].1,
+                            pairs[b].1
+                        );
+                    }
+                    add(k, ch);
                 }
             }
         }

@@ -8,7 +8,10 @@
 //! key). Before all of these the character is cut into components where the strokes' extents
 //! leave a gap (left before right, then top before bottom, recursively; an overlap is a gap
 //! only when it is small beside the part before it, so the thin side of a box stays with the
-//! box). A bottom-left enclosure (辶, 廴: a narrow left column of a few strokes and a sweep
+//! box). Where no straight column cut leaves a gap, a stepped one may: groups of touching
+//! strokes split into a left and a right part that do not touch, each part's centre outside
+//! the other's box, the left part starting at the top (the 提 of 土 钅 虫 reaching under the
+//! right part: 堵 镜 蜘). A bottom-left enclosure (辶, 廴: a narrow left column of a few strokes and a sweep
 //! from its foot under the rest) is written after its inside, and a top-right dot (beside a
 //! 斜钩 as in 戈, or free at the top right of the character as in 尤) goes last in its
 //! component. What a 竖折 encloses from the bottom left (匚,
@@ -361,6 +364,28 @@ fn components(ids: Vec<usize>, geo: &Geometry, tol: f64, log: &mut Vec<Decision>
                 }
                 return;
             }
+            if axis == 0
+                && let Some(parts) = stepped_cut(&ids, geo)
+            {
+                let names: Vec<String> = parts
+                    .iter()
+                    .map(|p| p.iter().map(|i| format!("S{i}")).collect::<Vec<_>>().join(" "))
+                    .collect();
+                log.push(Decision::new(
+                    Stage::Order,
+                    "left_before_right_stepped",
+                    ids.iter().map(|i| format!("S{i}")).collect(),
+                    format!(
+                        "2 components apart by a stepped cut (no stroke of one touches the other, each \
+                         centre outside the other's box), left first: {}",
+                        names.join(" | ")
+                    ),
+                ));
+                for p in parts {
+                    components(p, geo, tol, log, out);
+                }
+                return;
+            }
         }
     }
     out.push(ids);
@@ -452,6 +477,112 @@ struct Geometry {
     boxes: Vec<[f64; 4]>,
     ends: Vec<([f64; 2], [f64; 2])>,
     roof: Vec<Vec<bool>>,
+    /// `touch[i][j]`: strokes `i` and `j` come within [`TOUCH_WIDTHS`] stroke widths
+    /// ([`touching`]).
+    touch: Vec<Vec<bool>>,
+}
+
+/// Two strokes touch when their centre lines come within this many mean stroke widths.
+pub const TOUCH_WIDTHS: f64 = 1.0;
+
+/// Whether the sampled strokes `pa` and `pb` ([`crossing_samples`]) come within `margin` px
+/// (with `boxes` their boxes, tested first).
+fn touching(
+    pa: &[(usize, [f64; 2])],
+    pb: &[(usize, [f64; 2])],
+    ba: [f64; 4],
+    bb: [f64; 4],
+    margin: f64,
+) -> bool {
+    if ba[2] + margin < bb[0] || bb[2] + margin < ba[0] || ba[3] + margin < bb[1] || bb[3] + margin < ba[1] {
+        return false;
+    }
+    let m2 = margin * margin;
+    // Only the points of each near the box of the other can be near the other.
+    let near = |p: &[(usize, [f64; 2])], b: [f64; 4]| -> Vec<[f64; 2]> {
+        p.iter()
+            .map(|&(_, q)| q)
+            .filter(|q| {
+                q[0] >= b[0] - margin
+                    && q[0] <= b[2] + margin
+                    && q[1] >= b[1] - margin
+                    && q[1] <= b[3] + margin
+            })
+            .collect()
+    };
+    let (qa, qb) = (near(pa, bb), near(pb, ba));
+    qa.iter().any(|p| qb.iter().any(|q| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) <= m2))
+}
+
+/// The left part of a stepped cut starts in this top fraction of the group's height (a left
+/// component reaches the top: 土 钅 口; the 横撇 of 永 beside its 竖钩 starts halfway down).
+/// (0.3 / 0.25 / 0.2: order 0.959 / 0.959 / 0.960 all, 0.958 / 0.961 / 0.961 held-out; without
+/// it 0.956 / 0.955 and 永 broke.)
+pub const STEPPED_LEFT_TOP: f64 = 0.2;
+
+/// A stepped column cut (standard rule: left before right) for a left part whose strokes reach
+/// under or over the right part (the 提 of 土, 钅, 虫 under the right part's strokes, the 撇
+/// of a right part reaching left under the left part), where no straight cut leaves a gap: the
+/// strokes are grouped by touching ([`TOUCH_WIDTHS`]), the groups sorted by the centre of
+/// their box across, and the first split into a left and a right part is taken where no
+/// stroke of one part touches the other, the centre of each part's box lies outside the
+/// other's box, each part spans at least [`COMPONENT_MIN_EXTENT`] of the height and the left
+/// part starts in the top [`STEPPED_LEFT_TOP`] of it. (A stacked
+/// pair like 吕 is no such split: each centre lies inside the other's box.)
+fn stepped_cut(ids: &[usize], geo: &Geometry) -> Option<Vec<Vec<usize>>> {
+    if ids.len() < 2 {
+        return None;
+    }
+    // Touching groups (union-find over `ids`).
+    let mut root: Vec<usize> = (0..ids.len()).collect();
+    fn find(root: &mut [usize], mut k: usize) -> usize {
+        while root[k] != k {
+            root[k] = root[root[k]];
+            k = root[k];
+        }
+        k
+    }
+    for a in 0..ids.len() {
+        for b in a + 1..ids.len() {
+            if geo.touch[ids[a]][ids[b]] {
+                let (ra, rb) = (find(&mut root, a), find(&mut root, b));
+                root[ra] = rb;
+            }
+        }
+    }
+    let mut groups: Vec<(f64, Vec<usize>)> = Vec::new();
+    let mut slot = vec![usize::MAX; ids.len()];
+    for (k, &i) in ids.iter().enumerate() {
+        let r = find(&mut root, k);
+        if slot[r] == usize::MAX {
+            slot[r] = groups.len();
+            groups.push((0.0, Vec::new()));
+        }
+        groups[slot[r]].1.push(i);
+    }
+    if groups.len() < 2 {
+        return None;
+    }
+    let ext = |p: &[usize]| p.iter().fold(NO_BOX, |a, &i| union(a, geo.boxes[i]));
+    for g in &mut groups {
+        let b = ext(&g.1);
+        g.0 = 0.5 * (b[0] + b[2]);
+    }
+    groups.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let all = ext(ids);
+    let h = all[3] - all[1];
+    for k in 1..groups.len() {
+        let left: Vec<usize> = groups[..k].iter().flat_map(|g| g.1.iter().copied()).collect();
+        let right: Vec<usize> = groups[k..].iter().flat_map(|g| g.1.iter().copied()).collect();
+        let (l, r) = (ext(&left), ext(&right));
+        let apart = 0.5 * (l[0] + l[2]) < r[0] && 0.5 * (r[0] + r[2]) > l[2];
+        let tall = l[3] - l[1] >= COMPONENT_MIN_EXTENT * h && r[3] - r[1] >= COMPONENT_MIN_EXTENT * h;
+        let top = l[1] <= all[1] + STEPPED_LEFT_TOP * h;
+        if apart && tall && top {
+            return Some(vec![left, right]);
+        }
+    }
+    None
 }
 
 /// The left column of a bottom-left enclosure has at most this many strokes (辶: 点, 横折折撇
@@ -605,7 +736,17 @@ pub fn order(
                 _ => ([0.0, 0.0], [0.0, 0.0]),
             })
             .collect();
-        let geo = Geometry { boxes, ends, roof: roofs(&strokes) };
+        let samples: Vec<Vec<(usize, [f64; 2])>> = strokes.iter().map(crossing_samples).collect();
+        let mut touch = vec![vec![false; n]; n];
+        for i in 0..n {
+            for j in i + 1..n {
+                let m = TOUCH_WIDTHS * 0.5 * (width(&strokes[i]) + width(&strokes[j]));
+                let t = touching(&samples[i], &samples[j], boxes[i], boxes[j], m);
+                touch[i][j] = t;
+                touch[j][i] = t;
+            }
+        }
+        let geo = Geometry { boxes, ends, roof: roofs(&strokes), touch };
         components((0..n).collect(), &geo, COMPONENT_OVERLAP * size, log, &mut groups);
         for (g, ids) in groups.iter().enumerate() {
             for &i in ids {
@@ -886,5 +1027,46 @@ mod rule_tests {
         s[2] = stroke(&[[70.0, 23.0], [76.0, 29.0]]);
         let (_, log) = order_of(&s);
         assert!(!log.iter().any(|d| d.rule == "top_right_dot_last"));
+    }
+
+    /// 地-like: a left part (土: 横, 竖, and a 提 reaching right under the right part) and a
+    /// right part (a 横 and a 竖 starting higher) that no straight cut separates: the stepped
+    /// cut writes the left part first. 吕 (two 口 stacked, the lower one wider) is not cut.
+    #[test]
+    fn stepped_cut_writes_the_left_part_first() {
+        let s = [
+            stroke(&[[10.0, 40.0], [40.0, 40.0]]),
+            stroke(&[[25.0, 20.0], [25.0, 80.0]]),
+            stroke(&[[8.0, 85.0], [60.0, 70.0]]),
+            stroke(&[[50.0, 25.0], [95.0, 25.0]]),
+            stroke(&[[75.0, 10.0], [75.0, 95.0]]),
+        ];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![0, 1, 2, 3, 4]);
+        assert!(log.iter().any(|d| d.rule == "left_before_right_stepped"));
+        let lu = [
+            stroke(&[[40.0, 10.0], [41.0, 40.0]]),
+            stroke(&[[40.0, 10.0], [70.0, 10.0], [70.0, 40.0]]),
+            stroke(&[[40.0, 40.0], [70.0, 40.0]]),
+            stroke(&[[30.0, 55.0], [31.0, 95.0]]),
+            stroke(&[[30.0, 55.0], [80.0, 55.0], [80.0, 95.0]]),
+            stroke(&[[30.0, 95.0], [80.0, 95.0]]),
+        ];
+        let (idx, log) = order_of(&lu);
+        assert!(!log.iter().any(|d| d.rule == "left_before_right_stepped"));
+        assert_eq!(idx, vec![0, 1, 2, 3, 4, 5]);
+        // The left part starting halfway down (the 横撇 of 永) is no left component.
+        let low: Vec<Stroke> = s[..3]
+            .iter()
+            .map(|t| {
+                stroke(&[
+                    [t.points_px[0][0], t.points_px[0][1] + 40.0],
+                    [t.points_px[t.points_px.len() - 1][0], t.points_px[t.points_px.len() - 1][1] + 40.0],
+                ])
+            })
+            .chain(s[3..].iter().cloned())
+            .collect();
+        let (_, log) = order_of(&low);
+        assert!(!log.iter().any(|d| d.rule == "left_before_right_stepped"));
     }
 }
