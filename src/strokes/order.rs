@@ -14,7 +14,8 @@
 //! right part: 堵 镜 蜘). A bottom-left enclosure (辶, 廴: a narrow left column of a few strokes and a sweep
 //! from its foot under the rest) is written after its inside, and a top-right dot (beside a
 //! 斜钩 as in 戈, or free at the top right of the character as in 尤) goes last in its
-//! component. What a 竖折 encloses from the bottom left (匚,
+//! component. The 斜钩 of 戈 (from the top, crossing a 横) comes after
+//! the strokes starting below and left of its start that do not cross it (我 式 载 武). What a 竖折 encloses from the bottom left (匚,
 //! 凵) is written before it, the right side of 凵 after it. The rules then apply
 //! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
 //! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
@@ -471,6 +472,58 @@ fn slants_right_under(s: &Stroke, c: [f64; 2], h: f64) -> bool {
     b[1] - a[1] >= 0.5 * h && b[0] - a[0] >= 0.3 * (b[1] - a[1]) && a[0] < c[0] && b[1] > c[1]
 }
 
+/// The 斜钩 of 戈 (standard rule: it is written after the strokes at its left, 我 找 式 成 载
+/// 武): a stroke falling to the right from near the top of the character, at least
+/// [`SLANT_HOOK_MIN_HEIGHT`] of its height tall, that crosses a level 横 (the 横 of 戈),
+/// comes after every stroke starting below its start and left of it (with its box centre left
+/// of it too) that does not cross it; the 撇 crossing it and the dot come after it.
+fn slant_hook_after_its_left(
+    strokes: &[Stroke],
+    samples: &[Vec<(usize, [f64; 2])>],
+    before: &mut [Vec<(usize, &'static str)>],
+) {
+    let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
+    let all = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
+    let h = all[3] - all[1];
+    for k in 0..strokes.len() {
+        let p = &strokes[k].points_px;
+        let (Some(&a), Some(&b)) = (p.first(), p.last()) else {
+            continue;
+        };
+        let w = width(&strokes[k]);
+        let slants = b[1] - a[1] >= SLANT_HOOK_MIN_HEIGHT * h
+            && b[0] - a[0] >= 0.3 * (b[1] - a[1])
+            && a[1] <= all[1] + 0.25 * h
+            && !is_flat([p[p.len().min(6) - 1][0] - a[0], p[p.len().min(6) - 1][1] - a[1]]);
+        if !slants {
+            continue;
+        }
+        let crosses = |j: usize| crossing(&samples[k], &samples[j]);
+        let ge = (0..strokes.len()).any(|j| {
+            j != k
+                && crosses(j)
+                    .is_some_and(|(_, ij)| is_level(local_dir(&strokes[j], ij, (1.5 * w).max(8.0) as usize)))
+        });
+        if !ge {
+            continue;
+        }
+        for j in 0..strokes.len() {
+            let q = &strokes[j].points_px;
+            if j == k || q.len() < 2 {
+                continue;
+            }
+            let cx = 0.5 * (boxes[j][0] + boxes[j][2]);
+            if q[0][0] < a[0] && cx < a[0] && q[0][1] > a[1] + w && crosses(j).is_none() {
+                before[k].push((j, "slant_hook_after_its_left"));
+            }
+        }
+    }
+}
+
+/// The 斜钩 of [`slant_hook_after_its_left`] is at least this fraction of the character's
+/// height tall.
+pub const SLANT_HOOK_MIN_HEIGHT: f64 = 0.5;
+
 /// What [`components`] needs of each stroke: its box, its start and end (image px), and
 /// [`roofs`].
 struct Geometry {
@@ -718,6 +771,7 @@ pub fn order(
                 }
             }
         }
+        slant_hook_after_its_left(&strokes, &samples, &mut before);
     }
     let keys: Vec<f64> = strokes.iter().map(key).collect();
     // Components first (each stroke's group rank), then the rules and the key within a group.
@@ -1068,5 +1122,22 @@ mod rule_tests {
             .collect();
         let (_, log) = order_of(&low);
         assert!(!log.iter().any(|d| d.rule == "left_before_right_stepped"));
+    }
+
+    /// 式-like: the 横 of 戈, its 斜钩 from the top, and a 竖 at its lower left: the 竖 is
+    /// written before the 斜钩; with a 竖 in place of the 斜钩 no such rule fires.
+    #[test]
+    fn slant_hook_comes_after_the_strokes_at_its_left() {
+        let mut s = vec![
+            stroke(&[[10.0, 40.0], [90.0, 35.0]]),
+            stroke(&[[45.0, 10.0], [85.0, 90.0]]),
+            stroke(&[[20.0, 50.0], [20.0, 85.0]]),
+        ];
+        let (idx, log) = order_of(&s);
+        assert_eq!(idx, vec![0, 2, 1]);
+        assert!(log.iter().any(|d| d.text.contains("after S2 (slant_hook_after_its_left)")));
+        s[1] = stroke(&[[45.0, 10.0], [45.0, 90.0]]);
+        let (_, log) = order_of(&s);
+        assert!(!log.iter().any(|d| d.text.contains("slant_hook_after_its_left")));
     }
 }
