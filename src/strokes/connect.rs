@@ -47,9 +47,13 @@ const TI_MAX_TURN_DEG: f64 = 160.0;
 /// Whether a piece running `into` a joint (image px, y down) runs straight down (within about
 /// 27°) and the next one leaves it `out` rising to the right (more than about 11°): a 竖提.
 pub(crate) fn down_then_rise(into: [f64; 2], out: [f64; 2]) -> bool {
-    let down = into[1] > 0.0 && into[0].abs() < 0.5 * into[1];
-    let rises = out[0] > 0.0 && -out[1] > 0.2 * out[0];
-    down && rises
+    into[1] > 0.0 && into[0].abs() < 0.5 * into[1] && rises_right(out)
+}
+
+/// Whether a piece leaving a joint in direction `out` (image px, y down) rises to the right by
+/// more than about 11° (a 提).
+fn rises_right(out: [f64; 2]) -> bool {
+    out[0] > 0.0 && -out[1] > 0.2 * out[0]
 }
 
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
@@ -208,20 +212,22 @@ pub fn connect(
             );
             continue;
         }
+        // The joint in writing order: the direction the first piece runs into it and the one
+        // the second leaves it in (for a joint that is not a hook).
+        let (first, second) = if a_then_b { (a, b) } else { (b, a) };
+        let into = out_dir(&basics[first.basic], first.last, reach);
+        let so = out_dir(&basics[second.basic], second.last, reach);
+        let out = [-so[0], -so[1]];
         // A counter-clockwise turn (down then right, 竖折) at a corner that closes a cycle of the
         // skeleton is two strokes meeting at a frame corner (口, 日, 田: the bottom is written
         // last), not one turning stroke; an open 竖折 (山, 凵) is on no cycle.
         if !hook && turn > 45.0 {
-            let (first, second) = if a_then_b { (a, b) } else { (b, a) };
-            let fin = out_dir(&basics[first.basic], first.last, reach);
-            let so = out_dir(&basics[second.basic], second.last, reach);
-            let cross = fin[0] * -so[1] - fin[1] * -so[0];
+            let cross = into[0] * out[1] - into[1] * out[0];
             // ... unless the second piece rises to the right: a 竖提 (民, 讠) turns up sharply.
-            let rises = -so[1] < -0.2 * so[0].abs() && -so[0] > 0.0;
             // ... and a frame's closing bottom is flat: 女's 撇点 turns down-right (steeper than
             // about 27°) at the corner its own triangle closes, and stays one stroke.
-            let steep = so[1].abs() > 0.5 * so[0].abs();
-            if cross < 0.0 && !rises && !steep && g.on_cycle(n, &bridge) {
+            let steep = out[1].abs() > 0.5 * out[0].abs();
+            if cross < 0.0 && !rises_right(out) && !steep && g.on_cycle(n, &bridge) {
                 log.push(
                     Decision::new(
                         Stage::Connect,
@@ -240,35 +246,25 @@ pub fn connect(
         }
         // No compound stroke turns from a 撇 straight down: 了's and 子's 横撇 ends where the
         // 竖钩 starts (their skeletons bend there), two strokes.
-        if !hook && turn > PIE_THEN_DOWN_MIN_TURN_DEG {
-            let (first, second) = if a_then_b { (a, b) } else { (b, a) };
-            let fin = out_dir(&basics[first.basic], first.last, reach);
-            let so = out_dir(&basics[second.basic], second.last, reach);
-            if pie_then_down(fin, [-so[0], -so[1]]) {
-                log.push(
-                    Decision::new(
-                        Stage::Connect,
-                        "no_join_pie_then_down",
-                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                        format!(
-                            "B{} runs down-left (a 撇) into N{n} and B{} leaves it straight down (turn {turn:.0}°): no stroke turns so, two strokes",
-                            first.basic, second.basic
-                        ),
-                    )
-                    .at(at_px)
-                    .angle(turn),
-                );
-                continue;
-            }
+        if !hook && turn > PIE_THEN_DOWN_MIN_TURN_DEG && pie_then_down(into, out) {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_pie_then_down",
+                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                    format!(
+                        "B{} runs down-left (a 撇) into N{n} and B{} leaves it straight down (turn {turn:.0}°): no stroke turns so, two strokes",
+                        first.basic, second.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
         }
         // A 竖提 (钅, 讠) turns from straight down sharply up to the right, often past the
         // largest turn: allowed up to TI_MAX_TURN_DEG.
-        let ti = turn <= TI_MAX_TURN_DEG && {
-            let (first, second) = if a_then_b { (a, b) } else { (b, a) };
-            let fin = out_dir(&basics[first.basic], first.last, reach);
-            let so = out_dir(&basics[second.basic], second.last, reach);
-            down_then_rise(fin, [-so[0], -so[1]])
-        };
+        let ti = turn <= TI_MAX_TURN_DEG && down_then_rise(into, out);
         let ok = turn <= cfg.join_max_turn_deg || hook || ti;
         if !ok {
             log.push(
