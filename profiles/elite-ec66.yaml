@@ -109,6 +109,7 @@ extraction:
   crop_margin_px: 8            # margin around the cropped glyph (at work size)
   speck_area_px: 12            # ink blobs smaller than this are removed (px^2 at work size)
   pinhole_area_px: 12          # holes smaller than this are filled (px^2 at work size)
+  deskew: true                 # turn a glyph skewed counter-clockwise by > 2 deg upright before thinning
   spur_length_ratio: 1.2       # skeleton branches shorter than this x stroke width are pruned
   junction_merge_ratio: 1.0    # junctions closer than this x stroke width are merged (X-crossings)
   hook_ratio: 0.3              # basic strokes shorter than this x median length may be hooks

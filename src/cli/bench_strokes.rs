@@ -108,18 +108,19 @@ impl StageTimes {
         let Ok(g) = glyph::prepare_timed(img, cfg, &mut self.prepare) else {
             return;
         };
-        let mut log = Vec::new();
         let mut t = Instant::now();
+        let mut log = vec![crate::strokes::deskew_decision(&g)];
         let graph = SkeletonGraph::build(&g.skeleton, &g.distance, cfg, &mut log);
         self.graph_s += lap(&mut t);
-        let basics = trace::trace(&graph, &g.distance, &g.image_from_work, &mut log);
+        let mut basics = trace::trace(&graph, &g.distance, &g.upright_from_work, &mut log);
         self.trace_s += lap(&mut t);
         if basics.is_empty() {
             return;
         }
         let strokes = connect::connect(&graph, &basics, cfg, &mut log);
         self.connect_s += lap(&mut t);
-        let strokes = order::order(strokes, &basics, cfg, &mut log);
+        let mut strokes = order::order(strokes, &basics, cfg, &mut log);
+        crate::strokes::to_input_frame(&g.image_from_upright, &mut strokes, &mut basics, &mut log);
         self.order_s += lap(&mut t);
         std::hint::black_box((g.binary.into_gray(), g.skeleton.into_gray(), strokes));
         self.images_s += lap(&mut t);

@@ -3,8 +3,9 @@
 use std::time::Instant;
 
 use super::components::{find_ne, rfind_ne};
+use super::skew::{correction_deg, estimate_skew};
 use super::{
-    Bitmap, Glyph, GlyphError, PrepareTimes, Similarity, distance_transform, fill_pinholes, lap,
+    Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, distance_transform, fill_pinholes, lap,
     remove_specks, thin,
 };
 use crate::profile::ExtractionConfig;
@@ -23,7 +24,7 @@ pub(super) fn work_frame(ink_box: [usize; 4], cfg: &ExtractionConfig) -> (Simila
     let wh = ((y1 - y0) as f64 / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
     // work pixel centre (i + 0.5) ↦ image coordinate (x0 + (i + 0.5 - margin)·scale)
     let image_from_work =
-        Similarity { scale, tx: x0 as f64 - margin * scale, ty: y0 as f64 - margin * scale };
+        Similarity { scale, tx: x0 as f64 - margin * scale, ty: y0 as f64 - margin * scale, angle_rad: 0.0 };
     (image_from_work, ww, wh)
 }
 
@@ -58,8 +59,10 @@ pub(super) fn crop_scale(
     }
     times.input_specks_s += lap(t);
     let (image_from_work, ww, wh) = work_frame([x0, y0, x1, y1], cfg);
-    let mut binary = scale_to_work(&mask, &image_from_work, ww, wh);
+    let binary = scale_to_work(&mask, &image_from_work, ww, wh);
     times.scale_s += lap(t);
+    let f = deskew([x0, y0, x1, y1], &mask, binary, image_from_work, cfg, times, t);
+    let mut binary = f.binary;
     remove_specks(&mut binary, cfg.speck_area_px);
     fill_pinholes(&mut binary, cfg.pinhole_area_px);
     // Any ink left (the first ink pixel, not a count).
@@ -78,8 +81,205 @@ pub(super) fn crop_scale(
         binary,
         skeleton,
         distance,
-        image_from_work,
+        image_from_work: f.image_from_work,
+        upright_from_work: f.upright_from_work,
+        image_from_upright: f.image_from_upright,
+        deskew: f.deskew,
     })
+}
+
+/// The work image and its frames after the deskew.
+pub(super) struct Framed {
+    /// Binary glyph at work size.
+    pub binary: Bitmap,
+    /// Work px to input px.
+    pub image_from_work: Similarity,
+    /// Work px to the upright frame.
+    pub upright_from_work: Similarity,
+    /// The upright frame to input px.
+    pub image_from_upright: Similarity,
+    /// The estimate and the correction.
+    pub deskew: Deskew,
+}
+
+/// Estimates the skew of the upright crop `binary` (work frame `image_from_work`) and, when
+/// [`correction_deg`] says so (and `extraction.deskew` is on), resamples the ink mask in a work
+/// frame turned by the correction, so that the work image shows the glyph upright. Adds the time
+/// of each step to `times`.
+pub(super) fn deskew(
+    ink_box: [usize; 4],
+    mask: &Bitmap,
+    binary: Bitmap,
+    image_from_work: Similarity,
+    cfg: &ExtractionConfig,
+    times: &mut PrepareTimes,
+    t: &mut Instant,
+) -> Framed {
+    let mut deskew = Deskew { skew: estimate_skew(&binary), corrected_deg: 0.0 };
+    times.skew_s += lap(t);
+    let turn = if cfg.deskew { correction_deg(deskew.skew.rotation_deg) } else { 0.0 };
+    if turn == 0.0 {
+        return Framed {
+            binary,
+            image_from_work,
+            upright_from_work: image_from_work,
+            image_from_upright: Similarity::IDENTITY,
+            deskew,
+        };
+    }
+    let ((upright_from_work, image_from_upright), rw, rh) = rotated_work_frame(mask, ink_box, turn, cfg);
+    let image_from_work = image_from_upright.after(&upright_from_work);
+    let binary = sample_rotated(mask, ink_box, &image_from_work, rw, rh);
+    deskew.corrected_deg = turn;
+    times.scale_s += lap(t);
+    Framed { binary, image_from_work, upright_from_work, image_from_upright, deskew }
+}
+
+/// The work frame of a glyph turned by `rotation_deg` in the input image: the box of its ink in
+/// the upright frame (the input turned back about the ink-box centre), scaled and margined as
+/// [`work_frame`] does. Returns `(upright_from_work, image_from_upright)` and the work size, px.
+pub(super) fn rotated_work_frame(
+    mask: &Bitmap,
+    ink_box: [usize; 4],
+    rotation_deg: f64,
+    cfg: &ExtractionConfig,
+) -> ((Similarity, Similarity), usize, usize) {
+    let [x0, y0, x1, y1] = ink_box;
+    let c = [(x0 + x1) as f64 / 2.0, (y0 + y1) as f64 / 2.0];
+    let image_from_upright = Similarity::rotation_about(c, rotation_deg.to_radians());
+    let upright_from_image = image_from_upright.inverse();
+    // The ink's extremes in the upright frame are at the corners of each row's ink span.
+    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    let w = mask.width;
+    for y in y0..y1 {
+        let row = &mask.data[y * w..(y + 1) * w];
+        let first = find_ne(row, 0, 0);
+        if first >= w {
+            continue;
+        }
+        let last = rfind_ne(row, 0) + 1;
+        for p in [[first, y], [last, y], [first, y + 1], [last, y + 1]] {
+            let u = upright_from_image.apply([p[0] as f64, p[1] as f64]);
+            b = [b[0].min(u[0]), b[1].min(u[1]), b[2].max(u[0]), b[3].max(u[1])];
+        }
+    }
+    let (bw, bh) = ((b[2] - b[0]).max(1.0), (b[3] - b[1]).max(1.0));
+    let work = cfg.work_size_px.max(8) as f64;
+    let margin = cfg.crop_margin_px as f64;
+    let scale = bw.max(bh) / work;
+    let ww = (bw / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
+    let wh = (bh / scale).round() as usize + 2 * cfg.crop_margin_px as usize;
+    let upright_from_work =
+        Similarity { scale, tx: b[0] - margin * scale, ty: b[1] - margin * scale, angle_rad: 0.0 };
+    ((upright_from_work, image_from_upright), ww, wh)
+}
+
+/// Samples the ink mask (input px) at every work pixel through a rotated `image_from_work`:
+/// when upsampling (scale ≤ 1), the bilinear interpolation of the mask at the pixel centre,
+/// thresholded at one half (as [`scale_to_work`], here in 16.16 fixed point); when downsampling,
+/// the majority of an n × n grid of nearest-pixel samples over the work pixel, n = ⌈scale⌉.
+/// Only the work pixels whose source lies in the ink box (`ink_box`, input px) are computed.
+pub(super) fn sample_rotated(
+    mask: &Bitmap,
+    ink_box: [usize; 4],
+    image_from_work: &Similarity,
+    ww: usize,
+    wh: usize,
+) -> Bitmap {
+    let mut out = Bitmap::new(ww, wh);
+    let (w, h) = (mask.width as i64, mask.height as i64);
+    let at = |x: i64, y: i64| -> u64 {
+        if x >= 0 && y >= 0 && x < w && y < h { mask.data[(y * w + x) as usize] as u64 } else { 0 }
+    };
+    let scale = image_from_work.scale;
+    let (s, c) = image_from_work.angle_rad.sin_cos();
+    // Image displacement of one work px along x.
+    let ex = [scale * c, scale * s];
+    // The work columns of row j whose source point (p0 + i·ex) lies within `lo..hi` on both axes.
+    let span = |p0: [f64; 2], lo: [f64; 2], hi: [f64; 2]| -> (usize, usize) {
+        let (mut a, mut b) = (0.0f64, ww as f64);
+        for k in 0..2 {
+            if ex[k].abs() < 1e-12 {
+                if p0[k] < lo[k] || p0[k] > hi[k] {
+                    return (0, 0);
+                }
+                continue;
+            }
+            let (t0, t1) = ((lo[k] - p0[k]) / ex[k], (hi[k] - p0[k]) / ex[k]);
+            a = a.max(t0.min(t1));
+            b = b.min(t0.max(t1));
+        }
+        let a = a.floor().max(0.0) as usize;
+        let b = (b.ceil().max(0.0) as usize + 1).min(ww);
+        (a.min(b), b)
+    };
+    // Sources within a pixel of the ink box can see ink.
+    let lo = [ink_box[0] as f64 - 1.5, ink_box[1] as f64 - 1.5];
+    let hi = [ink_box[2] as f64 + 1.5, ink_box[3] as f64 + 1.5];
+    if scale <= 1.0 {
+        // The ink box with two background pixels around: every source read below is inside.
+        let (ox, oy) = (ink_box[0] as i64 - 2, ink_box[1] as i64 - 2);
+        let (pw, ph) = (ink_box[2] - ink_box[0] + 4, ink_box[3] - ink_box[1] + 4);
+        let mut pad = vec![0u8; pw * ph];
+        for y in ink_box[1]..ink_box[3] {
+            let src = &mask.data[y * mask.width + ink_box[0]..y * mask.width + ink_box[2]];
+            let d = (y + 2 - ink_box[1]) * pw + 2;
+            pad[d..d + src.len()].copy_from_slice(src);
+        }
+        const ONE: i64 = 1 << 16;
+        let fix = |v: f64| (v * ONE as f64).round() as i64;
+        let (dx, dy) = (fix(ex[0]), fix(ex[1]));
+        for j in 0..wh {
+            let p0 = image_from_work.apply([0.5, j as f64 + 0.5]);
+            let (ia, ib) = span(p0, lo, hi);
+            // Pixel-centre coordinates of the source in the padded box, fixed point.
+            let mut sx = fix(p0[0] - 0.5 - ox as f64) + ia as i64 * dx;
+            let mut sy = fix(p0[1] - 0.5 - oy as f64) + ia as i64 * dy;
+            let row = &mut out.data[j * ww..(j + 1) * ww];
+            for o in &mut row[ia..ib] {
+                let (ix, iy) = ((sx >> 16) as usize, (sy >> 16) as usize);
+                let (ax, ay) = ((sx & (ONE - 1)) as u64, (sy & (ONE - 1)) as u64);
+                sx += dx;
+                sy += dy;
+                // Negative coordinates wrap to huge values and fail this test too.
+                if ix >= pw - 1 || iy >= ph - 1 {
+                    continue;
+                }
+                let k = iy * pw + ix;
+                let (a, b) = (pad[k] as u64, pad[k + 1] as u64);
+                let (c, d) = (pad[k + pw] as u64, pad[k + pw + 1] as u64);
+                match a + b + c + d {
+                    0 => continue,
+                    4 => *o = 1,
+                    _ => {
+                        let one = ONE as u64;
+                        let top = (one - ax) * a + ax * b;
+                        let bottom = (one - ax) * c + ax * d;
+                        *o = ((one - ay) * top + ay * bottom >= one * one / 2) as u8;
+                    }
+                }
+            }
+        }
+        return out;
+    }
+    let n = scale.ceil() as usize;
+    let step = 1.0 / n as f64;
+    for j in 0..wh {
+        let p0 = image_from_work.apply([0.5, j as f64 + 0.5]);
+        let (ia, ib) = span(p0, [lo[0] - scale, lo[1] - scale], [hi[0] + scale, hi[1] + scale]);
+        for i in ia..ib {
+            let mut hits = 0usize;
+            for v in 0..n {
+                for u in 0..n {
+                    let q = [i as f64 + (u as f64 + 0.5) * step, j as f64 + (v as f64 + 0.5) * step];
+                    let p = image_from_work.apply(q);
+                    hits += at(p[0].floor() as i64, p[1].floor() as i64) as usize;
+                }
+            }
+            out.data[j * ww + i] = (2 * hits >= n * n) as u8;
+        }
+    }
+    out
 }
 
 /// Samples the ink mask (input px) at every work pixel: `image_from_work` maps work px to input

@@ -187,7 +187,8 @@ fn scaling_to_work_size_matches_the_reference() {
     for case in 0..300 {
         let mask = random_shape(&mut rng);
         let scale = if rng.bool() { 0.2 + rng.f64() * 0.8 } else { 0.5 + rng.f64() * 3.0 };
-        let t = Similarity { scale, tx: rng.f64() * 40.0 - 20.0, ty: rng.f64() * 40.0 - 20.0 };
+        let t =
+            Similarity { scale, tx: rng.f64() * 40.0 - 20.0, ty: rng.f64() * 40.0 - 20.0, angle_rad: 0.0 };
         let (ww, wh) = (rng.usize(1..300), rng.usize(1..300));
         assert_same(
             &clean::scale_to_work(&mask, &t, ww, wh),

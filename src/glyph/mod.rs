@@ -9,6 +9,7 @@ mod components;
 mod distance;
 mod load;
 mod packed;
+pub mod skew;
 pub mod thin;
 
 pub use binarize::{adaptive_mask, otsu_threshold};
@@ -150,7 +151,8 @@ impl Bitmap {
     }
 }
 
-/// `image = scale · work + offset` (the same scale on both axes), px.
+/// `image = scale · R(angle) · work + offset` (the same scale on both axes; `R` turns the x axis
+/// towards +y by `angle_rad`, clockwise on screen), px.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Similarity {
     /// image px per work px.
@@ -159,13 +161,56 @@ pub struct Similarity {
     pub tx: f64,
     /// Offset of the work origin in image px, y.
     pub ty: f64,
+    /// Rotation of the work axes in the image, rad (0 for an upright crop).
+    #[serde(default)]
+    pub angle_rad: f64,
 }
 
 impl Similarity {
+    /// The identity.
+    pub const IDENTITY: Similarity = Similarity { scale: 1.0, tx: 0.0, ty: 0.0, angle_rad: 0.0 };
+
     /// Maps a work-frame point (pixel centre coordinates) to the image frame.
     pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
-        [self.scale * p[0] + self.tx, self.scale * p[1] + self.ty]
+        if self.angle_rad == 0.0 {
+            return [self.scale * p[0] + self.tx, self.scale * p[1] + self.ty];
+        }
+        let (s, c) = self.angle_rad.sin_cos();
+        let (a, b) = (self.scale * c, self.scale * s);
+        [a * p[0] - b * p[1] + self.tx, b * p[0] + a * p[1] + self.ty]
     }
+
+    /// The inverse map (image to work).
+    pub fn inverse(&self) -> Similarity {
+        let k = 1.0 / self.scale;
+        let (s, c) = (-self.angle_rad).sin_cos();
+        // work = k · R(−θ) · (image − t)
+        let (tx, ty) = (-k * (c * self.tx - s * self.ty), -k * (s * self.tx + c * self.ty));
+        Similarity { scale: k, tx, ty, angle_rad: -self.angle_rad }
+    }
+
+    /// `self ∘ inner`: first `inner`, then `self` (e.g. `image_from_upright.after(&upright_from_work)`).
+    pub fn after(&self, inner: &Similarity) -> Similarity {
+        let [tx, ty] = self.apply([inner.tx, inner.ty]);
+        Similarity { scale: self.scale * inner.scale, tx, ty, angle_rad: self.angle_rad + inner.angle_rad }
+    }
+
+    /// The rotation by `angle_rad` about the point `c` (scale 1), image px.
+    pub fn rotation_about(c: [f64; 2], angle_rad: f64) -> Similarity {
+        let r = Similarity { scale: 1.0, tx: 0.0, ty: 0.0, angle_rad };
+        let rc = r.apply(c);
+        Similarity { tx: c[0] - rc[0], ty: c[1] - rc[1], ..r }
+    }
+}
+
+/// How the glyph was set upright before thinning.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Deskew {
+    /// The estimated skew of the upright crop.
+    pub skew: skew::SkewEstimate,
+    /// The rotation undone, degrees (the glyph's rotation in the input image; 0 when the skew was
+    /// below `extraction.deskew_min_deg` and the crop is not rotated).
+    pub corrected_deg: f64,
 }
 
 /// A prepared glyph at work size: its binary image, skeleton and local half width.
@@ -183,8 +228,17 @@ pub struct Glyph {
     pub skeleton: Bitmap,
     /// Distance of each ink pixel to the background (≈ half the local stroke width), work px.
     pub distance: Vec<f32>,
-    /// Maps work px to input image px.
+    /// Maps work px to input image px (with the deskew rotation, if any).
     pub image_from_work: Similarity,
+    /// Maps work px to the upright image frame: the input image turned about the ink-box centre
+    /// by the deskew (scale and offset only; equals `image_from_work` when not deskewed). The
+    /// stroke rules run in this frame.
+    pub upright_from_work: Similarity,
+    /// Maps the upright image frame to input image px (the deskew rotation; the identity when
+    /// not deskewed). `image_from_work = image_from_upright ∘ upright_from_work`.
+    pub image_from_upright: Similarity,
+    /// The skew estimate and the correction applied.
+    pub deskew: Deskew,
 }
 
 /// Luma of any image; 16-bit and float images are reduced to 8 bits.
@@ -204,8 +258,10 @@ pub struct PrepareTimes {
     pub threshold_s: f64,
     /// Speck removal at input resolution and the ink box.
     pub input_specks_s: f64,
-    /// Crop and scale to work size.
+    /// Crop and scale to work size (both resamples when deskewed).
     pub scale_s: f64,
+    /// Skew estimate.
+    pub skew_s: f64,
     /// Specks and pinholes at work size.
     pub clean_s: f64,
     /// Distance transform.
@@ -221,12 +277,13 @@ impl PrepareTimes {
     }
 
     /// The steps as (name, seconds), in pipeline order.
-    pub fn steps(&self) -> [(&'static str, f64); 7] {
+    pub fn steps(&self) -> [(&'static str, f64); 8] {
         [
             ("gray", self.gray_s),
             ("threshold", self.threshold_s),
             ("input specks + box", self.input_specks_s),
             ("crop + scale", self.scale_s),
+            ("skew", self.skew_s),
             ("specks + pinholes", self.clean_s),
             ("distance", self.distance_s),
             ("thin", self.thin_s),

@@ -364,7 +364,19 @@ pub fn prepare(
         return Err(GlyphError::NoInk);
     }
     let (image_from_work, ww, wh) = crate::glyph::clean::work_frame([x0, y0, x1, y1], cfg);
-    let mut binary = scale::scale_to_work(&mask, &image_from_work, ww, wh);
+    let binary = scale::scale_to_work(&mask, &image_from_work, ww, wh);
+    // The deskew is one shared step (its own tests are in `tests.rs`).
+    let (mut times, mut t) = (crate::glyph::PrepareTimes::default(), std::time::Instant::now());
+    let f = crate::glyph::clean::deskew(
+        [x0, y0, x1, y1],
+        &mask,
+        binary,
+        image_from_work,
+        cfg,
+        &mut times,
+        &mut t,
+    );
+    let mut binary = f.binary;
     components::remove_specks(&mut binary, cfg.speck_area_px);
     components::fill_pinholes(&mut binary, cfg.pinhole_area_px);
     if binary.count() == 0 {
@@ -379,6 +391,9 @@ pub fn prepare(
         binary,
         skeleton,
         distance,
-        image_from_work,
+        image_from_work: f.image_from_work,
+        upright_from_work: f.upright_from_work,
+        image_from_upright: f.image_from_upright,
+        deskew: f.deskew,
     })
 }

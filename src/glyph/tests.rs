@@ -217,3 +217,77 @@ fn thinning_keeps_a_thick_stroke_at_45_degrees() {
         }
     }
 }
+
+#[test]
+fn similarity_round_trips_and_composes() {
+    let mut rng = fastrand::Rng::with_seed(0x51);
+    for _ in 0..200 {
+        let t = Similarity {
+            scale: 0.2 + 3.0 * rng.f64(),
+            tx: 200.0 * rng.f64() - 100.0,
+            ty: 200.0 * rng.f64() - 100.0,
+            angle_rad: if rng.bool() { 0.0 } else { rng.f64() - 0.5 },
+        };
+        let u = Similarity { scale: 1.0, tx: 0.0, ty: 0.0, angle_rad: 0.0 };
+        let r = Similarity::rotation_about([rng.f64() * 300.0, rng.f64() * 300.0], rng.f64() - 0.5);
+        let p = [rng.f64() * 300.0, rng.f64() * 300.0];
+        let back = t.inverse().apply(t.apply(p));
+        assert!((back[0] - p[0]).abs() < 1e-9 && (back[1] - p[1]).abs() < 1e-9, "{t:?}");
+        let (a, b) = (r.after(&t).apply(p), r.apply(t.apply(p)));
+        assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
+        assert_eq!(u.apply(p), p);
+        // Lengths scale by `scale`, whatever the rotation.
+        let q = [p[0] + 3.0, p[1] - 4.0];
+        let (tp, tq) = (t.apply(p), t.apply(q));
+        let len = ((tp[0] - tq[0]).powi(2) + (tp[1] - tq[1]).powi(2)).sqrt();
+        assert!((len - 5.0 * t.scale).abs() < 1e-9);
+    }
+    // The rotation about c keeps c and turns clockwise on screen (x towards +y).
+    let r = Similarity::rotation_about([10.0, 20.0], std::f64::consts::FRAC_PI_2);
+    let (c, e) = (r.apply([10.0, 20.0]), r.apply([11.0, 20.0]));
+    assert!((c[0] - 10.0).abs() < 1e-12 && (c[1] - 20.0).abs() < 1e-12);
+    assert!((e[0] - 10.0).abs() < 1e-12 && (e[1] - 21.0).abs() < 1e-12);
+}
+
+#[test]
+fn a_glyph_turned_counter_clockwise_is_set_upright_and_maps_back_onto_its_ink() {
+    use crate::strokes::reference::{demo_char, render_char_rotated};
+    let cfg = ExtractionConfig::default();
+    let upright =
+        prepare(&DynamicImage::ImageLuma8(render_char_rotated(&demo_char(), 256, 0.0)), &cfg).unwrap();
+    assert_eq!(upright.deskew.corrected_deg, 0.0, "{:?}", upright.deskew);
+    assert_eq!(upright.image_from_upright, Similarity::IDENTITY);
+    assert_eq!(upright.upright_from_work, upright.image_from_work);
+    let img = render_char_rotated(&demo_char(), 256, -8.0);
+    let g = prepare(&DynamicImage::ImageLuma8(img.clone()), &cfg).unwrap();
+    let d = g.deskew;
+    assert!((d.skew.rotation_deg + 8.0).abs() < 2.5, "{d:?}");
+    assert_eq!(d.corrected_deg, super::skew::correction_deg(d.skew.rotation_deg));
+    assert!((g.image_from_work.angle_rad.to_degrees() - d.corrected_deg).abs() < 1e-9);
+    // The upright work image is the turned one set upright: its own skew is about the target.
+    let again = super::skew::estimate_skew(&g.binary);
+    assert!((again.rotation_deg - super::skew::DESKEW_TARGET_DEG).abs() < 2.0, "{again:?}");
+    // Every work ink pixel maps back onto (or next to) ink of the input image.
+    let ink = |x: f64, y: f64| {
+        (-1..=1).any(|dy| {
+            (-1..=1).any(|dx| {
+                let (u, v) = (x.floor() as i64 + dx, y.floor() as i64 + dy);
+                u >= 0 && v >= 0 && u < 256 && v < 256 && img.get_pixel(u as u32, v as u32)[0] < 128
+            })
+        })
+    };
+    let (mut on, mut all) = (0, 0);
+    for i in g.binary.ink_indices() {
+        let (x, y) = ((i % g.binary.width) as f64 + 0.5, (i / g.binary.width) as f64 + 0.5);
+        let p = g.image_from_work.apply([x, y]);
+        let q = g.image_from_upright.apply(g.upright_from_work.apply([x, y]));
+        assert!((p[0] - q[0]).abs() < 1e-9 && (p[1] - q[1]).abs() < 1e-9);
+        all += 1;
+        on += ink(p[0], p[1]) as usize;
+    }
+    assert!(on as f64 >= 0.995 * all as f64, "{on}/{all}");
+    // Off in the profile: the upright crop.
+    let off = ExtractionConfig { deskew: false, ..cfg };
+    let g = prepare(&DynamicImage::ImageLuma8(img), &off).unwrap();
+    assert_eq!((g.deskew.corrected_deg, g.image_from_upright), (0.0, Similarity::IDENTITY));
+}

@@ -429,6 +429,9 @@ pub struct ExtractionConfig {
     pub speck_area_px: u32,
     /// Holes smaller than this are pinholes and filled, px² (at work size).
     pub pinhole_area_px: u32,
+    /// Set a glyph turned counter-clockwise by more than 2° upright before thinning (its skew is
+    /// estimated from the horizontal and vertical stroke edges; output points stay in input px).
+    pub deskew: bool,
     /// Branches shorter than this times the stroke width are spurs, pruned.
     pub spur_length_ratio: f64,
     /// Junction pixels closer than this times the stroke width are one junction.
@@ -636,6 +639,7 @@ impl Default for ExtractionConfig {
             crop_margin_px: 8,
             speck_area_px: 12,
             pinhole_area_px: 12,
+            deskew: true,
             spur_length_ratio: 1.2,
             junction_merge_ratio: 1.0,
             hook_ratio: 0.3,

@@ -7,6 +7,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
+    /// Glyph preparation: the skew estimate and the deskew.
+    Prepare,
     /// Skeleton graph clean-up: junction merges, spur pruning, rings, corners.
     Skeleton,
     /// Basic-stroke tracing (§III-A).

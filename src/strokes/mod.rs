@@ -182,14 +182,17 @@ pub fn extract_glyph(
     cfg: &ExtractionConfig,
     images: bool,
 ) -> Result<Extraction, ExtractError> {
-    let mut decisions = Vec::new();
+    let mut decisions = vec![deskew_decision(g)];
     let graph = graph::SkeletonGraph::build(&g.skeleton, &g.distance, cfg, &mut decisions);
-    let basics = trace::trace(&graph, &g.distance, &g.image_from_work, &mut decisions);
+    // Tracing, connection and order run in the upright frame (their direction classes are
+    // absolute); the points go back to the input image's frame at the end.
+    let mut basics = trace::trace(&graph, &g.distance, &g.upright_from_work, &mut decisions);
     if basics.is_empty() {
         return Err(ExtractError::NoStrokes);
     }
     let strokes = connect::connect(&graph, &basics, cfg, &mut decisions);
-    let strokes = order::order(strokes, &basics, cfg, &mut decisions);
+    let mut strokes = order::order(strokes, &basics, cfg, &mut decisions);
+    to_input_frame(&g.image_from_upright, &mut strokes, &mut basics, &mut decisions);
     Ok(Extraction {
         image_width: g.image_width,
         image_height: g.image_height,
@@ -201,6 +204,54 @@ pub fn extract_glyph(
         binary: images.then(|| g.binary.to_gray()),
         skeleton: images.then(|| g.skeleton.to_gray()),
     })
+}
+
+/// The decision that records the glyph's estimated skew and the rotation undone.
+pub fn deskew_decision(g: &glyph::Glyph) -> Decision {
+    let d = &g.deskew;
+    let (rule, text) = if d.corrected_deg != 0.0 {
+        (
+            "deskew",
+            format!(
+                "the glyph is turned {:.1}° {} (from its horizontal and vertical edges): set upright \
+                 before thinning, points mapped back to the image",
+                d.corrected_deg.abs(),
+                if d.corrected_deg > 0.0 { "clockwise" } else { "counter-clockwise" }
+            ),
+        )
+    } else {
+        (
+            "skew",
+            format!(
+                "estimated skew {:+.1}° (from its horizontal and vertical edges): upright enough, not turned",
+                d.skew.rotation_deg
+            ),
+        )
+    };
+    Decision::new(Stage::Prepare, rule, Vec::new(), text).angle(d.skew.rotation_deg)
+}
+
+/// Maps every output point (strokes, basic strokes, decision locations) from the upright frame
+/// to input image px by `image_from_upright`; nothing to do (and nothing done) for the identity.
+pub fn to_input_frame(
+    image_from_upright: &Similarity,
+    strokes: &mut [Stroke],
+    basics: &mut [BasicStroke],
+    decisions: &mut [Decision],
+) {
+    if *image_from_upright == Similarity::IDENTITY {
+        return;
+    }
+    let t = image_from_upright;
+    for p in strokes.iter_mut().flat_map(|s| s.points_px.iter_mut()) {
+        *p = t.apply(*p);
+    }
+    for p in basics.iter_mut().flat_map(|b| b.points_px.iter_mut()) {
+        *p = t.apply(*p);
+    }
+    for p in decisions.iter_mut().filter_map(|d| d.at_px.as_mut()) {
+        *p = t.apply(*p);
+    }
 }
 
 /// Length of a polyline, in its own units.

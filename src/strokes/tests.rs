@@ -284,3 +284,49 @@ fn branch_offset_is_the_mean_distance_between_the_lines() {
     assert!((branch_offset([0.0, 0.0], [0.0, -1.0], [6.0, 2.0], [0.0, 1.0]) - 6.0).abs() < 1e-9);
     assert!(branch_offset([0.0, 0.0], [0.0, -1.0], [0.0, 4.0], [0.0, 1.0]).abs() < 1e-9);
 }
+
+/// Mean distance of the points `p` to the polyline `q`, px.
+fn mean_distance(p: &[[f64; 2]], q: &[[f64; 2]]) -> f64 {
+    let seg = |a: [f64; 2], b: [f64; 2], x: [f64; 2]| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l2 = (dx * dx + dy * dy).max(1e-12);
+        let t = (((x[0] - a[0]) * dx + (x[1] - a[1]) * dy) / l2).clamp(0.0, 1.0);
+        dist(x, [a[0] + t * dx, a[1] + t * dy])
+    };
+    let d: f64 =
+        p.iter().map(|&x| q.windows(2).map(|w| seg(w[0], w[1], x)).fold(f64::INFINITY, f64::min)).sum();
+    d / p.len().max(1) as f64
+}
+
+#[test]
+fn a_rotated_glyph_gives_the_upright_strokes_in_its_own_frame() {
+    use super::reference::{demo_char, render_char_rotated, rotate_px};
+    let cfg = ExtractionConfig::default();
+    let up =
+        extract_image(&DynamicImage::ImageLuma8(render_char_rotated(&demo_char(), 256, 0.0)), &cfg).unwrap();
+    let img = render_char_rotated(&demo_char(), 256, -8.0);
+    let ex = extract_image(&DynamicImage::ImageLuma8(img.clone()), &cfg).unwrap();
+    let d = &ex.decisions[0];
+    assert_eq!((d.stage, d.rule.as_str()), (Stage::Prepare, "deskew"), "{}", d.text);
+    assert_eq!(up.decisions[0].rule, "skew");
+    assert_eq!(ex.strokes.len(), up.strokes.len());
+    for (s, u) in ex.strokes.iter().zip(&up.strokes) {
+        // The upright stroke turned as the image was: the same line, the same direction.
+        let turned = rotate_px(&u.points_px, 256, -8.0);
+        let m = mean_distance(&s.points_px, &turned);
+        assert!(m < 2.0, "mean distance {m:.2} px");
+        assert!(dist(s.points_px[0], turned[0]) < 6.0, "{:?} vs {:?}", s.points_px[0], turned[0]);
+        assert_eq!(s.kind, u.kind);
+    }
+    // The --json points are input image px: on the input's ink.
+    let doc = ex.to_json();
+    let (mut on, mut all) = (0, 0);
+    for s in doc["strokes"].as_array().unwrap() {
+        for p in s["points"].as_array().unwrap() {
+            let (x, y) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+            all += 1;
+            on += (img.get_pixel(x.floor() as u32, y.floor() as u32)[0] < 128) as usize;
+        }
+    }
+    assert!(on as f64 > 0.98 * all as f64, "{on}/{all} points on ink");
+}
