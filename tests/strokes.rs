@@ -56,6 +56,13 @@ fn golden_yong_five_strokes() {
 }
 
 #[test]
+fn golden_gua_stacked_tu_verticals_are_two_strokes() {
+    // 圭 in 挂: the upper 土's 竖 ends on the middle 横 and the lower 土's 竖 starts under it,
+    // nearly in line; the lower one's entry knob keeps them apart (trace::entry_knob).
+    assert_golden('挂', 9);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

@@ -12,7 +12,7 @@
 
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between};
-use super::trace::{BasicStroke, PAIR_MAX_DEG, junction_pairs};
+use super::trace::{BasicStroke, PAIR_MAX_DEG};
 use super::{BasicRef, Stroke, dist, resample_step};
 use crate::profile::ExtractionConfig;
 
@@ -147,8 +147,9 @@ pub fn connect(
     let mut link: Vec<[Option<(EndRef, f64)>; 2]> = vec![[None, None]; basics.len()];
     // The graph does not change while joining: its bridges are found once.
     let bridge = g.bridges();
-    let pairs = junction_pairs(g);
     let edge_at = |r: EndRef| if r.last { basics[r.basic].end_edge } else { basics[r.basic].start_edge };
+    let partner_at =
+        |r: EndRef| if r.last { basics[r.basic].end_partner } else { basics[r.basic].start_partner };
     for (turn, a, b, n) in cands {
         if link[a.basic][a.last as usize].is_some() || link[b.basic][b.last as usize].is_some() {
             continue;
@@ -156,8 +157,7 @@ pub fn connect(
         // At a junction, two pieces that run on nearly straight were offered to the tracer's
         // pairing: if it gave one of them a straighter partner, they are not one stroke.
         if g.nodes[n].kind == NodeKind::Junction && turn < PAIR_MAX_DEG {
-            let (ea, eb) = (edge_at(a), edge_at(b));
-            let partners = pairs[n].iter().any(|p| p.0 == ea && p.1.is_some_and(|m| m.0 == eb));
+            let partners = partner_at(a) == Some(edge_at(b));
             if !partners {
                 log.push(
                     Decision::new(

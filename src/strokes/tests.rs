@@ -135,7 +135,7 @@ fn junction_pairs_the_straight_branches_only() {
     let cfg = ExtractionConfig::default();
     let g = crate::glyph::prepare(&img, &cfg).unwrap();
     let graph = graph::SkeletonGraph::build(&g.skeleton, &g.distance, &cfg, &mut Vec::new());
-    let pairs = trace::junction_pairs(&graph);
+    let pairs = trace::junction_pairs(&graph, &g.distance);
     // Thinning may split the crossing into two junctions joined by a short edge: either way
     // exactly the vertical and the horizontal are left without a partner.
     let unpaired = pairs.iter().flatten().filter(|p| p.1.is_none()).count();

@@ -85,7 +85,7 @@ pub fn branch_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
 
 /// Where branch `e` leaves junction `n` (its first pixel outside the junction, work px) and its
 /// direction there (see [`branch_dir`]).
-fn branch_ray(g: &SkeletonGraph, e: usize, n: usize) -> ([f64; 2], [f64; 2]) {
+pub fn branch_ray(g: &SkeletonGraph, e: usize, n: usize) -> ([f64; 2], [f64; 2]) {
     let p = g.oriented(e, n);
     let c = g.nodes[n].centre;
     let r0 = g.nodes[n].radius.max(1.0);
@@ -119,6 +119,76 @@ pub fn branch_offset(a: [f64; 2], da: [f64; 2], b: [f64; 2], db: [f64; 2]) -> f6
     0.5 * (perp(da) + perp(db))
 }
 
+/// A stroke ending on a 横 from above and another starting under it, nearly in line (圭 in 挂,
+/// 洼, 蚩: the upper 土's 竖 and the lower one's), are told from one 竖 crossing the 横 by the
+/// lower one's entry knob (a Kai 竖 starts pressed in, wider than it runs on): its half width
+/// just outside the junction exceeds the upper branch's by at least this, work px. A difference
+/// (not a ratio) does not change when all strokes get thicker or thinner.
+pub const ENTRY_MIN_WIDER_PX: f64 = 1.25;
+
+/// ... and the two bend at least this much from straight on (degrees): a 竖 that crosses runs
+/// on straighter (the knob pulls the skeleton's start sideways).
+pub const ENTRY_MIN_DEV_DEG: f64 = 12.0;
+
+/// ... and they run within this of vertical (degrees): the rule is about 竖.
+pub const ENTRY_MAX_TILT_DEG: f64 = 30.0;
+
+/// ... and both branches are at least this long (work px): a shorter one is a stroke end's
+/// serif, whose width says nothing.
+pub const ENTRY_MIN_BRANCH_PX: f64 = 15.0;
+
+/// Mean half width (work px) of branch `e` of junction `n` just outside it: over its pixels
+/// from the node radius out to two median radii further (at least 4 px); None if it has none.
+/// `dist`: half widths of the work image.
+pub fn branch_near_width(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) -> Option<f64> {
+    let c = g.nodes[n].centre;
+    let r0 = g.nodes[n].radius.max(1.0);
+    let span = (2.0 * g.median_radius).max(4.0);
+    let w = g.work_width;
+    let (mut sum, mut k) = (0.0, 0usize);
+    for q in g.oriented(e, n) {
+        let d = ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+        if d >= r0 && d < r0 + span {
+            let i = q[1] as usize * w + q[0] as usize;
+            sum += dist.get(i).copied().unwrap_or(0.0) as f64;
+            k += 1;
+        }
+    }
+    (k > 0).then(|| sum / k as f64)
+}
+
+/// How much wider (work px) the lower of two branches is than the upper one, if they are a
+/// stroke ending at a junction and another starting there with an entry knob: `da` is the
+/// first branch's direction leaving the junction (work px, y down), `wa`, `wb` the two near
+/// half widths ([`branch_near_width`]), `dev` their deviation from straight on (degrees). See
+/// [`ENTRY_MIN_WIDER_PX`], [`ENTRY_MIN_DEV_DEG`], [`ENTRY_MAX_TILT_DEG`]; the caller checks
+/// the branch lengths.
+pub fn entry_knob(da: [f64; 2], wa: f64, wb: f64, dev: f64) -> Option<f64> {
+    let tilt = da[0].abs().atan2(da[1].abs()).to_degrees();
+    if dev < ENTRY_MIN_DEV_DEG || tilt > ENTRY_MAX_TILT_DEG {
+        return None;
+    }
+    let (down, up) = if da[1] > 0.0 { (wa, wb) } else { (wb, wa) };
+    (down - up >= ENTRY_MIN_WIDER_PX).then_some(down - up)
+}
+
+/// A pair of branches [`junction_pairs`] kept apart by [`entry_knob`]: junction, the upper
+/// and the lower branch's edges, their deviation from straight on (degrees) and how much wider
+/// the lower one is (work px).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EntryKnob {
+    /// Junction node.
+    pub node: usize,
+    /// Edge of the branch above (a stroke ends there).
+    pub upper: usize,
+    /// Edge of the branch below (a stroke starts there).
+    pub lower: usize,
+    /// Deviation from straight on, degrees.
+    pub dev_deg: f64,
+    /// Near half width of the lower branch minus the upper's, work px.
+    pub wider_px: f64,
+}
+
 /// One branch of a junction: its edge and its partner's edge with the deviation from straight
 /// on (degrees), if paired.
 pub type BranchPair = (usize, Option<(usize, f64)>);
@@ -129,10 +199,17 @@ pub type BranchPair = (usize, Option<(usize, f64)>);
 /// straightest of the remaining branches, and so on: a branch continues into another only when
 /// neither has a straighter partner; the unpaired branches end or start a stroke there (有: the
 /// 撇 runs on through 月's corner, and 月's left side and top start there). Two branches whose
-/// lines pass more than [`PAIR_MAX_OFFSET_RADII`] apart are never paired. Non-junction nodes
-/// have an empty list.
-pub fn junction_pairs(g: &SkeletonGraph) -> Vec<Vec<BranchPair>> {
+/// lines pass more than [`PAIR_MAX_OFFSET_RADII`] apart are never paired, nor a steep pair
+/// whose lower branch starts with an entry knob ([`entry_knob`]; `dist`: half widths of the
+/// work image). Non-junction nodes have an empty list.
+pub fn junction_pairs(g: &SkeletonGraph, dist: &[f32]) -> Vec<Vec<BranchPair>> {
+    pairing(g, dist).0
+}
+
+/// [`junction_pairs`] and the pairs it kept apart by their entry knob.
+pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<EntryKnob>) {
     let mut out = vec![Vec::new(); g.nodes.len()];
+    let mut knobs = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -144,21 +221,40 @@ pub fn junction_pairs(g: &SkeletonGraph) -> Vec<Vec<BranchPair>> {
             .filter(|&e| g.edges[e].alive && g.edges[e].a != g.edges[e].b)
             .collect();
         let rays: Vec<([f64; 2], [f64; 2])> = br.iter().map(|&e| branch_ray(g, e, n)).collect();
+        let widths: Vec<Option<f64>> = br.iter().map(|&e| branch_near_width(g, dist, e, n)).collect();
+        let long: Vec<bool> =
+            br.iter().map(|&e| chain_length(&g.edges[e].pixels) >= ENTRY_MIN_BRANCH_PX).collect();
         let k = br.len();
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
         let mut dev = vec![vec![f64::INFINITY; k]; k];
         for i in 0..k {
             for j in 0..k {
                 let ((a, da), (b, db)) = (rays[i], rays[j]);
-                if i != j && branch_offset(a, da, b, db) <= max_offset {
-                    dev[i][j] = angle_between(da, [-db[0], -db[1]]);
+                if i == j || branch_offset(a, da, b, db) > max_offset {
+                    continue;
+                }
+                let d = angle_between(da, [-db[0], -db[1]]);
+                let knob = match (widths[i], widths[j]) {
+                    (Some(wa), Some(wb)) if long[i] && long[j] && d < PAIR_MAX_DEG => {
+                        entry_knob(da, wa, wb, d)
+                    }
+                    _ => None,
+                };
+                match knob {
+                    Some(wider_px) => {
+                        if i < j {
+                            let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
+                            knobs.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px });
+                        }
+                    }
+                    None => dev[i][j] = d,
                 }
             }
         }
         let mate = straightest_pairs(&dev);
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    out
+    (out, knobs)
 }
 
 /// The pairing: the straightest pair of branches first, then the straightest of the rest, and
@@ -221,6 +317,13 @@ pub struct BasicStroke {
     /// Graph edge it ended on (`usize::MAX` for a lone pixel).
     #[serde(skip)]
     pub end_edge: usize,
+    /// The edge the junction pairing ([`junction_pairs`]) gave `start_edge` as partner at
+    /// `start_node` (None: unpaired, or not a junction).
+    #[serde(skip)]
+    pub start_partner: Option<usize>,
+    /// The same for `end_edge` at `end_node`.
+    #[serde(skip)]
+    pub end_partner: Option<usize>,
     /// Length, work px.
     pub length: f64,
 }
@@ -228,7 +331,8 @@ pub struct BasicStroke {
 /// Traces all basic strokes of the graph; every alive edge ends up in exactly one.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let pairs = junction_pairs(g);
+    let (pairs, knobs) = pairing(g, dist);
+    log_knobs(g, &knobs, t, log);
     log_pairs(g, &pairs, t, log);
     let mut consumed = vec![false; g.edges.len()];
     let mut out: Vec<BasicStroke> = Vec::new();
@@ -285,6 +389,11 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
         let b = trace_one(g, &pairs, n, e, &mut consumed, out.len(), dist, w, t, log);
         out.push(b);
     }
+    let partner = |n: usize, e: usize| pairs.get(n)?.iter().find(|p| p.0 == e)?.1.map(|m| m.0);
+    for b in &mut out {
+        b.start_partner = partner(b.start_node, b.start_edge);
+        b.end_partner = partner(b.end_node, b.end_edge);
+    }
     out
 }
 
@@ -317,6 +426,29 @@ fn leave_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
         }
     }
     [target[0] as f64 - c[0], target[1] as f64 - c[1]]
+}
+
+/// Records every pair of branches kept apart by an entry knob.
+fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut Vec<Decision>) {
+    for k in knobs {
+        let c = g.nodes[k.node].centre;
+        log.push(
+            Decision::new(
+                Stage::Trace,
+                "entry_knob",
+                vec![format!("N{}", k.node)],
+                format!(
+                    "junction N{}: the branch below is {:.1} px wider than the one above and they bend {:.0}° (a stroke ends on it and another starts under it with its entry knob): not paired",
+                    k.node,
+                    k.wider_px * t.scale,
+                    k.dev_deg
+                ),
+            )
+            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
+            .angle(k.dev_deg)
+            .distance(k.wider_px * t.scale),
+        );
+    }
 }
 
 /// Records the pairing of every junction with more than two branches.
@@ -526,6 +658,33 @@ fn finish(
         stop,
         start_edge,
         end_edge,
+        start_partner: None,
+        end_partner: None,
         length,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn entry_knob_needs_a_wider_lower_branch_a_bend_and_a_vertical() {
+        // 挂's 圭: the branch below is 1.5 px wider and the two bend 21° off straight.
+        let down = [0.4, 1.0];
+        assert_eq!(entry_knob(down, 7.0, 5.5, 21.0), Some(1.5));
+        // The same seen from the upper branch (pointing up): the lower one is still `wb`.
+        assert_eq!(entry_knob([-0.4, -1.0], 5.5, 7.0, 21.0), Some(1.5));
+        // A difference, not a ratio: 2 px thicker strokes keep the knob.
+        assert_eq!(entry_knob(down, 9.0, 7.5, 21.0), Some(1.5));
+        // Straighter than the bend limit: one 竖 crossing.
+        assert_eq!(entry_knob(down, 7.0, 5.5, ENTRY_MIN_DEV_DEG - 1.0), None);
+        // The upper branch is the wider one: a stroke does not start with a knob below.
+        assert_eq!(entry_knob(down, 5.5, 7.0, 21.0), None);
+        // Not enough wider.
+        assert_eq!(entry_knob(down, 6.5, 5.5, 21.0), None);
+        // Flatter than the tilt limit: not a 竖.
+        assert_eq!(entry_knob([1.0, 1.0], 7.0, 5.5, 21.0), None);
+        assert_eq!(entry_knob([1.0, 0.1], 7.0, 5.5, 21.0), None);
     }
 }
