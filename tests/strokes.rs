@@ -63,6 +63,13 @@ fn golden_gua_stacked_tu_verticals_are_two_strokes() {
 }
 
 #[test]
+fn golden_sui_shan_right_vertical_is_no_hook() {
+    // 山 in 岁: the right 竖 meets the end of the 竖折's 横 and is short enough to be a hook,
+    // but no hook rises straight up off a 横 (connect::flat_then_up): three strokes.
+    assert_golden('岁', 6);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

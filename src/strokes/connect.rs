@@ -56,6 +56,15 @@ fn rises_right(out: [f64; 2]) -> bool {
     out[0] > 0.0 && -out[1] > 0.2 * out[0]
 }
 
+/// Whether a piece running `into` a joint (image px, y down) runs flat to the right (within
+/// about 20°) and the next one leaves it `out` straight up (within about 20°): a turn no
+/// stroke makes (山: the 竖折's 横 and the right 竖).
+pub(crate) fn flat_then_up(into: [f64; 2], out: [f64; 2]) -> bool {
+    let flat = into[0] > 0.0 && into[1].abs() < 0.36 * into[0];
+    let up = out[1] < 0.0 && out[0].abs() < 0.36 * -out[1];
+    flat && up
+}
+
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
 const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
@@ -211,6 +220,33 @@ pub fn connect(
                 .angle(turn),
             );
             continue;
+        }
+        // No hook rises straight up off a 横: 山's right 竖 meets the end of the 竖折's 横 and is
+        // a stroke of its own (a 竖弯钩's hook leaves a curve that runs down-right).
+        if hook {
+            let (long, short) = if la < lb { (b, a) } else { (a, b) };
+            // Whole pieces (their chords), not the joint: a 斜钩 flattens just before its hook.
+            let chord = |r: EndRef| {
+                let p = &basics[r.basic].pixels;
+                out_dir(&basics[r.basic], r.last, p.len() as f64)
+            };
+            let (into, so) = (chord(long), chord(short));
+            if flat_then_up(into, [-so[0], -so[1]]) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_hook_up_off_flat",
+                        vec![format!("B{}", long.basic), format!("B{}", short.basic)],
+                        format!(
+                            "B{} would be a hook of B{} at N{n}, but it rises straight up off a flat piece (turn {turn:.0}°): no stroke does, two strokes",
+                            short.basic, long.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
         }
         // The joint in writing order: the direction the first piece runs into it and the one
         // the second leaves it in (for a joint that is not a hook).
@@ -506,4 +542,22 @@ fn orient(
         ),
     ));
     Stroke { points_px, width_px, basic: chain, kind: kind.to_string() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_hook_rises_straight_up_off_a_flat_piece() {
+        // 山: the 竖折's 横 runs right, the right 竖 read from the joint runs up.
+        assert!(flat_then_up([100.0, 5.0], [2.0, -40.0]));
+        // A 斜钩 runs down-right into its hook: allowed.
+        assert!(!flat_then_up([80.0, 120.0], [2.0, -40.0]));
+        // A 横钩 turns down-left: allowed.
+        assert!(!flat_then_up([100.0, 5.0], [-20.0, 20.0]));
+        // Running left, or a hook up and to the side, is not this turn.
+        assert!(!flat_then_up([-100.0, 5.0], [2.0, -40.0]));
+        assert!(!flat_then_up([100.0, 5.0], [30.0, -40.0]));
+    }
 }
