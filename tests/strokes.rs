@@ -70,6 +70,13 @@ fn golden_sui_shan_right_vertical_is_no_hook() {
 }
 
 #[test]
+fn golden_gou_si_dot_is_no_hook() {
+    // 厶 in 构: the dot touches the end of the 撇折's rising piece and is short enough to be
+    // its hook, but no hook turns back up-left off a flat piece joined at its other end.
+    assert_strokes_found('构', 8);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

@@ -65,6 +65,14 @@ pub(crate) fn flat_then_up(into: [f64; 2], out: [f64; 2]) -> bool {
     flat && up
 }
 
+/// Whether a piece running `into` a joint (image px, y down) runs flat to the right (within
+/// about 20°) and the next one leaves it `out` up and to the left: 厶's dot read from the end of
+/// its 撇折 (the caller also asks that the flat piece is joined at its other end).
+pub(crate) fn flat_then_back_up(into: [f64; 2], out: [f64; 2]) -> bool {
+    let flat = into[0] > 0.0 && into[1].abs() < 0.36 * into[0];
+    flat && out[1] < 0.0 && out[0] < 0.0
+}
+
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
 const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
@@ -222,7 +230,9 @@ pub fn connect(
             continue;
         }
         // No hook rises straight up off a 横: 山's right 竖 meets the end of the 竖折's 横 and is
-        // a stroke of its own (a 竖弯钩's hook leaves a curve that runs down-right).
+        // a stroke of its own (a 竖弯钩's hook leaves a curve that runs down-right). Nor does one
+        // turn back up-left off a flat piece that is itself joined at its other end: 厶's dot
+        // at the end of the 撇折 (构 迨 翁); 心's 卧钩, free at its start, keeps its hook.
         if hook {
             let (long, short) = if la < lb { (b, a) } else { (a, b) };
             // Whole pieces (their chords), not the joint: a 斜钩 flattens just before its hook.
@@ -231,14 +241,16 @@ pub fn connect(
                 out_dir(&basics[r.basic], r.last, p.len() as f64)
             };
             let (into, so) = (chord(long), chord(short));
-            if flat_then_up(into, [-so[0], -so[1]]) {
+            let out = [-so[0], -so[1]];
+            let far_free = g.nodes[end_node(&basics[long.basic], !long.last)].kind == NodeKind::End;
+            if flat_then_up(into, out) || (!far_free && flat_then_back_up(into, out)) {
                 log.push(
                     Decision::new(
                         Stage::Connect,
                         "no_hook_up_off_flat",
                         vec![format!("B{}", long.basic), format!("B{}", short.basic)],
                         format!(
-                            "B{} would be a hook of B{} at N{n}, but it rises straight up off a flat piece (turn {turn:.0}°): no stroke does, two strokes",
+                            "B{} would be a hook of B{} at N{n}, but it rises off a flat piece (turn {turn:.0}°): no stroke does, two strokes",
                             short.basic, long.basic
                         ),
                     )
@@ -559,5 +571,15 @@ mod tests {
         // Running left, or a hook up and to the side, is not this turn.
         assert!(!flat_then_up([-100.0, 5.0], [2.0, -40.0]));
         assert!(!flat_then_up([100.0, 5.0], [30.0, -40.0]));
+    }
+
+    #[test]
+    fn a_flat_piece_does_not_turn_back_up_left_into_a_hook() {
+        // 厶: the 撇折's rising end runs right, the dot read from it runs back up-left.
+        assert!(flat_then_back_up([60.0, -10.0], [-10.0, -16.0]));
+        // A 横钩 turns down-left: allowed.
+        assert!(!flat_then_back_up([100.0, 5.0], [-20.0, 20.0]));
+        // A 竖钩's hook after a vertical piece is not this turn.
+        assert!(!flat_then_back_up([2.0, 100.0], [-20.0, -5.0]));
     }
 }
