@@ -77,6 +77,13 @@ fn golden_gou_si_dot_is_no_hook() {
 }
 
 #[test]
+fn golden_de_pie_then_dot_is_two_strokes() {
+    // 的: a 撇 and the piece running on steeply down-right from its end are two strokes
+    // (connect::pie_then_steep_right).
+    assert_golden('的', 8);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

@@ -73,6 +73,14 @@ pub(crate) fn flat_then_back_up(into: [f64; 2], out: [f64; 2]) -> bool {
     flat && out[1] < 0.0 && out[0] < 0.0
 }
 
+/// Whether a piece whose chord runs `into` a joint (image px, y down) is a 撇 (down-left, at
+/// least about 27° off vertical) and the next one's chord leaves it `out` down-right steeper
+/// than about 20°: a 撇 then a 捺 or 点, two strokes (a 撇点's second half is flatter).
+pub(crate) fn pie_then_steep_right(into: [f64; 2], out: [f64; 2]) -> bool {
+    let pie = into[1] > 0.0 && -into[0] > 0.5 * into[1];
+    pie && out[0] > 0.0 && out[1] > 0.36 * out[0]
+}
+
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
 const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
@@ -309,6 +317,28 @@ pub fn connect(
                 .angle(turn),
             );
             continue;
+        }
+        // Nor from a 撇 into a piece running down-right steeper than about 20° (whole pieces,
+        // their chords): 衤's 横撇 and its last 点, 豕, 的, 旅; 女's 撇点 turns flatter.
+        if !hook {
+            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
+            let (ci, co) = (chord(first), chord(second));
+            if pie_then_steep_right(ci, [-co[0], -co[1]]) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_join_pie_then_na",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        format!(
+                            "B{} is a 撇 into N{n} and B{} runs on down-right steeply (turn {turn:.0}°): no stroke turns so, two strokes",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
         }
         // A 竖提 (钅, 讠) turns from straight down sharply up to the right, often past the
         // largest turn: allowed up to TI_MAX_TURN_DEG.
@@ -571,6 +601,16 @@ mod tests {
         // Running left, or a hook up and to the side, is not this turn.
         assert!(!flat_then_up([-100.0, 5.0], [2.0, -40.0]));
         assert!(!flat_then_up([100.0, 5.0], [30.0, -40.0]));
+    }
+
+    #[test]
+    fn a_pie_does_not_turn_into_a_steep_down_right_piece() {
+        // 衤: the 横撇's 撇 runs down-left, the last 点 down-right at 45°.
+        assert!(pie_then_steep_right([-20.0, 16.0], [14.0, 14.0]));
+        // 女's 撇点: the second half runs right, flatter than 20°.
+        assert!(!pie_then_steep_right([-30.0, 40.0], [60.0, 15.0]));
+        // A steep 撇 (within 27° of vertical) is not a 撇 here.
+        assert!(!pie_then_steep_right([-10.0, 40.0], [14.0, 14.0]));
     }
 
     #[test]
