@@ -84,6 +84,13 @@ fn golden_de_pie_then_dot_is_two_strokes() {
 }
 
 #[test]
+fn golden_liao_pie_then_down_by_the_chords() {
+    // 疗: a 撇 and a piece running straight down from its end are two strokes, read from the
+    // whole pieces (their joint's directions bend towards each other).
+    assert_strokes_found('疗', 7);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

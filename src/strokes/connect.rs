@@ -323,14 +323,17 @@ pub fn connect(
         if !hook {
             let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
             let (ci, co) = (chord(first), chord(second));
-            if pie_then_steep_right(ci, [-co[0], -co[1]]) {
+            // ... and the 撇-then-down turn read from the chords too, at any turn (疗 喈: the
+            // joint's directions bend towards each other there).
+            let co = [-co[0], -co[1]];
+            if pie_then_steep_right(ci, co) || pie_then_down(ci, co) {
                 log.push(
                     Decision::new(
                         Stage::Connect,
                         "no_join_pie_then_na",
                         vec![format!("B{}", first.basic), format!("B{}", second.basic)],
                         format!(
-                            "B{} is a 撇 into N{n} and B{} runs on down-right steeply (turn {turn:.0}°): no stroke turns so, two strokes",
+                            "B{} is a 撇 into N{n} and B{} runs on down-right steeply or straight down (turn {turn:.0}°): no stroke turns so, two strokes",
                             first.basic, second.basic
                         ),
                     )
