@@ -260,18 +260,31 @@ impl EliteEc {
             }
             Err(e) => tracing::info!("positiveKinematic not available: {e}"),
         }
-        // 8. Monitor state: a packet sent after all of the above.
+        // 8. Monitor state: a packet received after all of the above that shows the servos on.
+        // Packets queued in the socket before servo-on still count as new when the reader is
+        // behind (a loaded machine), so a new packet alone is not enough.
         let mark = self.monitor.as_ref().map(Monitor::packets).unwrap_or(0);
         let until = Instant::now() + self.cfg.rpc_timeout.max(Duration::from_millis(500));
         loop {
-            if self.monitor.as_ref().is_some_and(|m| m.packets() > mark) {
+            let current = self
+                .monitor
+                .as_ref()
+                .filter(|m| m.packets() > mark)
+                .and_then(Monitor::latest)
+                .is_some_and(|(p, _)| p.servo_ready == 1);
+            if current {
                 break;
             }
             if let Some(e) = self.monitor.as_ref().and_then(Monitor::error) {
                 return Err(ArmError::Protocol(format!("monitor: {e}")));
             }
             if Instant::now() > until {
-                return Err(ArmError::NotReady("no state packet on the monitor port".into()));
+                let why = if self.monitor.as_ref().is_some_and(|m| m.packets() > mark) {
+                    "the monitor port's state packets do not show the servos on"
+                } else {
+                    "no state packet on the monitor port"
+                };
+                return Err(ArmError::NotReady(why.into()));
             }
             tokio::time::sleep(Duration::from_millis(5)).await;
         }
