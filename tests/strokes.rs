@@ -226,3 +226,38 @@ fn decision_log_explains_the_result() {
     let json = serde_json::to_string(&ex).unwrap();
     assert!(json.contains("d_history"));
 }
+
+/// The Kai font of the robustness row (`scribe bench strokes --font`), Debian's
+/// fonts-arphic-ukai (installed by .ci/run); `SCRIBE_KAI_FONT` overrides the path.
+fn kai_font() -> Option<scribe::strokes::font::GlyphFont> {
+    let path = std::env::var_os("SCRIBE_KAI_FONT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/share/fonts/truetype/arphic/ukai.ttc"));
+    if !path.exists() {
+        // CI installs the font: there a missing font is a failure, not a skip.
+        assert!(std::env::var_os("CI").is_none(), "{} missing on CI", path.display());
+        eprintln!("skipped: no Kai font at {} (apt-get install fonts-arphic-ukai)", path.display());
+        return None;
+    }
+    Some(scribe::strokes::font::GlyphFont::open(&path, 0).unwrap())
+}
+
+#[test]
+fn kai_font_glyphs_extract_in_the_reference_frame() {
+    let Some(font) = kai_font() else { return };
+    assert!(font.name().contains("UKai"), "{}", font.name());
+    // Another design than the reference outlines (AR PL UKai), drawn where the medians are:
+    // every stroke of 中 and 永 found, directed and ordered as the reference strokes.
+    for (ch, n) in [('中', 4), ('永', 5)] {
+        let rc = load_char(&fixtures(), ch).unwrap();
+        let img = font.render(ch, 256, 0.0).unwrap();
+        assert_ne!(img, render_char(&rc, 256), "{ch}: the font's glyph is not the reference outline");
+        let ex = extract_image(&DynamicImage::ImageLuma8(img), &ExtractionConfig::default()).unwrap();
+        let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+        let s = score_char(&pred, &rc.medians_px(256), 12.8);
+        assert_eq!((s.n_pred, s.matched, s.direction_ok), (n, n, n), "{ch}: {s:?}");
+        assert!(s.order_exact, "{ch}: order {}/{}", s.order_ok, s.order_pairs);
+    }
+    // A character the font lacks renders as nothing rather than as a blank glyph.
+    assert!(font.render('\u{E000}', 256, 0.0).is_none());
+}

@@ -77,7 +77,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
             return Err(CommandError::input(format!("{option} {v}: {}", bad.message)));
         }
     }
-    let skill = skill_for_char('中', None, &base)?;
+    let skill = skill_for_char('中', None, None, &base)?;
     #[allow(unused_mut)]
     let mut rows: Vec<RowSpec> = vec![
         ("board+predict, paper disturbance", |p| {

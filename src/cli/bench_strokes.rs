@@ -22,6 +22,7 @@ use crate::command::{CommandError, CommandResult};
 use crate::glyph::{self, PrepareTimes, lap};
 use crate::profile::ExtractionConfig;
 use crate::strokes::degrade::{change_weight, scan_like};
+use crate::strokes::font::GlyphFont;
 use crate::strokes::graph::SkeletonGraph;
 use crate::strokes::reference::{list_chars, load_char, render_char_rotated, rotate_px};
 use crate::strokes::score::{CharScore, Summary, score_char, summarize};
@@ -64,14 +65,30 @@ pub struct Args {
     /// many grey levels (seeded per character); 0 = clean black on white.
     #[arg(long, default_value_t = 0.0)]
     pub noise: f64,
+    /// Render each character from this TrueType/OpenType font (`.ttf`, `.otf`, `.ttc`) instead
+    /// of the reference outlines, e.g. /usr/share/fonts/truetype/arphic-gkai00mp/gkai00mp.ttf
+    /// (AR PL KaitiM GB); characters the font lacks are skipped and counted.
+    #[arg(long, value_name = "FILE")]
+    pub font: Option<PathBuf>,
+    /// Face of a font collection (`--font x.ttc`).
+    #[arg(long, default_value_t = 0)]
+    pub font_index: u32,
 }
 
 /// The reference character rendered at `args.size` with the robustness options applied
 /// (rotation, stroke weight, scan-like noise), black ink on white unless `--noise`.
-fn degraded(rc: &crate::strokes::reference::RefChar, args: &Args) -> image::GrayImage {
-    let img = render_char_rotated(rc, args.size, args.rotate_deg);
+/// From `font` when given (`None` when it lacks the character).
+fn degraded(
+    rc: &crate::strokes::reference::RefChar,
+    font: Option<&GlyphFont>,
+    args: &Args,
+) -> Option<image::GrayImage> {
+    let img = match font {
+        Some(f) => f.render(rc.ch, args.size, args.rotate_deg)?,
+        None => render_char_rotated(rc, args.size, args.rotate_deg),
+    };
     let img = if args.weight_px != 0 { change_weight(&img, args.weight_px) } else { img };
-    if args.noise > 0.0 { scan_like(&img, args.noise, rc.ch as u64) } else { img }
+    Some(if args.noise > 0.0 { scan_like(&img, args.noise, rc.ch as u64) } else { img })
 }
 
 /// 64-bit FNV-1a, a stable digest of the extraction output.
@@ -143,8 +160,11 @@ const BUCKETS: [(usize, usize, &str); 5] =
 
 /// Runs `scribe bench strokes`.
 /// The robustness options in force, for the summary line ("" when none).
-fn degradation_text(args: &Args) -> String {
+fn degradation_text(args: &Args, font: Option<&GlyphFont>) -> String {
     let mut parts = Vec::new();
+    if let Some(f) = font {
+        parts.push(format!("rendered from the font {}", f.name()));
+    }
     if args.rotate_deg != 0.0 {
         parts.push(format!("rotated {}°", args.rotate_deg));
     }
@@ -174,6 +194,10 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     if args.weight_px.abs() > 32 {
         return Err(CommandError::input(format!("--weight-px must be within ±32, got {}", args.weight_px)));
     }
+    let font = match &args.font {
+        Some(p) => Some(GlyphFont::open(p, args.font_index).map_err(CommandError::input)?),
+        None => None,
+    };
     let mut chars = list_chars(&args.data).map_err(CommandError::input)?;
     if let Some(only) = &args.chars {
         chars = only.chars().filter(|c| !c.is_whitespace()).collect();
@@ -187,6 +211,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let tau = 0.05 * args.size as f64;
     let mut scores: Vec<(char, usize, CharScore)> = Vec::new();
     let mut failures = 0usize;
+    let mut not_in_font = 0usize;
     let mut extract_s = 0.0f64;
     let mut extract_cpu_s = 0.0f64;
     let mut digest = Fnv::new();
@@ -195,7 +220,14 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let mut err = std::io::stderr();
     for (i, &ch) in chars.iter().enumerate() {
         let rc = load_char(&args.data, ch).map_err(CommandError::input)?;
-        let img = DynamicImage::ImageLuma8(degraded(&rc, args));
+        let Some(img) = degraded(&rc, font.as_ref(), args) else {
+            not_in_font += 1;
+            if i + 1 == total {
+                let _ = write!(err, "\r[{}] {}/{} chars", "#".repeat(30), total, total);
+            }
+            continue;
+        };
+        let img = DynamicImage::ImageLuma8(img);
         let gt: Vec<Vec<[f64; 2]>> =
             rc.medians_px(args.size).iter().map(|m| rotate_px(m, args.size, args.rotate_deg)).collect();
         let (t0, c0) = (Instant::now(), thread_cpu_s());
@@ -258,6 +290,8 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         }
     }
     let _ = writeln!(err);
+    // Characters extracted (all of them unless the font lacks some).
+    let total = scores.len().max(1);
     let all: Vec<&CharScore> = scores.iter().map(|s| &s.2).collect();
     let held: Vec<&CharScore> = scores.iter().filter(|s| s.1 % 5 == 4).map(|s| &s.2).collect();
     let tune: Vec<&CharScore> = scores.iter().filter(|s| s.1 % 5 != 4).map(|s| &s.2).collect();
@@ -278,7 +312,8 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         stages.steps().into_iter().map(|(n, s)| (n, 1000.0 * s / total as f64)).collect();
     if args.json {
         let mut doc = serde_json::json!({
-            "size": args.size, "tau_px": tau, "chars": total, "failures": failures,
+            "size": args.size, "tau_px": tau, "chars": scores.len(), "failures": failures,
+            "not_in_font": not_in_font, "font": font.as_ref().map(|f| f.name()),
             "rotate_deg": args.rotate_deg, "weight_px": args.weight_px, "noise": args.noise,
             "glyphs_per_s": glyphs_per_s, "glyphs_per_cpu_s": glyphs_per_cpu_s, "output_digest": digest,
             "all": s_all, "tuning_split": s_tune, "held_out": s_held,
@@ -292,10 +327,14 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         return Ok(());
     }
     println!(
-        "stroke extraction: {total} characters at {} px, τ = {tau:.1} px, {failures} extraction failures{}",
+        "stroke extraction: {} characters at {} px, τ = {tau:.1} px, {failures} extraction failures{}",
+        scores.len(),
         args.size,
-        degradation_text(args)
+        degradation_text(args, font.as_ref())
     );
+    if not_in_font > 0 {
+        println!("{not_in_font} characters skipped: not in the font");
+    }
     println!("{}", header());
     println!("{}", row("all", &s_all));
     println!("{}", row("tuning 4/5", &s_tune));

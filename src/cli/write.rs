@@ -20,12 +20,16 @@ use crate::strokes::edit::EditList;
 /// Arguments of `scribe write`.
 #[derive(Debug, ClapArgs)]
 pub struct Args {
-    /// Character to write, rendered from the reference data (中 is built in) and extracted.
+    /// Character to write, rendered and extracted: from `--font`, else from `--data`, else the
+    /// built-in 中, else from an installed CJK font (AR PL UKai / KaitiM, Noto CJK).
     #[arg(long = "char", value_name = "CHAR", conflicts_with_all = ["image", "skill"])]
     pub character: Option<char>,
     /// Reference data folder for --char (chars/<hex>.json), e.g. ../shared/data/hanzi.
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
+    /// Font file (`.ttf`, `.otf`, `.ttc`, first face) to render --char from.
+    #[arg(long, value_name = "FILE", conflicts_with = "data")]
+    pub font: Option<PathBuf>,
     /// Glyph image to extract and write.
     #[arg(long, value_name = "IMG", conflicts_with = "skill")]
     pub image: Option<PathBuf>,
@@ -73,8 +77,13 @@ pub enum WriteError {
         message: String,
     },
     /// The character is not in the reference data.
-    #[error("--char {0}: only 中 is built in; give --data DIR with the reference characters ({1})")]
+    #[error(
+        "--char {0}: only 中 is built in; give --data DIR with the reference characters or --font FILE ({1})"
+    )]
     NoChar(char, String),
+    /// The font has no glyph for the character.
+    #[error("--char {0}: the font {1} has no glyph for it")]
+    NotInFont(char, String),
 }
 
 /// Applies the flags to the profile.
@@ -128,15 +137,46 @@ pub fn apply_flags(args: &Args, profile: &mut Profile) -> Result<(), CommandErro
     Ok(())
 }
 
-/// A character rendered from the reference data (or the built-in 中) and extracted.
-pub fn skill_for_char(ch: char, data: Option<&Path>, profile: &Profile) -> Result<Skill, CommandError> {
+/// Installed CJK fonts tried, in this order, for a `--char` with neither `--font` nor `--data`
+/// (Debian's fonts-arphic-ukai, fonts-arphic-gkai00mp, fonts-noto-cjk).
+pub const INSTALLED_CJK_FONTS: [&str; 4] = [
+    "/usr/share/fonts/truetype/arphic/ukai.ttc",
+    "/usr/share/fonts/truetype/arphic-gkai00mp/gkai00mp.ttf",
+    "/usr/share/fonts/opentype/noto/NotoSerifCJK-Regular.ttc",
+    "/usr/share/fonts/opentype/noto/NotoSansCJK-Regular.ttc",
+];
+
+/// A character rendered from `font`, else the reference data `data`, else the built-in 中, else
+/// the first of [`INSTALLED_CJK_FONTS`] that has it, and extracted.
+pub fn skill_for_char(
+    ch: char,
+    data: Option<&Path>,
+    font: Option<&Path>,
+    profile: &Profile,
+) -> Result<Skill, CommandError> {
+    use crate::strokes::font::GlyphFont;
     use crate::strokes::reference;
-    let rc = match data {
-        Some(d) => reference::load_char(d, ch).map_err(CommandError::input)?,
-        None if ch == '中' => reference::demo_char(),
-        None => return Err(CommandError::input(WriteError::NoChar(ch, "no --data".into()))),
+    let size = profile.extraction.work_size_px;
+    let from_font = |f: &GlyphFont| f.render(ch, size, 0.0);
+    let img = if let Some(path) = font {
+        let f = GlyphFont::open(path, 0).map_err(CommandError::input)?;
+        from_font(&f).ok_or_else(|| CommandError::input(WriteError::NotInFont(ch, f.name().to_string())))?
+    } else if let Some(d) = data {
+        reference::render_char(&reference::load_char(d, ch).map_err(CommandError::input)?, size)
+    } else if ch == '中' {
+        reference::render_char(&reference::demo_char(), size)
+    } else {
+        INSTALLED_CJK_FONTS
+            .iter()
+            .filter_map(|p| GlyphFont::open(Path::new(p), 0).ok())
+            .find_map(|f| from_font(&f))
+            .ok_or_else(|| {
+                CommandError::input(WriteError::NoChar(
+                    ch,
+                    "no --data, and no installed CJK font has it".into(),
+                ))
+            })?
     };
-    let img = reference::render_char(&rc, profile.extraction.work_size_px);
     let ex = crate::strokes::extract_image(&image::DynamicImage::ImageLuma8(img), &profile.extraction)
         .map_err(CommandError::input)?;
     let mut skill = skill_from_strokes(&ex.strokes, ex.bbox_px(), profile)?;
@@ -160,7 +200,7 @@ pub fn load_skill(args: &Args, profile: &Profile) -> Result<Skill, CommandError>
         return Skill::load_yaml(p).map_err(CommandError::input);
     }
     if let Some(ch) = args.character {
-        return skill_for_char(ch, args.data.as_deref(), profile);
+        return skill_for_char(ch, args.data.as_deref(), args.font.as_deref(), profile);
     }
     if let Some(path) = &args.image {
         let img =
@@ -316,4 +356,36 @@ pub fn render(log: &Log, _report: &Report) -> RgbImage {
         }
     }
     img
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn char_sources_and_their_errors() {
+        let profile = Profile::default();
+        // The built-in 中 needs nothing.
+        let s = skill_for_char('中', None, None, &profile).unwrap();
+        assert_eq!(s.strokes.len(), 4);
+        // A font file that is not a font: an input error naming the file.
+        let dir = tempfile::tempdir().unwrap();
+        let bad = dir.path().join("bad.ttf");
+        std::fs::write(&bad, b"garbage").unwrap();
+        let e = skill_for_char('永', None, Some(&bad), &profile).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("bad.ttf"), "{e}");
+        // An installed Kai font (CI installs fonts-arphic-ukai) writes characters beyond 中,
+        // with --font or found by itself.
+        let ukai = Path::new(INSTALLED_CJK_FONTS[0]);
+        if ukai.exists() {
+            let s = skill_for_char('永', None, Some(ukai), &profile).unwrap();
+            assert_eq!(s.strokes.len(), 5);
+            assert_eq!(skill_for_char('永', None, None, &profile).unwrap().strokes.len(), 5);
+            let e = skill_for_char('\u{E000}', None, Some(ukai), &profile).unwrap_err();
+            assert!(e.to_string().contains("no glyph"), "{e}");
+        } else {
+            assert!(std::env::var_os("CI").is_none(), "{} missing on CI", ukai.display());
+        }
+    }
 }

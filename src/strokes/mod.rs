@@ -12,6 +12,7 @@ pub mod connect;
 pub mod decision;
 pub mod degrade;
 pub mod edit;
+pub mod font;
 pub mod graph;
 pub mod order;
 pub mod reference;

@@ -182,6 +182,23 @@ pub fn render_char(c: &RefChar, size: u32) -> GrayImage {
 /// [`render_char`] with the glyph rotated by `rotate_deg` about the image centre (clockwise on
 /// screen, y down), as [`rotate_px`] maps the medians.
 pub fn render_char_rotated(c: &RefChar, size: u32, rotate_deg: f64) -> GrayImage {
+    let paths = c.outlines.iter().enumerate().filter_map(|(k, d)| {
+        let mut pb = tiny_skia::PathBuilder::new();
+        add_path(&mut pb, d, k).ok()?;
+        pb.finish()
+    });
+    fill_data_frame(paths, size, rotate_deg)
+}
+
+/// Fills paths given in the data frame (1024 units, y up, baseline 124 units above the bottom)
+/// into a `size` × `size` image, black ink on white, non-zero fill, no anti-aliasing, rotated
+/// by `rotate_deg` about the image centre (clockwise on screen). The frame of the reference
+/// outlines and medians, and of a 1024-unit font em with its ascent at 900.
+pub fn fill_data_frame(
+    paths: impl IntoIterator<Item = tiny_skia::Path>,
+    size: u32,
+    rotate_deg: f64,
+) -> GrayImage {
     let size = size.max(1);
     let mut out = GrayImage::from_pixel(size, size, image::Luma([255]));
     let Some(mut pm) = tiny_skia::Pixmap::new(size, size) else { return out };
@@ -195,14 +212,8 @@ pub fn render_char_rotated(c: &RefChar, size: u32, rotate_deg: f64) -> GrayImage
         half,
         half,
     );
-    for (k, d) in c.outlines.iter().enumerate() {
-        let mut pb = tiny_skia::PathBuilder::new();
-        if add_path(&mut pb, d, k).is_err() {
-            continue;
-        }
-        if let Some(path) = pb.finish() {
-            pm.fill_path(&path, &paint, tiny_skia::FillRule::Winding, t, None);
-        }
+    for path in paths {
+        pm.fill_path(&path, &paint, tiny_skia::FillRule::Winding, t, None);
     }
     for (i, px) in pm.pixels().iter().enumerate() {
         if px.alpha() >= 128 {
