@@ -73,3 +73,40 @@ fn bench_live_rejects_an_impossible_camera_override_before_running() {
         assert!(err.contains(args[0]), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn bench_strokes_scores_the_fixtures_and_honours_exclude_and_font() {
+    let data = manifest_dir().join("tests/fixtures/hanzi");
+    let run = |extra: &[&str]| {
+        let out =
+            scribe().args(["bench", "strokes", "--json", "--data"]).arg(&data).args(extra).output().unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).to_string(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let (code, stdout, stderr) = run(&[]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let all: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let n = all["chars"].as_u64().unwrap();
+    assert_eq!(n, 14);
+    assert!(all["all"]["recall"].as_f64().unwrap() > 0.8, "{all}");
+    // --exclude drops the listed characters (whitespace ignored).
+    let dir = tempfile::tempdir().unwrap();
+    let skip = dir.path().join("skip.txt");
+    std::fs::write(&skip, "中 十\n").unwrap();
+    let (code, stdout, stderr) = run(&["--exclude", skip.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let some: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(some["chars"].as_u64(), Some(n - 2));
+    // A file that is not a font, or a missing exclude list: input errors (exit 2), named.
+    let bad = dir.path().join("bad.ttf");
+    std::fs::write(&bad, b"garbage").unwrap();
+    let (code, _, stderr) = run(&["--font", bad.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("bad.ttf"), "{stderr}");
+    let (code, _, stderr) = run(&["--exclude", "/nonexistent/list.txt"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("--exclude"), "{stderr}");
+}

@@ -73,6 +73,10 @@ pub struct Args {
     /// Face of a font collection (`--font x.ttc`).
     #[arg(long, default_value_t = 0)]
     pub font_index: u32,
+    /// Skip the characters listed in this file (e.g. ../shared/data/hanzi/set.txt, to score only
+    /// characters outside the development set).
+    #[arg(long, value_name = "FILE")]
+    pub exclude: Option<PathBuf>,
 }
 
 /// The reference character rendered at `args.size` with the robustness options applied
@@ -201,6 +205,12 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let mut chars = list_chars(&args.data).map_err(CommandError::input)?;
     if let Some(only) = &args.chars {
         chars = only.chars().filter(|c| !c.is_whitespace()).collect();
+    }
+    if let Some(path) = &args.exclude {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CommandError::input(format!("--exclude {}: {e}", path.display())))?;
+        let skip: std::collections::HashSet<char> = text.chars().filter(|c| !c.is_whitespace()).collect();
+        chars.retain(|c| !skip.contains(c));
     }
     if let Some(n) = args.limit {
         chars.truncate(n);

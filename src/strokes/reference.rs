@@ -80,28 +80,40 @@ impl RefChar {
     }
 }
 
-/// Loads `<data_dir>/chars/<hex code point>.json`.
+/// Loads `<data_dir>/chars/<hex code point>.json` (the shared set's layout), else
+/// `<data_dir>/<character>.json` (the layout of the hanzi-writer-data package itself).
 pub fn load_char(data_dir: &Path, ch: char) -> Result<RefChar, RefError> {
-    let path = data_dir.join("chars").join(format!("{:x}.json", ch as u32));
+    let hex = data_dir.join("chars").join(format!("{:x}.json", ch as u32));
+    let own = data_dir.join(format!("{ch}.json"));
+    let path = if !hex.exists() && own.exists() { own } else { hex };
     let text =
         std::fs::read_to_string(&path).map_err(|source| RefError::Io { path: path.clone(), source })?;
     RefChar::from_json(ch, &text, &path)
 }
 
-/// The characters of a data folder: `set.txt` if present, else every `chars/*.json`, sorted.
+/// The characters of a data folder: `set.txt` if present, else every `chars/<hex>.json`, else
+/// every `<character>.json` (the hanzi-writer-data package), sorted by code point.
 pub fn list_chars(data_dir: &Path) -> Result<Vec<char>, RefError> {
     let set = data_dir.join("set.txt");
     if let Ok(text) = std::fs::read_to_string(&set) {
         return Ok(text.chars().filter(|c| !c.is_whitespace()).collect());
     }
-    let dir = data_dir.join("chars");
+    let hex_dir = data_dir.join("chars");
+    let (dir, by_hex) = if hex_dir.is_dir() { (hex_dir, true) } else { (data_dir.to_path_buf(), false) };
     let rd = std::fs::read_dir(&dir).map_err(|source| RefError::Io { path: dir.clone(), source })?;
     let mut out: Vec<char> = rd
         .filter_map(|e| e.ok())
         .filter_map(|e| {
             let name = e.file_name().to_string_lossy().to_string();
-            let hex = name.strip_suffix(".json")?;
-            char::from_u32(u32::from_str_radix(hex, 16).ok()?)
+            let stem = name.strip_suffix(".json")?;
+            if by_hex {
+                return char::from_u32(u32::from_str_radix(stem, 16).ok()?);
+            }
+            let mut cs = stem.chars();
+            match (cs.next(), cs.next()) {
+                (Some(c), None) => Some(c),
+                _ => None,
+            }
         })
         .collect();
     out.sort();
@@ -251,4 +263,27 @@ pub fn demo_char() -> RefChar {
 /// The demo glyph 中 rendered at the default work size (256 px), black on white.
 pub fn demo_glyph() -> GrayImage {
     render_char(&demo_char(), crate::profile::ExtractionConfig::default().work_size_px)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_folder_layouts_load() {
+        // The package's own layout: `<character>.json` beside other files.
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("中.json"), DEMO_JSON).unwrap();
+        std::fs::write(dir.path().join("package.json"), "{}").unwrap();
+        std::fs::write(dir.path().join("README.md"), "").unwrap();
+        assert_eq!(list_chars(dir.path()).unwrap(), vec!['中']);
+        assert_eq!(load_char(dir.path(), '中').unwrap().medians.len(), 4);
+        // The shared set's layout: chars/<hex>.json.
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("chars")).unwrap();
+        std::fs::write(dir.path().join("chars/4e2d.json"), DEMO_JSON).unwrap();
+        assert_eq!(list_chars(dir.path()).unwrap(), vec!['中']);
+        assert_eq!(load_char(dir.path(), '中').unwrap().medians.len(), 4);
+        assert!(matches!(load_char(dir.path(), '永'), Err(RefError::Io { .. })));
+    }
 }
