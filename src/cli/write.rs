@@ -137,17 +137,8 @@ pub fn apply_flags(args: &Args, profile: &mut Profile) -> Result<(), CommandErro
     Ok(())
 }
 
-/// Installed CJK fonts tried, in this order, for a `--char` with neither `--font` nor `--data`
-/// (Debian's fonts-arphic-ukai, fonts-arphic-gkai00mp, fonts-noto-cjk).
-pub const INSTALLED_CJK_FONTS: [&str; 4] = [
-    "/usr/share/fonts/truetype/arphic/ukai.ttc",
-    "/usr/share/fonts/truetype/arphic-gkai00mp/gkai00mp.ttf",
-    "/usr/share/fonts/opentype/noto/NotoSerifCJK-Regular.ttc",
-    "/usr/share/fonts/opentype/noto/NotoSansCJK-Regular.ttc",
-];
-
 /// A character rendered from `font`, else the reference data `data`, else the built-in 中, else
-/// the first of [`INSTALLED_CJK_FONTS`] that has it, and extracted.
+/// the first of [`crate::strokes::font::INSTALLED_CJK_FONTS`] that has it, and extracted.
 pub fn skill_for_char(
     ch: char,
     data: Option<&Path>,
@@ -157,25 +148,18 @@ pub fn skill_for_char(
     use crate::strokes::font::GlyphFont;
     use crate::strokes::reference;
     let size = profile.extraction.work_size_px;
-    let from_font = |f: &GlyphFont| f.render(ch, size, 0.0);
     let img = if let Some(path) = font {
         let f = GlyphFont::open(path, 0).map_err(CommandError::input)?;
-        from_font(&f).ok_or_else(|| CommandError::input(WriteError::NotInFont(ch, f.name().to_string())))?
+        f.render(ch, size, 0.0)
+            .ok_or_else(|| CommandError::input(WriteError::NotInFont(ch, f.name().to_string())))?
     } else if let Some(d) = data {
         reference::render_char(&reference::load_char(d, ch).map_err(CommandError::input)?, size)
     } else if ch == '中' {
         reference::render_char(&reference::demo_char(), size)
     } else {
-        INSTALLED_CJK_FONTS
-            .iter()
-            .filter_map(|p| GlyphFont::open(Path::new(p), 0).ok())
-            .find_map(|f| from_font(&f))
-            .ok_or_else(|| {
-                CommandError::input(WriteError::NoChar(
-                    ch,
-                    "no --data, and no installed CJK font has it".into(),
-                ))
-            })?
+        crate::strokes::font::render_installed(ch, size).map(|(img, _)| img).ok_or_else(|| {
+            CommandError::input(WriteError::NoChar(ch, "no --data, and no installed CJK font has it".into()))
+        })?
     };
     let ex = crate::strokes::extract_image(&image::DynamicImage::ImageLuma8(img), &profile.extraction)
         .map_err(CommandError::input)?;
@@ -377,7 +361,7 @@ mod tests {
         assert!(e.to_string().contains("bad.ttf"), "{e}");
         // An installed Kai font (CI installs fonts-arphic-ukai) writes characters beyond 中,
         // with --font or found by itself.
-        let ukai = Path::new(INSTALLED_CJK_FONTS[0]);
+        let ukai = Path::new(crate::strokes::font::INSTALLED_CJK_FONTS[0]);
         if ukai.exists() {
             let s = skill_for_char('永', None, Some(ukai), &profile).unwrap();
             assert_eq!(s.strokes.len(), 5);

@@ -47,6 +47,24 @@ pub enum FontError {
     },
 }
 
+/// Installed CJK fonts tried, in this order, when a character is to be drawn without a named
+/// font or reference data (Debian's fonts-arphic-ukai, fonts-arphic-gkai00mp, fonts-noto-cjk).
+pub const INSTALLED_CJK_FONTS: [&str; 4] = [
+    "/usr/share/fonts/truetype/arphic/ukai.ttc",
+    "/usr/share/fonts/truetype/arphic-gkai00mp/gkai00mp.ttf",
+    "/usr/share/fonts/opentype/noto/NotoSerifCJK-Regular.ttc",
+    "/usr/share/fonts/opentype/noto/NotoSansCJK-Regular.ttc",
+];
+
+/// `ch` at `size` × `size` px from the first of [`INSTALLED_CJK_FONTS`] that is installed and
+/// has it, with that font's name; `None` when none has it.
+pub fn render_installed(ch: char, size: u32) -> Option<(GrayImage, String)> {
+    INSTALLED_CJK_FONTS.iter().filter_map(|p| GlyphFont::open(Path::new(p), 0).ok()).find_map(|f| {
+        let img = f.render(ch, size, 0.0)?;
+        Some((img, f.name().to_string()))
+    })
+}
+
 /// One face of a font file, kept in memory.
 #[derive(Debug, Clone)]
 pub struct GlyphFont {

@@ -279,24 +279,32 @@ impl Teach {
         }
     }
 
-    /// Renders a character from the reference data.
+    /// Renders a character from the reference data, else from an installed CJK font
+    /// ([`crate::strokes::font::INSTALLED_CJK_FONTS`]).
     pub fn load_char(&mut self, text: &str, profile: &Profile) {
         let Some(ch) = text.chars().next() else {
             self.message = Some("no character typed".into());
             return;
         };
-        let Some(dir) = find_data_dir() else {
-            self.message =
-                Some("no reference data found (set SCRIBE_HANZI_DATA to the hanzi data folder)".into());
-            return;
+        let size = self.params.work_size_px;
+        let from_data = find_data_dir().map(|dir| {
+            crate::strokes::reference::load_char(&dir, ch)
+                .map(|c| crate::strokes::reference::render_char(&c, size))
+        });
+        let img = match from_data {
+            Some(Ok(img)) => img,
+            other => match crate::strokes::font::render_installed(ch, size) {
+                Some((img, _font)) => img,
+                None => {
+                    self.message = Some(match other {
+                        Some(Err(e)) => format!("cannot render {ch}: {e}; no installed CJK font has it either"),
+                        _ => "no reference data found (set SCRIBE_HANZI_DATA to the hanzi data folder) and no installed CJK font has it".into(),
+                    });
+                    return;
+                }
+            },
         };
-        match crate::strokes::reference::load_char(&dir, ch) {
-            Ok(c) => {
-                let img = crate::strokes::reference::render_char(&c, self.params.work_size_px);
-                self.set_glyph(Source::Character(ch.to_string()), DynamicImage::ImageLuma8(img), profile)
-            }
-            Err(e) => self.message = Some(format!("cannot render {ch}: {e}")),
-        }
+        self.set_glyph(Source::Character(ch.to_string()), DynamicImage::ImageLuma8(img), profile)
     }
 
     fn set_glyph(&mut self, source: Source, img: DynamicImage, profile: &Profile) {

@@ -391,3 +391,22 @@ fn app_with(profile: &Profile) -> (App, Arc<Mutex<Calls>>) {
     let app = App::new(&ctx, Theme { color: true });
     (app, calls)
 }
+
+#[test]
+fn a_character_outside_the_reference_data_comes_from_an_installed_font() {
+    let (mut app, _) = app();
+    let profile = Profile::sim();
+    // 丁 is in neither the shared 801 nor the fixtures.
+    app.teach.load_char("丁", &profile);
+    if std::path::Path::new(crate::strokes::font::INSTALLED_CJK_FONTS[0]).exists() {
+        assert_eq!(app.teach.stroke_count(), 2, "{:?}", app.teach.take_message());
+    } else {
+        assert!(std::env::var_os("CI").is_none(), "CI installs fonts-arphic-ukai");
+    }
+    // U+E000 (private use) is in no font: the glyph stays and the message says why.
+    let before = app.teach.stroke_count();
+    app.teach.load_char("\u{E000}", &profile);
+    assert_eq!(app.teach.stroke_count(), before);
+    let m = app.teach.take_message();
+    assert!(m.as_deref().is_some_and(|m| m.contains("font")), "{m:?}");
+}
