@@ -90,7 +90,11 @@ fn bench_strokes_scores_the_fixtures_and_honours_exclude_and_font() {
     assert_eq!(code, Some(0), "{stderr}");
     let all: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let n = all["chars"].as_u64().unwrap();
-    assert_eq!(n, 14);
+    let files = std::fs::read_dir(data.join("chars"))
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".json"))
+        .count();
+    assert_eq!(n as usize, files);
     assert!(all["all"]["recall"].as_f64().unwrap() > 0.8, "{all}");
     // --exclude drops the listed characters (whitespace ignored).
     let dir = tempfile::tempdir().unwrap();
