@@ -12,7 +12,7 @@
 
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between};
-use super::trace::{BasicStroke, PAIR_MAX_DEG, junction_pairs};
+use super::trace::{BasicStroke, PAIR_MAX_DEG};
 use super::{BasicRef, Stroke, dist, resample_step};
 use crate::profile::ExtractionConfig;
 
@@ -54,6 +54,31 @@ pub(crate) fn down_then_rise(into: [f64; 2], out: [f64; 2]) -> bool {
 /// more than about 11° (a 提).
 fn rises_right(out: [f64; 2]) -> bool {
     out[0] > 0.0 && -out[1] > 0.2 * out[0]
+}
+
+/// Whether a piece running `into` a joint (image px, y down) runs flat to the right (within
+/// about 20°) and the next one leaves it `out` straight up (within about 20°): a turn no
+/// stroke makes (山: the 竖折's 横 and the right 竖).
+pub(crate) fn flat_then_up(into: [f64; 2], out: [f64; 2]) -> bool {
+    let flat = into[0] > 0.0 && into[1].abs() < 0.36 * into[0];
+    let up = out[1] < 0.0 && out[0].abs() < 0.36 * -out[1];
+    flat && up
+}
+
+/// Whether a piece running `into` a joint (image px, y down) runs flat to the right (within
+/// about 20°) and the next one leaves it `out` up and to the left: 厶's dot read from the end of
+/// its 撇折 (the caller also asks that the flat piece is joined at its other end).
+pub(crate) fn flat_then_back_up(into: [f64; 2], out: [f64; 2]) -> bool {
+    let flat = into[0] > 0.0 && into[1].abs() < 0.36 * into[0];
+    flat && out[1] < 0.0 && out[0] < 0.0
+}
+
+/// Whether a piece whose chord runs `into` a joint (image px, y down) is a 撇 (down-left, at
+/// least about 27° off vertical) and the next one's chord leaves it `out` down-right steeper
+/// than about 20°: a 撇 then a 捺 or 点, two strokes (a 撇点's second half is flatter).
+pub(crate) fn pie_then_steep_right(into: [f64; 2], out: [f64; 2]) -> bool {
+    let pie = into[1] > 0.0 && -into[0] > 0.5 * into[1];
+    pie && out[0] > 0.0 && out[1] > 0.36 * out[0]
 }
 
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
@@ -147,8 +172,9 @@ pub fn connect(
     let mut link: Vec<[Option<(EndRef, f64)>; 2]> = vec![[None, None]; basics.len()];
     // The graph does not change while joining: its bridges are found once.
     let bridge = g.bridges();
-    let pairs = junction_pairs(g);
     let edge_at = |r: EndRef| if r.last { basics[r.basic].end_edge } else { basics[r.basic].start_edge };
+    let partner_at =
+        |r: EndRef| if r.last { basics[r.basic].end_partner } else { basics[r.basic].start_partner };
     for (turn, a, b, n) in cands {
         if link[a.basic][a.last as usize].is_some() || link[b.basic][b.last as usize].is_some() {
             continue;
@@ -156,8 +182,7 @@ pub fn connect(
         // At a junction, two pieces that run on nearly straight were offered to the tracer's
         // pairing: if it gave one of them a straighter partner, they are not one stroke.
         if g.nodes[n].kind == NodeKind::Junction && turn < PAIR_MAX_DEG {
-            let (ea, eb) = (edge_at(a), edge_at(b));
-            let partners = pairs[n].iter().any(|p| p.0 == ea && p.1.is_some_and(|m| m.0 == eb));
+            let partners = partner_at(a) == Some(edge_at(b));
             if !partners {
                 log.push(
                     Decision::new(
@@ -212,6 +237,37 @@ pub fn connect(
             );
             continue;
         }
+        // No hook rises straight up off a 横: 山's right 竖 meets the end of the 竖折's 横 and is
+        // a stroke of its own (a 竖弯钩's hook leaves a curve that runs down-right). Nor does one
+        // turn back up-left off a flat piece that is itself joined at its other end: 厶's dot
+        // at the end of the 撇折 (构 迨 翁); 心's 卧钩, free at its start, keeps its hook.
+        if hook {
+            let (long, short) = if la < lb { (b, a) } else { (a, b) };
+            // Whole pieces (their chords), not the joint: a 斜钩 flattens just before its hook.
+            let chord = |r: EndRef| {
+                let p = &basics[r.basic].pixels;
+                out_dir(&basics[r.basic], r.last, p.len() as f64)
+            };
+            let (into, so) = (chord(long), chord(short));
+            let out = [-so[0], -so[1]];
+            let far_free = g.nodes[end_node(&basics[long.basic], !long.last)].kind == NodeKind::End;
+            if flat_then_up(into, out) || (!far_free && flat_then_back_up(into, out)) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_hook_up_off_flat",
+                        vec![format!("B{}", long.basic), format!("B{}", short.basic)],
+                        format!(
+                            "B{} would be a hook of B{} at N{n}, but it rises off a flat piece (turn {turn:.0}°): no stroke does, two strokes",
+                            short.basic, long.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
+        }
         // The joint in writing order: the direction the first piece runs into it and the one
         // the second leaves it in (for a joint that is not a hook).
         let (first, second) = if a_then_b { (a, b) } else { (b, a) };
@@ -261,6 +317,31 @@ pub fn connect(
                 .angle(turn),
             );
             continue;
+        }
+        // Nor from a 撇 into a piece running down-right steeper than about 20° (whole pieces,
+        // their chords): 衤's 横撇 and its last 点, 豕, 的, 旅; 女's 撇点 turns flatter.
+        if !hook {
+            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
+            let (ci, co) = (chord(first), chord(second));
+            // ... and the 撇-then-down turn read from the chords too, at any turn (疗 喈: the
+            // joint's directions bend towards each other there).
+            let co = [-co[0], -co[1]];
+            if pie_then_steep_right(ci, co) || pie_then_down(ci, co) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_join_pie_then_na",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        format!(
+                            "B{} is a 撇 into N{n} and B{} runs on down-right steeply or straight down (turn {turn:.0}°): no stroke turns so, two strokes",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
         }
         // A 竖提 (钅, 讠) turns from straight down sharply up to the right, often past the
         // largest turn: allowed up to TI_MAX_TURN_DEG.
@@ -506,4 +587,42 @@ fn orient(
         ),
     ));
     Stroke { points_px, width_px, basic: chain, kind: kind.to_string() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_hook_rises_straight_up_off_a_flat_piece() {
+        // 山: the 竖折's 横 runs right, the right 竖 read from the joint runs up.
+        assert!(flat_then_up([100.0, 5.0], [2.0, -40.0]));
+        // A 斜钩 runs down-right into its hook: allowed.
+        assert!(!flat_then_up([80.0, 120.0], [2.0, -40.0]));
+        // A 横钩 turns down-left: allowed.
+        assert!(!flat_then_up([100.0, 5.0], [-20.0, 20.0]));
+        // Running left, or a hook up and to the side, is not this turn.
+        assert!(!flat_then_up([-100.0, 5.0], [2.0, -40.0]));
+        assert!(!flat_then_up([100.0, 5.0], [30.0, -40.0]));
+    }
+
+    #[test]
+    fn a_pie_does_not_turn_into_a_steep_down_right_piece() {
+        // 衤: the 横撇's 撇 runs down-left, the last 点 down-right at 45°.
+        assert!(pie_then_steep_right([-20.0, 16.0], [14.0, 14.0]));
+        // 女's 撇点: the second half runs right, flatter than 20°.
+        assert!(!pie_then_steep_right([-30.0, 40.0], [60.0, 15.0]));
+        // A steep 撇 (within 27° of vertical) is not a 撇 here.
+        assert!(!pie_then_steep_right([-10.0, 40.0], [14.0, 14.0]));
+    }
+
+    #[test]
+    fn a_flat_piece_does_not_turn_back_up_left_into_a_hook() {
+        // 厶: the 撇折's rising end runs right, the dot read from it runs back up-left.
+        assert!(flat_then_back_up([60.0, -10.0], [-10.0, -16.0]));
+        // A 横钩 turns down-left: allowed.
+        assert!(!flat_then_back_up([100.0, 5.0], [-20.0, 20.0]));
+        // A 竖钩's hook after a vertical piece is not this turn.
+        assert!(!flat_then_back_up([2.0, 100.0], [-20.0, -5.0]));
+    }
 }
