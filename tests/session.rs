@@ -397,6 +397,9 @@ fn zhong_session(seed: u64) -> (scribe::session::live::SessionResult, Log, tempf
     p.session.sim_arm_lag_ms = 24.0;
     p.session.seed = seed;
     p.session.auto_resume = true;
+    // Below the sim profile's 5000 mm/s²: with the refined 中 strokes (stroke ends moved by
+    // strokes::refine) no seed's summed acceleration passes 5000 any more; at 4500 some do.
+    p.robot.limits.max_tool_accel_mm_s2 = 4500.0;
     let img = scribe::strokes::reference::render_char(&scribe::strokes::reference::demo_char(), 256);
     let ex = scribe::strokes::extract_image(&image::DynamicImage::ImageLuma8(img), &p.extraction).unwrap();
     let pts: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
@@ -414,7 +417,7 @@ fn summed_stroke_and_board_accelerations_are_shaped_instead_of_stopping_the_sess
     // Seeds where the stroke's acceleration at a corner plus the board correction's (each
     // within its budget) pass the limit: before the shaper these sessions stopped on "pen tip
     // acceleration over the limit".
-    for seed in [6, 14] {
+    for seed in [17, 21] {
         let (r, log, _d, p) = zhong_session(seed);
         assert!(r.report.completed, "seed {seed}: {:?}", r.final_state);
         let dt = p.control_period_s();

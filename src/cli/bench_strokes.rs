@@ -25,7 +25,7 @@ use crate::strokes::degrade::{change_weight, scan_like};
 use crate::strokes::graph::SkeletonGraph;
 use crate::strokes::reference::{list_chars, load_char, render_char_rotated, rotate_px};
 use crate::strokes::score::{CharScore, Summary, score_char, summarize};
-use crate::strokes::{connect, order, trace};
+use crate::strokes::{connect, order, refine, trace};
 
 /// Arguments of `scribe bench strokes`.
 #[derive(Debug, ClapArgs)]
@@ -98,6 +98,7 @@ struct StageTimes {
     trace_s: f64,
     connect_s: f64,
     order_s: f64,
+    refine_s: f64,
     images_s: f64,
 }
 
@@ -121,6 +122,8 @@ impl StageTimes {
         self.connect_s += lap(&mut t);
         let strokes = order::order(strokes, &basics, cfg, &mut log);
         self.order_s += lap(&mut t);
+        let strokes = refine::refine(strokes, &crate::strokes::refine_input(&g, &graph, &basics), &mut log);
+        self.refine_s += lap(&mut t);
         std::hint::black_box((g.binary.into_gray(), g.skeleton.into_gray(), strokes));
         self.images_s += lap(&mut t);
     }
@@ -132,6 +135,7 @@ impl StageTimes {
             ("trace", self.trace_s),
             ("connect", self.connect_s),
             ("order", self.order_s),
+            ("refine", self.refine_s),
             ("output images", self.images_s),
         ]);
         v

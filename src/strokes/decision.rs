@@ -17,6 +17,8 @@ pub enum Stage {
     Direction,
     /// Writing order.
     Order,
+    /// Stroke ends refined (extended to the ink's tip, trimmed at junctions).
+    Refine,
 }
 
 /// One decision.

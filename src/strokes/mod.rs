@@ -4,7 +4,8 @@
 //! Pipeline of [`extract_image`]: [`crate::glyph::prepare`] (binary, skeleton, distance at work
 //! size) → [`graph::SkeletonGraph`] (junction clusters merged, spurs pruned, small rings cut,
 //! corners split) → [`trace::trace`] (basic strokes, D = (v, h) by Table I) →
-//! [`connect::connect`] (折, hooks, dots; writing direction) → [`order::order`] (writing order).
+//! [`connect::connect`] (折, hooks, dots; writing direction) → [`order::order`] (writing order)
+//! → [`refine::refine`] (stroke ends moved to where a writer's centre line ends).
 //! Every decision is recorded in [`Decision`]s. Output points are in the INPUT image's pixel
 //! frame (x right, y down), one point per pixel or so, in writing direction.
 
@@ -15,6 +16,7 @@ pub mod edit;
 pub mod graph;
 pub mod order;
 pub mod reference;
+pub mod refine;
 pub mod score;
 pub mod trace;
 
@@ -190,6 +192,7 @@ pub fn extract_glyph(
     }
     let strokes = connect::connect(&graph, &basics, cfg, &mut decisions);
     let strokes = order::order(strokes, &basics, cfg, &mut decisions);
+    let strokes = refine::refine(strokes, &refine_input(g, &graph, &basics), &mut decisions);
     Ok(Extraction {
         image_width: g.image_width,
         image_height: g.image_height,
@@ -201,6 +204,21 @@ pub fn extract_glyph(
         binary: images.then(|| g.binary.to_gray()),
         skeleton: images.then(|| g.skeleton.to_gray()),
     })
+}
+
+/// What [`refine::refine`] needs from a prepared glyph and its traced graph.
+pub fn refine_input<'a>(
+    g: &'a glyph::Glyph,
+    graph: &'a graph::SkeletonGraph,
+    basics: &'a [BasicStroke],
+) -> refine::RefineInput<'a> {
+    refine::RefineInput {
+        binary: &g.binary,
+        distance: &g.distance,
+        image_from_work: g.image_from_work,
+        graph,
+        basics,
+    }
 }
 
 /// Length of a polyline, in its own units.
