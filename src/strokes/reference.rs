@@ -80,28 +80,40 @@ impl RefChar {
     }
 }
 
-/// Loads `<data_dir>/chars/<hex code point>.json`.
+/// Loads `<data_dir>/chars/<hex code point>.json` (the shared set's layout), else
+/// `<data_dir>/<character>.json` (the layout of the hanzi-writer-data package itself).
 pub fn load_char(data_dir: &Path, ch: char) -> Result<RefChar, RefError> {
-    let path = data_dir.join("chars").join(format!("{:x}.json", ch as u32));
+    let hex = data_dir.join("chars").join(format!("{:x}.json", ch as u32));
+    let own = data_dir.join(format!("{ch}.json"));
+    let path = if !hex.exists() && own.exists() { own } else { hex };
     let text =
         std::fs::read_to_string(&path).map_err(|source| RefError::Io { path: path.clone(), source })?;
     RefChar::from_json(ch, &text, &path)
 }
 
-/// The characters of a data folder: `set.txt` if present, else every `chars/*.json`, sorted.
+/// The characters of a data folder: `set.txt` if present, else every `chars/<hex>.json`, else
+/// every `<character>.json` (the hanzi-writer-data package), sorted by code point.
 pub fn list_chars(data_dir: &Path) -> Result<Vec<char>, RefError> {
     let set = data_dir.join("set.txt");
     if let Ok(text) = std::fs::read_to_string(&set) {
         return Ok(text.chars().filter(|c| !c.is_whitespace()).collect());
     }
-    let dir = data_dir.join("chars");
+    let hex_dir = data_dir.join("chars");
+    let (dir, by_hex) = if hex_dir.is_dir() { (hex_dir, true) } else { (data_dir.to_path_buf(), false) };
     let rd = std::fs::read_dir(&dir).map_err(|source| RefError::Io { path: dir.clone(), source })?;
     let mut out: Vec<char> = rd
         .filter_map(|e| e.ok())
         .filter_map(|e| {
             let name = e.file_name().to_string_lossy().to_string();
-            let hex = name.strip_suffix(".json")?;
-            char::from_u32(u32::from_str_radix(hex, 16).ok()?)
+            let stem = name.strip_suffix(".json")?;
+            if by_hex {
+                return char::from_u32(u32::from_str_radix(stem, 16).ok()?);
+            }
+            let mut cs = stem.chars();
+            match (cs.next(), cs.next()) {
+                (Some(c), None) => Some(c),
+                _ => None,
+            }
         })
         .collect();
     out.sort();
@@ -182,6 +194,23 @@ pub fn render_char(c: &RefChar, size: u32) -> GrayImage {
 /// [`render_char`] with the glyph rotated by `rotate_deg` about the image centre (clockwise on
 /// screen, y down), as [`rotate_px`] maps the medians.
 pub fn render_char_rotated(c: &RefChar, size: u32, rotate_deg: f64) -> GrayImage {
+    let paths = c.outlines.iter().enumerate().filter_map(|(k, d)| {
+        let mut pb = tiny_skia::PathBuilder::new();
+        add_path(&mut pb, d, k).ok()?;
+        pb.finish()
+    });
+    fill_data_frame(paths, size, rotate_deg)
+}
+
+/// Fills paths given in the data frame (1024 units, y up, baseline 124 units above the bottom)
+/// into a `size` × `size` image, black ink on white, non-zero fill, no anti-aliasing, rotated
+/// by `rotate_deg` about the image centre (clockwise on screen). The frame of the reference
+/// outlines and medians, and of a 1024-unit font em with its ascent at 900.
+pub fn fill_data_frame(
+    paths: impl IntoIterator<Item = tiny_skia::Path>,
+    size: u32,
+    rotate_deg: f64,
+) -> GrayImage {
     let size = size.max(1);
     let mut out = GrayImage::from_pixel(size, size, image::Luma([255]));
     let Some(mut pm) = tiny_skia::Pixmap::new(size, size) else { return out };
@@ -195,14 +224,8 @@ pub fn render_char_rotated(c: &RefChar, size: u32, rotate_deg: f64) -> GrayImage
         half,
         half,
     );
-    for (k, d) in c.outlines.iter().enumerate() {
-        let mut pb = tiny_skia::PathBuilder::new();
-        if add_path(&mut pb, d, k).is_err() {
-            continue;
-        }
-        if let Some(path) = pb.finish() {
-            pm.fill_path(&path, &paint, tiny_skia::FillRule::Winding, t, None);
-        }
+    for path in paths {
+        pm.fill_path(&path, &paint, tiny_skia::FillRule::Winding, t, None);
     }
     for (i, px) in pm.pixels().iter().enumerate() {
         if px.alpha() >= 128 {
@@ -240,4 +263,27 @@ pub fn demo_char() -> RefChar {
 /// The demo glyph 中 rendered at the default work size (256 px), black on white.
 pub fn demo_glyph() -> GrayImage {
     render_char(&demo_char(), crate::profile::ExtractionConfig::default().work_size_px)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_folder_layouts_load() {
+        // The package's own layout: `<character>.json` beside other files.
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("中.json"), DEMO_JSON).unwrap();
+        std::fs::write(dir.path().join("package.json"), "{}").unwrap();
+        std::fs::write(dir.path().join("README.md"), "").unwrap();
+        assert_eq!(list_chars(dir.path()).unwrap(), vec!['中']);
+        assert_eq!(load_char(dir.path(), '中').unwrap().medians.len(), 4);
+        // The shared set's layout: chars/<hex>.json.
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("chars")).unwrap();
+        std::fs::write(dir.path().join("chars/4e2d.json"), DEMO_JSON).unwrap();
+        assert_eq!(list_chars(dir.path()).unwrap(), vec!['中']);
+        assert_eq!(load_char(dir.path(), '中').unwrap().medians.len(), 4);
+        assert!(matches!(load_char(dir.path(), '永'), Err(RefError::Io { .. })));
+    }
 }

@@ -48,8 +48,8 @@ pub struct RefineInput<'a> {
     pub binary: &'a Bitmap,
     /// Distance to the background of each work pixel (≈ local half width), work px.
     pub distance: &'a [f32],
-    /// Maps work px to input image px.
-    pub image_from_work: Similarity,
+    /// Maps work px to the strokes' frame (the upright image frame, px; scale and offset).
+    pub frame_from_work: Similarity,
     /// The skeleton graph the strokes were traced on.
     pub graph: &'a SkeletonGraph,
     /// The basic strokes the strokes are made of.
@@ -79,8 +79,7 @@ struct EndMove {
 
 impl RefineInput<'_> {
     fn work_from_image(&self, p: [f64; 2]) -> [f64; 2] {
-        let t = &self.image_from_work;
-        [(p[0] - t.tx) / t.scale, (p[1] - t.ty) / t.scale]
+        self.frame_from_work.inverse().apply(p)
     }
 
     fn is_ink(&self, w: [f64; 2]) -> bool {
@@ -145,7 +144,7 @@ pub fn refine(mut strokes: Vec<Stroke>, input: &RefineInput<'_>, log: &mut Vec<D
         }
         let (mut start_kind, end_kind) = input.stroke_end_kinds(s);
         if start_kind == EndKind::Junction {
-            let scale = input.image_from_work.scale;
+            let scale = input.frame_from_work.scale;
             let skip = input.half_width_at(input.work_from_image(s.points_px[0])) * scale;
             if starts_down_left(&s.points_px, skip, END_TANGENT_WORK_PX * scale) {
                 start_kind = EndKind::Head;
@@ -191,7 +190,7 @@ fn describe(which: &str, m: Option<EndMove>) -> String {
 
 /// Refines one end (`last`: the stroke's last point) in place; the move, if any.
 fn refine_end(s: &mut Stroke, kind: EndKind, last: bool, input: &RefineInput<'_>) -> Option<EndMove> {
-    let scale = input.image_from_work.scale;
+    let scale = input.frame_from_work.scale;
     if scale.is_nan() || scale <= 0.0 {
         return None;
     }
@@ -295,7 +294,7 @@ fn end_tangent(p: &[[f64; 2]], last: bool, len: f64) -> Option<[f64; 2]> {
 fn extend(s: &mut Stroke, last: bool, t: [f64; 2], len: f64, input: &RefineInput<'_>) -> bool {
     let e = if last { s.points_px[s.points_px.len() - 1] } else { s.points_px[0] };
     let n = len.ceil().max(1.0) as usize;
-    let scale = input.image_from_work.scale;
+    let scale = input.frame_from_work.scale;
     let new: Vec<([f64; 2], f64)> = (1..=n)
         .map(|k| {
             let d = len * k as f64 / n as f64;
