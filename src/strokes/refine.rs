@@ -35,6 +35,11 @@ pub const END_TANGENT_WORK_PX: f64 = 7.0;
 /// along its tangent (negative moves trim).
 pub const FREE_END_INSET_HALF_WIDTHS: f64 = 0.45;
 
+/// An end is extended by at most this many of the stroke's median half widths: a longer run of
+/// ink along the tangent is another stroke's body (的: 38 px along the 白's side before the cap).
+/// Tuning 4/5 model: 2.373 px uncapped, 2.361 with 3, 2.350 with 4.
+pub const MAX_EXTENSION_HALF_WIDTHS: f64 = 4.0;
+
 /// The ink run along the tangent is followed at most this far, work px.
 pub const MAX_RUN_WORK_PX: f64 = 48.0;
 
@@ -201,7 +206,8 @@ fn refine_end(s: &mut Stroke, kind: EndKind, last: bool, input: &RefineInput<'_>
             let t = end_tangent(&s.points_px, last, END_TANGENT_WORK_PX * scale)?;
             let half = median_half_width_work(&s.width_px, scale);
             let run = input.ink_run(input.work_from_image(end_img), t);
-            let moved_px = (run - FREE_END_INSET_HALF_WIDTHS * half) * scale;
+            let moved_px =
+                (run - FREE_END_INSET_HALF_WIDTHS * half).min(MAX_EXTENSION_HALF_WIDTHS * half) * scale;
             if moved_px.abs() < MIN_MOVE_PX {
                 return None;
             }
