@@ -26,7 +26,7 @@ use crate::strokes::font::GlyphFont;
 use crate::strokes::graph::SkeletonGraph;
 use crate::strokes::reference::{list_chars, load_char, render_char_rotated, rotate_px};
 use crate::strokes::score::{CharScore, Summary, score_char, summarize};
-use crate::strokes::{connect, order, trace};
+use crate::strokes::{connect, order, refine, trace};
 
 /// Arguments of `scribe bench strokes`.
 #[derive(Debug, ClapArgs)]
@@ -119,6 +119,7 @@ struct StageTimes {
     trace_s: f64,
     connect_s: f64,
     order_s: f64,
+    refine_s: f64,
     images_s: f64,
 }
 
@@ -140,9 +141,12 @@ impl StageTimes {
         }
         let strokes = connect::connect(&graph, &basics, cfg, &mut log);
         self.connect_s += lap(&mut t);
-        let mut strokes = order::order(strokes, &basics, cfg, &mut log);
-        crate::strokes::to_input_frame(&g.image_from_upright, &mut strokes, &mut basics, &mut log);
+        let strokes = order::order(strokes, &basics, cfg, &mut log);
         self.order_s += lap(&mut t);
+        let mut strokes =
+            refine::refine(strokes, &crate::strokes::refine_input(&g, &graph, &basics), &mut log);
+        self.refine_s += lap(&mut t);
+        crate::strokes::to_input_frame(&g.image_from_upright, &mut strokes, &mut basics, &mut log);
         std::hint::black_box((g.binary.into_gray(), g.skeleton.into_gray(), strokes));
         self.images_s += lap(&mut t);
     }
@@ -154,6 +158,7 @@ impl StageTimes {
             ("trace", self.trace_s),
             ("connect", self.connect_s),
             ("order", self.order_s),
+            ("refine", self.refine_s),
             ("output images", self.images_s),
         ]);
         v
