@@ -1,5 +1,6 @@
 //! Stroke-extraction failure classes over a reference set (a development aid, not a benchmark):
-//! `cargo run --release --example strokes_diag -- DATA_DIR [chars] [--list CLASS] [--pairs 'order h<h']`
+//! `cargo run --release --example strokes_diag -- DATA_DIR [chars] [--list CLASS] [--pairs 'order h<h']
+//! [--weight-px N]` (`--weight-px`: strokes N px thicker on each side, < 0 thinner, as in the bench)
 //! (`--pairs` prints each inversion of that class: the two reference strokes' ends, image px).
 //! Matches predicted to reference strokes as the scorer does and classifies every miss: a
 //! reference stroke cut into pieces (`split`), a predicted stroke spanning several reference
@@ -12,6 +13,7 @@ use image::DynamicImage;
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use scribe::profile::ExtractionConfig;
+use scribe::strokes::degrade::change_weight;
 use scribe::strokes::reference::{list_chars, load_char, render_char};
 use scribe::strokes::score::resample_n;
 use scribe::strokes::{dist, extract_image, polyline_length};
@@ -92,9 +94,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut chars = list_chars(data)?;
     let mut list: Option<String> = None;
     let mut pairs_of: Option<String> = None;
+    let mut weight_px = 0i32;
     let mut i = 2;
     while i < args.len() {
-        if args[i] == "--pairs" {
+        if args[i] == "--weight-px" {
+            weight_px =
+                args.get(i + 1).and_then(|v| v.parse().ok()).ok_or("--weight-px needs a whole number")?;
+            i += 2;
+        } else if args[i] == "--pairs" {
             pairs_of = args.get(i + 1).cloned();
             i += 2;
         } else if args[i] == "--list" {
@@ -112,7 +119,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     for &ch in &chars {
         let rc = load_char(data, ch)?;
-        let img = DynamicImage::ImageLuma8(render_char(&rc, S));
+        let img = DynamicImage::ImageLuma8(change_weight(&render_char(&rc, S), weight_px));
         let gt = rc.medians_px(S);
         let pred: Vec<Vec<[f64; 2]>> = match extract_image(&img, &cfg) {
             Ok(ex) => ex.strokes.into_iter().map(|s| s.points_px).collect(),

@@ -4,6 +4,13 @@
 //! junctions closer than about a stroke width are merged (an X-crossing that thinning split into
 //! two T-junctions becomes one), small rings from holes are cut, and edges are split at sharp
 //! corners so every edge is a nearly straight or smoothly curved piece. Coordinates: work px.
+//!
+//! The spur, junction and ring limits are measured on the *core* width: the half widths less
+//! the glyph's [`SkeletonGraph::excess_radius`], how much blunter its stroke ends are than a brush
+//! tip. A glyph written with a thicker pen (or thickened by the scan) has every half width larger
+//! by about that much while its stroke lengths and junction spacing stay the same; with limits
+//! proportional to the full width, the tops of 革's 廿 were pruned as spurs and the 撇 and 捺 of
+//! 永 merged into one junction at +3 px.
 
 use crate::glyph::Bitmap;
 use crate::glyph::thin::NEIGHBOURS;
@@ -18,6 +25,17 @@ const SERIF_RADII: f64 = 3.0;
 
 /// Turn (degrees) over about half a stroke width above which an edge is split at a corner.
 pub const CORNER_TURN_DEG: f64 = 50.0;
+
+/// Half width of a brush tip as a fraction of the work size (2.5 px at 256 px): the median half
+/// width at the free ends of the skeleton above it is the glyph's
+/// [`SkeletonGraph::excess_radius`]. Tapered brush strokes end at about this half width (the
+/// median over the 801 reference glyphs at 256 px is 3.5 px, their 10th percentile 2.5 px);
+/// strokes thickened by d px end about d px wider.
+pub const TIP_RADIUS_FRAC: f64 = 2.5 / 256.0;
+
+/// Fewest free ends of the raw skeleton for [`SkeletonGraph::excess_radius`]: a frame (口) has
+/// only its corners' spurs as ends, whose radii say nothing about the pen.
+pub const EXCESS_MIN_ENDS: usize = 5;
 
 /// What a node is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,6 +93,11 @@ pub struct SkeletonGraph {
     pub work_width: usize,
     /// Junction centres where a spur was pruned (a stroke end overshooting another), work px.
     pub spur_sites: Vec<[f64; 2]>,
+    /// How much wider than a brush tip the stroke ends are: the median half width at the free
+    /// ends of the raw skeleton less [`TIP_RADIUS_FRAC`] of the work size, at least 0 (0 with
+    /// fewer than [`EXCESS_MIN_ENDS`] ends), work px.
+    /// The spur, junction-merge and ring limits subtract it from every half width.
+    pub excess_radius: f64,
 }
 
 fn at(d: &[f32], w: usize, p: [i32; 2]) -> f64 {
@@ -135,6 +158,7 @@ impl SkeletonGraph {
         let median =
             if radii.is_empty() { None } else { Some(*radii.select_nth_unstable_by(mid, f64::total_cmp).1) };
         g.median_radius = median.unwrap_or(1.0).max(1.0);
+        g.excess_radius = g.end_excess(cfg, log);
         for _ in 0..4 {
             let a = g.prune_spurs(dist, skel.width, cfg, log);
             let b = g.merge_junctions(cfg, log);
@@ -402,9 +426,38 @@ impl SkeletonGraph {
         bridge
     }
 
-    /// Width scale at a node: its diameter, at least the median stroke width, work px.
+    /// [`Self::excess_radius`] of the raw graph (its end nodes' radii), logged when above 0.
+    fn end_excess(&self, cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> f64 {
+        let mut ends: Vec<f64> =
+            self.nodes.iter().filter(|n| n.kind == NodeKind::End).map(|n| n.radius).collect();
+        if ends.len() < EXCESS_MIN_ENDS {
+            return 0.0;
+        }
+        let mid = ends.len() / 2;
+        let end_r = *ends.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let tip = TIP_RADIUS_FRAC * cfg.work_size_px as f64;
+        let excess = (end_r - tip).max(0.0);
+        if excess > 0.0 {
+            log.push(
+                Decision::new(
+                    Stage::Skeleton,
+                    "width_excess",
+                    Vec::new(),
+                    format!(
+                        "the stroke ends are {end_r:.1} px half wide, {excess:.1} px more than a brush tip ({tip:.1} px): spurs, junction merges and rings are judged on the half widths less {excess:.1} px"
+                    ),
+                )
+                .distance(excess),
+            );
+        }
+        excess
+    }
+
+    /// Core width scale at a node: its diameter, at least the median stroke width, both less
+    /// twice [`Self::excess_radius`] (at least 2 px), work px.
     fn node_width(&self, n: usize) -> f64 {
-        (2.0 * self.nodes[n].radius).max(2.0 * self.median_radius * 0.75)
+        let core = |r: f64| (r - self.excess_radius).max(1.0);
+        (2.0 * core(self.nodes[n].radius)).max(2.0 * core(self.median_radius) * 0.75)
     }
 
     /// Removes short branches ending in an end point at a junction (spurs) and dissolves
@@ -1003,5 +1056,112 @@ mod speed_tests {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod width_tests {
+    use super::*;
+
+    /// A brush stroke: a segment from `a` to `b` whose half width runs from `ra` to `rb`, px.
+    type Piece = ([f64; 2], [f64; 2], f64, f64);
+
+    /// The glyph of `pieces` (union of their discs) made `extra` px thicker on each side, as
+    /// `scribe bench strokes --weight-px` does: every disc grows by `extra`. 256 × 256 px.
+    fn glyph(pieces: &[Piece], extra: f64) -> Bitmap {
+        let mut b = Bitmap::new(256, 256);
+        for y in 0..256 {
+            for x in 0..256 {
+                let p = [x as f64, y as f64];
+                let on = pieces.iter().any(|&(a, c, ra, rc)| {
+                    let (dx, dy) = (c[0] - a[0], c[1] - a[1]);
+                    // Nearest disc: sample the segment finely (the test needs no exact geometry).
+                    (0..=200).any(|k| {
+                        let t = k as f64 / 200.0;
+                        let q = [a[0] + t * dx, a[1] + t * dy];
+                        (p[0] - q[0]).hypot(p[1] - q[1]) <= ra + t * (rc - ra) + extra
+                    })
+                });
+                if on {
+                    b.set(x, y, true);
+                }
+            }
+        }
+        b
+    }
+
+    fn graph_of(pieces: &[Piece], extra: f64) -> (SkeletonGraph, Vec<Decision>) {
+        let b = glyph(pieces, extra);
+        let dist = crate::glyph::distance_transform(&b);
+        let skel = crate::glyph::thin(&b);
+        let mut log = Vec::new();
+        let g = SkeletonGraph::build(&skel, &dist, &ExtractionConfig::default(), &mut log);
+        (g, log)
+    }
+
+    /// (alive junctions' edge counts, alive end nodes).
+    fn shape(g: &SkeletonGraph) -> (Vec<usize>, usize) {
+        let alive = |k: NodeKind| g.nodes.iter().filter(move |n| n.alive && n.kind == k);
+        (alive(NodeKind::Junction).map(|n| n.edges.len()).collect(), alive(NodeKind::End).count())
+    }
+
+    /// A 横 crossed by a 竖 whose top overshoots it (革's 廿), and a short 横 below: tapered
+    /// brush ends.
+    fn overshooting_t() -> Vec<Piece> {
+        vec![
+            ([150.0, 200.0], [200.0, 200.0], 3.0, 5.0),
+            ([30.0, 120.0], [128.0, 120.0], 3.0, 6.0),
+            ([128.0, 120.0], [226.0, 120.0], 6.0, 3.0),
+            ([128.0, 90.0], [128.0, 106.0], 3.0, 6.0),
+            ([128.0, 106.0], [128.0, 230.0], 6.0, 3.0),
+        ]
+    }
+
+    #[test]
+    fn a_thick_overshoot_stays_a_stroke_end() {
+        for extra in [0.0, 2.0, 4.0] {
+            let (g, log) = graph_of(&overshooting_t(), extra);
+            assert_eq!(
+                shape(&g),
+                (vec![4], 6),
+                "+{extra} px: {:?}",
+                log.iter().map(|d| &d.text).collect::<Vec<_>>()
+            );
+        }
+    }
+
+    /// Two diagonal strokes crossing (乂): thinning splits the crossing into two T-junctions,
+    /// farther apart the thicker the strokes; they are merged into one at every width.
+    #[test]
+    fn a_thick_x_crossing_is_one_junction() {
+        let x = vec![
+            ([50.0, 50.0], [128.0, 128.0], 3.0, 5.0),
+            ([128.0, 128.0], [206.0, 206.0], 5.0, 3.0),
+            ([206.0, 50.0], [128.0, 128.0], 3.0, 5.0),
+            ([128.0, 128.0], [50.0, 206.0], 5.0, 3.0),
+        ];
+        for extra in [0.0, 2.0, 4.0] {
+            let (g, log) = graph_of(&x, extra);
+            assert_eq!(
+                shape(&g),
+                (vec![4], 4),
+                "+{extra} px: {:?}",
+                log.iter().map(|d| &d.text).collect::<Vec<_>>()
+            );
+        }
+    }
+
+    #[test]
+    fn the_excess_follows_the_added_width() {
+        let (thin, _) = graph_of(&overshooting_t(), 0.0);
+        let (thick, log) = graph_of(&overshooting_t(), 4.0);
+        assert!(thin.excess_radius < 1.5, "{}", thin.excess_radius);
+        assert!(
+            (thick.excess_radius - thin.excess_radius - 4.0).abs() < 1.5,
+            "{} {}",
+            thin.excess_radius,
+            thick.excess_radius
+        );
+        assert!(log.iter().any(|d| d.rule == "width_excess"));
     }
 }
