@@ -6,7 +6,12 @@ use crate::profile::ExtractionConfig;
 
 /// White page with thick black segments (x0, y0, x1, y1, half width), image px.
 fn draw(w: u32, h: u32, segs: &[(f64, f64, f64, f64, f64)]) -> DynamicImage {
-    let img = GrayImage::from_fn(w, h, |x, y| {
+    DynamicImage::ImageLuma8(draw_gray(w, h, segs))
+}
+
+/// [`draw`] as a grey image (shared with the refine tests).
+pub(crate) fn draw_gray(w: u32, h: u32, segs: &[(f64, f64, f64, f64, f64)]) -> GrayImage {
+    GrayImage::from_fn(w, h, |x, y| {
         let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
         let ink = segs.iter().any(|&(x0, y0, x1, y1, r)| {
             let (dx, dy) = (x1 - x0, y1 - y0);
@@ -15,8 +20,7 @@ fn draw(w: u32, h: u32, segs: &[(f64, f64, f64, f64, f64)]) -> DynamicImage {
             (px - cx).powi(2) + (py - cy).powi(2) <= r * r
         });
         Luma([if ink { 0 } else { 255 }])
-    });
-    DynamicImage::ImageLuma8(img)
+    })
 }
 
 #[test]

@@ -1,22 +1,9 @@
-use image::{DynamicImage, GrayImage, Luma};
+use image::{DynamicImage, GrayImage};
 
 use super::*;
 use crate::profile::ExtractionConfig;
+use crate::strokes::tests::draw_gray as draw;
 use crate::strokes::{Extraction, extract_image};
-
-/// White page with thick black segments (x0, y0, x1, y1, half width), image px.
-fn draw(w: u32, h: u32, segs: &[(f64, f64, f64, f64, f64)]) -> GrayImage {
-    GrayImage::from_fn(w, h, |x, y| {
-        let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
-        let ink = segs.iter().any(|&(x0, y0, x1, y1, r)| {
-            let (dx, dy) = (x1 - x0, y1 - y0);
-            let t = (((px - x0) * dx + (py - y0) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
-            let (cx, cy) = (x0 + t * dx, y0 + t * dy);
-            (px - cx).powi(2) + (py - cy).powi(2) <= r * r
-        });
-        Luma([if ink { 0 } else { 255 }])
-    })
-}
 
 fn extract(img: &GrayImage) -> Extraction {
     extract_image(&DynamicImage::ImageLuma8(img.clone()), &ExtractionConfig::default()).unwrap()
