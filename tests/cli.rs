@@ -114,3 +114,13 @@ fn bench_strokes_scores_the_fixtures_and_honours_exclude_and_font() {
     assert_eq!(code, Some(2), "{stderr}");
     assert!(stderr.contains("--exclude"), "{stderr}");
 }
+
+#[test]
+fn write_font_is_only_for_a_character() {
+    for args in [&["write", "--font", "k.ttf"][..], &["write", "--font", "k.ttf", "--image", "g.png"][..]] {
+        let out = scribe().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--font") || err.contains("--char"), "{args:?}: {err}");
+    }
+}

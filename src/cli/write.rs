@@ -28,7 +28,7 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
     /// Font file (`.ttf`, `.otf`, `.ttc`, first face) to render --char from.
-    #[arg(long, value_name = "FILE", conflicts_with = "data")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["data", "image", "skill"], requires = "character")]
     pub font: Option<PathBuf>,
     /// Glyph image to extract and write.
     #[arg(long, value_name = "IMG", conflicts_with = "skill")]

@@ -1117,17 +1117,17 @@ mod width_tests {
         ]
     }
 
+    /// The graph of `pieces` has `want` (junction degrees, edge count) at +0, +2 and +4 px.
+    fn assert_shape_at_every_width(pieces: &[Piece], want: (Vec<usize>, usize)) {
+        for extra in [0.0, 2.0, 4.0] {
+            let (g, log) = graph_of(pieces, extra);
+            assert_eq!(shape(&g), want, "+{extra} px: {:?}", log.iter().map(|d| &d.text).collect::<Vec<_>>());
+        }
+    }
+
     #[test]
     fn a_thick_overshoot_stays_a_stroke_end() {
-        for extra in [0.0, 2.0, 4.0] {
-            let (g, log) = graph_of(&overshooting_t(), extra);
-            assert_eq!(
-                shape(&g),
-                (vec![4], 6),
-                "+{extra} px: {:?}",
-                log.iter().map(|d| &d.text).collect::<Vec<_>>()
-            );
-        }
+        assert_shape_at_every_width(&overshooting_t(), (vec![4], 6));
     }
 
     /// Two diagonal strokes crossing (乂): thinning splits the crossing into two T-junctions,
@@ -1140,15 +1140,7 @@ mod width_tests {
             ([206.0, 50.0], [128.0, 128.0], 3.0, 5.0),
             ([128.0, 128.0], [50.0, 206.0], 5.0, 3.0),
         ];
-        for extra in [0.0, 2.0, 4.0] {
-            let (g, log) = graph_of(&x, extra);
-            assert_eq!(
-                shape(&g),
-                (vec![4], 4),
-                "+{extra} px: {:?}",
-                log.iter().map(|d| &d.text).collect::<Vec<_>>()
-            );
-        }
+        assert_shape_at_every_width(&x, (vec![4], 4));
     }
 
     #[test]
