@@ -132,6 +132,8 @@ fn thinning_matches_the_reference_on_random_shapes() {
         let b = random_shape(&mut rng);
         let fast = thin(&b);
         assert_same(&fast, &reference::thin::thin(&b), &format!("thin, case {case}"));
+        // The portable sweep (no AVX2) gives the same skeleton.
+        assert_same(&fast, &thin::thin_portable_for_test(&b), &format!("thin (portable), case {case}"));
         if case % 4 == 0 {
             assert_same(&fast, &reference::thin_full_scan(&b), &format!("thin (full scan), case {case}"));
         }

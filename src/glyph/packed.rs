@@ -2,20 +2,22 @@
 
 use super::Bitmap;
 
-/// A binary image, 64 pixels per word: pixel (x, y) is bit `x % 64` of word
-/// `(y + 1) · stride + 1 + x / 64`. Row 0, row `rows - 1`, and the first and last word of every
-/// row are background (the frame), as are the bits past the width.
+/// A binary image, 64 pixels per word, stored column of words by column of words: pixel (x, y)
+/// is bit `x % 64` of word `(1 + x / 64) · rows + y + 1`, so the words of one 64-pixel-wide strip
+/// lie one row after the other (the thinning sweeps each strip top to bottom with contiguous
+/// loads). Row 0, row `rows - 1`, the first and last strip (`cols` strips), and the bits past the
+/// width are background (the frame).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Packed {
     /// Width, px.
     pub width: usize,
     /// Height, px.
     pub height: usize,
-    /// Words per row, frame included.
-    pub stride: usize,
+    /// Strips of 64 columns, frame included.
+    pub cols: usize,
     /// Rows, frame included (`height + 2`).
     pub rows: usize,
-    /// `stride × rows` words.
+    /// `cols × rows` words, strip-major.
     pub words: Vec<u64>,
 }
 
@@ -23,17 +25,16 @@ impl Packed {
     /// Packs `b` (any non-zero value is ink).
     pub fn from_bitmap(b: &Bitmap) -> Self {
         let (w, h) = (b.width, b.height);
-        let stride = w.div_ceil(64) + 2;
+        let cols = w.div_ceil(64) + 2;
         let rows = h + 2;
-        let mut words = vec![0u64; stride * rows];
+        let mut words = vec![0u64; cols * rows];
         for y in 0..h {
             let src = &b.data[y * w..(y + 1) * w];
-            let dst = &mut words[(y + 1) * stride + 1..(y + 2) * stride - 1];
-            for (word, chunk) in dst.iter_mut().zip(src.chunks(64)) {
-                *word = pack64(chunk);
+            for (j, chunk) in src.chunks(64).enumerate() {
+                words[(j + 1) * rows + y + 1] = pack64(chunk);
             }
         }
-        Self { width: w, height: h, stride, rows, words }
+        Self { width: w, height: h, cols, rows, words }
     }
 
     /// Unpacks to a 0/1 bitmap.
@@ -41,10 +42,9 @@ impl Packed {
         let (w, h) = (self.width, self.height);
         let mut out = Bitmap::new(w, h);
         for y in 0..h {
-            let src = &self.words[(y + 1) * self.stride + 1..(y + 2) * self.stride - 1];
             let dst = &mut out.data[y * w..(y + 1) * w];
-            for (&word, chunk) in src.iter().zip(dst.chunks_mut(64)) {
-                unpack64(word, chunk);
+            for (j, chunk) in dst.chunks_mut(64).enumerate() {
+                unpack64(self.words[(j + 1) * self.rows + y + 1], chunk);
             }
         }
         out
@@ -128,7 +128,7 @@ mod tests {
             assert_eq!(p.to_bitmap(), b, "{w}x{h}");
             for y in 0..h {
                 for x in 0..w {
-                    let bit = (p.words[(y + 1) * p.stride + 1 + x / 64] >> (x % 64)) & 1;
+                    let bit = (p.words[(1 + x / 64) * p.rows + y + 1] >> (x % 64)) & 1;
                     assert_eq!(bit as u8, b.data[y * w + x]);
                 }
             }

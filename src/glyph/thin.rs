@@ -5,11 +5,12 @@
 //! then deletes whole, and every line end is eroded by about a stroke width; B ≥ 3 keeps both
 //! (an exact 45° stroke may stay two pixels thick in places).
 //!
-//! The image is bit-packed (64 pixels per word) and each sub-iteration evaluates the deletion
-//! rule on 64 pixels at once with bitwise logic (the rule is [`LUT`], checked bit for bit by a
-//! test). Only words near a deletion of one of the last two sub-iterations are evaluated again: a
-//! pixel whose neighbourhood has not changed since it was checked under both sub-iterations
-//! cannot be deleted until a neighbour is.
+//! The image is bit-packed (64 pixels per word, strip by strip: see [`Packed`]) and each
+//! sub-iteration evaluates the deletion rule on 64 pixels at once with bitwise logic (the rule is
+//! [`LUT`], checked bit for bit by a test). A sub-iteration sweeps each 64-pixel strip over the
+//! rows from its first to its last ink word with contiguous loads, which the compiler turns into
+//! vector instructions (AVX2 when the processor has it: four words per instruction); the
+//! deletions are applied after the sweep, as the rule requires.
 //!
 //! Neighbour code: bit 0 = N (above), then clockwise: NE, E, SE, S, SW, W, NW (bit 7) — the
 //! paper's P1..P8.
@@ -87,84 +88,165 @@ pub(super) fn deletable_for_test(up: [u64; 3], mid: [u64; 3], down: [u64; 3], st
     deletable(up, mid, down, step)
 }
 
+/// [`deletable`] of every word of one strip in the rows `lo..hi` (`m`: the strip, `l` and `r`:
+/// its left and right neighbours, whole columns of `rows` words; `1 ≤ lo`, `hi < rows`) into
+/// `out[..hi - lo]`; returns the OR of all of them (zero: nothing to delete).
+#[inline(always)]
+fn sweep<const STEP: usize>(l: &[u64], m: &[u64], r: &[u64], lo: usize, hi: usize, out: &mut [u64]) -> u64 {
+    let n = hi - lo;
+    let (lu, mu, ru) = (&l[lo - 1..hi - 1], &m[lo - 1..hi - 1], &r[lo - 1..hi - 1]);
+    let (lm, mm, rm) = (&l[lo..hi], &m[lo..hi], &r[lo..hi]);
+    let (ld, md, rd) = (&l[lo + 1..hi + 1], &m[lo + 1..hi + 1], &r[lo + 1..hi + 1]);
+    let out = &mut out[..n];
+    let mut any = 0u64;
+    for i in 0..n {
+        let d = deletable([lu[i], mu[i], ru[i]], [lm[i], mm[i], rm[i]], [ld[i], md[i], rd[i]], STEP);
+        out[i] = d;
+        any |= d;
+    }
+    any
+}
+
+/// [`sweep`] compiled for AVX2 (only called when the processor has it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sweep_avx2<const STEP: usize>(
+    l: &[u64],
+    m: &[u64],
+    r: &[u64],
+    lo: usize,
+    hi: usize,
+    out: &mut [u64],
+) -> u64 {
+    sweep::<STEP>(l, m, r, lo, hi, out)
+}
+
+/// One strip's sweep for sub-iteration `step`, with AVX2 when `avx2` (the processor has it).
+#[inline]
+fn sweep_strip(
+    avx2: bool,
+    step: usize,
+    (l, m, r): (&[u64], &[u64], &[u64]),
+    (lo, hi): (usize, usize),
+    out: &mut [u64],
+) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is true only when the running processor supports AVX2
+        // (`is_x86_feature_detected!` in `thin`).
+        return unsafe {
+            if step == 0 {
+                sweep_avx2::<0>(l, m, r, lo, hi, out)
+            } else {
+                sweep_avx2::<1>(l, m, r, lo, hi, out)
+            }
+        };
+    }
+    let _ = avx2;
+    if step == 0 { sweep::<0>(l, m, r, lo, hi, out) } else { sweep::<1>(l, m, r, lo, hi, out) }
+}
+
+/// Whether the running processor has AVX2.
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The rows `lo..hi` of a strip from its first to its last non-zero word (`lo == hi`: none).
+fn ink_rows(strip: &[u64]) -> (usize, usize) {
+    let Some(lo) = strip.iter().position(|&v| v != 0) else { return (0, 0) };
+    let hi = strip.iter().rposition(|&v| v != 0).map_or(lo, |i| i + 1);
+    (lo, hi)
+}
+
 /// Thins `b` (values 0 or 1) to a one-pixel-wide 8-connected skeleton (same size).
 pub fn thin(b: &Bitmap) -> Bitmap {
     let mut img = Packed::from_bitmap(b);
-    let (stride, rows) = (img.stride, img.rows);
-    // Words of the padded image: guard word at both ends of every row, guard row above and below.
-    let n = img.words.len();
-    // Per word, the sub-iteration of the last deletion in or next to it, plus two (`stamp`: 1 =
-    // none yet, so every word is evaluated in the first two sub-iterations). A word is
-    // evaluated in sub-iteration s only if its stamp is at least s.
-    let mut stamp = vec![1u32; n];
-    let mut del = vec![0u64; n];
-    let mut changed: Vec<usize> = Vec::new();
-    let mut step_no: u32 = 0;
+    thin_packed(&mut img, has_avx2());
+    remove_staircase_corners(&mut img);
+    img.to_bitmap()
+}
+
+/// [`thin`] without AVX2 whatever the processor, for the equivalence test.
+#[cfg(test)]
+pub(super) fn thin_portable_for_test(b: &Bitmap) -> Bitmap {
+    let mut img = Packed::from_bitmap(b);
+    thin_packed(&mut img, false);
+    remove_staircase_corners(&mut img);
+    img.to_bitmap()
+}
+
+/// The Zhang–Suen sub-iterations on `img` until two in a row delete nothing; `avx2`: use the
+/// AVX2 sweep (the processor must have it).
+fn thin_packed(img: &mut Packed, avx2: bool) {
+    let (cols, rows) = (img.cols, img.rows);
+    let mut del = vec![0u64; cols * rows];
+    // Per strip, the rows from its first to its last ink word (the frame strips stay empty).
+    let mut spans: Vec<(usize, usize)> = (0..cols)
+        .map(
+            |c| if c == 0 || c + 1 == cols { (0, 0) } else { ink_rows(&img.words[c * rows..(c + 1) * rows]) },
+        )
+        .collect();
+    let mut step = 0usize;
     // Consecutive sub-iterations without a deletion; two end the thinning.
     let mut idle = 0;
     while idle < 2 {
-        let step = (step_no & 1) as usize;
-        changed.clear();
-        for y in 1..rows - 1 {
-            let row = y * stride;
-            let st = &stamp[row..row + stride];
+        let mut any = 0u64;
+        // The frame strips' spans are empty: `c - 1` and `c + 1` below are strips.
+        for (c, &(lo, hi)) in spans.iter().enumerate() {
+            if lo >= hi {
+                continue;
+            }
             let wd = &img.words;
-            let (up, mid, down) =
-                (&wd[row - stride..row], &wd[row..row + stride], &wd[row + stride..row + 2 * stride]);
-            for x in 1..stride - 1 {
-                if st[x] < step_no || mid[x] == 0 {
+            let strips = (
+                &wd[(c - 1) * rows..c * rows],
+                &wd[c * rows..(c + 1) * rows],
+                &wd[(c + 1) * rows..(c + 2) * rows],
+            );
+            any |= sweep_strip(avx2, step, strips, (lo, hi), &mut del[c * rows + lo..c * rows + hi]);
+        }
+        if any == 0 {
+            idle += 1;
+        } else {
+            idle = 0;
+            for (c, span) in spans.iter_mut().enumerate() {
+                let (lo, hi) = *span;
+                if lo >= hi {
                     continue;
                 }
-                let d = deletable(
-                    [up[x - 1], up[x], up[x + 1]],
-                    [mid[x - 1], mid[x], mid[x + 1]],
-                    [down[x - 1], down[x], down[x + 1]],
-                    step,
-                );
-                if d != 0 {
-                    del[row + x] = d;
-                    changed.push(row + x);
+                let base = c * rows;
+                for (v, &d) in img.words[base + lo..base + hi].iter_mut().zip(&del[base + lo..base + hi]) {
+                    *v &= !d;
                 }
+                let (a, b) = ink_rows(&img.words[base + lo..base + hi]);
+                *span = if a < b { (lo + a, lo + b) } else { (0, 0) };
             }
         }
-        idle = if changed.is_empty() { idle + 1 } else { 0 };
-        let mark = step_no + 2;
-        for &k in &changed {
-            let d = del[k];
-            img.words[k] &= !d;
-            // A word sees its left and right words only through their edge bits.
-            let (left, right) = (d & 1 != 0, d >> 63 != 0);
-            for r in [k - stride, k, k + stride] {
-                stamp[r] = mark;
-                if left {
-                    stamp[r - 1] = mark;
-                }
-                if right {
-                    stamp[r + 1] = mark;
-                }
-            }
-        }
-        step_no += 1;
+        step ^= 1;
     }
-    remove_staircase_corners(&mut img);
-    img.to_bitmap()
 }
 
 /// Staircase corners: a pixel whose only two neighbours are perpendicular 4-neighbours
 /// (N+E, E+S, S+W, W+N) is redundant for 8-connectivity. One raster scan, each removal seen by
 /// the pixels after it.
 fn remove_staircase_corners(img: &mut Packed) {
-    let stride = img.stride;
-    for y in 1..img.rows - 1 {
-        for k in y * stride + 1..(y + 1) * stride - 1 {
+    let rows = img.rows;
+    for y in 1..rows - 1 {
+        for k in (1..img.cols - 1).map(|c| c * rows + y) {
             let mut bits = img.words[k];
             while bits != 0 {
                 let j = bits.trailing_zeros();
                 bits &= bits - 1;
                 let wd = &img.words;
-                let up = [wd[k - stride - 1], wd[k - stride], wd[k - stride + 1]];
-                let mid = [wd[k - 1], wd[k], wd[k + 1]];
-                let down = [wd[k + stride - 1], wd[k + stride], wd[k + stride + 1]];
+                let up = [wd[k - rows - 1], wd[k - 1], wd[k + rows - 1]];
+                let mid = [wd[k - rows], wd[k], wd[k + rows]];
+                let down = [wd[k - rows + 1], wd[k + 1], wd[k + rows + 1]];
                 let p = planes(up, mid, down);
                 let code = (0..8).fold(0u32, |c, i| c | (((p[i] >> j) & 1) as u32) << i);
                 if code == 0b0000_0101 || code == 0b0001_0100 || code == 0b0101_0000 || code == 0b0100_0001 {
