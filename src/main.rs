@@ -5,6 +5,12 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+/// mimalloc instead of the system allocator: the stroke extraction allocates and frees many
+/// buffers per glyph (work-size images of ~300 kB among them), which glibc's allocator returns to
+/// the kernel and faults back in each time; measured ~10 % more glyphs/s in `scribe bench strokes`.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let cli = scribe::cli::Cli::parse();
     match scribe::cli::run(cli) {
