@@ -58,7 +58,35 @@ chamfer_int!(i32, 1 << 30);
 /// Chamfer (3, 4) distance to the background, in px (≈ Euclidean within 8 %); 0 on background.
 /// Outside the image counts as background.
 pub fn distance_transform(b: &Bitmap) -> Vec<f32> {
-    if b.width.max(b.height) <= MAX_SIDE_I16 { chamfer::<i16>(b) } else { chamfer::<i32>(b) }
+    if b.width.max(b.height) <= MAX_SIDE_I16 {
+        // The i16 buffers are kept per thread and reused from glyph to glyph.
+        SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut s) => chamfer_in::<i16>(b, &mut s),
+            Err(_) => chamfer_in::<i16>(b, &mut Scratch::default()),
+        })
+    } else {
+        chamfer::<i32>(b)
+    }
+}
+
+/// The working buffers of [`chamfer_in`]: the padded chamfer values and the ink runs.
+struct Scratch<T> {
+    /// Padded chamfer values.
+    d: Vec<T>,
+    /// Ink runs `(x0, x1)` of all rows.
+    runs: Vec<(usize, usize)>,
+    /// Where each row's runs start in `runs`.
+    row_start: Vec<usize>,
+}
+
+impl<T> Default for Scratch<T> {
+    fn default() -> Self {
+        Self { d: Vec::new(), runs: Vec::new(), row_start: Vec::new() }
+    }
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch<i16>> = std::cell::RefCell::new(Scratch::default());
 }
 
 /// [`distance_transform`] with i32 values whatever the size, for the equivalence test.
@@ -68,6 +96,11 @@ pub(super) fn distance_transform_i32(b: &Bitmap) -> Vec<f32> {
 }
 
 fn chamfer<T: Chamfer>(b: &Bitmap) -> Vec<f32> {
+    chamfer_in::<T>(b, &mut Scratch::default())
+}
+
+/// [`chamfer`] with its working buffers in `scratch` (any previous content is overwritten).
+fn chamfer_in<T: Chamfer>(b: &Bitmap, scratch: &mut Scratch<T>) -> Vec<f32> {
     let (w, h) = (b.width, b.height);
     let mut out = vec![0.0f32; w * h];
     if w == 0 || h == 0 {
@@ -76,15 +109,17 @@ fn chamfer<T: Chamfer>(b: &Bitmap) -> Vec<f32> {
     // Padded with a background row above and below and a background column left and right
     // (outside the image counts as background): pixel (x, y) is d[(y + 1) · pw + x + 1].
     let pw = w + 2;
-    let mut d: Vec<T> = vec![T::ZERO; pw * (h + 2)];
+    let Scratch { d, runs, row_start } = scratch;
+    d.clear();
+    d.resize(pw * (h + 2), T::ZERO);
     // The ink runs of every row, found once: runs[row_start[y]..row_start[y + 1]] are row y's,
     // as (x0, x1) in image columns.
-    let mut runs: Vec<(usize, usize)> = Vec::with_capacity(4 * h);
-    let mut row_start = Vec::with_capacity(h + 1);
+    runs.clear();
+    row_start.clear();
     for y in 0..h {
         row_start.push(runs.len());
         let row = &b.data[y * w..(y + 1) * w];
-        ink_runs(row, &mut runs);
+        ink_runs(row, runs);
         let dst = &mut d[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
         for (o, &v) in dst.iter_mut().zip(row) {
             *o = if v != 0 { T::INF } else { T::ZERO };
