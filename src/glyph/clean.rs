@@ -311,13 +311,9 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
         }
         return binary;
     }
-    // Upsampling. Source index 0 stands for every sample outside the mask (background); source
-    // row r + 1 and column c + 1 are mask row r, column c.
-    let pw = w + 2;
+    // Upsampling. Source row index 0 stands for every row outside the mask (background);
+    // source row r + 1 is mask row r.
     let inside = |v: i32, n: usize| if v >= 0 && (v as usize) < n { v as usize + 1 } else { 0 };
-    // The source columns (floor and next) and fraction of every work column, computed once.
-    let mut ca = Vec::with_capacity(ww);
-    let mut cb = Vec::with_capacity(ww);
     // `across[i][c]`: the horizontal interpolation `(1 - ax)·f0 + ax·f1` of the two-pixel code
     // c (bits f0, f1) at work column i, the same expression as on the f64 samples.
     let mut across = Vec::with_capacity(ww);
@@ -328,37 +324,46 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
         let f = sx.floor();
         let ix = f as i32;
         ixs.push(ix);
-        ca.push(inside(ix, w));
-        cb.push(inside(ix + 1, w));
         let ax = sx - f;
         let bit = |c: u8, k: u8| ((c >> k) & 1) as f64;
         across.push([0u8, 1, 2, 3].map(|c| (1.0 - ax) * bit(c, 0) + ax * bit(c, 1)));
     }
+    // `first_ge[c + 1]`: the first work column whose floor source column is at least c
+    // (`ww` if none), for c in -1 ..= w + 1: the work columns whose floor column is in a..b
+    // are `first_ge[a + 1]..first_ge[b + 1]`.
+    let mut first_ge = Vec::with_capacity(w + 3);
+    let mut i = 0;
+    for c in -1..=(w as i32 + 1) {
+        while i < ww && ixs[i] < c {
+            i += 1;
+        }
+        first_ge.push(i);
+    }
+    let cols = |a: i32, b: i32| first_ge[(a + 1) as usize]..first_ge[(b + 1) as usize];
     // `pair_row(r, out)`: for padded source row r, at every work column, the two source pixels
-    // as bits 0 and 1.
-    // One source row padded with background at both ends.
-    let mut src = vec![0u8; pw];
-    let mut pair_row = |r: usize, out: &mut [u8]| {
+    // (floor column and next) as bits 0 and 1, from the row's ink runs: bit 0 where the floor
+    // column is in a run x0..x1, bit 1 where it is in x0 - 1..x1 - 1.
+    let pair_row = |r: usize, out: &mut [u8]| {
         out.fill(0);
         if r == 0 {
             return; // outside: background
         }
         let row = &mask.data[(r - 1) * w..r * w];
-        let first = find_ne(row, 0, 0);
-        if first >= w {
-            return; // no ink: background
-        }
-        let last = rfind_ne(row, 0);
-        // Only work columns whose floor column is in first - 1 ..= last see ink; they read
-        // the source columns first - 1 ..= last + 1 (clamped), copied here.
-        let (xa, xb) = (first.saturating_sub(1), (last + 2).min(w));
-        for (d, &v) in src[xa + 1..=xb].iter_mut().zip(&row[xa..xb]) {
-            *d = (v != 0) as u8;
-        }
-        let lo = ixs.partition_point(|&ix| ix < first as i32 - 1);
-        let hi = ixs.partition_point(|&ix| ix <= last as i32);
-        for ((p, &a), &b) in out[lo..hi].iter_mut().zip(&ca[lo..hi]).zip(&cb[lo..hi]) {
-            *p = src[a] | src[b] << 1;
+        let mut x = find_ne(row, 0, 0);
+        while x < w {
+            // The run of ink (any non-zero value) from x.
+            let mut end = find_ne(row, x, row[x]);
+            while end < w && row[end] != 0 {
+                end = find_ne(row, end, row[end]);
+            }
+            let (x0, x1) = (x as i32, end as i32);
+            for p in &mut out[cols(x0, x1)] {
+                *p |= 1;
+            }
+            for p in &mut out[cols(x0 - 1, x1 - 1)] {
+                *p |= 2;
+            }
+            x = find_ne(row, end, 0);
         }
     };
     // The last two pair rows computed (consecutive work rows mostly read the same two), and
