@@ -69,10 +69,10 @@ camera:
   sim_noise_deg: 0.1           # simulated pose noise, rotation (1 sigma)
 
 tracking:
-  filter: alpha-beta           # none | alpha-beta
+  filter: multi-model          # none | alpha-beta | multi-model (still and moving Kalman models, weighted by their fit)
   alpha: 0.85                  # alpha-beta position gain (0..1]
   beta: 0.5                    # alpha-beta velocity gain (0..2)
-  predict: true                # predict the board pose to the command time (constant velocity)
+  predict: true                # predict the board pose to the command time
   loss_timeout_ms: 250         # no fresh estimate this long = tracking lost: pen lifts, session holds
   max_board_speed_mm_s: 150    # board faster than this = hold
   max_board_rate_deg_s: 90     # board rotating faster than this = hold
@@ -85,6 +85,11 @@ tracking:
   still_rate_deg_s: 5          # ... and below this estimated rotation rate
   expected_noise_mm: 0.2       # expected pose noise of the camera, translation (1 sigma)
   expected_noise_deg: 0.1      # expected pose noise of the camera, rotation (1 sigma)
+  process_noise_mm2_s3: [0.003, 500]  # multi-model: white-acceleration density of each model (still, moving), translation
+  process_noise_deg2_s3: [0.001, 100] # multi-model: the same, rotation (one entry per model)
+  switch_probability: 0.005    # multi-model: chance per camera frame that the board changes model
+  blend_ms: 0                  # spread each new estimate's correction over this long (0: at once; the smoother spreads it)
+  velocity_decay_ms: 300       # the prediction lets the board's velocity decay with this time constant (a push ends); 0 = constant velocity
 
 dmp:
   alpha_y: 25                  # spring gain

@@ -72,6 +72,29 @@ fn bench_live_rejects_an_impossible_camera_override_before_running() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(args[0]), "{args:?}: {err}");
     }
+    // Several seeds only on the simulated clock (in real time each takes minutes).
+    for args in [&["--seeds", "3"][..], &["--seeds", "0", "--sim-clock"][..]] {
+        let out = scribe().args(["bench", "live"]).args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--seeds"), "{args:?}");
+    }
+}
+
+#[test]
+fn bench_live_on_the_simulated_clock_reports_every_row_over_the_seeds() {
+    let out = scribe().args(["bench", "live", "--sim-clock", "--seeds", "2", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for row in rows {
+        let seeds = row["seeds"].as_array().unwrap();
+        assert_eq!(seeds.iter().map(|s| s["seed"].as_u64().unwrap()).collect::<Vec<_>>(), [1, 2]);
+        for s in seeds {
+            assert_eq!(s["report"]["completed"], true, "{row}");
+            assert!(s["report"]["rms_mm"].as_f64().unwrap() > 0.0);
+        }
+    }
 }
 
 #[test]

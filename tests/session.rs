@@ -414,10 +414,13 @@ fn zhong_session(seed: u64) -> (scribe::session::live::SessionResult, Log, tempf
 
 #[test]
 fn summed_stroke_and_board_accelerations_are_shaped_instead_of_stopping_the_session() {
-    // Seeds where the stroke's acceleration at a corner plus the board correction's (each
+    // Sessions where the stroke's acceleration at a corner plus the board correction's (each
     // within its budget) pass the limit: before the shaper these sessions stopped on "pen tip
-    // acceleration over the limit".
-    for seed in [17, 21] {
+    // acceleration over the limit". Which seeds do depends on the tracker, so the seeds are
+    // searched: every session tried must complete within the limit, and at least two must have
+    // needed the shaper.
+    let mut shaped = 0;
+    for seed in 0..40 {
         let (r, log, _d, p) = zhong_session(seed);
         assert!(r.report.completed, "seed {seed}: {:?}", r.final_state);
         let dt = p.control_period_s();
@@ -443,7 +446,13 @@ fn summed_stroke_and_board_accelerations_are_shaped_instead_of_stopping_the_sess
                 ((wanted - b) - (b - a)).norm() / (dt * dt) > max
             })
             .count();
-        assert!(prevented > 0, "seed {seed}: no tick needed the shaper");
-        println!("seed {seed}: {prevented} ticks shaped under the limit, RMS {:.3} mm", r.report.rms_mm);
+        if prevented > 0 {
+            println!("seed {seed}: {prevented} ticks shaped under the limit, RMS {:.3} mm", r.report.rms_mm);
+            shaped += 1;
+            if shaped == 2 {
+                return;
+            }
+        }
     }
+    panic!("only {shaped} of 40 seeds needed the shaper");
 }

@@ -5,6 +5,7 @@
 pub mod calibrate;
 #[cfg(feature = "opencv")]
 pub mod camera;
+pub mod multi_model;
 pub mod pose;
 #[cfg(feature = "opencv")]
 pub mod render;

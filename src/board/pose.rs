@@ -1,5 +1,6 @@
 //! Timestamped board pose estimates (`base_from_board`, mm), their velocity, constant-velocity
-//! prediction, and the tracker's pose filter (none or alpha-beta on position and rotation).
+//! prediction, and the tracker's pose filter (none, alpha-beta on position and rotation, or the
+//! multiple-model bank of `board::multi_model`).
 //!
 //! Frames: `base` is the robot base (mm), `board` the writing surface (mm, z into the board).
 //! Velocities are expressed in the base frame: `linear_velocity_mm_s` is the velocity of the
@@ -9,6 +10,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use super::multi_model::{MultiModelConfig, MultiModelFilter};
 use crate::profile::{FilterKind, TrackingConfig};
 
 /// One pose measurement of the board (a camera frame), as the tracker receives it.
@@ -61,6 +63,18 @@ impl BoardEstimate {
         Isometry3::from_parts(Translation3::from(t), r)
     }
 
+    /// The pose predicted to session time `at_s` with the velocity decaying exponentially with
+    /// time constant `decay_s` (s): the board moves v·τ·(1 − e^(−Δt/τ)) instead of v·Δt, as a
+    /// person's push ends rather than going on. `decay_s` ≤ 0 is constant velocity
+    /// ([`Self::predict`]).
+    pub fn predict_decaying(&self, at_s: f64, decay_s: f64) -> Isometry3<f64> {
+        if decay_s <= 0.0 {
+            return self.predict(at_s);
+        }
+        let dt = at_s - self.stamp_s;
+        self.predict(self.stamp_s + decay_s * (1.0 - (-dt / decay_s).exp()))
+    }
+
     /// Age of the estimate at session time `now_s`, s.
     pub fn age_s(&self, now_s: f64) -> f64 {
         now_s - self.stamp_s
@@ -78,6 +92,9 @@ impl BoardEstimate {
 }
 
 /// The tracker's filter: turns measurements into estimates (profile `tracking.filter`).
+///
+/// `multi-model` (the default) runs the bank of still and moving Kalman models of
+/// [`super::multi_model`].
 ///
 /// `alpha-beta` runs on the position of the board origin and on the rotation (the residual
 /// rotation vector), in the base frame. With `tracking.still_memory_frames` > 0 its gains adapt:
@@ -106,6 +123,8 @@ pub struct PoseFilter {
     recent: [(Vector3<f64>, Vector3<f64>); RECENT_FRAMES],
     /// Frames written into `recent` since the last maneuver.
     recent_next: usize,
+    /// The bank of models (`multi-model` only).
+    multi: Option<MultiModelFilter>,
     state: Option<BoardEstimate>,
 }
 
@@ -135,6 +154,16 @@ impl PoseFilter {
             k: 0,
             recent: [(Vector3::zeros(), Vector3::zeros()); RECENT_FRAMES],
             recent_next: 0,
+            multi: (cfg.filter == FilterKind::MultiModel).then(|| {
+                let to_rad2 = std::f64::consts::PI.powi(2) / 180f64.powi(2);
+                MultiModelFilter::new(MultiModelConfig {
+                    process_noise_mm2_s3: cfg.process_noise_mm2_s3.clone(),
+                    process_noise_rad2_s3: cfg.process_noise_deg2_s3.iter().map(|q| q * to_rad2).collect(),
+                    switch_probability: cfg.switch_probability,
+                    noise_mm: cfg.expected_noise_mm,
+                    noise_rad: cfg.expected_noise_deg.to_radians(),
+                })
+            }),
             state: None,
         }
     }
@@ -149,6 +178,9 @@ impl PoseFilter {
         self.state = None;
         self.k = 0;
         self.recent_next = 0;
+        if let Some(mm) = self.multi.as_mut() {
+            mm.reset();
+        }
     }
 
     /// The gains for this update given the residual norms (mm, rad).
@@ -193,14 +225,18 @@ impl PoseFilter {
         if !finite {
             return self.state;
         }
+        if self.state.is_some_and(|prev| m.stamp_s <= prev.stamp_s) {
+            return self.state;
+        }
+        if let Some(mm) = self.multi.as_mut() {
+            self.state = Some(mm.update(m));
+            return self.state;
+        }
         let Some(prev) = self.state else {
             self.state = Some(BoardEstimate::exact(m.base_from_board, m.stamp_s));
             return self.state;
         };
         let dt = m.stamp_s - prev.stamp_s;
-        if dt <= 0.0 {
-            return self.state;
-        }
         let next = match self.kind {
             FilterKind::None => {
                 let dp = m.base_from_board.translation.vector - prev.base_from_board.translation.vector;
@@ -213,7 +249,7 @@ impl PoseFilter {
                     tracked: true,
                 }
             }
-            FilterKind::AlphaBeta => {
+            FilterKind::AlphaBeta | FilterKind::MultiModel => {
                 let predicted = prev.predict(m.stamp_s);
                 let rp = m.base_from_board.translation.vector - predicted.translation.vector;
                 let rr = (m.base_from_board.rotation * predicted.rotation.inverse()).scaled_axis();
@@ -264,8 +300,27 @@ mod tests {
     }
 
     #[test]
+    fn a_decaying_prediction_moves_less_than_constant_velocity_and_the_same_at_first() {
+        let e = BoardEstimate {
+            base_from_board: Isometry3::identity(),
+            linear_velocity_mm_s: Vector3::new(40.0, 0.0, 0.0),
+            angular_velocity_rad_s: Vector3::zeros(),
+            stamp_s: 2.0,
+            tracked: true,
+        };
+        let x = |at: f64, tau: f64| e.predict_decaying(at, tau).translation.vector.x;
+        // 0.1 s ahead with τ = 0.3 s: 40 · 0.3 · (1 − e^(−1/3)) = 3.401 mm instead of 4 mm.
+        assert!((x(2.1, 0.3) - 40.0 * 0.3 * (1.0 - (-0.1f64 / 0.3).exp())).abs() < 1e-9);
+        assert!(x(2.1, 0.3) < x(2.1, 0.0));
+        assert!((x(2.1, 0.0) - 4.0).abs() < 1e-12);
+        // A short horizon is almost constant velocity; the limit is v·τ.
+        assert!((x(2.001, 0.3) - 0.04).abs() < 1e-4);
+        assert!((x(100.0, 0.3) - 12.0).abs() < 1e-9);
+    }
+
+    #[test]
     fn both_filters_lock_onto_a_constant_velocity_motion() {
-        for kind in [FilterKind::None, FilterKind::AlphaBeta] {
+        for kind in [FilterKind::None, FilterKind::AlphaBeta, FilterKind::MultiModel] {
             let mut f = PoseFilter::new(&cfg(kind));
             for i in 0..300 {
                 let t = i as f64 / 30.0;
@@ -283,7 +338,7 @@ mod tests {
 
     #[test]
     fn adaptive_gains_average_a_still_board_and_follow_a_moving_one() {
-        let cfg = TrackingConfig::default();
+        let cfg = cfg(FilterKind::AlphaBeta);
         let mut rng = fastrand::Rng::with_seed(3);
         let mut noisy = |t: f64, go: bool| {
             let mut p = if go { moving(t - 10.0) } else { moving(0.0) };
@@ -317,9 +372,17 @@ mod tests {
     fn a_gentle_push_from_rest_is_noticed_within_a_few_frames() {
         // Still for 4 s (the memory grows long), then 6 mm/s: below the still speed, and no
         // single residual is beyond the maneuver threshold at first.
-        let cfg = TrackingConfig::default();
+        for kind in [FilterKind::AlphaBeta, FilterKind::MultiModel] {
+            let worst = worst_lag_after_a_gentle_push(kind);
+            // Alpha-beta: 0.48 mm with the mean-residual check, 0.72 mm with single residuals
+            // only; multi-model: the still model's likelihood falls as the push builds up.
+            assert!(worst < 0.6, "{kind:?}: the estimate lags the push by {worst} mm");
+        }
+    }
+
+    fn worst_lag_after_a_gentle_push(kind: FilterKind) -> f64 {
         let mut rng = fastrand::Rng::with_seed(5);
-        let mut f = PoseFilter::new(&cfg);
+        let mut f = PoseFilter::new(&cfg(kind));
         let pos = |t: f64| if t < 4.0 { 0.0 } else { 6.0 * (t - 4.0) };
         let mut worst_after: f64 = 0.0;
         for i in 0..240 {
@@ -331,19 +394,20 @@ mod tests {
                 worst_after = worst_after.max((e.base_from_board.translation.vector.x - pos(t)).abs());
             }
         }
-        // 0.48 mm with the mean-residual check, 0.72 mm with single residuals only.
-        assert!(worst_after < 0.6, "the estimate lags the push by {worst_after} mm");
+        worst_after
     }
 
     #[test]
     fn stale_and_non_finite_measurements_are_ignored() {
-        let mut f = PoseFilter::new(&cfg(FilterKind::AlphaBeta));
-        f.update(&PoseMeasurement { base_from_board: moving(1.0), stamp_s: 1.0 });
-        let before = f.estimate();
-        f.update(&PoseMeasurement { base_from_board: moving(0.5), stamp_s: 0.5 });
-        let mut bad = moving(2.0);
-        bad.translation.vector.x = f64::NAN;
-        f.update(&PoseMeasurement { base_from_board: bad, stamp_s: 2.0 });
-        assert_eq!(f.estimate(), before);
+        for kind in [FilterKind::None, FilterKind::AlphaBeta, FilterKind::MultiModel] {
+            let mut f = PoseFilter::new(&cfg(kind));
+            f.update(&PoseMeasurement { base_from_board: moving(1.0), stamp_s: 1.0 });
+            let before = f.estimate();
+            f.update(&PoseMeasurement { base_from_board: moving(0.5), stamp_s: 0.5 });
+            let mut bad = moving(2.0);
+            bad.translation.vector.x = f64::NAN;
+            f.update(&PoseMeasurement { base_from_board: bad, stamp_s: 2.0 });
+            assert_eq!(f.estimate(), before, "{kind:?}");
+        }
     }
 }

@@ -40,6 +40,14 @@ pub struct Args {
     /// `camera.fps`).
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub camera_fps: Option<f64>,
+    /// Run every row on the simulated clock (in-process sim arm with `session.sim_arm_lag_ms`,
+    /// deterministic, as fast as the machine allows) instead of in real time against the arm.
+    #[arg(long)]
+    pub sim_clock: bool,
+    /// Run this many seeds, from `--seed` on, and report each row over all of them (RMS over
+    /// the seeds' RMS, mean and worst max). With more than one seed `--sim-clock` is required.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub seeds: u64,
 }
 
 /// The name of the rendered-camera row (feature `opencv`).
@@ -56,7 +64,8 @@ struct Row {
 /// Runs `scribe bench live`.
 pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let mut base = ctx.profile.clone();
-    base.robot.kind = if args.sim_arm { RobotKind::Sim } else { RobotKind::EliteEcEmulated };
+    base.robot.kind =
+        if args.sim_arm || args.sim_clock { RobotKind::Sim } else { RobotKind::EliteEcEmulated };
     base.robot.control_rate_hz = 125.0;
     base.session.seed = args.seed;
     base.session.auto_resume = true;
@@ -76,6 +85,12 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         if let (Some(v), Some(bad)) = (value, violations.iter().find(|x| x.key == key)) {
             return Err(CommandError::input(format!("{option} {v}: {}", bad.message)));
         }
+    }
+    if args.seeds == 0 || (args.seeds > 1 && !args.sim_clock) {
+        return Err(CommandError::input(format!(
+            "--seeds {}: must be 1, or more than 1 with --sim-clock (a real-time run takes about 2 minutes a seed)",
+            args.seeds
+        )));
     }
     let skill = skill_for_char('中', None, None, &base)?;
     #[allow(unused_mut)]
@@ -113,7 +128,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         .enable_all()
         .build()
         .map_err(CommandError::runtime)?;
-    println!(
+    let header = format!(
         "scribe bench live: 中 ({} strokes), camera {} Hz / {} ms / {} mm, {}°, arm {:?} at {} Hz, seed {}",
         skill.strokes.len(),
         base.camera.fps,
@@ -124,10 +139,19 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         base.robot.control_rate_hz,
         args.seed
     );
+    // With --json stdout is only the JSON document.
+    if args.json {
+        eprintln!("{header}");
+    } else {
+        println!("{header}");
+    }
     // The report is computed from the session log, so every row writes one: into --out, or
     // into a scratch folder removed afterwards.
     let scratch = std::env::temp_dir().join(format!("scribe-bench-live-{}", std::process::id()));
     let log_root = args.out.clone().unwrap_or_else(|| scratch.clone());
+    if args.sim_clock {
+        return run_sim_clock(args, &base, &rows, &skill);
+    }
     let mut out = Vec::new();
     for (i, (name, f)) in rows.iter().enumerate() {
         let mut p = base.clone();
@@ -186,5 +210,76 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     }
     println!("  tick compute p99 ≤ 100 µs (worst row): {compute:.1} µs {}", t(compute <= 100.0));
     println!("  tick jitter p99 ≤ 1 ms (worst row): {:.0} µs {}", jitter, t(jitter <= 1000.0));
+    Ok(())
+}
+
+/// `--sim-clock`: every row over seeds `seed .. seed + seeds` on the simulated clock.
+fn run_sim_clock(
+    args: &Args,
+    base: &Profile,
+    rows: &[RowSpec],
+    skill: &crate::dmp::skill::Skill,
+) -> CommandResult {
+    let seeds: Vec<u64> = (args.seed..args.seed.saturating_add(args.seeds)).collect();
+    let mut table = Vec::new();
+    for (name, f) in rows {
+        if *name == RENDERED_ROW {
+            continue;
+        }
+        let mut reports = Vec::new();
+        for &seed in &seeds {
+            let mut p = base.clone();
+            f(&mut p);
+            p.session.seed = seed;
+            let opts =
+                SessionOptions { character: Some("中".into()), auto_start: true, ..Default::default() };
+            let res = crate::session::live::run_simulated(&p, skill, &opts).map_err(CommandError::runtime)?;
+            reports.push(res.report);
+        }
+        table.push((*name, reports));
+    }
+    if args.json {
+        let v: Vec<_> = table
+            .iter()
+            .map(|(name, reps)| {
+                let rows: Vec<_> = reps
+                    .iter()
+                    .zip(&seeds)
+                    .map(|(r, s)| serde_json::json!({"seed": s, "report": r}))
+                    .collect();
+                serde_json::json!({"row": name, "seeds": rows})
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&v).map_err(CommandError::runtime)?);
+        return Ok(());
+    }
+    println!(
+        "simulated clock, sim arm ({} ms lag), seeds {}..={}",
+        base.session.sim_arm_lag_ms,
+        seeds.first().copied().unwrap_or(0),
+        seeds.last().copied().unwrap_or(0)
+    );
+    println!(
+        "{:<36} {:>10} {:>16} {:>10} {:>10} {:>10}",
+        "row", "RMS mm", "RMS range mm", "max mean", "max worst", "completed"
+    );
+    for (name, reps) in &table {
+        let n = reps.len().max(1) as f64;
+        let rms = (reps.iter().map(|r| r.rms_mm.powi(2)).sum::<f64>() / n).sqrt();
+        let lo = reps.iter().map(|r| r.rms_mm).fold(f64::INFINITY, f64::min);
+        let hi = reps.iter().map(|r| r.rms_mm).fold(0.0, f64::max);
+        let max_mean = reps.iter().map(|r| r.max_mm).sum::<f64>() / n;
+        let max_worst = reps.iter().map(|r| r.max_mm).fold(0.0, f64::max);
+        let done = reps.iter().filter(|r| r.completed).count();
+        println!(
+            "{:<36} {:>10.3} {:>16} {:>10.3} {:>10.3} {:>10}",
+            name,
+            rms,
+            format!("{lo:.3}–{hi:.3}"),
+            max_mean,
+            max_worst,
+            format!("{done}/{}", reps.len())
+        );
+    }
     Ok(())
 }

@@ -299,19 +299,22 @@ pub enum FilterKind {
     None,
     /// Alpha-beta filter on position and angle.
     AlphaBeta,
+    /// A bank of constant-velocity Kalman filters (still and moving), weighted by how well each
+    /// predicts the measurements (`board::multi_model`).
+    MultiModel,
 }
 
 /// Board tracking.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackingConfig {
-    /// `none` or `alpha-beta`.
+    /// `none`, `alpha-beta` or `multi-model`.
     pub filter: FilterKind,
     /// Alpha-beta position gain (0..1].
     pub alpha: f64,
     /// Alpha-beta velocity gain (0..2).
     pub beta: f64,
-    /// Predict the estimate to the command time (constant velocity).
+    /// Predict the estimate to the command time (velocity decaying with `velocity_decay_ms`).
     pub predict: bool,
     /// No fresh estimate for this long = tracking lost (pen lifts, session holds), ms.
     pub loss_timeout_ms: f64,
@@ -345,6 +348,20 @@ pub struct TrackingConfig {
     pub expected_noise_mm: f64,
     /// Expected measurement noise of a board pose, rotation (1 sigma per axis), degrees.
     pub expected_noise_deg: f64,
+    /// `multi-model` filter: process noise of each model, translation (spectral density of the
+    /// white acceleration), mm²/s³; one entry per model, e.g. `[still, moving]`.
+    pub process_noise_mm2_s3: Vec<f64>,
+    /// `multi-model` filter: process noise of each model, rotation, degrees²/s³ (as many entries
+    /// as `process_noise_mm2_s3`).
+    pub process_noise_deg2_s3: Vec<f64>,
+    /// `multi-model` filter: probability per camera frame that the board switches model.
+    pub switch_probability: f64,
+    /// Spread each new estimate's correction over this long, ms (0 = apply it at once; the
+    /// smoother spreads it).
+    pub blend_ms: f64,
+    /// The prediction to the command time assumes the board's velocity decays with this time
+    /// constant, ms (a person's push ends rather than going on); 0 = constant velocity.
+    pub velocity_decay_ms: f64,
 }
 
 /// DMP integrator.
@@ -589,7 +606,7 @@ impl Default for CameraConfig {
 impl Default for TrackingConfig {
     fn default() -> Self {
         Self {
-            filter: FilterKind::AlphaBeta,
+            filter: FilterKind::MultiModel,
             alpha: 0.85,
             beta: 0.5,
             predict: true,
@@ -605,6 +622,11 @@ impl Default for TrackingConfig {
             still_rate_deg_s: 5.0,
             expected_noise_mm: 0.2,
             expected_noise_deg: 0.1,
+            process_noise_mm2_s3: vec![0.003, 500.0],
+            process_noise_deg2_s3: vec![0.001, 100.0],
+            switch_probability: 0.005,
+            blend_ms: 0.0,
+            velocity_decay_ms: 300.0,
         }
     }
 }

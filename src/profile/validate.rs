@@ -196,6 +196,30 @@ pub fn validate(p: &Profile) -> Vec<Violation> {
     c.positive("tracking.still_rate_deg_s", t.still_rate_deg_s);
     c.positive("tracking.expected_noise_mm", t.expected_noise_mm);
     c.positive("tracking.expected_noise_deg", t.expected_noise_deg);
+    let models = t.process_noise_mm2_s3.len();
+    if !(1..=8).contains(&models) {
+        c.fail("tracking.process_noise_mm2_s3", format!("must list 1 to 8 models, got {models}"));
+    }
+    if t.process_noise_deg2_s3.len() != models {
+        c.fail(
+            "tracking.process_noise_deg2_s3",
+            format!(
+                "must list as many models as process_noise_mm2_s3 ({models}), got {}",
+                t.process_noise_deg2_s3.len()
+            ),
+        );
+    }
+    for (key, list) in [
+        ("tracking.process_noise_mm2_s3", &t.process_noise_mm2_s3),
+        ("tracking.process_noise_deg2_s3", &t.process_noise_deg2_s3),
+    ] {
+        if let Some(bad) = list.iter().find(|q| !(q.is_finite() && **q >= 0.0)) {
+            c.fail(key, format!("entries must be finite and >= 0, got {bad}"));
+        }
+    }
+    c.range("tracking.switch_probability", t.switch_probability, 1e-9, 0.5);
+    c.range("tracking.blend_ms", t.blend_ms, 0.0, 1000.0);
+    c.range("tracking.velocity_decay_ms", t.velocity_decay_ms, 0.0, 1e6);
     if t.min_markers == 0 {
         c.fail("tracking.min_markers", "must be >= 1, got 0".into());
     }

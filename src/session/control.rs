@@ -134,8 +134,10 @@ pub struct Controller {
     blend_from: Option<(BoardEstimate, f64)>,
     /// The estimate seen last tick.
     last_estimate: Option<BoardEstimate>,
-    /// Duration of the blend, s (one camera frame period).
+    /// Duration of the blend, s (profile `tracking.blend_ms`; 0 = none).
     blend_s: f64,
+    /// Time constant of the velocity decay assumed by the prediction, s (0 = constant velocity).
+    velocity_decay_s: f64,
     /// Critically damped smoother of the board pose: natural frequency, rad/s.
     smooth_omega: f64,
     /// Largest pen-tip acceleration the smoother may add, mm/s² (half the tool limit).
@@ -217,7 +219,8 @@ impl Controller {
             pending_transitions: Vec::new(),
             blend_from: None,
             last_estimate: None,
-            blend_s: 1.0 / profile.camera.fps,
+            blend_s: profile.tracking.blend_ms / 1000.0,
+            velocity_decay_s: profile.tracking.velocity_decay_ms / 1000.0,
             smooth_omega: std::f64::consts::TAU * profile.tracking.smoothing_hz,
             smooth_accel_budget_mm_s2: 0.5 * profile.robot.limits.max_tool_accel_mm_s2,
             smoothed: None,
@@ -230,9 +233,10 @@ impl Controller {
         self.lookahead_s = self.period_s + lookahead_s.max(0.0) + 2.0 / self.smooth_omega;
     }
 
-    /// Sets how long a new estimate's correction is blended in, s (default: one camera frame).
+    /// Sets how long a new estimate's correction is blended in, s (default: the profile's
+    /// `tracking.blend_ms`; 0 = applied at once).
     pub fn set_blend_s(&mut self, blend_s: f64) {
-        self.blend_s = blend_s.max(1e-6);
+        self.blend_s = blend_s.max(0.0);
     }
 
     /// The safety state.
@@ -442,9 +446,14 @@ impl Controller {
     /// prediction is off), blended smoothly from the previous estimate after a new one.
     fn board_pose(&mut self, t_s: f64, estimate: &BoardEstimate, holding: bool) -> Isometry3<f64> {
         let at = |e: &BoardEstimate| {
-            if holding || !self.predict { e.base_from_board } else { e.predict(t_s + self.lookahead_s) }
+            if holding || !self.predict {
+                e.base_from_board
+            } else {
+                e.predict_decaying(t_s + self.lookahead_s, self.velocity_decay_s)
+            }
         };
-        if let Some(prev) = self.last_estimate
+        if self.blend_s > 0.0
+            && let Some(prev) = self.last_estimate
             && prev.stamp_s != estimate.stamp_s
             && prev.tracked
             && estimate.tracked
