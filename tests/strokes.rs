@@ -91,6 +91,14 @@ fn golden_liao_pie_then_down_by_the_chords() {
 }
 
 #[test]
+fn golden_ju_square_corner_is_two_strokes() {
+    // 拘: 句's 口 turns down then right at its bottom-left corner, but the corner is square (no
+    // 竖折's heavy corner, connect::SQUARE_CORNER_MAX_BEHIND_RADII): the left 竖 and the bottom
+    // 横 are two strokes.
+    assert_golden('拘', 8);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

@@ -139,7 +139,7 @@ impl StageTimes {
         if basics.is_empty() {
             return;
         }
-        let strokes = connect::connect(&graph, &basics, cfg, &mut log);
+        let strokes = connect::connect(&graph, &g.distance, &basics, cfg, &mut log);
         self.connect_s += lap(&mut t);
         let strokes = order::order(strokes, &basics, cfg, &mut log);
         self.order_s += lap(&mut t);

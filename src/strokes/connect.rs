@@ -95,13 +95,53 @@ pub(crate) fn pie_then_down(into: [f64; 2], out: [f64; 2]) -> bool {
     pie && down
 }
 
+/// A 竖折's corner is heavy: the ink reaches well behind the corner, past the 竖's outer edge
+/// (the brush presses on before turning). Two strokes meeting at a square corner (臼's left 竖
+/// and its bottom 横, 閻, 鼬) show no more ink behind the corner than the 竖's half width: below
+/// this many node radii (measured from the corner's centre straight back against the 横), the
+/// turn is two strokes.
+pub const SQUARE_CORNER_MAX_BEHIND_RADII: f64 = 1.3;
+
+/// Length of the ink run from `c` along `d` in the distance map `dist` (row-major, `width`
+/// wide, 0 = background), work px (at most 64 px).
+pub(crate) fn ink_run(dist: &[f32], width: usize, c: [f64; 2], d: [f64; 2]) -> f64 {
+    let l = d[0].hypot(d[1]);
+    if l <= 0.0 || width == 0 {
+        return 0.0;
+    }
+    let (ux, uy) = (d[0] / l, d[1] / l);
+    let height = dist.len() / width;
+    let mut t = 0.0;
+    while t < 64.0 {
+        let (x, y) = ((c[0] + t * ux).round(), (c[1] + t * uy).round());
+        if x < 0.0 || y < 0.0 || x as usize >= width || y as usize >= height {
+            return t;
+        }
+        if dist[y as usize * width + x as usize] <= 0.0 {
+            return t;
+        }
+        t += 0.5;
+    }
+    t
+}
+
+/// Whether a piece running `into` a joint (image px, y down) runs down (within about 27° of
+/// vertical) and the next one leaves it `out` to the right (within about 27° of flat): a
+/// 竖折's turn.
+pub(crate) fn down_then_right(into: [f64; 2], out: [f64; 2]) -> bool {
+    into[1] > 0.0 && into[0].abs() < 0.5 * into[1] && out[0] > 0.0 && out[1].abs() < 0.5 * out[0]
+}
+
 fn end_node(b: &BasicStroke, last: bool) -> usize {
     if last { b.end_node } else { b.start_node }
 }
 
 /// Joins basic strokes into strokes and gives each its writing direction (not yet ordered).
+/// `dist` is the glyph's distance map (work px, row-major, `g.work_width` wide): the ink around
+/// a corner tells a 竖折 from two strokes meeting square.
 pub fn connect(
     g: &SkeletonGraph,
+    dist: &[f32],
     basics: &[BasicStroke],
     cfg: &ExtractionConfig,
     log: &mut Vec<Decision>,
@@ -291,6 +331,28 @@ pub fn connect(
                         vec![format!("B{}", a.basic), format!("B{}", b.basic)],
                         format!(
                             "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise that closes a frame: two strokes",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
+        }
+        // A 竖折 at a square corner is two strokes (臼's left 竖 and bottom 横 when the frame
+        // does not close on the right).
+        if !hook && turn > 45.0 && g.nodes[n].kind == NodeKind::Corner && down_then_right(into, out) {
+            let node = &g.nodes[n];
+            let behind = ink_run(dist, g.work_width, node.centre, so) / node.radius.max(1.0);
+            if behind < SQUARE_CORNER_MAX_BEHIND_RADII {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_join_square_corner",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        format!(
+                            "B{} runs down into corner N{n} and B{} leaves it to the right (turn {turn:.0}°), but the ink reaches only {behind:.1} radii behind the corner (a 竖折's corner is heavier): two strokes meeting square",
                             first.basic, second.basic
                         ),
                     )
@@ -604,6 +666,26 @@ mod tests {
         // Running left, or a hook up and to the side, is not this turn.
         assert!(!flat_then_up([-100.0, 5.0], [2.0, -40.0]));
         assert!(!flat_then_up([100.0, 5.0], [30.0, -40.0]));
+    }
+
+    #[test]
+    fn ink_run_stops_at_the_background() {
+        // A 5 × 3 map with ink in columns 0..=2.
+        let w = 5;
+        let dist: Vec<f32> = (0..15).map(|i| if i % w <= 2 { 1.0 } else { 0.0 }).collect();
+        assert_eq!(ink_run(&dist, w, [0.0, 1.0], [1.0, 0.0]), 2.5);
+        assert_eq!(ink_run(&dist, w, [2.0, 1.0], [-1.0, 0.0]), 2.5);
+        // Leaving the map ends the run; a zero direction runs nowhere.
+        assert_eq!(ink_run(&dist, w, [1.0, 1.0], [0.0, 1.0]), 1.5);
+        assert_eq!(ink_run(&dist, w, [1.0, 1.0], [0.0, 0.0]), 0.0);
+    }
+
+    #[test]
+    fn shu_zhe_turns_down_then_right() {
+        assert!(down_then_right([3.0, 40.0], [50.0, -4.0]));
+        // A 横折 (right, then down) or a 竖 into a 撇 is not this turn.
+        assert!(!down_then_right([50.0, 0.0], [0.0, 40.0]));
+        assert!(!down_then_right([3.0, 40.0], [-30.0, 30.0]));
     }
 
     #[test]

@@ -193,7 +193,7 @@ pub fn extract_glyph(
     if basics.is_empty() {
         return Err(ExtractError::NoStrokes);
     }
-    let strokes = connect::connect(&graph, &basics, cfg, &mut decisions);
+    let strokes = connect::connect(&graph, &g.distance, &basics, cfg, &mut decisions);
     let strokes = order::order(strokes, &basics, cfg, &mut decisions);
     let mut strokes = refine::refine(strokes, &refine_input(g, &graph, &basics), &mut decisions);
     to_input_frame(&g.image_from_upright, &mut strokes, &mut basics, &mut decisions);
