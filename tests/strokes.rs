@@ -99,6 +99,13 @@ fn golden_ju_square_corner_is_two_strokes() {
 }
 
 #[test]
+fn golden_tun_shu_wan_gou_keeps_its_hook() {
+    // 屯: the 竖弯钩's hook rises off the 弯 turning back only about 58° at the joint
+    // (connect::HOOK_BACK_MIN_TURN_DEG): still the stroke's hook, not a stroke of its own.
+    assert_strokes_found('屯', 4);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

@@ -16,9 +16,14 @@ use super::trace::{BasicStroke, PAIR_MAX_DEG};
 use super::{BasicRef, Stroke, dist, resample_step};
 use crate::profile::ExtractionConfig;
 
-/// A piece that turns back sharply (over 60°) from the stroke it hangs from, ends in a free tip
-/// and is at most this fraction of that stroke's length is its hook (子's 竖钩, 卯's 横折钩).
+/// A piece that turns back sharply (over [`HOOK_BACK_MIN_TURN_DEG`]) from the stroke it hangs
+/// from, ends in a free tip and is at most this fraction of that stroke's length is its hook
+/// (子's 竖钩, 卯's 横折钩).
 pub const HOOK_BACK_RATIO: f64 = 0.5;
+
+/// Smallest turn of a hook that turns back from its stroke, degrees: a 竖弯钩's hook (屯, 死,
+/// 乚) rises off the flat end of the 弯 at only 50–60° as the joint's directions are measured.
+pub const HOOK_BACK_MIN_TURN_DEG: f64 = 50.0;
 
 /// One end of a basic stroke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -253,7 +258,10 @@ pub fn connect(
         let tip_free = g.nodes[end_node(&basics[short.basic], !short.last)].kind == NodeKind::End;
         let hook = tip_free
             && (la.min(lb) < hook_len
-                || (turn > 60.0 && la.min(lb) < HOOK_BACK_RATIO * la.max(lb) && long_in && short_back));
+                || (turn > HOOK_BACK_MIN_TURN_DEG
+                    && la.min(lb) < HOOK_BACK_RATIO * la.max(lb)
+                    && long_in
+                    && short_back));
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
         // Both pieces keep their natural writing direction in the joined stroke: A then B, or
         // B then A. A hook only needs the long piece to run into the joint.
