@@ -106,6 +106,14 @@ fn golden_tun_shu_wan_gou_keeps_its_hook() {
 }
 
 #[test]
+fn golden_ze_vertical_entry_is_its_head() {
+    // 则: 贝's right 竖 starts with a short pressed-in piece at the junction under the 横折;
+    // it runs into the joint its own way while the 竖 leaves it, so it is the 竖's head, not
+    // a hook written against it (which left it a stroke of its own).
+    assert_golden('则', 6);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

@@ -267,8 +267,12 @@ pub fn connect(
         // B then A. A hook only needs the long piece to run into the joint.
         let a_then_b = na == a.last && nb != b.last;
         let b_then_a = nb == b.last && na != a.last;
-        let natural_ok =
-            if hook { if la < lb { nb == b.last } else { na == a.last } } else { a_then_b || b_then_a };
+        let hook_ok = if la < lb { nb == b.last } else { na == a.last };
+        // A short piece that runs into the joint its own way while the long one leaves it is the
+        // stroke's head, not its hook (a Kai 竖's pressed-in entry at a junction: 李 聊 则).
+        let head = hook && !hook_ok && (a_then_b || b_then_a);
+        let hook = hook && !head;
+        let natural_ok = if hook { hook_ok } else { a_then_b || b_then_a };
         if !natural_ok {
             log.push(
                 Decision::new(
@@ -445,6 +449,11 @@ pub fn connect(
             format!(
                 "B{s} is {:.2} of the median length and touches the other: joined as a hook",
                 la.min(lb) / median
+            )
+        } else if head {
+            let s = if la < lb { a.basic } else { b.basic };
+            format!(
+                "B{s} is short but runs into the joint its own way while the other leaves it: joined as the stroke's head, not a hook"
             )
         } else if turn >= 30.0 {
             "join as 折".to_string()
