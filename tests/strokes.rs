@@ -91,6 +91,29 @@ fn golden_liao_pie_then_down_by_the_chords() {
 }
 
 #[test]
+fn golden_ju_square_corner_is_two_strokes() {
+    // 拘: 句's 口 turns down then right at its bottom-left corner, but the corner is square (no
+    // 竖折's heavy corner, connect::SQUARE_CORNER_MAX_BEHIND_RADII): the left 竖 and the bottom
+    // 横 are two strokes.
+    assert_golden('拘', 8);
+}
+
+#[test]
+fn golden_tun_shu_wan_gou_keeps_its_hook() {
+    // 屯: the 竖弯钩's hook rises off the 弯 turning back only about 58° at the joint
+    // (connect::HOOK_BACK_MIN_TURN_DEG): still the stroke's hook, not a stroke of its own.
+    assert_strokes_found('屯', 4);
+}
+
+#[test]
+fn golden_ze_vertical_entry_is_its_head() {
+    // 则: 贝's right 竖 starts with a short pressed-in piece at the junction under the 横折;
+    // it runs into the joint its own way while the 竖 leaves it, so it is the 竖's head, not
+    // a hook written against it (which left it a stroke of its own).
+    assert_golden('则', 6);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);
