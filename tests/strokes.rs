@@ -114,6 +114,13 @@ fn golden_ze_vertical_entry_is_its_head() {
 }
 
 #[test]
+fn golden_hua_steep_ti_after_the_vertical_is_one_stroke() {
+    // 话: 讠's 横折提 ends in a 提 steep enough to read as a 撇 written into the 竖's foot; it
+    // is much thicker there than at its tip, so it starts there: one stroke with the 竖.
+    assert_golden('话', 8);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

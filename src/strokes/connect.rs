@@ -265,14 +265,35 @@ pub fn connect(
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
         // Both pieces keep their natural writing direction in the joined stroke: A then B, or
         // B then A. A hook only needs the long piece to run into the joint.
-        let a_then_b = na == a.last && nb != b.last;
+        let mut a_then_b = na == a.last && nb != b.last;
         let b_then_a = nb == b.last && na != a.last;
         let hook_ok = if la < lb { nb == b.last } else { na == a.last };
         // A short piece that runs into the joint its own way while the long one leaves it is the
         // stroke's head, not its hook (a Kai 竖's pressed-in entry at a junction: 李 聊 则).
         let head = hook && !hook_ok && (a_then_b || b_then_a);
         let hook = hook && !head;
-        let natural_ok = if hook { hook_ok } else { a_then_b || b_then_a };
+        let mut natural_ok = if hook { hook_ok } else { a_then_b || b_then_a };
+        // A steep 提 leaving the foot of a 竖 (讠's 横折提: 话 诰) reads as a 撇 written into the
+        // joint; it starts there if it is clearly thicker at the joint than at its tip (as a flat
+        // diagonal starts at its thick end, THICK_END_RATIO): a 撇 ending there tapers into it.
+        let mut ti_start: Option<usize> = None;
+        if !natural_ok && !hook {
+            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
+            for (v, t) in [(a, b), (b, a)] {
+                let (ci, co) = (chord(v), chord(t));
+                let w = &basics[t.basic].width_px;
+                let (w_joint, w_tip) = (mean_width(w, !t.last), mean_width(w, t.last));
+                if natural[v.basic] == v.last
+                    && down_then_rise(ci, [-co[0], -co[1]])
+                    && w_joint > THICK_END_RATIO * w_tip
+                {
+                    natural_ok = true;
+                    a_then_b = v == a;
+                    ti_start = Some(t.basic);
+                    break;
+                }
+            }
+        }
         if !natural_ok {
             log.push(
                 Decision::new(
@@ -449,6 +470,10 @@ pub fn connect(
             format!(
                 "B{s} is {:.2} of the median length and touches the other: joined as a hook",
                 la.min(lb) / median
+            )
+        } else if let Some(t) = ti_start {
+            format!(
+                "B{t} rises steeply from the 竖's foot, much thicker there than at its tip: a 提 starting there, joined as 竖提"
             )
         } else if head {
             let s = if la < lb { a.basic } else { b.basic };
