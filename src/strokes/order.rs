@@ -539,32 +539,30 @@ struct Geometry {
 pub const TOUCH_WIDTHS: f64 = 1.0;
 
 /// Whether the sampled strokes `pa` and `pb` ([`crossing_samples`]) come within `margin` px
-/// (with `boxes` their boxes, tested first).
+/// (with `boxes` their boxes, tested first; `scratch`: a buffer for the points of `pb` near `pa`).
 fn touching(
     pa: &[(usize, [f64; 2])],
     pb: &[(usize, [f64; 2])],
     ba: [f64; 4],
     bb: [f64; 4],
     margin: f64,
+    scratch: &mut Vec<[f64; 2]>,
 ) -> bool {
     if ba[2] + margin < bb[0] || bb[2] + margin < ba[0] || ba[3] + margin < bb[1] || bb[3] + margin < ba[1] {
         return false;
     }
     let m2 = margin * margin;
     // Only the points of each near the box of the other can be near the other.
-    let near = |p: &[(usize, [f64; 2])], b: [f64; 4]| -> Vec<[f64; 2]> {
-        p.iter()
-            .map(|&(_, q)| q)
-            .filter(|q| {
-                q[0] >= b[0] - margin
-                    && q[0] <= b[2] + margin
-                    && q[1] >= b[1] - margin
-                    && q[1] <= b[3] + margin
-            })
-            .collect()
+    let near = |q: &[f64; 2], b: [f64; 4]| {
+        q[0] >= b[0] - margin && q[0] <= b[2] + margin && q[1] >= b[1] - margin && q[1] <= b[3] + margin
     };
-    let (qa, qb) = (near(pa, bb), near(pb, ba));
-    qa.iter().any(|p| qb.iter().any(|q| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) <= m2))
+    scratch.clear();
+    scratch.extend(pb.iter().map(|&(_, q)| q).filter(|q| near(q, ba)));
+    let qb = &scratch[..];
+    pa.iter()
+        .map(|&(_, q)| q)
+        .filter(|q| near(q, bb))
+        .any(|p| qb.iter().any(|q| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) <= m2))
 }
 
 /// The left part of a stepped cut starts in this top fraction of the group's height (a left
@@ -698,8 +696,11 @@ pub fn order(
     let n = strokes.len();
     // before[i] = strokes that must come before i, with the rule.
     let mut before: Vec<Vec<(usize, &'static str)>> = vec![Vec::new(); n];
+    // Computed once for the rules and the components.
+    let samples: Vec<Vec<(usize, [f64; 2])>> =
+        if cfg.order_rules { strokes.iter().map(crossing_samples).collect() } else { Vec::new() };
+    let widths: Vec<f64> = strokes.iter().map(width).collect();
     if cfg.order_rules {
-        let samples: Vec<Vec<(usize, [f64; 2])>> = strokes.iter().map(crossing_samples).collect();
         for i in 0..n {
             for j in 0..n {
                 if i >= j {
@@ -709,7 +710,7 @@ pub fn order(
                 if a.points_px.len() < 2 || b.points_px.len() < 2 {
                     continue;
                 }
-                let w = 0.5 * (width(a) + width(b));
+                let w = 0.5 * (widths[i] + widths[j]);
                 let (sa, sb) = (a.points_px[0], b.points_px[0]);
                 if dist(sa, sb) < PIE_NA_START_WIDTHS * w {
                     match (falls(a), falls(b)) {
@@ -756,7 +757,7 @@ pub fn order(
             };
             let p = &strokes[k].points_px;
             let (a, e) = (p[0], p[p.len() - 1]);
-            let w = width(&strokes[k]);
+            let w = widths[k];
             for j in 0..n {
                 if j == k || strokes[j].points_px.len() < 2 {
                     continue;
@@ -790,12 +791,12 @@ pub fn order(
                 _ => ([0.0, 0.0], [0.0, 0.0]),
             })
             .collect();
-        let samples: Vec<Vec<(usize, [f64; 2])>> = strokes.iter().map(crossing_samples).collect();
         let mut touch = vec![vec![false; n]; n];
+        let mut scratch = Vec::new();
         for i in 0..n {
             for j in i + 1..n {
-                let m = TOUCH_WIDTHS * 0.5 * (width(&strokes[i]) + width(&strokes[j]));
-                let t = touching(&samples[i], &samples[j], boxes[i], boxes[j], m);
+                let m = TOUCH_WIDTHS * 0.5 * (widths[i] + widths[j]);
+                let t = touching(&samples[i], &samples[j], boxes[i], boxes[j], m, &mut scratch);
                 touch[i][j] = t;
                 touch[j][i] = t;
             }
