@@ -63,6 +63,16 @@ fn golden_gua_stacked_tu_verticals_are_two_strokes() {
 }
 
 #[test]
+fn wa_stacked_tu_verticals_swinging_aside_are_two_strokes() {
+    // 圭 in 洼: the lower 土's 竖 starts a little left of the upper one's foot and its skeleton
+    // swings over to it under the middle 横, with no wider entry knob; the bend on the lower
+    // side only keeps them apart (trace::entry_bend). All nine strokes found and matched.
+    let (gt, s) = golden('洼');
+    assert_eq!(gt, 9);
+    assert_eq!((s.n_pred, s.matched), (9, 9), "洼: {s:?}");
+}
+
+#[test]
 fn golden_sui_shan_right_vertical_is_no_hook() {
     // 山 in 岁: the right 竖 meets the end of the 竖折's 横 and is short enough to be a hook,
     // but no hook rises straight up off a 横 (connect::flat_then_up): three strokes.

@@ -172,6 +172,55 @@ pub fn entry_knob(da: [f64; 2], wa: f64, wb: f64, dev: f64) -> Option<f64> {
     (down - up >= ENTRY_MIN_WIDER_PX).then_some(down - up)
 }
 
+/// Two steep branches crossing a 横 (a junction of four branches) whose lines further out run
+/// on in line, but where the lower one bends at least this much (degrees) from its own line
+/// just outside the junction while the upper one runs straight in, are a stroke ending on the
+/// 横 and another starting under it (洼's stacked 土: the lower 竖 starts a little aside and
+/// its skeleton swings over to the upper one's foot): a 竖 that crosses bends, if at all, on
+/// both sides or on its upper one.
+pub const BEND_LOWER_MIN_DEG: f64 = 12.0;
+
+/// ... the upper branch bends at most this much from its own line (degrees) ...
+pub const BEND_UPPER_MAX_DEG: f64 = 5.0;
+
+/// ... and the two lines further out deviate at most this much from straight on (degrees).
+pub const BEND_FAR_MAX_DEG: f64 = 6.0;
+
+/// Direction (work px) of branch `e` of junction `n` further out: from its first to its last
+/// pixel between one stroke width beyond the junction's edge and four median radii further;
+/// None if fewer than three pixels lie there.
+pub fn branch_far_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2]> {
+    let c = g.nodes[n].centre;
+    let r0 = g.nodes[n].radius.max(1.0);
+    let span = (2.0 * g.median_radius).max(4.0);
+    let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
+    let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let pts: Vec<[i32; 2]> = g.oriented(e, n).into_iter().filter(|&q| d(q) >= from && d(q) < to).collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let (a, b) = (pts[0], pts[pts.len() - 1]);
+    Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
+}
+
+/// How much the lower of two steep branches bends from its own line just outside the
+/// junction (degrees), if they are a stroke ending on a 横 and another starting under it
+/// ([`BEND_LOWER_MIN_DEG`]): `da`, `db` the near directions leaving the junction, `fa`, `fb`
+/// the far ones ([`branch_far_dir`]), all work px with y down; `dev` the near deviation from
+/// straight on (degrees). The caller checks the junction's four branches and their lengths.
+pub fn entry_bend(da: [f64; 2], db: [f64; 2], fa: [f64; 2], fb: [f64; 2], dev: f64) -> Option<f64> {
+    let tilt = da[0].abs().atan2(da[1].abs()).to_degrees();
+    if dev < ENTRY_MIN_DEV_DEG
+        || tilt > ENTRY_MAX_TILT_DEG
+        || angle_between(fa, [-fb[0], -fb[1]]) > BEND_FAR_MAX_DEG
+    {
+        return None;
+    }
+    let (ka, kb) = (angle_between(da, fa), angle_between(db, fb));
+    let (lower, upper) = if da[1] > 0.0 { (ka, kb) } else { (kb, ka) };
+    (lower >= BEND_LOWER_MIN_DEG && upper <= BEND_UPPER_MAX_DEG).then_some(lower)
+}
+
 /// A pair of branches [`junction_pairs`] kept apart by [`entry_knob`]: junction, the upper
 /// and the lower branch's edges, their deviation from straight on (degrees) and how much wider
 /// the lower one is (work px).
@@ -187,6 +236,23 @@ pub struct EntryKnob {
     pub dev_deg: f64,
     /// Near half width of the lower branch minus the upper's, work px.
     pub wider_px: f64,
+}
+
+/// A pair of branches [`junction_pairs`] kept apart by [`entry_bend`]: junction, the upper and
+/// the lower branch's edges, their deviation from straight on and the lower one's bend
+/// (degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EntryBend {
+    /// Junction node.
+    pub node: usize,
+    /// Edge of the branch above (a stroke ends there).
+    pub upper: usize,
+    /// Edge of the branch below (a stroke starts there).
+    pub lower: usize,
+    /// Deviation from straight on, degrees.
+    pub dev_deg: f64,
+    /// The lower branch's bend from its own line further out, degrees.
+    pub bend_deg: f64,
 }
 
 /// One branch of a junction: its edge and its partner's edge with the deviation from straight
@@ -206,10 +272,11 @@ pub fn junction_pairs(g: &SkeletonGraph, dist: &[f32]) -> Vec<Vec<BranchPair>> {
     pairing(g, dist).0
 }
 
-/// [`junction_pairs`] and the pairs it kept apart by their entry knob.
-pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<EntryKnob>) {
+/// [`junction_pairs`] and the pairs it kept apart by an entry knob or an entry bend.
+pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<EntryKnob>, Vec<EntryBend>) {
     let mut out = vec![Vec::new(); g.nodes.len()];
     let mut knobs = Vec::new();
+    let mut bends = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -224,6 +291,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<En
         let widths: Vec<Option<f64>> = br.iter().map(|&e| branch_near_width(g, dist, e, n)).collect();
         let long: Vec<bool> =
             br.iter().map(|&e| chain_length(&g.edges[e].pixels) >= ENTRY_MIN_BRANCH_PX).collect();
+        let far: Vec<Option<[f64; 2]>> = br.iter().map(|&e| branch_far_dir(g, e, n)).collect();
         let k = br.len();
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
         let mut dev = vec![vec![f64::INFINITY; k]; k];
@@ -240,21 +308,34 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<En
                     }
                     _ => None,
                 };
-                match knob {
-                    Some(wider_px) => {
+                let bend = match (far[i], far[j]) {
+                    (Some(fa), Some(fb))
+                        if knob.is_none() && k == 4 && long[i] && long[j] && d < PAIR_MAX_DEG =>
+                    {
+                        entry_bend(da, db, fa, fb, d)
+                    }
+                    _ => None,
+                };
+                let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
+                match (knob, bend) {
+                    (Some(wider_px), _) => {
                         if i < j {
-                            let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
                             knobs.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px });
                         }
                     }
-                    None => dev[i][j] = d,
+                    (None, Some(bend_deg)) => {
+                        if i < j {
+                            bends.push(EntryBend { node: n, upper, lower, dev_deg: d, bend_deg });
+                        }
+                    }
+                    (None, None) => dev[i][j] = d,
                 }
             }
         }
         let mate = straightest_pairs(&dev);
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    (out, knobs)
+    (out, knobs, bends)
 }
 
 /// The pairing: the straightest pair of branches first, then the straightest of the rest, and
@@ -331,8 +412,9 @@ pub struct BasicStroke {
 /// Traces all basic strokes of the graph; every alive edge ends up in exactly one.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let (pairs, knobs) = pairing(g, dist);
+    let (pairs, knobs, bends) = pairing(g, dist);
     log_knobs(g, &knobs, t, log);
+    log_bends(g, &bends, t, log);
     log_pairs(g, &pairs, t, log);
     let mut consumed = vec![false; g.edges.len()];
     let mut out: Vec<BasicStroke> = Vec::new();
@@ -447,6 +529,26 @@ fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut V
             .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
             .angle(k.dev_deg)
             .distance(k.wider_px * t.scale),
+        );
+    }
+}
+
+/// Records every pair of branches kept apart by an entry bend.
+fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut Vec<Decision>) {
+    for b in bends {
+        let c = g.nodes[b.node].centre;
+        log.push(
+            Decision::new(
+                Stage::Trace,
+                "entry_bend",
+                vec![format!("N{}", b.node)],
+                format!(
+                    "junction N{}: the branches above and below run on in line further out, but the lower one swings {:.0}° aside just under the crossing stroke while the upper one runs straight in (a stroke ends on it and another starts under it): not paired",
+                    b.node, b.bend_deg
+                ),
+            )
+            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
+            .angle(b.bend_deg),
         );
     }
 }
@@ -667,6 +769,28 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn entry_bend_needs_the_lower_branch_to_swing_aside_alone() {
+        // 洼's 圭: the upper 竖 runs straight into the middle 横 (near and far lines agree), the
+        // lower one leaves it 22° aside and then runs on in line with the upper one.
+        let (up, up_far) = ([0.0, -1.0], [0.0, -1.0]);
+        let (down, down_far) = ([-0.4, 1.0], [0.035, 1.0]);
+        let dev = angle_between(up, [-down[0], -down[1]]);
+        let bend = entry_bend(up, down, up_far, down_far, dev).unwrap();
+        assert!((bend - 23.8).abs() < 0.5, "{bend}");
+        // The same seen from the lower branch.
+        assert!(entry_bend(down, up, down_far, up_far, dev).is_some());
+        // The bend on the upper side: one 竖 crossing, its skeleton pulled inside the 横.
+        let up_bent = [0.4, -1.0];
+        let dev_up = angle_between(up_bent, [0.0, -1.0]);
+        assert_eq!(entry_bend(up_bent, [0.0, 1.0], up_far, [0.0, 1.0], dev_up), None);
+        // The far lines are not in line: two strokes meeting at an angle, left to the pairing.
+        assert_eq!(entry_bend(up, down, up_far, [-0.4, 1.0], dev), None);
+        // Too straight near the junction, or not steep: no rule.
+        assert_eq!(entry_bend(up, [-0.1, 1.0], up_far, down_far, 5.7), None);
+        assert_eq!(entry_bend([1.0, -0.2], [-1.0, 0.6], [1.0, -0.2], [-1.0, 0.2], dev), None);
+    }
 
     #[test]
     fn entry_knob_needs_a_wider_lower_branch_a_bend_and_a_vertical() {
