@@ -37,6 +37,12 @@ pub const TIP_RADIUS_FRAC: f64 = 2.5 / 256.0;
 /// only its corners' spurs as ends, whose radii say nothing about the pen.
 pub const EXCESS_MIN_ENDS: usize = 5;
 
+/// Usual half width at the free ends of the raw skeleton as a fraction of the work size
+/// (3.5 px at 256 px: the median over the 801 reference glyphs; 1.5 px with strokes 2 px
+/// thinner). A glyph whose ends are narrower was written (or scanned) with a thinner pen: its
+/// [`SkeletonGraph::pen_radius`] adds the difference back.
+pub const END_RADIUS_FRAC: f64 = 3.5 / 256.0;
+
 /// What a node is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NodeKind {
@@ -94,10 +100,15 @@ pub struct SkeletonGraph {
     /// Junction centres where a spur was pruned (a stroke end overshooting another), work px.
     pub spur_sites: Vec<[f64; 2]>,
     /// How much wider than a brush tip the stroke ends are: the median half width at the free
-    /// ends of the raw skeleton less [`TIP_RADIUS_FRAC`] of the work size, at least 0 (0 with
-    /// fewer than [`EXCESS_MIN_ENDS`] ends), work px.
+    /// ends of the raw skeleton less [`TIP_RADIUS_FRAC`] of the work size, negative for ends
+    /// narrower than that (a thinner pen; 0 with fewer than [`EXCESS_MIN_ENDS`] ends), work px.
     /// The spur, junction-merge and ring limits subtract it from every half width.
     pub excess_radius: f64,
+    /// The median half width at the usual pen: [`Self::median_radius`] plus how much narrower
+    /// than usual (below [`END_RADIUS_FRAC`] of the work size) the free ends of the raw skeleton
+    /// are; equal to `median_radius` for the usual or a thicker pen, work px. The corner split's
+    /// spans are measured on it: a thinner pen moves no corner and no brush entry.
+    pub pen_radius: f64,
 }
 
 fn at(d: &[f32], w: usize, p: [i32; 2]) -> f64 {
@@ -158,7 +169,10 @@ impl SkeletonGraph {
         let median =
             if radii.is_empty() { None } else { Some(*radii.select_nth_unstable_by(mid, f64::total_cmp).1) };
         g.median_radius = median.unwrap_or(1.0).max(1.0);
-        g.excess_radius = g.end_excess(cfg, log);
+        let end_r = g.end_radius();
+        g.excess_radius = g.end_excess(end_r, cfg, log);
+        let usual = END_RADIUS_FRAC * cfg.work_size_px as f64;
+        g.pen_radius = g.median_radius + end_r.map_or(0.0, |r| (usual - r).max(0.0));
         for _ in 0..4 {
             let a = g.prune_spurs(dist, skel.width, cfg, log);
             let b = g.merge_junctions(cfg, log);
@@ -426,17 +440,26 @@ impl SkeletonGraph {
         bridge
     }
 
-    /// [`Self::excess_radius`] of the raw graph (its end nodes' radii), logged when above 0.
-    fn end_excess(&self, cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> f64 {
+    /// Median half width at the end nodes of the raw graph, work px; None with fewer than
+    /// [`EXCESS_MIN_ENDS`] ends.
+    fn end_radius(&self) -> Option<f64> {
         let mut ends: Vec<f64> =
             self.nodes.iter().filter(|n| n.kind == NodeKind::End).map(|n| n.radius).collect();
         if ends.len() < EXCESS_MIN_ENDS {
-            return 0.0;
+            return None;
         }
         let mid = ends.len() / 2;
-        let end_r = *ends.select_nth_unstable_by(mid, f64::total_cmp).1;
+        Some(*ends.select_nth_unstable_by(mid, f64::total_cmp).1)
+    }
+
+    /// [`Self::excess_radius`] from the raw graph's median end radius `end_r`, logged when
+    /// above 0.
+    fn end_excess(&self, end_r: Option<f64>, cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> f64 {
+        let Some(end_r) = end_r else { return 0.0 };
         let tip = TIP_RADIUS_FRAC * cfg.work_size_px as f64;
-        let excess = (end_r - tip).max(0.0);
+        // Signed: a thinner pen's ends are narrower than a brush tip, and its limits are judged
+        // on the half widths plus the difference.
+        let excess = end_r - tip;
         if excess > 0.0 {
             log.push(
                 Decision::new(
@@ -692,7 +715,9 @@ impl SkeletonGraph {
     /// Splits edges at sharp corners (turn above [`CORNER_TURN_DEG`] over about half a stroke
     /// width on each side), adding a corner node there.
     fn split_corners(&mut self, log: &mut Vec<Decision>) {
-        let l = (self.median_radius.round() as usize).clamp(3, 8);
+        // Spans in pen radii: a thinner pen leaves the glyph's turns where they are.
+        let rr = self.pen_radius;
+        let l = (rr.round() as usize).clamp(3, 8);
         let mut e = 0;
         while e < self.edges.len() {
             if !self.edges[e].alive {
@@ -705,7 +730,7 @@ impl SkeletonGraph {
             // Keep clear of corners already split (a rounded corner turns in two halves).
             // Near a line end a sharp turn is the brush's entry or exit (a serif), not a corner
             // between two strokes: keep SERIF_RADII median radii clear of free ends.
-            let serif = (SERIF_RADII * self.median_radius).round() as usize;
+            let serif = (SERIF_RADII * rr).round() as usize;
             let keep = |kind: NodeKind| match kind {
                 NodeKind::Corner => 2 * l,
                 NodeKind::End => l.max(serif),
@@ -733,7 +758,7 @@ impl SkeletonGraph {
                 let i = refine_corner(&pix, i, l);
                 let id = self.nodes.len();
                 let mut node = make_node_r(NodeKind::Corner, vec![pix[i]], 0.0);
-                node.radius = self.median_radius;
+                node.radius = rr;
                 self.nodes.push(node);
                 self.remove_edge(e);
                 self.add_edge(a, id, pix[..=i].to_vec());
@@ -1141,6 +1166,21 @@ mod width_tests {
             ([128.0, 128.0], [50.0, 206.0], 5.0, 3.0),
         ];
         assert_shape_at_every_width(&x, (vec![4], 4));
+    }
+
+    #[test]
+    fn a_thinner_pen_keeps_the_usual_pen_radius() {
+        let (usual, _) = graph_of(&overshooting_t(), 0.0);
+        let (thin, _) = graph_of(&overshooting_t(), -1.5);
+        assert!(
+            thin.excess_radius < usual.excess_radius - 1.0,
+            "{} {}",
+            usual.excess_radius,
+            thin.excess_radius
+        );
+        assert!(thin.median_radius < usual.median_radius - 1.0);
+        assert!((thin.pen_radius - usual.pen_radius).abs() < 1.0, "{} {}", usual.pen_radius, thin.pen_radius);
+        assert!(usual.pen_radius >= usual.median_radius);
     }
 
     #[test]
