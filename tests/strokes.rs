@@ -63,6 +63,16 @@ fn golden_gua_stacked_tu_verticals_are_two_strokes() {
 }
 
 #[test]
+fn wa_stacked_tu_verticals_swinging_aside_are_two_strokes() {
+    // 圭 in 洼: the lower 土's 竖 starts a little left of the upper one's foot and its skeleton
+    // swings over to it under the middle 横, with no wider entry knob; the bend on the lower
+    // side only keeps them apart (trace::entry_bend). All nine strokes found and matched.
+    let (gt, s) = golden('洼');
+    assert_eq!(gt, 9);
+    assert_eq!((s.n_pred, s.matched), (9, 9), "洼: {s:?}");
+}
+
+#[test]
 fn golden_sui_shan_right_vertical_is_no_hook() {
     // 山 in 岁: the right 竖 meets the end of the 竖折's 横 and is short enough to be a hook,
     // but no hook rises straight up off a 横 (connect::flat_then_up): three strokes.
@@ -88,6 +98,36 @@ fn golden_liao_pie_then_down_by_the_chords() {
     // 疗: a 撇 and a piece running straight down from its end are two strokes, read from the
     // whole pieces (their joint's directions bend towards each other).
     assert_strokes_found('疗', 7);
+}
+
+#[test]
+fn golden_ju_square_corner_is_two_strokes() {
+    // 拘: 句's 口 turns down then right at its bottom-left corner, but the corner is square (no
+    // 竖折's heavy corner, connect::SQUARE_CORNER_MAX_BEHIND_RADII): the left 竖 and the bottom
+    // 横 are two strokes.
+    assert_golden('拘', 8);
+}
+
+#[test]
+fn golden_tun_shu_wan_gou_keeps_its_hook() {
+    // 屯: the 竖弯钩's hook rises off the 弯 turning back only about 58° at the joint
+    // (connect::HOOK_BACK_MIN_TURN_DEG): still the stroke's hook, not a stroke of its own.
+    assert_strokes_found('屯', 4);
+}
+
+#[test]
+fn golden_ze_vertical_entry_is_its_head() {
+    // 则: 贝's right 竖 starts with a short pressed-in piece at the junction under the 横折;
+    // it runs into the joint its own way while the 竖 leaves it, so it is the 竖's head, not
+    // a hook written against it (which left it a stroke of its own).
+    assert_golden('则', 6);
+}
+
+#[test]
+fn golden_hua_steep_ti_after_the_vertical_is_one_stroke() {
+    // 话: 讠's 横折提 ends in a 提 steep enough to read as a 撇 written into the 竖's foot; it
+    // is much thicker there than at its tip, so it starts there: one stroke with the 竖.
+    assert_golden('话', 8);
 }
 
 #[test]
