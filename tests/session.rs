@@ -47,6 +47,34 @@ fn paper_disturbance_simulated_write() {
     }
 }
 
+#[test]
+fn the_default_tracker_writes_closer_than_the_alpha_beta_blend_tracker() {
+    // Session 5's tracker (adaptive alpha-beta, each estimate blended in over one frame,
+    // constant-velocity prediction) against the default (multi-model, applied at once, velocity
+    // decaying): the RMS over seeds 1–5 of the paper disturbance on the simulated clock. Both
+    // complete every session, so the blend path is exercised too.
+    let rms = |old: bool| {
+        let mut sq = 0.0;
+        for seed in 1..=5 {
+            let mut p = sim_profile(DisturbanceKind::Paper);
+            p.session.seed = seed;
+            if old {
+                p.tracking.filter = scribe::profile::FilterKind::AlphaBeta;
+                p.tracking.blend_ms = 1000.0 / p.camera.fps;
+                p.tracking.velocity_decay_ms = 0.0;
+            }
+            let opts = SessionOptions { auto_start: true, ..Default::default() };
+            let r = run_simulated(&p, &skill(&p), &opts).unwrap();
+            assert!(r.report.completed, "old {old}, seed {seed}: {:?}", r.final_state);
+            sq += r.report.rms_mm.powi(2);
+        }
+        (sq / 5.0).sqrt()
+    };
+    let (new, old) = (rms(false), rms(true));
+    println!("paper disturbance, seeds 1-5: default {new:.3} mm, alpha-beta + blend {old:.3} mm");
+    assert!(new < old, "default {new} mm vs alpha-beta + blend {old} mm");
+}
+
 use scribe::arm::sim::SimArmFaults;
 use scribe::session::control::OperatorCommand;
 use scribe::session::plan::SegmentKind;

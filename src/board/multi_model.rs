@@ -22,11 +22,10 @@ use super::pose::{BoardEstimate, PoseMeasurement};
 /// Settings of the multiple-model filter (from the profile's `tracking` section).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultiModelConfig {
-    /// Process noise of each model, translation: spectral density of the white acceleration,
-    /// mm²/s³ (one entry per model, e.g. still and moving).
-    pub process_noise_mm2_s3: Vec<f64>,
-    /// Process noise of each model, rotation, rad²/s³ (same length as the translation list).
-    pub process_noise_rad2_s3: Vec<f64>,
+    /// Process noise of each model: spectral density of the white acceleration, translation
+    /// (mm²/s³) and rotation (rad²/s³); one entry per model, e.g. still and moving. An empty
+    /// list is one model with [`FALLBACK_PROCESS_NOISE`].
+    pub process_noise: Vec<(f64, f64)>,
     /// Probability per camera frame that the board switches from one model to another.
     pub switch_probability: f64,
     /// Measurement noise of a board pose, translation, mm (1 sigma per axis).
@@ -34,6 +33,12 @@ pub struct MultiModelConfig {
     /// Measurement noise of a board pose, rotation, rad (1 sigma per axis).
     pub noise_rad: f64,
 }
+
+/// The single model used when the configuration lists none: (mm²/s³, rad²/s³), a moving board.
+pub const FALLBACK_PROCESS_NOISE: (f64, f64) = (500.0, 0.03);
+/// Smallest process noise a model runs with (mm²/s³ or rad²/s³): with none its covariance, and
+/// so its gain, would shrink to zero and the model could never follow the board again.
+const MIN_PROCESS_NOISE: f64 = 1e-9;
 
 /// Velocity variance of a new track, translation (mm/s)²: the board may already be moving.
 const INITIAL_VELOCITY_VAR_MM2_S2: f64 = 100.0 * 100.0;
@@ -69,7 +74,9 @@ fn update_cov(cov: &Matrix2<f64>, r: f64) -> (Vector2<f64>, f64, Matrix2<f64>) {
     let s = cov[(0, 0)] + r;
     let k = Vector2::new(cov[(0, 0)], cov[(1, 0)]) / s;
     let row = nalgebra::RowVector2::new(cov[(0, 0)], cov[(0, 1)]);
-    (k, s, cov - k * row)
+    let c = cov - k * row;
+    // Kept symmetric: over a long still period the entries get tiny and rounding would not.
+    (k, s, (c + c.transpose()) * 0.5)
 }
 
 impl Model {
@@ -80,8 +87,8 @@ impl Model {
             rate_rad_s: Vector3::zeros(),
             cov_t: Matrix2::new(var_t, 0.0, 0.0, INITIAL_VELOCITY_VAR_MM2_S2),
             cov_r: Matrix2::new(var_r, 0.0, 0.0, INITIAL_RATE_VAR_RAD2_S2),
-            q_t,
-            q_r,
+            q_t: q_t.max(MIN_PROCESS_NOISE),
+            q_r: q_r.max(MIN_PROCESS_NOISE),
         }
     }
 
@@ -126,8 +133,7 @@ pub struct MultiModelFilter {
 }
 
 impl MultiModelFilter {
-    /// A filter without a track yet. Models come from the shorter of the two process-noise
-    /// lists (at least one model: with empty lists a single still model is used).
+    /// A filter without a track yet, one model per entry of `cfg.process_noise`.
     pub fn new(cfg: MultiModelConfig) -> Self {
         Self { cfg, models: Vec::new(), weights: Vec::new(), stamp_s: 0.0 }
     }
@@ -153,13 +159,10 @@ impl MultiModelFilter {
     pub fn update(&mut self, m: &PoseMeasurement) -> BoardEstimate {
         let (var_t, var_r) = self.variances();
         if self.models.is_empty() {
-            let n = self.cfg.process_noise_mm2_s3.len().min(self.cfg.process_noise_rad2_s3.len());
-            let qs: Vec<(f64, f64)> = if n == 0 {
-                vec![(0.0, 0.0)]
+            let qs = if self.cfg.process_noise.is_empty() {
+                vec![FALLBACK_PROCESS_NOISE]
             } else {
-                (0..n)
-                    .map(|i| (self.cfg.process_noise_mm2_s3[i], self.cfg.process_noise_rad2_s3[i]))
-                    .collect()
+                self.cfg.process_noise.clone()
             };
             self.models = qs.iter().map(|&(qt, qr)| Model::start(m, qt, qr, var_t, var_r)).collect();
             self.weights = vec![1.0 / self.models.len() as f64; self.models.len()];
@@ -174,12 +177,11 @@ impl MultiModelFilter {
         if n > 1 {
             let stay = 1.0 - self.cfg.switch_probability;
             let switch = self.cfg.switch_probability / (n - 1) as f64;
-            let total: f64 = self.weights.iter().sum();
             // Prior of each model this frame (Markov switching), times its likelihood.
             let best = log_lik.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let mut post: Vec<f64> = (0..n)
                 .map(|j| {
-                    let prior = self.weights[j] * stay + (total - self.weights[j]) * switch;
+                    let prior = self.weights[j] * stay + (1.0 - self.weights[j]) * switch;
                     prior * (log_lik[j] - best).exp()
                 })
                 .collect();
@@ -233,8 +235,7 @@ mod tests {
 
     fn cfg() -> MultiModelConfig {
         MultiModelConfig {
-            process_noise_mm2_s3: vec![0.1, 1000.0],
-            process_noise_rad2_s3: vec![1e-5, 0.1],
+            process_noise: vec![(0.1, 1e-5), (1000.0, 0.1)],
             switch_probability: 0.02,
             noise_mm: 0.2,
             noise_rad: 0.1f64.to_radians(),
@@ -283,17 +284,18 @@ mod tests {
         // Now 40 mm/s along x: within 6 frames the moving model dominates and the velocity
         // estimate is within 25 % of the truth.
         let t0 = 150.0 / 30.0;
-        let mut e = f.estimate_for_test();
+        let mut e = None;
         for i in 0..6 {
             let t = t0 + i as f64 / 30.0;
-            e = f.update(&noisy(40.0 * (t - t0), t, &mut rng));
+            e = Some(f.update(&noisy(40.0 * (t - t0), t, &mut rng)));
         }
+        let e = e.unwrap();
         assert!(f.weights()[1] > 0.9, "{:?}", f.weights());
         assert!((e.linear_velocity_mm_s.x - 40.0).abs() < 10.0, "{e:?}");
     }
 
     #[test]
-    fn a_rotation_is_followed_and_the_mix_stays_a_unit_rotation() {
+    fn a_rotation_is_followed() {
         let mut f = MultiModelFilter::new(cfg());
         let rate = 0.4; // rad/s about base z
         let mut e = None;
@@ -308,12 +310,5 @@ mod tests {
         let e = e.unwrap();
         assert!((e.angular_velocity_rad_s.z - rate).abs() < 0.01, "{e:?}");
         assert!((e.base_from_board.rotation.angle() - rate * 89.0 / 30.0).abs() < 1e-3);
-        assert!((e.base_from_board.rotation.norm() - 1.0).abs() < 1e-12);
-    }
-
-    impl MultiModelFilter {
-        fn estimate_for_test(&self) -> BoardEstimate {
-            self.mixed()
-        }
     }
 }

@@ -65,10 +65,10 @@ impl BoardEstimate {
 
     /// The pose predicted to session time `at_s` with the velocity decaying exponentially with
     /// time constant `decay_s` (s): the board moves v·τ·(1 − e^(−Δt/τ)) instead of v·Δt, as a
-    /// person's push ends rather than going on. `decay_s` ≤ 0 is constant velocity
-    /// ([`Self::predict`]).
+    /// person's push ends rather than going on; the rotation rate decays alike. `decay_s` ≤ 0,
+    /// or a time before the estimate's stamp, is constant velocity ([`Self::predict`]).
     pub fn predict_decaying(&self, at_s: f64, decay_s: f64) -> Isometry3<f64> {
-        if decay_s <= 0.0 {
+        if decay_s <= 0.0 || at_s <= self.stamp_s {
             return self.predict(at_s);
         }
         let dt = at_s - self.stamp_s;
@@ -157,8 +157,12 @@ impl PoseFilter {
             multi: (cfg.filter == FilterKind::MultiModel).then(|| {
                 let to_rad2 = std::f64::consts::PI.powi(2) / 180f64.powi(2);
                 MultiModelFilter::new(MultiModelConfig {
-                    process_noise_mm2_s3: cfg.process_noise_mm2_s3.clone(),
-                    process_noise_rad2_s3: cfg.process_noise_deg2_s3.iter().map(|q| q * to_rad2).collect(),
+                    process_noise: cfg
+                        .process_noise_mm2_s3
+                        .iter()
+                        .zip(&cfg.process_noise_deg2_s3)
+                        .map(|(qt, qr)| (*qt, qr * to_rad2))
+                        .collect(),
                     switch_probability: cfg.switch_probability,
                     noise_mm: cfg.expected_noise_mm,
                     noise_rad: cfg.expected_noise_deg.to_radians(),
@@ -249,6 +253,7 @@ impl PoseFilter {
                     tracked: true,
                 }
             }
+            // `multi-model` returned above (its bank exists whenever it is the kind).
             FilterKind::AlphaBeta | FilterKind::MultiModel => {
                 let predicted = prev.predict(m.stamp_s);
                 let rp = m.base_from_board.translation.vector - predicted.translation.vector;

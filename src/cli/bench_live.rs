@@ -26,7 +26,8 @@ pub struct Args {
     /// Use the in-process sim arm instead of the EC emulator.
     #[arg(long)]
     pub sim_arm: bool,
-    /// Keep each row's log and report in this folder (row name subfolders).
+    /// Keep each row's log and report in this folder (`row<i>` subfolders; with `--sim-clock`,
+    /// `row<i>/seed<n>` logs).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print the rows as JSON.
@@ -123,11 +124,6 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         p.session.disturbance = DisturbanceKind::Paper;
         p.camera.kind = crate::profile::CameraKind::Rendered;
     }));
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(CommandError::runtime)?;
     let header = format!(
         "scribe bench live: 中 ({} strokes), camera {} Hz / {} ms / {} mm, {}°, arm {:?} at {} Hz, seed {}",
         skill.strokes.len(),
@@ -152,6 +148,11 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     if args.sim_clock {
         return run_sim_clock(args, &base, &rows, &skill);
     }
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(CommandError::runtime)?;
     let mut out = Vec::new();
     for (i, (name, f)) in rows.iter().enumerate() {
         let mut p = base.clone();
@@ -222,7 +223,7 @@ fn run_sim_clock(
 ) -> CommandResult {
     let seeds: Vec<u64> = (args.seed..args.seed.saturating_add(args.seeds)).collect();
     let mut table = Vec::new();
-    for (name, f) in rows {
+    for (i, (name, f)) in rows.iter().enumerate() {
         if *name == RENDERED_ROW {
             continue;
         }
@@ -231,8 +232,15 @@ fn run_sim_clock(
             let mut p = base.clone();
             f(&mut p);
             p.session.seed = seed;
-            let opts =
-                SessionOptions { character: Some("中".into()), auto_start: true, ..Default::default() };
+            // With --out each session's log goes to DIR/row<i>/seed<n>/session.jsonl.
+            let out_dir =
+                args.out.as_ref().map(|d| d.join(format!("row{}", i + 1)).join(format!("seed{seed}")));
+            let opts = SessionOptions {
+                out_dir,
+                character: Some("中".into()),
+                auto_start: true,
+                ..Default::default()
+            };
             let res = crate::session::live::run_simulated(&p, skill, &opts).map_err(CommandError::runtime)?;
             reports.push(res.report);
         }

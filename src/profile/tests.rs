@@ -70,6 +70,22 @@ fn several_violations_are_all_reported() {
 }
 
 #[test]
+fn tracking_filter_settings_are_checked() {
+    for (yaml, key, says) in [
+        ("tracking:\n  process_noise_deg2_s3: [1]\n", "tracking.process_noise_deg2_s3", "as many models"),
+        ("tracking:\n  process_noise_mm2_s3: []\n", "tracking.process_noise_mm2_s3", "1 to 8 models"),
+        ("tracking:\n  process_noise_mm2_s3: [0, 500]\n", "tracking.process_noise_mm2_s3", "> 0"),
+        ("tracking:\n  process_noise_deg2_s3: [-1, 100]\n", "tracking.process_noise_deg2_s3", "> 0"),
+        ("tracking:\n  switch_probability: 0.9\n", "tracking.switch_probability", "must be in"),
+        ("tracking:\n  blend_ms: -1\n", "tracking.blend_ms", "must be in"),
+        ("tracking:\n  velocity_decay_ms: .nan\n", "tracking.velocity_decay_ms", "must be in"),
+    ] {
+        let e = err_text(yaml);
+        assert!(e.contains(key) && e.contains(says), "{yaml}: {e}");
+    }
+}
+
+#[test]
 fn sequence_element_is_located() {
     let e = err_text(
         "board:\n  markers:\n    - { id: 0, center_mm: [0, 0] }\n    - { id: 0, center_mm: [10, 0] }\n",

@@ -213,8 +213,8 @@ pub fn validate(p: &Profile) -> Vec<Violation> {
         ("tracking.process_noise_mm2_s3", &t.process_noise_mm2_s3),
         ("tracking.process_noise_deg2_s3", &t.process_noise_deg2_s3),
     ] {
-        if let Some(bad) = list.iter().find(|q| !(q.is_finite() && **q >= 0.0)) {
-            c.fail(key, format!("entries must be finite and >= 0, got {bad}"));
+        if let Some(bad) = list.iter().find(|q| !(q.is_finite() && **q > 0.0)) {
+            c.fail(key, format!("entries must be finite and > 0, got {bad}"));
         }
     }
     c.range("tracking.switch_probability", t.switch_probability, 1e-9, 0.5);

@@ -233,12 +233,6 @@ impl Controller {
         self.lookahead_s = self.period_s + lookahead_s.max(0.0) + 2.0 / self.smooth_omega;
     }
 
-    /// Sets how long a new estimate's correction is blended in, s (default: the profile's
-    /// `tracking.blend_ms`; 0 = applied at once).
-    pub fn set_blend_s(&mut self, blend_s: f64) {
-        self.blend_s = blend_s.max(0.0);
-    }
-
     /// The safety state.
     pub fn state(&self) -> &SafetyState {
         self.safety.state()
