@@ -25,6 +25,12 @@ pub const HOOK_BACK_RATIO: f64 = 0.5;
 /// 乚) rises off the flat end of the 弯 at only 50–60° as the joint's directions are measured.
 pub const HOOK_BACK_MIN_TURN_DEG: f64 = 50.0;
 
+/// Smallest turn, degrees, at which `orient` takes a short end piece for a hook when it sets a
+/// stroke's direction (written last, so the stroke runs away from it). Stricter than
+/// [`HOOK_BACK_MIN_TURN_DEG`], which only decides the join: at 50° here direction accuracy
+/// falls 0.986 → 0.985 and exact order 0.422 → 0.417 on the 801 (session 6).
+pub const ORIENT_HOOK_MIN_TURN_DEG: f64 = 60.0;
+
 /// One end of a basic stroke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct EndRef {
@@ -613,7 +619,7 @@ fn orient(
     let is_hook = |r: &BasicRef, nb: &BasicRef, turn: Option<&f64>| {
         let (l, ln) = (basics[r.basic].length, basics[nb.basic].length);
         let t = turn.copied().unwrap_or(0.0);
-        t > 60.0 && (l < hook_len || l < hook_ratio * ln)
+        t > ORIENT_HOOK_MIN_TURN_DEG && (l < hook_len || l < hook_ratio * ln)
     };
     let n = chain.len();
     let hook_last = n >= 2 && is_hook(&chain[n - 1], &chain[n - 2], turns.last());
