@@ -414,16 +414,23 @@ impl SimCamera {
 pub struct Tracker {
     filter: PoseFilter,
     nominal: Isometry3<f64>,
+    /// A gap between measurements longer than this restarts the track, s (`loss_timeout_ms`).
+    restart_after_s: f64,
 }
 
 impl Tracker {
     /// A tracker with the profile's filter; `nominal` is published until the first fix.
     pub fn new(cfg: &crate::profile::TrackingConfig, nominal: Isometry3<f64>) -> Self {
-        Self { filter: PoseFilter::new(cfg), nominal }
+        Self { filter: PoseFilter::new(cfg), nominal, restart_after_s: cfg.loss_timeout_ms / 1000.0 }
     }
 
-    /// Folds in a measurement.
+    /// Folds in a measurement. After a gap longer than the loss timeout (tracking was lost) the
+    /// track restarts from this measurement: the velocity from before the gap says nothing of
+    /// where the board went meanwhile.
     pub fn update(&mut self, m: &PoseMeasurement) {
+        if self.filter.estimate().is_some_and(|e| m.stamp_s - e.stamp_s > self.restart_after_s) {
+            self.filter.reset();
+        }
         self.filter.update(m);
     }
 
@@ -449,6 +456,27 @@ mod tests {
         let p = Profile::default();
         let cfg = SessionConfig { disturbance: kind, ..p.session.clone() };
         BoardSim::new(p.board.base_from_board.isometry(), &cfg).unwrap()
+    }
+
+    #[test]
+    fn a_track_restarts_after_a_gap_longer_than_the_loss_timeout() {
+        let cfg = crate::profile::TrackingConfig::default();
+        let mut tr = Tracker::new(&cfg, Isometry3::identity());
+        // 30 mm/s along x for 2 s, then the markers are hidden for 1 s while the board stops.
+        for i in 0..60 {
+            let t = i as f64 / 30.0;
+            tr.update(&PoseMeasurement {
+                base_from_board: Isometry3::translation(30.0 * t, 0.0, 0.0),
+                stamp_s: t,
+            });
+        }
+        assert!(tr.estimate().linear_velocity_mm_s.x > 20.0);
+        let back = PoseMeasurement { base_from_board: Isometry3::translation(60.0, 0.0, 0.0), stamp_s: 3.0 };
+        tr.update(&back);
+        let e = tr.estimate();
+        // A fresh track at the new pose, at rest: not a 30 mm/s velocity carried across the gap.
+        assert!((e.base_from_board.translation.vector.x - 60.0).abs() < 1e-9, "{e:?}");
+        assert_eq!(e.linear_velocity_mm_s, Vector3::zeros());
     }
 
     #[test]
