@@ -291,14 +291,17 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<En
         let widths: Vec<Option<f64>> = br.iter().map(|&e| branch_near_width(g, dist, e, n)).collect();
         let long: Vec<bool> =
             br.iter().map(|&e| chain_length(&g.edges[e].pixels) >= ENTRY_MIN_BRANCH_PX).collect();
-        let far: Vec<Option<[f64; 2]>> = br.iter().map(|&e| branch_far_dir(g, e, n)).collect();
         let k = br.len();
+        // The far lines only matter to the entry bend, which only looks at 4-branch junctions.
+        let far: Vec<Option<[f64; 2]>> =
+            if k == 4 { br.iter().map(|&e| branch_far_dir(g, e, n)).collect() } else { vec![None; k] };
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
         let mut dev = vec![vec![f64::INFINITY; k]; k];
+        // Each unordered pair once (i < j); its deviation is stored both ways.
         for i in 0..k {
-            for j in 0..k {
+            for j in i + 1..k {
                 let ((a, da), (b, db)) = (rays[i], rays[j]);
-                if i == j || branch_offset(a, da, b, db) > max_offset {
+                if branch_offset(a, da, b, db) > max_offset {
                     continue;
                 }
                 let d = angle_between(da, [-db[0], -db[1]]);
@@ -319,16 +322,15 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<En
                 let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
                 match (knob, bend) {
                     (Some(wider_px), _) => {
-                        if i < j {
-                            knobs.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px });
-                        }
+                        knobs.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px })
                     }
                     (None, Some(bend_deg)) => {
-                        if i < j {
-                            bends.push(EntryBend { node: n, upper, lower, dev_deg: d, bend_deg });
-                        }
+                        bends.push(EntryBend { node: n, upper, lower, dev_deg: d, bend_deg })
                     }
-                    (None, None) => dev[i][j] = d,
+                    (None, None) => {
+                        dev[i][j] = d;
+                        dev[j][i] = d;
+                    }
                 }
             }
         }
