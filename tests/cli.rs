@@ -78,6 +78,12 @@ fn bench_live_rejects_an_impossible_camera_override_before_running() {
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
         assert!(String::from_utf8_lossy(&out.stderr).contains("--seeds"), "{args:?}");
     }
+    // Repeated runs only in real time (the simulated clock repeats itself exactly).
+    for args in [&["--repeat", "0"][..], &["--repeat", "2", "--sim-clock"][..]] {
+        let out = scribe().args(["bench", "live"]).args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--repeat"), "{args:?}");
+    }
 }
 
 #[test]

@@ -49,6 +49,11 @@ pub struct Args {
     /// the seeds' RMS, mean and worst max). With more than one seed `--sim-clock` is required.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub seeds: u64,
+    /// Real time only: run every row this many times with the same seed and report each row's
+    /// median and range (frames and ticks fall differently against the wall clock each run, so
+    /// real-time figures vary from run to run; the simulated clock does not).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub repeat: u32,
 }
 
 /// The name of the rendered-camera row (feature `opencv`).
@@ -91,6 +96,12 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         return Err(CommandError::input(format!(
             "--seeds {}: must be 1, or more than 1 with --sim-clock (a real-time run takes about 2 minutes a seed)",
             args.seeds
+        )));
+    }
+    if args.repeat == 0 || (args.repeat > 1 && args.sim_clock) {
+        return Err(CommandError::input(format!(
+            "--repeat {}: must be 1, or more than 1 in real time (the simulated clock repeats itself exactly)",
+            args.repeat
         )));
     }
     let skill = skill_for_char('中', None, None, &base)?;
@@ -153,31 +164,58 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         .enable_all()
         .build()
         .map_err(CommandError::runtime)?;
-    let mut out = Vec::new();
-    for (i, (name, f)) in rows.iter().enumerate() {
-        let mut p = base.clone();
-        f(&mut p);
-        let opts = SessionOptions {
-            out_dir: Some(log_root.join(format!("row{}", i + 1))),
-            character: Some("中".into()),
-            profile_name: ctx.profile_name.clone(),
-            auto_start: true,
-            ..Default::default()
-        };
-        let res = rt.block_on(run_session(&p, &skill, &opts, false))?;
-        if let (Some(d), Some(_)) = (&opts.out_dir, &args.out) {
-            super::write::write_outputs(d, &res)?;
+    // runs[r][i]: run r, row i.
+    let mut runs: Vec<Vec<Row>> = Vec::new();
+    for r in 0..args.repeat {
+        let mut out = Vec::new();
+        for (i, (name, f)) in rows.iter().enumerate() {
+            let mut p = base.clone();
+            f(&mut p);
+            let row_dir = log_root.join(format!("row{}", i + 1));
+            let opts = SessionOptions {
+                out_dir: Some(if args.repeat > 1 { row_dir.join(format!("run{}", r + 1)) } else { row_dir }),
+                character: Some("中".into()),
+                profile_name: ctx.profile_name.clone(),
+                auto_start: true,
+                ..Default::default()
+            };
+            let res = rt.block_on(run_session(&p, &skill, &opts, false))?;
+            if let (Some(d), Some(_)) = (&opts.out_dir, &args.out) {
+                super::write::write_outputs(d, &res)?;
+            }
+            if args.repeat > 1 {
+                eprintln!("  run {}/{}, {name}: done ({})", r + 1, args.repeat, state_text(&res.final_state));
+            } else {
+                eprintln!("  {name}: done ({})", state_text(&res.final_state));
+            }
+            out.push(Row { name, report: res.report });
         }
-        eprintln!("  {name}: done ({})", state_text(&res.final_state));
-        out.push(Row { name, report: res.report });
+        runs.push(out);
     }
     if args.out.is_none() {
         let _ = std::fs::remove_dir_all(&scratch);
     }
     if args.json {
-        let v: Vec<_> = out.iter().map(|r| serde_json::json!({"row": r.name, "report": r.report})).collect();
+        let v: Vec<_> = if args.repeat > 1 {
+            (0..rows.len())
+                .map(|i| {
+                    let reps: Vec<_> = runs.iter().map(|run| &run[i].report).collect();
+                    serde_json::json!({"row": rows[i].0, "runs": reps})
+                })
+                .collect()
+        } else {
+            runs.iter().flatten().map(|r| serde_json::json!({"row": r.name, "report": r.report})).collect()
+        };
         println!("{}", serde_json::to_string_pretty(&v).map_err(CommandError::runtime)?);
         return Ok(());
+    }
+    if args.repeat > 1 {
+        print_repeated(&runs);
+        return Ok(());
+    }
+    let out = runs.into_iter().next().unwrap_or_default();
+    if out.len() < 2 {
+        return Err(CommandError::runtime("bench live: a row did not report"));
     }
     println!(
         "{:<36} {:>8} {:>8} {:>7} {:>6} {:>12} {:>12} {:>9}",
@@ -212,6 +250,82 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     println!("  tick compute p99 ≤ 100 µs (worst row): {compute:.1} µs {}", t(compute <= 100.0));
     println!("  tick jitter p99 ≤ 1 ms (worst row): {:.0} µs {}", jitter, t(jitter <= 1000.0));
     Ok(())
+}
+
+/// The median of `v` (the mean of the middle two for an even count; 0 when empty).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    match n {
+        0 => 0.0,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// `--repeat N`: each row's median and range over the runs, and how many runs meet each target.
+fn print_repeated(runs: &[Vec<Row>]) {
+    let n = runs.len();
+    let rows = runs.first().map_or(0, Vec::len);
+    let col =
+        |i: usize, f: fn(&Report) -> f64| -> Vec<f64> { runs.iter().map(|r| f(&r[i].report)).collect() };
+    let range = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        format!("{lo:.3}–{hi:.3}")
+    };
+    println!("{n} real-time runs of every row, same seed");
+    println!(
+        "{:<36} {:>10} {:>14} {:>10} {:>10} {:>12} {:>12} {:>9}",
+        "row",
+        "RMS median",
+        "RMS range mm",
+        "max med.",
+        "max worst",
+        "compute p99",
+        "jitter p99",
+        "completed"
+    );
+    for i in 0..rows {
+        let rms = col(i, |r| r.rms_mm);
+        let max = col(i, |r| r.max_mm);
+        let compute = col(i, |r| r.compute_p99_us).into_iter().fold(0.0, f64::max);
+        let jitter = col(i, |r| r.jitter_p99_us).into_iter().fold(0.0, f64::max);
+        let done = runs.iter().filter(|r| r[i].report.completed).count();
+        println!(
+            "{:<36} {:>10.3} {:>14} {:>10.3} {:>10.3} {:>9.1} µs {:>9.0} µs {:>9}",
+            runs[0][i].name,
+            median(rms.clone()),
+            range(&rms),
+            median(max.clone()),
+            max.iter().copied().fold(0.0, f64::max),
+            compute,
+            jitter,
+            format!("{done}/{n}")
+        );
+    }
+    if rows < 2 {
+        return;
+    }
+    let t = |ok: bool| if ok { "met" } else { "MISSED" };
+    let target = |label: &str, v: Vec<f64>, limit: f64, unit: &str| {
+        let k = v.iter().filter(|&&x| x <= limit).count();
+        let m = median(v);
+        let digits = if unit == "mm" { 3 } else { 1 };
+        println!("  {label}: median {m:.digits$} {unit} {}, met in {k} of {n} runs", t(m <= limit));
+    };
+    println!("targets (on each row's median):");
+    target("board+predict RMS ≤ 0.5 mm", col(0, |r| r.rms_mm), 0.5, "mm");
+    target("board+predict max ≤ 2 mm", col(0, |r| r.max_mm), 2.0, "mm");
+    target("no disturbance RMS ≤ 0.1 mm", col(1, |r| r.rms_mm), 0.1, "mm");
+    if let Some(i) = runs[0].iter().position(|r| r.name == RENDERED_ROW) {
+        target("rendered camera board+predict RMS ≤ 0.8 mm", col(i, |r| r.rms_mm), 0.8, "mm");
+    }
+    let worst = |f: fn(&Report) -> f64| -> Vec<f64> {
+        runs.iter().map(|run| run.iter().map(|r| f(&r.report)).fold(0.0, f64::max)).collect()
+    };
+    target("tick compute p99 ≤ 100 µs (worst row)", worst(|r| r.compute_p99_us), 100.0, "µs");
+    target("tick jitter p99 ≤ 1 ms (worst row)", worst(|r| r.jitter_p99_us), 1000.0, "µs");
 }
 
 /// `--sim-clock`: every row over seeds `seed .. seed + seeds` on the simulated clock.
@@ -290,4 +404,16 @@ fn run_sim_clock(
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn median_of_odd_even_and_empty_lists() {
+        assert_eq!(median(vec![0.5, 0.1, 0.3]), 0.3);
+        assert_eq!(median(vec![0.4, 0.1, 0.3, 0.2]), 0.25);
+        assert_eq!(median(Vec::new()), 0.0);
+    }
 }
