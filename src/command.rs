@@ -40,12 +40,16 @@ impl CommandError {
         }
     }
 
-    /// `error: <what>` followed by one `  caused by: <cause>` line per source.
+    /// `error: <what>` followed by one `  caused by: <cause>` line per source whose text the
+    /// lines before do not already say (errors that print their source inline are not repeated).
     pub fn report(&self) -> String {
         let mut out = format!("error: {}", self.error);
         let mut source = self.error.source();
         while let Some(s) = source {
-            out.push_str(&format!("\n  caused by: {s}"));
+            let text = s.to_string();
+            if !out.contains(&text) {
+                out.push_str(&format!("\n  caused by: {text}"));
+            }
             source = s.source();
         }
         out
@@ -60,3 +64,30 @@ impl std::fmt::Display for CommandError {
 
 /// Result of a CLI command.
 pub type CommandResult = Result<(), CommandError>;
+
+#[cfg(test)]
+mod tests {
+    use super::CommandError;
+
+    #[derive(Debug, thiserror::Error)]
+    enum Inner {
+        #[error("unexpected end of file")]
+        Eof,
+    }
+
+    #[derive(Debug, thiserror::Error)]
+    enum Outer {
+        #[error("cannot decode the image: {0}")]
+        Inline(#[source] Inner),
+        #[error("cannot decode the image")]
+        Separate(#[source] Inner),
+    }
+
+    #[test]
+    fn a_cause_already_in_the_message_is_not_repeated() {
+        let r = CommandError::input(Outer::Inline(Inner::Eof)).report();
+        assert_eq!(r, "error: cannot decode the image: unexpected end of file");
+        let r = CommandError::input(Outer::Separate(Inner::Eof)).report();
+        assert_eq!(r, "error: cannot decode the image\n  caused by: unexpected end of file");
+    }
+}
