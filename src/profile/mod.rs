@@ -755,6 +755,10 @@ fn parse_error(text: &str, file: &str, err: serde_path_to_error::Error<serde_yam
     if let Some(cut) = message.find(" at line ") {
         message.truncate(cut);
     }
+    // serde_yaml also starts some messages with the key path; the prefix already says it.
+    if let Some(rest) = message.strip_prefix(&format!("{key}: ")) {
+        message = rest.to_string();
+    }
     let key = if key.is_empty() || key == "." { "(document)".to_string() } else { key };
     ProfileError::Parse { file: file.to_string(), line, column, key, message }
 }

@@ -31,6 +31,13 @@ fn empty_profile_gets_defaults() {
 }
 
 #[test]
+fn a_wrong_type_names_its_key_once() {
+    let e = err_text("robot:\n  control_rate_hz: fast\n");
+    assert_eq!(e.matches("robot.control_rate_hz").count(), 1, "{e}");
+    assert!(e.starts_with("profiles/x.yaml:2:20: robot.control_rate_hz: invalid type"), "{e}");
+}
+
+#[test]
 fn unknown_key_names_file_line_column_and_key() {
     let e = err_text("robot:\n  host: 10.0.0.1\ndmp:\n  alpha_y: 25\n  alpah_x: 4\n");
     assert!(e.starts_with("profiles/x.yaml:5:3: dmp"), "{e}");
