@@ -14,6 +14,7 @@ use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between};
 use super::trace::{BasicStroke, PAIR_MAX_DEG};
 use super::{BasicRef, Stroke, dist, resample_step};
+use crate::lazy_text;
 use crate::profile::ExtractionConfig;
 
 /// A piece that turns back sharply (over [`HOOK_BACK_MIN_TURN_DEG`]) from the stroke it hangs
@@ -240,7 +241,7 @@ pub fn connect(
                         Stage::Connect,
                         "no_join_unpaired",
                         vec![format!("B{}", a.basic), format!("B{}", b.basic)],
-                        format!(
+                        lazy_text!(
                             "B{} and B{} meet at junction N{n} almost straight (turn {turn:.0}°) but the junction pairs their branches otherwise: kept apart",
                             a.basic, b.basic
                         ),
@@ -306,7 +307,7 @@ pub fn connect(
                     Stage::Connect,
                     "no_join_direction",
                     vec![format!("B{}", a.basic), format!("B{}", b.basic)],
-                    format!(
+                    lazy_text!(
                         "B{} and B{} meet at N{n} (turn {turn:.0}°) but one would be written against its direction: kept apart",
                         a.basic, b.basic
                     ),
@@ -336,7 +337,7 @@ pub fn connect(
                         Stage::Connect,
                         "no_hook_up_off_flat",
                         vec![format!("B{}", long.basic), format!("B{}", short.basic)],
-                        format!(
+                        lazy_text!(
                             "B{} would be a hook of B{} at N{n}, but it rises off a flat piece (turn {turn:.0}°): no stroke does, two strokes",
                             short.basic, long.basic
                         ),
@@ -368,7 +369,7 @@ pub fn connect(
                         Stage::Connect,
                         "no_join_frame",
                         vec![format!("B{}", a.basic), format!("B{}", b.basic)],
-                        format!(
+                        lazy_text!(
                             "B{} and B{} meet at a corner turning {turn:.0}° counter-clockwise that closes a frame: two strokes",
                             first.basic, second.basic
                         ),
@@ -390,7 +391,7 @@ pub fn connect(
                         Stage::Connect,
                         "no_join_square_corner",
                         vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                        format!(
+                        lazy_text!(
                             "B{} runs down into corner N{n} and B{} leaves it to the right (turn {turn:.0}°), but the ink reaches only {behind:.1} radii behind the corner (a 竖折's corner is heavier): two strokes meeting square",
                             first.basic, second.basic
                         ),
@@ -409,7 +410,7 @@ pub fn connect(
                     Stage::Connect,
                     "no_join_pie_then_down",
                     vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                    format!(
+                    lazy_text!(
                         "B{} runs down-left (a 撇) into N{n} and B{} leaves it straight down (turn {turn:.0}°): no stroke turns so, two strokes",
                         first.basic, second.basic
                     ),
@@ -433,7 +434,7 @@ pub fn connect(
                         Stage::Connect,
                         "no_join_pie_then_na",
                         vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                        format!(
+                        lazy_text!(
                             "B{} is a 撇 into N{n} and B{} runs on down-right steeply or straight down (turn {turn:.0}°): no stroke turns so, two strokes",
                             first.basic, second.basic
                         ),
@@ -454,10 +455,13 @@ pub fn connect(
                     Stage::Connect,
                     "no_join_turn",
                     vec![format!("B{}", a.basic), format!("B{}", b.basic)],
-                    format!(
-                        "B{} and B{} meet at N{n} but turn {turn:.0}° (> {:.0}°) and neither is short: kept apart",
-                        a.basic, b.basic, cfg.join_max_turn_deg
-                    ),
+                    {
+                        let max_turn = cfg.join_max_turn_deg;
+                        lazy_text!(
+                            "B{} and B{} meet at N{n} but turn {turn:.0}° (> {max_turn:.0}°) and neither is short: kept apart",
+                            a.basic, b.basic
+                        )
+                    },
                 )
                 .at(at_px)
                 .angle(turn),
@@ -496,15 +500,17 @@ pub fn connect(
                 Stage::Connect,
                 if hook { "join_hook" } else { "join_turn" },
                 vec![format!("B{}", a.basic), format!("B{}", b.basic)],
-                format!(
-                    "{} of B{} meets the {} of B{} at {} N{n} within {:.1} px, turn {turn:.0}°: {what}",
-                    if a.last { "end" } else { "start" },
-                    a.basic,
-                    if b.last { "end" } else { "start" },
-                    b.basic,
-                    if g.nodes[n].kind == NodeKind::Junction { "junction" } else { "corner" },
-                    g.nodes[n].radius * scale,
-                ),
+                {
+                    let node = if g.nodes[n].kind == NodeKind::Junction { "junction" } else { "corner" };
+                    let within = g.nodes[n].radius * scale;
+                    lazy_text!(
+                        "{} of B{} meets the {} of B{} at {node} N{n} within {within:.1} px, turn {turn:.0}°: {what}",
+                        if a.last { "end" } else { "start" },
+                        a.basic,
+                        if b.last { "end" } else { "start" },
+                        b.basic,
+                    )
+                },
             )
             .at(at_px)
             .distance(g.nodes[n].radius * scale)
@@ -681,21 +687,19 @@ fn orient(
             (false, false) => "line",
         }
     };
-    log.push(Decision::new(
-        Stage::Direction,
-        rule,
-        names,
-        format!(
+    log.push(Decision::new(Stage::Direction, rule, names, {
+        let (pieces, start) = (chain.clone(), points_px.first().copied().unwrap_or([0.0; 2]));
+        lazy_text!(
             "S{sid} ({kind}, {}): {why}; starts at ({:.0}, {:.0})",
-            chain
+            pieces
                 .iter()
                 .map(|r| format!("B{}{}", r.basic, if r.reversed { "↺" } else { "" }))
                 .collect::<Vec<_>>()
                 .join("+"),
-            points_px.first().map(|p| p[0]).unwrap_or(0.0),
-            points_px.first().map(|p| p[1]).unwrap_or(0.0)
-        ),
-    ));
+            start[0],
+            start[1]
+        )
+    }));
     Stroke { points_px, width_px, basic: chain, kind: kind.to_string() }
 }
 

@@ -14,6 +14,7 @@
 
 use crate::glyph::Bitmap;
 use crate::glyph::thin::NEIGHBOURS;
+use crate::lazy_text;
 use crate::profile::ExtractionConfig;
 
 use super::decision::{Decision, Stage};
@@ -466,7 +467,7 @@ impl SkeletonGraph {
                     Stage::Skeleton,
                     "width_excess",
                     Vec::new(),
-                    format!(
+                    lazy_text!(
                         "the stroke ends are {end_r:.1} px half wide, {excess:.1} px more than a brush tip ({tip:.1} px): spurs, junction merges and rings are judged on the half widths less {excess:.1} px"
                     ),
                 )
@@ -527,7 +528,7 @@ impl SkeletonGraph {
                     Stage::Skeleton,
                     "spur_pruned",
                     vec![format!("N{j}")],
-                    format!("branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px: pruned as a spur"),
+                    lazy_text!("branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px: pruned as a spur"),
                 )
                 .distance(len),
             );
@@ -630,7 +631,7 @@ impl SkeletonGraph {
                     Stage::Skeleton,
                     "junctions_merged",
                     vec![format!("N{a}"), format!("N{b}")],
-                    format!(
+                    lazy_text!(
                         "junctions N{a} and N{b} are {len:.1} px apart, less than {limit:.1} px (about a stroke width): merged into one crossing"
                     ),
                 )
@@ -668,7 +669,7 @@ impl SkeletonGraph {
                         Stage::Skeleton,
                         "ring_cut",
                         vec![format!("N{n}")],
-                        format!("small ring of {l1:.1} px at N{n}: removed (a hole in the ink)"),
+                        lazy_text!("small ring of {l1:.1} px at N{n}: removed (a hole in the ink)"),
                     ));
                     continue;
                 }
@@ -691,7 +692,7 @@ impl SkeletonGraph {
                             Stage::Skeleton,
                             "ring_cut",
                             vec![format!("N{a1}"), format!("N{b1}")],
-                            format!(
+                            lazy_text!(
                                 "small ring of {:.1} px between N{a1} and N{b1}: longer side removed",
                                 l1 + l2
                             ),
@@ -768,9 +769,10 @@ impl SkeletonGraph {
                         Stage::Skeleton,
                         "corner_split",
                         vec![format!("N{id}")],
-                        format!(
+                        lazy_text!(
                             "the skeleton turns {t:.0}° at ({}, {}): split there (corner N{id})",
-                            pix[i][0], pix[i][1]
+                            pix[i][0],
+                            pix[i][1]
                         ),
                     )
                     .angle(t),

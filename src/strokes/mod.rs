@@ -26,7 +26,7 @@ use std::path::Path;
 use image::{DynamicImage, GrayImage};
 use serde::{Deserialize, Serialize};
 
-pub use decision::{Decision, Stage};
+pub use decision::{Decision, Stage, Text};
 pub use trace::{BasicStroke, StopReason};
 
 use crate::glyph::{self, GlyphError, Similarity};
@@ -228,11 +228,11 @@ pub fn refine_input<'a>(
 
 /// The decision that records the glyph's estimated skew and the rotation undone.
 pub fn deskew_decision(g: &glyph::Glyph) -> Decision {
-    let d = &g.deskew;
+    let d = g.deskew;
     let (rule, text) = if d.corrected_deg != 0.0 {
         (
             "deskew",
-            format!(
+            crate::lazy_text!(
                 "the glyph is turned {:.1}° {} (from its horizontal and vertical edges): set upright \
                  before thinning, points mapped back to the image",
                 d.corrected_deg.abs(),
@@ -242,7 +242,7 @@ pub fn deskew_decision(g: &glyph::Glyph) -> Decision {
     } else {
         (
             "skew",
-            format!(
+            crate::lazy_text!(
                 "estimated skew {:+.1}° (from its horizontal and vertical edges): upright enough, not turned",
                 d.skew.rotation_deg
             ),

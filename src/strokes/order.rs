@@ -20,9 +20,10 @@
 //! within a component. No column cut separates a 撇 from the 横 that starts where it starts:
 //! they are the side and roof of an enclosure (广, 疒, 厂), written roof first.
 
-use super::decision::{Decision, Stage};
+use super::decision::{Decision, Stage, Text};
 use super::trace::BasicStroke;
 use super::{Stroke, dist};
+use crate::lazy_text;
 use crate::profile::ExtractionConfig;
 
 /// A component spans at least this fraction of its group across the cut (height of a column,
@@ -340,16 +341,18 @@ fn components(ids: Vec<usize>, geo: &Geometry, tol: f64, log: &mut Vec<Decision>
             [(0, "left_before_right", "columns, left first"), (1, "top_before_bottom", "rows, top first")];
         for (axis, rule, what) in axes {
             if let Some(parts) = cut(&ids, boxes, roof, axis, tol) {
-                let names: Vec<String> = parts
-                    .iter()
-                    .map(|p| p.iter().map(|i| format!("S{i}")).collect::<Vec<_>>().join(" "))
-                    .collect();
-                log.push(Decision::new(
-                    Stage::Order,
-                    rule,
-                    ids.iter().map(|i| format!("S{i}")).collect(),
-                    format!("{} components apart ({what}): {}", parts.len(), names.join(" | ")),
-                ));
+                let groups = parts.clone();
+                let names = move || {
+                    let names: Vec<String> = groups
+                        .iter()
+                        .map(|p| p.iter().map(|i| format!("S{i}")).collect::<Vec<_>>().join(" "))
+                        .collect();
+                    names.join(" | ")
+                };
+                log.push(Decision::new(Stage::Order, rule, ids.iter().map(|i| format!("S{i}")).collect(), {
+                    let n_parts = parts.len();
+                    lazy_text!("{n_parts} components apart ({what}): {}", names())
+                }));
                 let mut parts = parts;
                 if axis == 0 && middle_first(&parts, boxes) {
                     log.push(Decision::new(
@@ -376,7 +379,7 @@ fn components(ids: Vec<usize>, geo: &Geometry, tol: f64, log: &mut Vec<Decision>
                     Stage::Order,
                     "left_before_right_stepped",
                     ids.iter().map(|i| format!("S{i}")).collect(),
-                    format!(
+                    lazy_text!(
                         "2 components apart by a stepped cut (no stroke of one touches the other, each \
                          centre outside the other's box), left first: {}",
                         names.join(" | ")
@@ -815,7 +818,7 @@ pub fn order(
                     Stage::Order,
                     "top_right_dot_last",
                     vec![format!("S{i}")],
-                    format!("S{i} is the dot at the top right of its component (beside a 斜钩, 戈 我 武, or free at the top right of the character, 尤 求): it goes last there"),
+                    lazy_text!("S{i} is the dot at the top right of its component (beside a 斜钩, 戈 我 武, or free at the top right of the character, 尤 求): it goes last there"),
                 ));
             }
         }
@@ -843,53 +846,49 @@ pub fn order(
         };
         done[i] = true;
         out_idx.push(i);
-        let rules: Vec<String> = before[i].iter().map(|&(p, r)| format!("after S{p} ({r})")).collect();
         let p0 = strokes[i].points_px.first().copied().unwrap_or([0.0, 0.0]);
-        let text = if last[i] && !forced {
-            format!(
-                "#{}: S{i}, the dot at the top right of its component after the rest of it{}",
-                step + 1,
-                if rules.is_empty() { String::new() } else { format!(" ({})", rules.join(", ")) }
-            )
-        } else if forced {
-            format!(
-                "#{}: S{i}, the top-left-most left (rules in a cycle, key y + 0.5x = {:.0})",
-                step + 1,
-                keys[i]
-            )
-        } else if rules.is_empty() {
-            format!(
-                "#{}: S{i}, top-to-bottom/left-to-right by its start ({:.0}, {:.0})",
-                step + 1,
-                p0[0],
-                p0[1]
-            )
+        let (after, is_last, key) = (before[i].clone(), last[i], keys[i]);
+        let rule = if forced {
+            "order_cycle"
+        } else if is_last {
+            "top_right_dot_last"
+        } else if after.is_empty() {
+            "top_down_left_right"
         } else {
-            format!(
-                "#{}: S{i}, {} then by its start ({:.0}, {:.0})",
-                step + 1,
-                rules.join(", "),
-                p0[0],
-                p0[1]
-            )
+            "order_rules"
         };
-        log.push(
-            Decision::new(
-                Stage::Order,
-                if forced {
-                    "order_cycle"
-                } else if last[i] {
-                    "top_right_dot_last"
-                } else if rules.is_empty() {
-                    "top_down_left_right"
-                } else {
-                    "order_rules"
-                },
-                vec![format!("S{i}")],
-                text,
-            )
-            .at(p0),
-        );
+        let text = Text::lazy(move || {
+            let rules: Vec<String> = after.iter().map(|&(p, r)| format!("after S{p} ({r})")).collect();
+            if is_last && !forced {
+                format!(
+                    "#{}: S{i}, the dot at the top right of its component after the rest of it{}",
+                    step + 1,
+                    if rules.is_empty() { String::new() } else { format!(" ({})", rules.join(", ")) }
+                )
+            } else if forced {
+                format!(
+                    "#{}: S{i}, the top-left-most left (rules in a cycle, key y + 0.5x = {:.0})",
+                    step + 1,
+                    key
+                )
+            } else if rules.is_empty() {
+                format!(
+                    "#{}: S{i}, top-to-bottom/left-to-right by its start ({:.0}, {:.0})",
+                    step + 1,
+                    p0[0],
+                    p0[1]
+                )
+            } else {
+                format!(
+                    "#{}: S{i}, {} then by its start ({:.0}, {:.0})",
+                    step + 1,
+                    rules.join(", "),
+                    p0[0],
+                    p0[1]
+                )
+            }
+        });
+        log.push(Decision::new(Stage::Order, rule, vec![format!("S{i}")], text).at(p0));
     }
     let mut slots: Vec<Option<Stroke>> = strokes.into_iter().map(Some).collect();
     out_idx.into_iter().filter_map(|i| slots[i].take()).collect()

@@ -26,6 +26,7 @@ use super::graph::{NodeKind, SkeletonGraph};
 use super::trace::BasicStroke;
 use super::{Stroke, dist, polyline_length};
 use crate::glyph::{Bitmap, Similarity};
+use crate::lazy_text;
 
 /// Length over which an end's tangent is measured (chord from the end point to the first point
 /// at least this far from it), work px.
@@ -163,7 +164,7 @@ pub fn refine(mut strokes: Vec<Stroke>, input: &RefineInput<'_>, log: &mut Vec<D
                     Stage::Refine,
                     "end_refine",
                     vec![format!("S{i}")],
-                    format!("S{i}: {}; {}", describe("start", start), describe("end", end)),
+                    lazy_text!("S{i}: {}; {}", describe("start", start), describe("end", end)),
                 )
                 .at(s.points_px[0]),
             );

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length, line_steps};
 use crate::glyph::Similarity;
+use crate::lazy_text;
 
 /// Largest angle between D and a branch for the trace to continue into it, degrees. Fig. 6
 /// never searches backwards; beyond 45° a branch is another basic stroke.
@@ -447,7 +448,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
                 Stage::Trace,
                 "isolated",
                 vec![format!("B{id}")],
-                format!("B{id}: a lone pixel, a dot"),
+                lazy_text!("B{id}: a lone pixel, a dot"),
             ));
             continue;
         }
@@ -516,16 +517,17 @@ fn leave_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
 fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut Vec<Decision>) {
     for k in knobs {
         let c = g.nodes[k.node].centre;
+        let (node, wider_px, dev_deg) = (k.node, k.wider_px * t.scale, k.dev_deg);
         log.push(
             Decision::new(
                 Stage::Trace,
                 "entry_knob",
                 vec![format!("N{}", k.node)],
-                format!(
+                lazy_text!(
                     "junction N{}: the branch below is {:.1} px wider than the one above and they bend {:.0}° (a stroke ends on it and another starts under it with its entry knob): not paired",
-                    k.node,
-                    k.wider_px * t.scale,
-                    k.dev_deg
+                    node,
+                    wider_px,
+                    dev_deg
                 ),
             )
             .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
@@ -544,10 +546,13 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
                 Stage::Trace,
                 "entry_bend",
                 vec![format!("N{}", b.node)],
-                format!(
-                    "junction N{}: the branches above and below run on in line further out, but the lower one swings {:.0}° aside just under the crossing stroke while the upper one runs straight in (a stroke ends on it and another starts under it): not paired",
-                    b.node, b.bend_deg
-                ),
+                {
+                    let (node, bend_deg) = (b.node, b.bend_deg);
+                    lazy_text!(
+                        "junction N{}: the branches above and below run on in line further out, but the lower one swings {:.0}° aside just under the crossing stroke while the upper one runs straight in (a stroke ends on it and another starts under it): not paired",
+                        node, bend_deg
+                    )
+                },
             )
             .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
             .angle(b.bend_deg),
@@ -562,29 +567,37 @@ fn log_pairs(g: &SkeletonGraph, pairs: &[Vec<BranchPair>], t: &Similarity, log: 
             continue;
         }
         let c = g.nodes[n].centre;
+        // The branch directions (image angle, degrees) now; the sentence when it is read.
         let toward = |e: usize| {
             let d = branch_dir(g, e, n);
-            let a = d[1].atan2(d[0]).to_degrees();
-            format!("{:.0}°", -a)
+            -d[1].atan2(d[0]).to_degrees()
         };
         let mut said = Vec::new();
         let mut alone = Vec::new();
         for &(e, m) in ps {
             match m {
-                Some((f, dev)) if e < f => {
-                    said.push(format!("{} with {} ({dev:.0}° off straight)", toward(e), toward(f)))
-                }
+                Some((f, dev)) if e < f => said.push((toward(e), toward(f), dev)),
                 Some(_) => {}
                 None => alone.push(toward(e)),
             }
         }
-        let text = format!(
+        let text = lazy_text!(
             "junction N{n}: branches paired straight through: {}; {}",
-            if said.is_empty() { "none".to_string() } else { said.join(", ") },
+            if said.is_empty() {
+                "none".to_string()
+            } else {
+                said.iter()
+                    .map(|(a, b, dev)| format!("{a:.0}° with {b:.0}° ({dev:.0}° off straight)"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            },
             if alone.is_empty() {
                 "every branch has a partner".to_string()
             } else {
-                format!("unpaired (a stroke ends or starts here): {}", alone.join(", "))
+                format!(
+                    "unpaired (a stroke ends or starts here): {}",
+                    alone.iter().map(|a| format!("{a:.0}°")).collect::<Vec<_>>().join(", ")
+                )
             }
         );
         log.push(
@@ -682,7 +695,7 @@ fn trace_one(
                         Stage::Trace,
                         "cross_straight",
                         vec![format!("B{id}"), format!("N{far}")],
-                        format!(
+                        lazy_text!(
                             "B{id} reaches {} N{far} with D = ({}, {}); the branch {a:.0}° from D continues it straight on",
                             if kind == NodeKind::Junction { "junction" } else { "corner" },
                             d.0,
@@ -699,7 +712,8 @@ fn trace_one(
         }
     };
     let b = finish(id, pixels, hist, (start, first_edge), (node, edge), stop, dist, w, t);
-    let why = match &b.stop {
+    let stop = b.stop.clone();
+    let why = move || match &stop {
         StopReason::EndPoint => "reached a line end".to_string(),
         StopReason::NoAlignedBranch { best_angle_deg: Some(a) } => {
             format!("no branch within {ALIGN_MAX_DEG:.0}° of D (best {a:.0}°)")
@@ -711,18 +725,20 @@ fn trace_one(
         }
     };
     let dl = b.d_history.last().copied().unwrap_or([0, 0]);
+    let (n_px, p0) = (b.pixels.len(), b.pixels[0]);
     log.push(
         Decision::new(
             Stage::Trace,
             "basic_stroke",
             vec![format!("B{id}")],
-            format!(
-                "B{id}: {} px from ({}, {}), final D = ({}, {}), {crossings} crossing(s); stopped: {why}",
-                b.pixels.len(),
-                b.pixels[0][0],
-                b.pixels[0][1],
+            lazy_text!(
+                "B{id}: {} px from ({}, {}), final D = ({}, {}), {crossings} crossing(s); stopped: {}",
+                n_px,
+                p0[0],
+                p0[1],
                 dl[0],
-                dl[1]
+                dl[1],
+                why()
             ),
         )
         .distance(b.length * t.scale),

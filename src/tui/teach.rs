@@ -822,7 +822,7 @@ impl Teach {
             }
             point_px = d.at_px;
             detail.push(format!("{:?} · rule {}", d.stage, d.rule));
-            detail.push(d.text.clone());
+            detail.push(d.text.to_string());
             let mut facts = Vec::new();
             if let Some(v) = d.distance_px {
                 facts.push(format!("distance {v:.1} px"));
