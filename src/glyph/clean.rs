@@ -73,6 +73,9 @@ pub(super) fn crop_scale(
     let distance = distance_transform(&binary);
     times.distance_s += lap(t);
     let skeleton = thin(&binary);
+    // A thick pen's glyph is eroded to the usual width and thinned again (timed as thinning).
+    let (binary, distance, skeleton, pen) =
+        super::pen::normalise(binary, distance, skeleton, cfg.work_size_px as f64);
     times.thin_s += lap(t);
     Ok(Glyph {
         image_width: w as u32,
@@ -85,6 +88,7 @@ pub(super) fn crop_scale(
         upright_from_work: f.upright_from_work,
         image_from_upright: f.image_from_upright,
         deskew: f.deskew,
+        pen,
     })
 }
 

@@ -9,6 +9,7 @@ mod components;
 mod distance;
 mod load;
 mod packed;
+pub mod pen;
 pub mod skew;
 pub mod thin;
 
@@ -239,6 +240,9 @@ pub struct Glyph {
     pub image_from_upright: Similarity,
     /// The skew estimate and the correction applied.
     pub deskew: Deskew,
+    /// The pen measurement; `pen.eroded_px > 0`: a thick pen's ink was eroded by that much
+    /// before thinning, and `binary`, `skeleton` and `distance` are of the eroded ink.
+    pub pen: pen::PenWidth,
 }
 
 /// Luma of any image; 16-bit and float images are reduced to 8 bits.

@@ -384,6 +384,8 @@ pub fn prepare(
     }
     let distance = distance::distance_transform(&binary);
     let skeleton = thin::thin(&binary);
+    let (binary, distance, skeleton, pen) =
+        super::pen::normalise(binary, distance, skeleton, cfg.work_size_px as f64);
     Ok(Glyph {
         image_width: w as u32,
         image_height: h as u32,
@@ -395,5 +397,6 @@ pub fn prepare(
         upright_from_work: f.upright_from_work,
         image_from_upright: f.image_from_upright,
         deskew: f.deskew,
+        pen,
     })
 }

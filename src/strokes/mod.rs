@@ -186,6 +186,7 @@ pub fn extract_glyph(
     images: bool,
 ) -> Result<Extraction, ExtractError> {
     let mut decisions = vec![deskew_decision(g)];
+    decisions.extend(pen_decision(g));
     let graph = graph::SkeletonGraph::build(&g.skeleton, &g.distance, cfg, &mut decisions);
     // Tracing, connection and order run in the upright frame (their direction classes are
     // absolute); the points go back to the input image's frame at the end.
@@ -196,6 +197,7 @@ pub fn extract_glyph(
     let strokes = connect::connect(&graph, &g.distance, &basics, cfg, &mut decisions);
     let strokes = order::order(strokes, &basics, cfg, &mut decisions);
     let mut strokes = refine::refine(strokes, &refine_input(g, &graph, &basics), &mut decisions);
+    restore_pen_width(2.0 * g.pen.eroded_px * g.upright_from_work.scale, &mut strokes, &mut basics);
     to_input_frame(&g.image_from_upright, &mut strokes, &mut basics, &mut decisions);
     Ok(Extraction {
         image_width: g.image_width,
@@ -249,6 +251,37 @@ pub fn deskew_decision(g: &glyph::Glyph) -> Decision {
         )
     };
     Decision::new(Stage::Prepare, rule, Vec::new(), text).angle(d.skew.rotation_deg)
+}
+
+/// The decision that records a thick pen's erosion before thinning (none for the usual pen).
+pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
+    let p = &g.pen;
+    (p.eroded_px > 0.0).then(|| {
+        Decision::new(
+            Stage::Prepare,
+            "thick_pen",
+            Vec::new(),
+            format!(
+                "the stroke ends are {:.1} px half wide and no part of the skeleton is thinner than {:.1} px                  (a thick pen): the ink was eroded by {:.0} px before thinning, so that junctions, corners and                  overshoots thin as with the usual pen (widths are reported for the ink as written)",
+                p.end_radius_px, p.low_radius_px, p.eroded_px
+            ),
+        )
+        .distance(p.eroded_px)
+    })
+}
+
+/// Adds `add_px` (input image px: twice the pen erosion) back to every stroke and basic-stroke
+/// width, which were measured on the eroded ink; nothing for 0.
+pub fn restore_pen_width(add_px: f64, strokes: &mut [Stroke], basics: &mut [BasicStroke]) {
+    if add_px <= 0.0 {
+        return;
+    }
+    for w in strokes.iter_mut().flat_map(|s| s.width_px.iter_mut()) {
+        *w += add_px;
+    }
+    for w in basics.iter_mut().flat_map(|b| b.width_px.iter_mut()) {
+        *w += add_px;
+    }
 }
 
 /// Maps every output point (strokes, basic strokes, decision locations) from the upright frame

@@ -1,0 +1,224 @@
+//! Pen width: a glyph written (or scanned) with a much thicker pen than the usual brush is
+//! eroded back towards the usual width, and thinned again, before the skeleton graph is built.
+//! Coordinates and lengths: work px.
+//!
+//! A glyph thickened by d px keeps its centre lines, but Zhang–Suen thinning of the wider ink
+//! spreads junction clusters, cuts wide corners into diagonals and shortens overshoots against
+//! the half widths; the graph's width-relative limits then prune, merge and split the wrong
+//! places. Eroding by about d gives the thinning ink of the usual width again (where strokes
+//! touched, they stay joined: that part is lost with the ink).
+
+use super::{Bitmap, distance_transform, thin};
+
+/// Usual median half width at the skeleton's line ends, as a fraction of the work size (3.5 px at
+/// 256 px: the median over the 801 reference glyphs). The erosion brings the ends back to it.
+pub const USUAL_END_RADIUS_FRAC: f64 = 3.5 / 256.0;
+
+/// Median line-end half width (fraction of the work size; 5.5 px at 256 px) from which a glyph
+/// counts as written with a thick pen. Reached by 5 % of the 801 reference glyphs as drawn and
+/// by 99 % of them 3 px thicker per side.
+pub const THICK_END_RADIUS_FRAC: f64 = 5.5 / 256.0;
+
+/// The skeleton's 10th-percentile half width (fraction of the work size; 5.5 px at 256 px) a
+/// thick pen also needs: a thickened glyph has no thin part left (brush tips, hair lines),
+/// while a reference glyph with blunt ends still has. Both limits together hold for 1.6 % of
+/// the glyphs as drawn and 99 % of the glyphs 3 px thicker.
+pub const THICK_LOW_RADIUS_FRAC: f64 = 5.5 / 256.0;
+
+/// Half width (px) the thinnest part of the skeleton keeps after the erosion (its 2nd-percentile
+/// radius less the erosion): no stroke is eroded away or broken.
+pub const KEEP_RADIUS_PX: f64 = 1.5;
+
+/// The erosion goes this many px past the excess end radius: a thickened glyph's inner corners
+/// are filled, and one more px reopens some of the narrowest closed gaps (measured at +3 px:
+/// count 0.574 without, 0.576 with; held-out 0.519 → 0.525).
+pub const EXTRA_EROSION_PX: f64 = 1.0;
+
+/// Fewest skeleton line ends for a pen estimate: a frame (口) has too few to tell the pen.
+pub const MIN_ENDS: usize = 5;
+
+/// What the pen measurement found, work px.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PenWidth {
+    /// Median half width at the skeleton's line ends (0 with fewer than [`MIN_ENDS`] ends).
+    pub end_radius_px: f64,
+    /// 10th-percentile half width over the skeleton.
+    pub low_radius_px: f64,
+    /// How far the ink was eroded before the final thinning (0: not eroded, the usual pen).
+    pub eroded_px: f64,
+}
+
+/// Measures the pen on `skeleton` (one-pixel skeleton, work px) with `distance` (half widths):
+/// None when the skeleton has fewer than [`MIN_ENDS`] line ends.
+pub fn measure(skeleton: &Bitmap, distance: &[f32]) -> Option<(PenWidth, f64)> {
+    let on = skeleton.ink_indices();
+    let mut ends: Vec<f64> = Vec::new();
+    for &i in &on {
+        let (x, y) = ((i % skeleton.width) as i32, (i / skeleton.width) as i32);
+        let mut n = 0;
+        for (dx, dy) in super::thin::NEIGHBOURS {
+            n += skeleton.get(x + dx, y + dy) as usize;
+        }
+        if n == 1 {
+            ends.push(distance[i] as f64);
+        }
+    }
+    if ends.len() < MIN_ENDS {
+        return None;
+    }
+    let mut all: Vec<f64> = on.iter().map(|&i| distance[i] as f64).collect();
+    let (ne, na) = (ends.len(), all.len());
+    let end_radius_px = nth(&mut ends, ne / 2);
+    let low_radius_px = nth(&mut all, na / 10);
+    let low2 = nth(&mut all, na / 50);
+    Some((PenWidth { end_radius_px, low_radius_px, eroded_px: 0.0 }, low2))
+}
+
+/// The element a full sort would put at `k` (`v` is not empty).
+fn nth(v: &mut [f64], k: usize) -> f64 {
+    *v.select_nth_unstable_by(k.min(v.len() - 1), f64::total_cmp).1
+}
+
+/// The erosion (whole px) for a glyph measured as `pen` (`low2`: its skeleton's 2nd-percentile
+/// half width) at work size `work_px`: 0 unless both [`THICK_END_RADIUS_FRAC`] and
+/// [`THICK_LOW_RADIUS_FRAC`] are reached; then the end radius's excess over
+/// [`USUAL_END_RADIUS_FRAC`] plus [`EXTRA_EROSION_PX`], at most what leaves the thinnest part
+/// [`KEEP_RADIUS_PX`].
+pub fn erosion_px(pen: &PenWidth, low2: f64, work_px: f64) -> f64 {
+    if pen.end_radius_px < THICK_END_RADIUS_FRAC * work_px
+        || pen.low_radius_px < THICK_LOW_RADIUS_FRAC * work_px
+    {
+        return 0.0;
+    }
+    let excess = pen.end_radius_px - USUAL_END_RADIUS_FRAC * work_px + EXTRA_EROSION_PX;
+    excess.min(low2 - KEEP_RADIUS_PX).floor().max(0.0)
+}
+
+/// `binary` less its pixels within `e` px of the background (by `distance`).
+pub fn erode(binary: &Bitmap, distance: &[f32], e: f64) -> Bitmap {
+    let mut out = binary.clone();
+    for (v, &d) in out.data.iter_mut().zip(distance) {
+        if *v != 0 && (d as f64) <= e {
+            *v = 0;
+        }
+    }
+    out
+}
+
+/// The glyph as thinned for the graph: `(binary, distance, skeleton)` unchanged for the usual
+/// pen, or eroded by [`erosion_px`], measured and thinned again for a thick one; with the pen
+/// measurement (`eroded_px` > 0 when eroded).
+pub fn normalise(
+    binary: Bitmap,
+    distance: Vec<f32>,
+    skeleton: Bitmap,
+    work_px: f64,
+) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
+    let Some((mut pen, low2)) = measure(&skeleton, &distance) else {
+        return (binary, distance, skeleton, PenWidth::default());
+    };
+    let e = erosion_px(&pen, low2, work_px);
+    if e <= 0.0 {
+        return (binary, distance, skeleton, pen);
+    }
+    let b = erode(&binary, &distance, e);
+    let d = distance_transform(&b);
+    let s = thin(&b);
+    pen.eroded_px = e;
+    (b, d, s, pen)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three separate vertical bars of half width `r` (px) with rounded ends, 256 × 256.
+    fn bars(r: i32) -> Bitmap {
+        let mut b = Bitmap::new(256, 256);
+        for cx in [60i32, 128, 196] {
+            for y in 0..256i32 {
+                for x in 0..256i32 {
+                    let dy = if y < 40 {
+                        40 - y
+                    } else if y > 216 {
+                        y - 216
+                    } else {
+                        0
+                    };
+                    let dx = x - cx;
+                    if dx * dx + dy * dy <= r * r {
+                        b.set(x as usize, y as usize, true);
+                    }
+                }
+            }
+        }
+        b
+    }
+
+    fn prepared(b: Bitmap) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
+        let d = distance_transform(&b);
+        let s = thin(&b);
+        normalise(b, d, s, 256.0)
+    }
+
+    #[test]
+    fn a_usual_pen_is_not_eroded() {
+        let b = bars(4);
+        let (b2, _, _, pen) = prepared(b.clone());
+        assert_eq!(pen.eroded_px, 0.0);
+        assert_eq!(b2, b);
+    }
+
+    #[test]
+    fn a_thick_pen_is_eroded_back_and_keeps_every_stroke() {
+        let (b, d, s, pen) = prepared(bars(9));
+        assert!(pen.end_radius_px >= 5.5, "{pen:?}");
+        assert!(pen.eroded_px >= 5.0, "{pen:?}");
+        // The erosion leaves the bars about the usual width, all three still there.
+        let mid: Vec<usize> = (0..256).filter(|&x| b.get(x as i32, 128)).collect();
+        assert!(mid.len() >= 3 * 3 && mid.len() <= 3 * 9, "{} px across", mid.len());
+        let max_d = d.iter().copied().fold(0.0f32, f32::max);
+        assert!(max_d < 9.0 - 4.0, "half width {max_d}");
+        let ends = (0..256 * 256)
+            .filter(|&i| s.data[i] != 0)
+            .filter(|&i| {
+                let (x, y) = ((i % 256) as i32, (i / 256) as i32);
+                super::super::thin::NEIGHBOURS.iter().filter(|(dx, dy)| s.get(x + dx, y + dy)).count() == 1
+            })
+            .count();
+        assert_eq!(ends, 6, "three bars, two ends each");
+    }
+
+    #[test]
+    fn the_erosion_never_takes_the_thinnest_part() {
+        let pen = PenWidth { end_radius_px: 9.0, low_radius_px: 6.0, eroded_px: 0.0 };
+        // The thinnest 2 % of the skeleton is 3 px half wide: at most 1 px comes off.
+        assert_eq!(erosion_px(&pen, 3.0, 256.0), 1.0);
+        assert_eq!(erosion_px(&pen, 9.0, 256.0), 6.0);
+        // A glyph with thin parts left (brush tips) is the usual pen with blunt ends.
+        let tipped = PenWidth { low_radius_px: 3.0, ..pen };
+        assert_eq!(erosion_px(&tipped, 3.0, 256.0), 0.0);
+    }
+
+    /// 仔 drawn 3 px thicker per side: with the erosion its 5 strokes are found (without it the
+    /// 子's 横撇 and 竖钩 run together through the wide corner: 4 strokes, 3 matched).
+    #[test]
+    fn zai_three_px_thicker_keeps_its_five_strokes() {
+        use crate::profile::ExtractionConfig;
+        use crate::strokes::degrade::change_weight;
+        use crate::strokes::reference::{load_char, render_char};
+        use crate::strokes::score::score_char;
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi");
+        let rc = load_char(&dir, '仔').unwrap();
+        let img = image::DynamicImage::ImageLuma8(change_weight(&render_char(&rc, 256), 3));
+        let ex = crate::strokes::extract_image(&img, &ExtractionConfig::default()).unwrap();
+        let pen = ex.decisions.iter().find(|d| d.rule == "thick_pen").expect("a thick_pen decision");
+        assert!(pen.distance_px.is_some_and(|e| e >= 3.0), "{pen:?}");
+        let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+        let s = score_char(&pred, &rc.medians_px(256), 12.8);
+        assert_eq!((s.n_pred, s.matched), (5, 5), "{s:?}");
+        // Widths are of the ink as written: at least the 3 px added on each side.
+        let w = ex.strokes.iter().flat_map(|s| s.width_px.iter()).fold(f64::INFINITY, |a, &b| a.min(b));
+        assert!(w >= 6.0, "narrowest width {w:.1} px");
+    }
+}
