@@ -131,6 +131,14 @@ fn golden_hua_steep_ti_after_the_vertical_is_one_stroke() {
 }
 
 #[test]
+fn golden_kui_short_first_piece_at_a_junction_is_no_hook() {
+    // 亏's 竖折折钩 leaves the second 横 with a short piece turning sharply into the middle 横;
+    // it looks like a hook, but its outer end is the junction with the 横, not a free tip: the
+    // stroke starts there and the real hook, at the free bottom-left tip, goes last.
+    assert_golden('亏', 3);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

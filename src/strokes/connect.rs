@@ -541,7 +541,7 @@ pub fn connect(
                 _ => break,
             }
         }
-        strokes.push(orient(chain, turns, basics, hook_len, cfg.hook_ratio, strokes.len(), log));
+        strokes.push(orient(g, chain, turns, basics, hook_len, cfg.hook_ratio, strokes.len(), log));
     }
     strokes
 }
@@ -607,7 +607,9 @@ fn mean_width(w: &[f64], head: bool) -> f64 {
 }
 
 /// Chooses the writing direction of a chain and builds the stroke.
+#[allow(clippy::too_many_arguments)]
 fn orient(
+    g: &SkeletonGraph,
     mut chain: Vec<BasicRef>,
     mut turns: Vec<f64>,
     basics: &[BasicStroke],
@@ -616,14 +618,45 @@ fn orient(
     sid: usize,
     log: &mut Vec<Decision>,
 ) -> Stroke {
-    let is_hook = |r: &BasicRef, nb: &BasicRef, turn: Option<&f64>| {
+    // A short piece turning sharply off its neighbour at a chain end looks like a hook ...
+    let hook_shape = |r: &BasicRef, nb: &BasicRef, turn: Option<&f64>| {
         let (l, ln) = (basics[r.basic].length, basics[nb.basic].length);
         let t = turn.copied().unwrap_or(0.0);
         t > ORIENT_HOOK_MIN_TURN_DEG && (l < hook_len || l < hook_ratio * ln)
     };
+    // ... but a hook is its stroke's tip: the piece's outer end (its last traced pixel if
+    // `outer_last`) is a line end. A short first piece that starts at a junction is the stroke's
+    // start (丂, 亏, 弓: the 竖折折钩 leaves the 横 with a short rising piece).
+    let tip_free = |r: &BasicRef, outer_last: bool| {
+        let b = &basics[r.basic];
+        g.nodes[if outer_last { b.end_node } else { b.start_node }].kind == NodeKind::End
+    };
     let n = chain.len();
-    let hook_last = n >= 2 && is_hook(&chain[n - 1], &chain[n - 2], turns.last());
-    let hook_first = n >= 2 && is_hook(&chain[0], &chain[1], turns.first());
+    let ends = if n >= 2 {
+        [
+            (&chain[n - 1], &chain[n - 2], turns.last(), !chain[n - 1].reversed),
+            (&chain[0], &chain[1], turns.first(), chain[0].reversed),
+        ]
+        .map(|(r, nb, t, outer_last)| {
+            let shape = hook_shape(r, nb, t);
+            let free = tip_free(r, outer_last);
+            if shape && !free {
+                log.push(Decision::new(
+                    Stage::Direction,
+                    "no_hook_not_tip",
+                    vec![format!("B{}", r.basic), format!("B{}", nb.basic)],
+                    format!(
+                        "S{sid}: B{} is short and turns sharply off B{}, but its outer end is a junction or corner, not a free tip: not a hook, the stroke's direction follows its pieces",
+                        r.basic, nb.basic
+                    ),
+                ));
+            }
+            shape && free
+        })
+    } else {
+        [false, false]
+    };
+    let [hook_last, hook_first] = ends;
     let names = chain.iter().map(|r| format!("B{}", r.basic)).collect::<Vec<_>>();
     let (flip, rule, why) = if hook_last != hook_first {
         (
@@ -672,7 +705,8 @@ fn orient(
     let kind = if chain.len() == 1 {
         if len < hook_len { "dot" } else { "line" }
     } else {
-        let hook = is_hook(&chain[chain.len() - 1], &chain[chain.len() - 2], turns.last());
+        let last = &chain[chain.len() - 1];
+        let hook = hook_shape(last, &chain[chain.len() - 2], turns.last()) && tip_free(last, !last.reversed);
         let bend = turns.iter().any(|&t| t >= 30.0);
         match (bend, hook) {
             (_, true) if chain.len() > 2 => "折钩",
