@@ -139,6 +139,15 @@ fn golden_kui_short_first_piece_at_a_junction_is_no_hook() {
 }
 
 #[test]
+fn golden_ju_pie_stops_at_the_shi_corner() {
+    // 倨's 尸: the 撇, traced up from its tip, reaches the box's top-left corner with D (summed
+    // over the whole curve) within 45° of the 横, but the skeleton turns about 95° there; the
+    // trace stops at the corner (trace::arrival_dir) and the 撇 and the 横折 stay two strokes.
+    // All ten strokes found and matched (order 43 of 45 pairs, not asserted).
+    assert_strokes_found('倨', 10);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);

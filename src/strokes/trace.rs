@@ -2,7 +2,8 @@
 //! walks the skeleton pixel by pixel, updating the direction vector D = (v, h) by Table I for
 //! every step (v > 0 down, h > 0 right). Where the skeleton branches it searches the neighbouring
 //! branches in the order of their alignment with D (Fig. 6: aligned first, never backwards) and
-//! takes the best one within [`ALIGN_MAX_DEG`], consuming its pixels; so a trace crosses an
+//! takes the best one within [`ALIGN_MAX_DEG`] (at a corner also of the direction just before
+//! it, [`arrival_dir`]), consuming its pixels; so a trace crosses an
 //! intersection straight on. At a junction the branches are first paired by the local geometry
 //! ([`junction_pairs`]: the straightest pair first), and only the branch paired with the one the
 //! trace arrived on is a legal continuation; so a stroke does not run on into another that merely
@@ -512,6 +513,18 @@ fn leave_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
     [target[0] as f64 - c[0], target[1] as f64 - c[1]]
 }
 
+/// Direction in which a trace arrives at its last pixel (work px): over about a stroke width
+/// (two median radii, at least 4 px) of its last pixels.
+pub fn arrival_dir(g: &SkeletonGraph, pixels: &[[i32; 2]]) -> [f64; 2] {
+    let n = pixels.len();
+    if n < 2 {
+        return [0.0, 0.0];
+    }
+    let k = ((2.0 * g.median_radius).max(4.0).round() as usize).min(n - 1);
+    let (p1, p0) = (pixels[n - 1], pixels[n - 1 - k]);
+    [(p1[0] - p0[0]) as f64, (p1[1] - p0[1]) as f64]
+}
+
 /// Records every pair of branches kept apart by an entry knob.
 fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut Vec<Decision>) {
     for k in knobs {
@@ -664,17 +677,45 @@ fn trace_one(
                 }
             }
         }
-        let mut cands: Vec<(usize, f64)> = g.nodes[far]
+        // At a corner the skeleton itself turns sharply (graph::CORNER_TURN_DEG): D, summed
+        // over the whole trace, may still point near the next branch after a long curve (尸's 撇
+        // traced up from its tip into the 横), so the branch must also be aligned with the
+        // direction just before the corner ([`arrival_dir`]).
+        let local = (kind == NodeKind::Corner).then(|| arrival_dir(g, &pixels));
+        let mut cands: Vec<(usize, f64, f64)> = g.nodes[far]
             .edges
             .iter()
             .filter(|&&e| !consumed[e] && g.edges[e].alive)
             .filter(|&&e| kind != NodeKind::Junction || paired.is_none_or(|m| m == Some(e)))
-            .map(|&e| (e, angle_between(dv, leave_dir(g, e, far))))
+            .map(|&e| {
+                let l = leave_dir(g, e, far);
+                let a = angle_between(dv, l);
+                (e, local.map_or(a, |v| a.max(angle_between(v, l))), a)
+            })
             .collect();
+        if let Some(&(_, both, a)) = cands.iter().min_by(|x, y| x.2.total_cmp(&y.2))
+            && a < ALIGN_MAX_DEG
+            && both >= ALIGN_MAX_DEG
+            && cands.iter().all(|c| c.1 >= ALIGN_MAX_DEG)
+        {
+            let cpx = t.apply([g.nodes[far].centre[0] + 0.5, g.nodes[far].centre[1] + 0.5]);
+            log.push(
+                Decision::new(
+                    Stage::Trace,
+                    "corner_turns",
+                    vec![format!("B{id}"), format!("N{far}")],
+                    format!(
+                        "B{id} reaches corner N{far}: a branch lies {a:.0}° from D, but {both:.0}° from the direction just before the corner (the skeleton turns there): the trace stops, the joining decides"
+                    ),
+                )
+                .at(cpx)
+                .angle(both),
+            );
+        }
         cands.sort_by(|a, b| a.1.total_cmp(&b.1));
         node = far;
         match cands.first() {
-            Some(&(e, a)) if a < ALIGN_MAX_DEG => {
+            Some(&(e, a, _)) if a < ALIGN_MAX_DEG => {
                 crossings += 1;
                 let cpx = t.apply([g.nodes[far].centre[0] + 0.5, g.nodes[far].centre[1] + 0.5]);
                 log.push(
@@ -694,7 +735,7 @@ fn trace_one(
                 );
                 edge = e;
             }
-            Some(&(_, a)) => break StopReason::NoAlignedBranch { best_angle_deg: Some(a) },
+            Some(&(_, a, _)) => break StopReason::NoAlignedBranch { best_angle_deg: Some(a) },
             None => break StopReason::NoAlignedBranch { best_angle_deg: None },
         }
     };
