@@ -131,6 +131,23 @@ fn golden_hua_steep_ti_after_the_vertical_is_one_stroke() {
 }
 
 #[test]
+fn golden_kui_short_first_piece_at_a_junction_is_no_hook() {
+    // 亏's 竖折折钩 leaves the second 横 with a short piece turning sharply into the middle 横;
+    // it looks like a hook, but its outer end is the junction with the 横, not a free tip: the
+    // stroke starts there and the real hook, at the free bottom-left tip, goes last.
+    assert_golden('亏', 3);
+}
+
+#[test]
+fn golden_ju_pie_stops_at_the_shi_corner() {
+    // 倨's 尸: the 撇, traced up from its tip, reaches the box's top-left corner with D (summed
+    // over the whole curve) within 45° of the 横, but the skeleton turns about 95° there; the
+    // trace stops at the corner (trace::arrival_dir) and the 撇 and the 横折 stay two strokes.
+    // All ten strokes found and matched (order 43 of 45 pairs, not asserted).
+    assert_strokes_found('倨', 10);
+}
+
+#[test]
 fn golden_kou_frame_closed_last() {
     // The bottom-left corner closes a cycle: left side and bottom are two strokes, bottom last.
     assert_golden('口', 3);
