@@ -40,16 +40,18 @@ impl CommandError {
         }
     }
 
-    /// `error: <what>` followed by one `  caused by: <cause>` line per source whose text the
-    /// lines before do not already say (errors that print their source inline are not repeated).
+    /// `error: <what>` followed by one `  caused by: <cause>` line per source, except a source
+    /// its error already prints at the end of its own message (`...: <cause>`).
     pub fn report(&self) -> String {
         let mut out = format!("error: {}", self.error);
+        let mut last = self.error.to_string();
         let mut source = self.error.source();
         while let Some(s) = source {
             let text = s.to_string();
-            if !out.contains(&text) {
+            if !last.ends_with(&format!(": {text}")) {
                 out.push_str(&format!("\n  caused by: {text}"));
             }
+            last = text;
             source = s.source();
         }
         out

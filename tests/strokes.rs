@@ -145,6 +145,24 @@ fn golden_ju_pie_stops_at_the_shi_corner() {
     // trace stops at the corner (trace::arrival_dir) and the 撇 and the 横折 stay two strokes.
     // All ten strokes found and matched (order 43 of 45 pairs, not asserted).
     assert_strokes_found('倨', 10);
+    // The basic stroke that stopped there says why: aligned with D, not with the corner.
+    let rc = load_char(&fixtures(), '倨').unwrap();
+    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
+        .unwrap();
+    let corner_stops: Vec<(f64, f64)> = ex
+        .basic_strokes
+        .iter()
+        .filter_map(|b| match b.stop {
+            scribe::strokes::StopReason::CornerTurn { d_angle_deg, local_angle_deg } => {
+                Some((d_angle_deg, local_angle_deg))
+            }
+            _ => None,
+        })
+        .collect();
+    assert!(!corner_stops.is_empty(), "no basic stroke of 倨 stopped at a corner turn");
+    for (d, local) in corner_stops {
+        assert!(d < 45.0 && local >= 45.0, "D {d}°, local {local}°");
+    }
 }
 
 #[test]

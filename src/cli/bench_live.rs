@@ -213,10 +213,8 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         print_repeated(&runs);
         return Ok(());
     }
-    let out = runs.into_iter().next().unwrap_or_default();
-    if out.len() < 2 {
-        return Err(CommandError::runtime("bench live: a row did not report"));
-    }
+    // One run of every row (at least the four rows above).
+    let out = runs.swap_remove(0);
     println!(
         "{:<36} {:>8} {:>8} {:>7} {:>6} {:>12} {:>12} {:>9}",
         "row", "RMS mm", "max mm", "pen s", "holds", "compute p99", "jitter p99", "end"
@@ -274,7 +272,7 @@ fn print_repeated(runs: &[Vec<Row>]) {
         let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         format!("{lo:.3}–{hi:.3}")
     };
-    println!("{n} real-time runs of every row, same seed");
+    println!("{n} real-time runs of every row, same seed (compute and jitter p99: the worst run's)");
     println!(
         "{:<36} {:>10} {:>14} {:>10} {:>10} {:>12} {:>12} {:>9}",
         "row",

@@ -10,9 +10,10 @@
 
 use super::{Bitmap, distance_transform, thin};
 
-/// Usual median half width at the skeleton's line ends, as a fraction of the work size (3.5 px at
-/// 256 px: the median over the 801 reference glyphs). The erosion brings the ends back to it.
-pub const USUAL_END_RADIUS_FRAC: f64 = 3.5 / 256.0;
+/// Usual median half width at the skeleton's line ends, as a fraction of the work size: the
+/// graph's [`crate::strokes::graph::END_RADIUS_FRAC`] (3.5 px at 256 px). The erosion brings the
+/// ends back to it.
+pub const USUAL_END_RADIUS_FRAC: f64 = crate::strokes::graph::END_RADIUS_FRAC;
 
 /// Median line-end half width (fraction of the work size; 5.5 px at 256 px) from which a glyph
 /// counts as written with a thick pen. Reached by 5 % of the 801 reference glyphs as drawn and
@@ -26,7 +27,8 @@ pub const THICK_END_RADIUS_FRAC: f64 = 5.5 / 256.0;
 pub const THICK_LOW_RADIUS_FRAC: f64 = 5.5 / 256.0;
 
 /// Half width (px) the thinnest part of the skeleton keeps after the erosion (its 2nd-percentile
-/// radius less the erosion): no stroke is eroded away or broken.
+/// radius less the erosion), so that the erosion does not take strokes apart (the thinnest 2 %
+/// of the skeleton may still lose pixels).
 pub const KEEP_RADIUS_PX: f64 = 1.5;
 
 /// The erosion goes this many px past the excess end radius: a thickened glyph's inner corners
@@ -34,8 +36,9 @@ pub const KEEP_RADIUS_PX: f64 = 1.5;
 /// count 0.574 without, 0.576 with; held-out 0.519 → 0.525).
 pub const EXTRA_EROSION_PX: f64 = 1.0;
 
-/// Fewest skeleton line ends for a pen estimate: a frame (口) has too few to tell the pen.
-pub const MIN_ENDS: usize = 5;
+/// Fewest skeleton line ends for a pen estimate: a frame (口) has too few to tell the pen (the
+/// graph's [`crate::strokes::graph::EXCESS_MIN_ENDS`]).
+pub const MIN_ENDS: usize = crate::strokes::graph::EXCESS_MIN_ENDS;
 
 /// What the pen measurement found, work px.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -106,8 +109,8 @@ pub fn erode(binary: &Bitmap, distance: &[f32], e: f64) -> Bitmap {
 }
 
 /// The glyph as thinned for the graph: `(binary, distance, skeleton)` unchanged for the usual
-/// pen, or eroded by [`erosion_px`], measured and thinned again for a thick one; with the pen
-/// measurement (`eroded_px` > 0 when eroded).
+/// pen, or for a thick one eroded by [`erosion_px`], with its distance map recomputed and
+/// thinned again; with the pen as measured before any erosion (`eroded_px` > 0 when eroded).
 pub fn normalise(
     binary: Bitmap,
     distance: Vec<f32>,

@@ -148,6 +148,12 @@ fn end_node(b: &BasicStroke, last: bool) -> usize {
     if last { b.end_node } else { b.start_node }
 }
 
+/// Whether basic stroke `b`'s end (its last traced pixel if `last`) is a line end: a hook is
+/// the tip of its stroke, not a piece between a junction or corner and its neighbour.
+fn is_free_tip(g: &SkeletonGraph, b: &BasicStroke, last: bool) -> bool {
+    g.nodes[end_node(b, last)].kind == NodeKind::End
+}
+
 /// Joins basic strokes into strokes and gives each its writing direction (not yet ordered).
 /// `dist` is the glyph's distance map (work px, row-major, `g.work_width` wide): the ink around
 /// a corner tells a 竖折 from two strokes meeting square.
@@ -262,7 +268,7 @@ pub fn connect(
         // ... and a hook is the tip of its stroke: its far end is a line end, not a junction
         // (the half of 田's bottom that turns off the 横折 continues through the middle vertical).
         let short = if la < lb { a } else { b };
-        let tip_free = g.nodes[end_node(&basics[short.basic], !short.last)].kind == NodeKind::End;
+        let tip_free = is_free_tip(g, &basics[short.basic], !short.last);
         let hook = tip_free
             && (la.min(lb) < hook_len
                 || (turn > HOOK_BACK_MIN_TURN_DEG
@@ -633,10 +639,6 @@ fn orient(
     // ... but a hook is its stroke's tip: the piece's outer end (its last traced pixel if
     // `outer_last`) is a line end. A short first piece that starts at a junction is the stroke's
     // start (丂, 亏, 弓: the 竖折折钩 leaves the 横 with a short rising piece).
-    let tip_free = |r: &BasicRef, outer_last: bool| {
-        let b = &basics[r.basic];
-        g.nodes[if outer_last { b.end_node } else { b.start_node }].kind == NodeKind::End
-    };
     let n = chain.len();
     let ends = if n >= 2 {
         [
@@ -645,7 +647,7 @@ fn orient(
         ]
         .map(|(r, nb, t, outer_last)| {
             let shape = hook_shape(r, nb, t);
-            let free = tip_free(r, outer_last);
+            let free = is_free_tip(g, &basics[r.basic], outer_last);
             if shape && !free {
                 log.push(Decision::new(
                     Stage::Direction,
@@ -711,8 +713,8 @@ fn orient(
     let kind = if chain.len() == 1 {
         if len < hook_len { "dot" } else { "line" }
     } else {
-        let last = &chain[chain.len() - 1];
-        let hook = hook_shape(last, &chain[chain.len() - 2], turns.last()) && tip_free(last, !last.reversed);
+        // After the flip a hook, if either end had one, is the last piece.
+        let hook = hook_last || hook_first;
         let bend = turns.iter().any(|&t| t >= 30.0);
         match (bend, hook) {
             (_, true) if chain.len() > 2 => "折钩",

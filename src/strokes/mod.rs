@@ -253,20 +253,25 @@ pub fn deskew_decision(g: &glyph::Glyph) -> Decision {
     Decision::new(Stage::Prepare, rule, Vec::new(), text).angle(d.skew.rotation_deg)
 }
 
-/// The decision that records a thick pen's erosion before thinning (none for the usual pen).
+/// The decision that records a thick pen's erosion before thinning (none for the usual pen);
+/// its sentence gives work px, its `distance_px` the erosion in input image px.
 pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
-    let p = &g.pen;
+    let p = g.pen;
     (p.eroded_px > 0.0).then(|| {
         Decision::new(
             Stage::Prepare,
             "thick_pen",
             Vec::new(),
-            format!(
-                "the stroke ends are {:.1} px half wide and no part of the skeleton is thinner than {:.1} px                  (a thick pen): the ink was eroded by {:.0} px before thinning, so that junctions, corners and                  overshoots thin as with the usual pen (widths are reported for the ink as written)",
-                p.end_radius_px, p.low_radius_px, p.eroded_px
+            crate::lazy_text!(
+                "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px \
+                 (work px; a thick pen): the ink was eroded by {:.0} px before thinning, so that junctions, \
+                 corners and overshoots thin as with the usual pen (widths are reported for the ink as written)",
+                p.end_radius_px,
+                p.low_radius_px,
+                p.eroded_px
             ),
         )
-        .distance(p.eroded_px)
+        .distance(p.eroded_px * g.upright_from_work.scale)
     })
 }
 

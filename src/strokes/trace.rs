@@ -370,6 +370,14 @@ pub enum StopReason {
         /// Angle of the best unconsumed branch to D, degrees (None: all consumed).
         best_angle_deg: Option<f64>,
     },
+    /// At a corner, the branch best aligned with D (within the limit) turns sharply from the
+    /// direction just before the corner: the skeleton turns there, and the joining decides.
+    CornerTurn {
+        /// Angle of that branch to D, degrees.
+        d_angle_deg: f64,
+        /// Its angle to the direction just before the corner, degrees.
+        local_angle_deg: f64,
+    },
     /// A lone pixel.
     Isolated,
     /// At a junction, the branch it arrived on is paired with no other branch
@@ -695,6 +703,7 @@ fn trace_one(
         // traced up from its tip into the 横), so the branch must also be aligned with the
         // direction just before the corner ([`arrival_dir`]).
         let local = (kind == NodeKind::Corner).then(|| arrival_dir(g, &pixels));
+        // (edge, the larger of its angles to D and to the local direction, its angle to D).
         let mut cands: Vec<(usize, f64, f64)> = g.nodes[far]
             .edges
             .iter()
@@ -706,11 +715,12 @@ fn trace_one(
                 (e, local.map_or(a, |v| a.max(angle_between(v, l))), a)
             })
             .collect();
+        let mut corner_stop = None;
         if let Some(&(_, both, a)) = cands.iter().min_by(|x, y| x.2.total_cmp(&y.2))
             && a < ALIGN_MAX_DEG
-            && both >= ALIGN_MAX_DEG
             && cands.iter().all(|c| c.1 >= ALIGN_MAX_DEG)
         {
+            corner_stop = Some(StopReason::CornerTurn { d_angle_deg: a, local_angle_deg: both });
             let cpx = t.apply([g.nodes[far].centre[0] + 0.5, g.nodes[far].centre[1] + 0.5]);
             log.push(
                 Decision::new(
@@ -727,8 +737,11 @@ fn trace_one(
         }
         cands.sort_by(|a, b| a.1.total_cmp(&b.1));
         node = far;
+        if let Some(stop) = corner_stop {
+            break stop;
+        }
         match cands.first() {
-            Some(&(e, a, _)) if a < ALIGN_MAX_DEG => {
+            Some(&(e, both, a)) if both < ALIGN_MAX_DEG => {
                 crossings += 1;
                 let cpx = t.apply([g.nodes[far].centre[0] + 0.5, g.nodes[far].centre[1] + 0.5]);
                 log.push(
@@ -748,7 +761,11 @@ fn trace_one(
                 );
                 edge = e;
             }
-            Some(&(_, a, _)) => break StopReason::NoAlignedBranch { best_angle_deg: Some(a) },
+            Some(_) => {
+                break StopReason::NoAlignedBranch {
+                    best_angle_deg: cands.iter().map(|c| c.2).min_by(f64::total_cmp),
+                };
+            }
             None => break StopReason::NoAlignedBranch { best_angle_deg: None },
         }
     };
@@ -760,6 +777,9 @@ fn trace_one(
             format!("no branch within {ALIGN_MAX_DEG:.0}° of D (best {a:.0}°)")
         }
         StopReason::NoAlignedBranch { best_angle_deg: None } => "every branch was already traced".to_string(),
+        StopReason::CornerTurn { d_angle_deg, local_angle_deg } => format!(
+            "at a corner: the branch {d_angle_deg:.0}° from D turns {local_angle_deg:.0}° from the direction just before it"
+        ),
         StopReason::Isolated => "lone pixel".to_string(),
         StopReason::Unpaired => {
             "at a junction where its branch pairs with no other (the others are other strokes)".to_string()
