@@ -267,6 +267,8 @@ impl Controller {
         match e {
             E::Connection(_) | E::Timeout { .. } => StopCause::Disconnected(e.to_string()),
             E::Limit(v) => StopCause::LimitViolation(v.to_string()),
+            // The stop cause's own text says "arm fault: ".
+            E::Fault(m) => StopCause::ArmFault(m.clone()),
             _ => StopCause::ArmFault(e.to_string()),
         }
     }
@@ -601,5 +603,21 @@ impl Controller {
         let theta = x.y.atan2(x.x);
         let t = rel.translation.vector;
         Frame::from_angle_2d(theta, [t.x, t.y], 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Controller;
+    use crate::arm::ArmError;
+    use crate::session::record::state_text;
+    use crate::session::safety::{SafetyState, StopCause};
+
+    #[test]
+    fn an_arm_fault_is_named_once() {
+        let cause = Controller::stop_cause_of(&ArmError::Fault("monitor state stale".into()));
+        assert_eq!(cause, StopCause::ArmFault("monitor state stale".into()));
+        let text = state_text(&SafetyState::Stopped { cause });
+        assert_eq!(text.matches("arm fault").count(), 1, "{text}");
     }
 }
