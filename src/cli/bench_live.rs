@@ -233,20 +233,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
             if rep.completed { "completed" } else { "STOPPED" }
         );
     }
-    let t = |ok: bool| if ok { "met" } else { "MISSED" };
-    let (a, b) = (&out[0].report, &out[1].report);
-    let compute = out.iter().map(|r| r.report.compute_p99_us).fold(0.0, f64::max);
-    let jitter = out.iter().map(|r| r.report.jitter_p99_us).fold(0.0, f64::max);
-    println!("targets:");
-    println!("  board+predict RMS ≤ 0.5 mm: {:.3} mm {}", a.rms_mm, t(a.rms_mm <= 0.5));
-    println!("  board+predict max ≤ 2 mm: {:.3} mm {}", a.max_mm, t(a.max_mm <= 2.0));
-    println!("  no disturbance RMS ≤ 0.1 mm: {:.3} mm {}", b.rms_mm, t(b.rms_mm <= 0.1));
-    if let Some(r) = out.iter().find(|r| r.name == RENDERED_ROW) {
-        let rr = &r.report;
-        println!("  rendered camera board+predict RMS ≤ 0.8 mm: {:.3} mm {}", rr.rms_mm, t(rr.rms_mm <= 0.8));
-    }
-    println!("  tick compute p99 ≤ 100 µs (worst row): {compute:.1} µs {}", t(compute <= 100.0));
-    println!("  tick jitter p99 ≤ 1 ms (worst row): {:.0} µs {}", jitter, t(jitter <= 1000.0));
+    print_targets(std::slice::from_ref(&out));
     Ok(())
 }
 
@@ -302,17 +289,30 @@ fn print_repeated(runs: &[Vec<Row>]) {
             format!("{done}/{n}")
         );
     }
-    if rows < 2 {
+    print_targets(runs);
+}
+
+/// The targets, on one run (`runs.len() == 1`) or on each row's median over the runs
+/// with how many runs met it. Rows 0 and 1 are board+predict with and without disturbance.
+fn print_targets(runs: &[Vec<Row>]) {
+    let n = runs.len();
+    if runs.first().map_or(0, Vec::len) < 2 {
         return;
     }
+    let col =
+        |i: usize, f: fn(&Report) -> f64| -> Vec<f64> { runs.iter().map(|r| f(&r[i].report)).collect() };
     let t = |ok: bool| if ok { "met" } else { "MISSED" };
     let target = |label: &str, v: Vec<f64>, limit: f64, unit: &str| {
         let k = v.iter().filter(|&&x| x <= limit).count();
         let m = median(v);
         let digits = if unit == "mm" { 3 } else { 1 };
-        println!("  {label}: median {m:.digits$} {unit} {}, met in {k} of {n} runs", t(m <= limit));
+        if n == 1 {
+            println!("  {label}: {m:.digits$} {unit} {}", t(m <= limit));
+        } else {
+            println!("  {label}: median {m:.digits$} {unit} {}, met in {k} of {n} runs", t(m <= limit));
+        }
     };
-    println!("targets (on each row's median):");
+    println!("{}", if n == 1 { "targets:" } else { "targets (on each row's median):" });
     target("board+predict RMS ≤ 0.5 mm", col(0, |r| r.rms_mm), 0.5, "mm");
     target("board+predict max ≤ 2 mm", col(0, |r| r.max_mm), 2.0, "mm");
     target("no disturbance RMS ≤ 0.1 mm", col(1, |r| r.rms_mm), 0.1, "mm");
