@@ -105,7 +105,8 @@ impl Model {
     /// Folds in measurement `m`, `dt_s` after the model's state; returns the log-likelihood of
     /// the measurement under this model (up to a constant shared by all models).
     fn update(&mut self, m: &PoseMeasurement, dt_s: f64, prev_stamp_s: f64, var_t: f64, var_r: f64) -> f64 {
-        let predicted = self.estimate(prev_stamp_s).predict(m.stamp_s);
+        let ahead = self.estimate(prev_stamp_s).predicted(m.stamp_s);
+        let predicted = ahead.base_from_board;
         let rp = m.base_from_board.translation.vector - predicted.translation.vector;
         let rr = (m.base_from_board.rotation * predicted.rotation.inverse()).scaled_axis();
         let (kt, st, ct) = update_cov(&predict_cov(&self.cov_t, dt_s, self.q_t), var_t);
@@ -114,7 +115,7 @@ impl Model {
             Translation3::from(predicted.translation.vector + rp * kt[0]),
             UnitQuaternion::from_scaled_axis(rr * kr[0]) * predicted.rotation,
         );
-        self.velocity_mm_s += rp * kt[1];
+        self.velocity_mm_s = ahead.linear_velocity_mm_s + rp * kt[1];
         self.rate_rad_s += rr * kr[1];
         self.cov_t = ct;
         self.cov_r = cr;

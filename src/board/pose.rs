@@ -54,13 +54,46 @@ impl BoardEstimate {
         Self { tracked: true, ..Self::untracked(base_from_board, stamp_s) }
     }
 
-    /// The pose predicted to session time `at_s` with constant linear and angular velocity.
+    /// The pose predicted to session time `at_s` under a constant twist: the board keeps
+    /// turning at `angular_velocity_rad_s` about the fixed axis that the origin's velocity
+    /// implies (for a board turned about the pen tip, the axis through the tip) and slides along
+    /// that axis. With no rotation this is constant velocity of the origin. Extrapolating the
+    /// origin on a straight line instead would let the board drift off a pivot by ½·ω²·r·Δt²
+    /// (r the pivot's distance from the origin, mm).
     pub fn predict(&self, at_s: f64) -> Isometry3<f64> {
+        self.predicted(at_s).base_from_board
+    }
+
+    /// The whole estimate carried to session time `at_s` under the constant twist of
+    /// [`Self::predict`]: pose, the origin's velocity (which turns with the board, base frame,
+    /// mm/s) and the rotation rate (unchanged), stamped `at_s`.
+    pub fn predicted(&self, at_s: f64) -> Self {
         let dt = at_s - self.stamp_s;
-        let t = self.base_from_board.translation.vector + self.linear_velocity_mm_s * dt;
-        let r = UnitQuaternion::from_scaled_axis(self.angular_velocity_rad_s * dt)
-            * self.base_from_board.rotation;
-        Isometry3::from_parts(Translation3::from(t), r)
+        let w = self.angular_velocity_rad_s;
+        let v = self.linear_velocity_mm_s;
+        let o = self.base_from_board.translation.vector;
+        let q = UnitQuaternion::from_scaled_axis(w * dt);
+        let rate = w.norm();
+        let (origin, velocity) = if rate * dt.abs() < 1e-9 {
+            (o + v * dt, v)
+        } else {
+            // The point of the axis nearest the origin, and the velocity split into the part
+            // across the axis (turns with the board) and the slide along it.
+            let axis = w / rate;
+            let pivot = o + w.cross(&v) / (rate * rate);
+            let along = axis * axis.dot(&v);
+            (pivot + q * (o - pivot) + along * dt, q * (v - along) + along)
+        };
+        Self {
+            base_from_board: Isometry3::from_parts(
+                Translation3::from(origin),
+                q * self.base_from_board.rotation,
+            ),
+            linear_velocity_mm_s: velocity,
+            angular_velocity_rad_s: w,
+            stamp_s: at_s,
+            tracked: self.tracked,
+        }
     }
 
     /// The pose predicted to session time `at_s` with the velocity decaying exponentially with
@@ -243,19 +276,19 @@ impl PoseFilter {
         let dt = m.stamp_s - prev.stamp_s;
         let next = match self.kind {
             FilterKind::None => {
-                let dp = m.base_from_board.translation.vector - prev.base_from_board.translation.vector;
-                let dr = (m.base_from_board.rotation * prev.base_from_board.rotation.inverse()).scaled_axis();
+                let (v, w) = twist_between(&prev.base_from_board, &m.base_from_board, dt);
                 BoardEstimate {
                     base_from_board: m.base_from_board,
-                    linear_velocity_mm_s: dp / dt,
-                    angular_velocity_rad_s: dr / dt,
+                    linear_velocity_mm_s: v,
+                    angular_velocity_rad_s: w,
                     stamp_s: m.stamp_s,
                     tracked: true,
                 }
             }
             // `multi-model` returned above (its bank exists whenever it is the kind).
             FilterKind::AlphaBeta | FilterKind::MultiModel => {
-                let predicted = prev.predict(m.stamp_s);
+                let ahead = prev.predicted(m.stamp_s);
+                let predicted = ahead.base_from_board;
                 let rp = m.base_from_board.translation.vector - predicted.translation.vector;
                 let rr = (m.base_from_board.rotation * predicted.rotation.inverse()).scaled_axis();
                 let (alpha, beta) = self.gains(&rp, &rr, &prev);
@@ -263,7 +296,7 @@ impl PoseFilter {
                 let r = UnitQuaternion::from_scaled_axis(rr * alpha) * predicted.rotation;
                 BoardEstimate {
                     base_from_board: Isometry3::from_parts(Translation3::from(t), r),
-                    linear_velocity_mm_s: prev.linear_velocity_mm_s + rp * (beta / dt),
+                    linear_velocity_mm_s: ahead.linear_velocity_mm_s + rp * (beta / dt),
                     angular_velocity_rad_s: prev.angular_velocity_rad_s + rr * (beta / dt),
                     stamp_s: m.stamp_s,
                     tracked: true,
@@ -275,15 +308,48 @@ impl PoseFilter {
     }
 }
 
+/// The constant twist that carries `from` to `to` in `dt_s` seconds (the inverse of
+/// [`BoardEstimate::predict`]): the velocity of the board origin at `to` (base frame, mm/s) and
+/// the rotation rate (base frame, rad/s). With no rotation it is the chord velocity.
+pub fn twist_between(from: &Isometry3<f64>, to: &Isometry3<f64>, dt_s: f64) -> (Vector3<f64>, Vector3<f64>) {
+    let d = to.translation.vector - from.translation.vector;
+    let turn = (to.rotation * from.rotation.inverse()).scaled_axis();
+    let angle = turn.norm();
+    if angle < 1e-9 {
+        return (d / dt_s, turn / dt_s);
+    }
+    // In the plane across the axis the motion is a turn by `angle` about a pivot; the chord d⊥
+    // fixes the pivot, and the origin's velocity at `to` is ω × (o − pivot) plus the slide.
+    let axis = turn / angle;
+    let along = axis * axis.dot(&d);
+    let across = d - along;
+    let half = 0.5 * angle;
+    let v = (across * (half / half.tan()) + axis.cross(&across) * half + along) / dt_s;
+    (v, turn / dt_s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Point3;
 
+    /// Pivot of [`moving`], base frame, mm, and its rotation rate, rad/s.
+    const PIVOT_MM: [f64; 3] = [60.0, 20.0, 50.0];
+    const RATE_RAD_S: f64 = 0.4;
+
+    /// A constant twist: turning at 0.4 rad/s about the base z axis through [`PIVOT_MM`] while
+    /// sliding along it at −2 mm/s (the origin starts at (10, 0, 50)).
     fn moving(t: f64) -> Isometry3<f64> {
-        Isometry3::from_parts(
-            Translation3::new(10.0 + 30.0 * t, -5.0 * t, 50.0),
-            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, 0.4 * t)),
-        )
+        let pivot = Vector3::from(PIVOT_MM);
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 0.0, RATE_RAD_S * t));
+        let origin = pivot + q * (Vector3::new(10.0, 0.0, 50.0) - pivot) + Vector3::new(0.0, 0.0, -2.0 * t);
+        Isometry3::from_parts(Translation3::from(origin), q)
+    }
+
+    /// The velocity of [`moving`]'s origin at `t`, mm/s.
+    fn moving_velocity(t: f64) -> Vector3<f64> {
+        let w = Vector3::new(0.0, 0.0, RATE_RAD_S);
+        w.cross(&(moving(t).translation.vector - Vector3::from(PIVOT_MM))) + Vector3::new(0.0, 0.0, -2.0)
     }
 
     fn cfg(filter: FilterKind) -> TrackingConfig {
@@ -291,17 +357,59 @@ mod tests {
     }
 
     #[test]
-    fn predict_extrapolates_constant_velocity() {
+    fn predict_extrapolates_constant_velocity_and_turns_about_the_implied_pivot() {
         let e = BoardEstimate {
             base_from_board: Isometry3::identity(),
             linear_velocity_mm_s: Vector3::new(10.0, 0.0, 0.0),
-            angular_velocity_rad_s: Vector3::new(0.0, 0.0, 1.0),
+            angular_velocity_rad_s: Vector3::zeros(),
             stamp_s: 1.0,
             tracked: true,
         };
         let p = e.predict(1.5);
         assert!((p.translation.vector - Vector3::new(5.0, 0.0, 0.0)).norm() < 1e-12);
+        // Turning at 1 rad/s, the origin moving at (10, 0, 0): the pivot is ω × v / |ω|² =
+        // (0, 10, 0), and half a second turns the origin 0.5 rad about it.
+        let e = BoardEstimate { angular_velocity_rad_s: Vector3::new(0.0, 0.0, 1.0), ..e };
+        let p = e.predict(1.5);
+        let expected = Vector3::new(10.0 * 0.5f64.sin(), 10.0 - 10.0 * 0.5f64.cos(), 0.0);
+        assert!((p.translation.vector - expected).norm() < 1e-12, "{}", p.translation.vector);
         assert!((p.rotation.angle() - 0.5).abs() < 1e-12);
+        // The twist between two poses is the one that predicts the second from the first.
+        let (v, w) = twist_between(&e.base_from_board, &p, 0.5);
+        assert!((w - e.angular_velocity_rad_s).norm() < 1e-12);
+        assert!((v - e.predicted(1.5).linear_velocity_mm_s).norm() < 1e-9, "{v}");
+    }
+
+    #[test]
+    fn a_board_turned_about_a_pivot_is_predicted_to_turn_about_it() {
+        // Turning at 0.5 rad/s about the base z axis through (100, 0, 0), the origin at 0: the
+        // origin moves at ω × (o − pivot) = (0, −50, 0) mm/s.
+        let pivot = Vector3::new(100.0, 0.0, 0.0);
+        let w = Vector3::new(0.0, 0.0, 0.5);
+        let e = BoardEstimate {
+            base_from_board: Isometry3::identity(),
+            linear_velocity_mm_s: w.cross(&(Vector3::zeros() - pivot)),
+            angular_velocity_rad_s: w,
+            stamp_s: 0.0,
+            tracked: true,
+        };
+        let ahead = e.predicted(0.2);
+        // The pivot stays put (a straight-line origin would put it 0.5·ω²·r·t² = 0.5 mm off).
+        let pivot_board = Point3::from(pivot);
+        let moved = ahead.base_from_board * pivot_board;
+        assert!((moved - pivot_board).norm() < 1e-9, "{moved}");
+        assert!((ahead.base_from_board.rotation.angle() - 0.1).abs() < 1e-12);
+        // The origin's velocity turned with the board; the rate is unchanged.
+        let v = ahead.linear_velocity_mm_s;
+        let expected = w.cross(&(ahead.base_from_board.translation.vector - pivot));
+        assert!((v - expected).norm() < 1e-9, "{v} vs {expected}");
+        assert_eq!(ahead.angular_velocity_rad_s, w);
+        assert_eq!(ahead.stamp_s, 0.2);
+        // A slide along the axis is kept.
+        let screw =
+            BoardEstimate { linear_velocity_mm_s: e.linear_velocity_mm_s + Vector3::new(0.0, 0.0, 7.0), ..e };
+        let z = screw.predict(0.2).translation.vector.z;
+        assert!((z - 1.4).abs() < 1e-9, "{z}");
     }
 
     #[test]
@@ -324,7 +432,7 @@ mod tests {
     }
 
     #[test]
-    fn both_filters_lock_onto_a_constant_velocity_motion() {
+    fn every_filter_locks_onto_a_constant_twist() {
         for kind in [FilterKind::None, FilterKind::AlphaBeta, FilterKind::MultiModel] {
             let mut f = PoseFilter::new(&cfg(kind));
             for i in 0..300 {
@@ -332,7 +440,8 @@ mod tests {
                 f.update(&PoseMeasurement { base_from_board: moving(t), stamp_s: t });
             }
             let e = f.estimate().unwrap();
-            assert!((e.linear_velocity_mm_s - Vector3::new(30.0, -5.0, 0.0)).norm() < 1e-3, "{kind:?} {e:?}");
+            let v = moving_velocity(e.stamp_s);
+            assert!((e.linear_velocity_mm_s - v).norm() < 1e-3, "{kind:?} {e:?} {v}");
             assert!((e.angular_velocity_rad_s - Vector3::new(0.0, 0.0, 0.4)).norm() < 1e-4, "{kind:?}");
             let ahead = e.predict(10.1);
             let truth = moving(10.1);
@@ -365,12 +474,13 @@ mod tests {
             }
         }
         assert!(e_adapt < 0.3 * e_fixed, "still board: adaptive {e_adapt} vs fixed {e_fixed}");
-        // Now the board moves at 30 mm/s: the estimate follows within a few frames.
+        // Now the board turns (its origin at about 20 mm/s): the estimate follows.
         for i in 300..400 {
             f.update(&noisy(i as f64 / 30.0, true));
         }
         let e = f.estimate().unwrap();
-        assert!((e.linear_velocity_mm_s.x - 30.0).abs() < 5.0, "{e:?}");
+        let v = moving_velocity(e.stamp_s - 10.0);
+        assert!((e.linear_velocity_mm_s - v).norm() < 5.0, "{e:?} vs {v}");
     }
 
     #[test]

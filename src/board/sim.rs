@@ -270,10 +270,8 @@ impl BoardSim {
         }
         if let Some(replay) = &self.replay {
             let next = replay.pose_at(t_s);
-            self.linear_velocity_mm_s =
-                (next.translation.vector - self.base_from_board.translation.vector) / dt;
-            self.angular_velocity_rad_s =
-                (next.rotation * self.base_from_board.rotation.inverse()).scaled_axis() / dt;
+            (self.linear_velocity_mm_s, self.angular_velocity_rad_s) =
+                super::pose::twist_between(&self.base_from_board, &next, dt);
             self.base_from_board = next;
             self.t_s = t_s;
             return;
