@@ -131,6 +131,13 @@ fn golden_hua_steep_ti_after_the_vertical_is_one_stroke() {
 }
 
 #[test]
+fn golden_you_water_radical_ti_is_written_upwards() {
+    // 油: 氵's third stroke rises at about 72° from a pressed foot to a thin tip; read as a steep
+    // 撇 it was written top-down. All 8 strokes, their directions and the order.
+    assert_golden('油', 8);
+}
+
+#[test]
 fn golden_kui_short_first_piece_at_a_junction_is_no_hook() {
     // 亏's 竖折折钩 leaves the second 横 with a short piece turning sharply into the middle 横;
     // it looks like a hook, but its outer end is the junction with the 横, not a free tip: the

@@ -8,7 +8,8 @@
 //! tracer's pairing paired their branches.
 //! Then each stroke gets its writing direction: a hook goes last; otherwise the paper's rule,
 //! top-to-bottom for vertical-ish pieces and left-to-right for horizontal-ish ones, except that a
-//! flat rising/falling diagonal (提 or a flat 撇) starts at its thicker end.
+//! flat rising/falling diagonal (提 or a flat 撇) starts at its thicker end, and a long steep one
+//! much thicker at its foot is a 提 written upwards (氵, 冫).
 
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between};
@@ -575,27 +576,73 @@ fn px_scale(b: &BasicStroke) -> f64 {
 /// its start: a tilted glyph's 横 (paper turned anticlockwise) must not be read from the knob.
 const THICK_END_RATIO: f64 = 1.6;
 
+/// A steep "/" piece (steeper than 35°) is a 撇, written downwards, unless its foot is at least
+/// this many times wider than its top: then it is a 提 pressed in at the foot and flicked up to
+/// a thin tip (氵's third stroke rises at 60–75°, 2–3.5× wider at its foot; a 撇 tapers the
+/// other way, thin at its foot).
+const STEEP_TI_RATIO: f64 = 2.0;
+
+/// Steepest piece the steep-提 rule reads, |dy| / |dx| (about 79°): steeper "/" pieces are a 竖
+/// or a 撇's head, written downwards, whatever their widths.
+const STEEP_TI_MAX_SLOPE: f64 = 5.0;
+
+/// Shortest piece the steep-提 rule reads, px of the 256 px work image (chord length): a short
+/// 撇 or 点 can end in a blunt, thick foot (杀 慰 県), a 提 of 氵 spans a third of the glyph.
+const STEEP_TI_MIN_LEN_PX: f64 = 40.0;
+
+/// Which rule sets the direction of a single piece ([`piece_direction`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PieceRule {
+    /// The paper's rule: top to bottom for a vertical-ish piece, left to right for a
+    /// horizontal-ish one (and a steep "/" piece is a 撇, written downwards).
+    TopDownLeftRight,
+    /// A flat "/" diagonal starts at its thick end (a 提 or a flat 撇).
+    FlatThickEnd,
+    /// A long steep "/" piece much wider at its foot: a 提, written upwards. Widths at the foot
+    /// and at the top, px (mean of each end quarter).
+    SteepTi {
+        /// Width at the lower-left end, px.
+        foot_px: f64,
+        /// Width at the upper-right end, px.
+        top_px: f64,
+    },
+}
+
 /// Whether a single piece, run from `a` to `b` with widths `wa`, `wb`, goes the writing way.
 pub fn forward_piece(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> bool {
+    piece_direction(a, b, wa, wb).0
+}
+
+/// Whether a single piece, run from `a` to `b` (work image px, y down) with end widths `wa`, `wb`
+/// (px), goes the writing way, and the rule that says so.
+pub fn piece_direction(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> (bool, PieceRule) {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     if dx * dy < 0.0 {
-        // A "/" piece: steeper than 35° it is a 撇, written downwards.
+        // A "/" piece: steeper than 35° it is a 撇, written downwards ...
         if dy.abs() > 0.7 * dx.abs() {
-            return dy > 0.0;
+            // ... unless it is long, not too steep and much wider at its foot: a 提.
+            let (foot_px, top_px) = if dy < 0.0 { (wa, wb) } else { (wb, wa) };
+            if dy.abs() < STEEP_TI_MAX_SLOPE * dx.abs()
+                && dx.hypot(dy) >= STEEP_TI_MIN_LEN_PX
+                && foot_px > STEEP_TI_RATIO * top_px
+            {
+                return (dy < 0.0, PieceRule::SteepTi { foot_px, top_px });
+            }
+            return (dy > 0.0, PieceRule::TopDownLeftRight);
         }
         // Flatter: 提 (rising, starts bottom-left) or a flat 撇 (starts top-right): both
         // start at the thick end; if the width does not tell, left to right.
         if dy.abs() > 0.27 * dx.abs() {
             if wa > THICK_END_RATIO * wb {
-                return true;
+                return (true, PieceRule::FlatThickEnd);
             }
             if wb > THICK_END_RATIO * wa {
-                return false;
+                return (false, PieceRule::FlatThickEnd);
             }
         }
-        return dx > 0.0;
+        return (dx > 0.0, PieceRule::TopDownLeftRight);
     }
-    if dx.abs() > dy.abs() { dx > 0.0 } else { dy > 0.0 }
+    (if dx.abs() > dy.abs() { dx > 0.0 } else { dy > 0.0 }, PieceRule::TopDownLeftRight)
 }
 
 fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
@@ -674,20 +721,36 @@ fn orient(
         )
     } else {
         let mut score = 0.0;
+        // A steep 提 read from its foot (named in the sentence if the stroke ends up its way).
+        let mut ti: Option<(usize, f64, f64, bool)> = None;
         for r in &chain {
             let b = &basics[r.basic];
             let (p, w) = piece_points(b, r.reversed);
             if p.len() < 2 {
                 continue;
             }
-            let fw = forward_piece(p[0], p[p.len() - 1], mean_width(&w, true), mean_width(&w, false));
+            let (fw, rule) =
+                piece_direction(p[0], p[p.len() - 1], mean_width(&w, true), mean_width(&w, false));
+            if let PieceRule::SteepTi { foot_px, top_px } = rule {
+                ti = Some((r.basic, foot_px, top_px, fw));
+            }
             score += if fw { b.length.max(1.0) } else { -b.length.max(1.0) };
         }
-        (
-            score < 0.0,
-            "top_down_left_right",
-            "pieces run top-to-bottom / left-to-right (a flat diagonal from its thick end)".to_string(),
-        )
+        match ti.filter(|t| t.3 != (score < 0.0)) {
+            Some((basic, foot, top, _)) => (
+                score < 0.0,
+                "steep_ti_thick_foot",
+                format!(
+                    "B{basic} rises steeply to the right and is {:.1}× wider at its foot than at its top ({foot:.1} against {top:.1} px): a 提, written upwards from its foot",
+                    foot / top.max(1e-9)
+                ),
+            ),
+            None => (
+                score < 0.0,
+                "top_down_left_right",
+                "pieces run top-to-bottom / left-to-right (a flat diagonal from its thick end)".to_string(),
+            ),
+        }
     };
     if flip {
         chain.reverse();
