@@ -138,6 +138,14 @@ fn golden_you_water_radical_ti_is_written_upwards() {
 }
 
 #[test]
+fn golden_qiao_flat_pie_is_written_from_its_right_end() {
+    // 喬: 夭's first stroke is a flat 撇 (about 11°), pressed at its right end and tapering to
+    // the left; read left to right as a 横 its direction was wrong. Placed in the order by its
+    // top-left end, it stays the first stroke.
+    assert_golden('喬', 12);
+}
+
+#[test]
 fn golden_kui_short_first_piece_at_a_junction_is_no_hook() {
     // 亏's 竖折折钩 leaves the second 横 with a short piece turning sharply into the middle 横;
     // it looks like a hook, but its outer end is the junction with the 横, not a free tip: the

@@ -590,6 +590,19 @@ const STEEP_TI_MAX_SLOPE: f64 = 5.0;
 /// 撇 or 点 can end in a blunt, thick foot (杀 慰 県), a 提 of 氵 spans a third of the glyph.
 const STEEP_TI_MIN_LEN_PX: f64 = 40.0;
 
+/// A nearly flat "/" piece (8.5–15°, below the thick-end band of [`piece_direction`]) is read
+/// from its thick end when setting a stroke's direction if that end is this many times wider ...
+/// (禾 爫 系 夭's flat 撇, pressed at the right and tapering to the left; a 横's end knob is at
+/// most about 2× its start) ...
+const FLAT_PIE_RATIO: f64 = 2.2;
+
+/// ... and at least this much wider, px (a width difference survives thinner ink, where the
+/// ratio of two thin ends grows: −2 px direction 0.993 → 0.987 on the ratio alone).
+const FLAT_PIE_MIN_DIFF_PX: f64 = 6.0;
+
+/// Flattest piece read by [`FLAT_PIE_RATIO`], |dy| / |dx| (about 8.5°).
+const FLAT_PIE_MIN_SLOPE: f64 = 0.15;
+
 /// Which rule sets the direction of a single piece ([`piece_direction`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PieceRule {
@@ -598,6 +611,14 @@ pub enum PieceRule {
     TopDownLeftRight,
     /// A flat "/" diagonal starts at its thick end (a 提 or a flat 撇).
     FlatThickEnd,
+    /// A nearly flat "/" piece much wider at its right end: a flat 撇, written from there
+    /// ([`stroke_piece_direction`] only). Widths at the right and left ends, px.
+    FlatPie {
+        /// Width at the right (upper) end, px.
+        right_px: f64,
+        /// Width at the left (lower) end, px.
+        left_px: f64,
+    },
     /// A long steep "/" piece much wider at its foot: a 提, written upwards. Widths at the foot
     /// and at the top, px (mean of each end quarter).
     SteepTi {
@@ -643,6 +664,25 @@ pub fn piece_direction(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> (bool, Pie
         return (dx > 0.0, PieceRule::TopDownLeftRight);
     }
     (if dx.abs() > dy.abs() { dx > 0.0 } else { dy > 0.0 }, PieceRule::TopDownLeftRight)
+}
+
+/// [`piece_direction`] as a stroke's direction reads it: a nearly flat "/" piece much wider at
+/// one end also starts there (a flat 撇 from its right end; a flat 提 from its left). Not used
+/// for the joins: read into them it cost count_exact 0.758 → 0.747, as pieces written against
+/// their new direction were kept apart.
+pub fn stroke_piece_direction(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> (bool, PieceRule) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let band = dx * dy < 0.0 && dy.abs() <= 0.27 * dx.abs() && dy.abs() > FLAT_PIE_MIN_SLOPE * dx.abs();
+    if band && (wa - wb).abs() >= FLAT_PIE_MIN_DIFF_PX {
+        let (right_px, left_px) = if dx > 0.0 { (wb, wa) } else { (wa, wb) };
+        if right_px > FLAT_PIE_RATIO * left_px {
+            return (dx < 0.0, PieceRule::FlatPie { right_px, left_px });
+        }
+        if left_px > FLAT_PIE_RATIO * right_px {
+            return (dx > 0.0, PieceRule::FlatThickEnd);
+        }
+    }
+    piece_direction(a, b, wa, wb)
 }
 
 fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
@@ -721,8 +761,9 @@ fn orient(
         )
     } else {
         let mut score = 0.0;
-        // A steep 提 read from its foot (named in the sentence if the stroke ends up its way).
-        let mut ti: Option<(usize, f64, f64, bool)> = None;
+        // A steep 提 read from its foot or a flat 撇 from its right end (named in the sentence if
+        // the stroke ends up its way).
+        let mut named: Option<(usize, PieceRule, bool)> = None;
         for r in &chain {
             let b = &basics[r.basic];
             let (p, w) = piece_points(b, r.reversed);
@@ -730,22 +771,30 @@ fn orient(
                 continue;
             }
             let (fw, rule) =
-                piece_direction(p[0], p[p.len() - 1], mean_width(&w, true), mean_width(&w, false));
-            if let PieceRule::SteepTi { foot_px, top_px } = rule {
-                ti = Some((r.basic, foot_px, top_px, fw));
+                stroke_piece_direction(p[0], p[p.len() - 1], mean_width(&w, true), mean_width(&w, false));
+            if matches!(rule, PieceRule::SteepTi { .. } | PieceRule::FlatPie { .. }) {
+                named = Some((r.basic, rule, fw));
             }
             score += if fw { b.length.max(1.0) } else { -b.length.max(1.0) };
         }
-        match ti.filter(|t| t.3 != (score < 0.0)) {
-            Some((basic, foot, top, _)) => (
+        match named.filter(|t| t.2 != (score < 0.0)) {
+            Some((basic, PieceRule::SteepTi { foot_px, top_px }, _)) => (
                 score < 0.0,
                 "steep_ti_thick_foot",
                 format!(
-                    "B{basic} rises steeply to the right and is {:.1}× wider at its foot than at its top ({foot:.1} against {top:.1} px): a 提, written upwards from its foot",
-                    foot / top.max(1e-9)
+                    "B{basic} rises steeply to the right and is {:.1}× wider at its foot than at its top ({foot_px:.1} against {top_px:.1} px): a 提, written upwards from its foot",
+                    foot_px / top_px.max(1e-9)
                 ),
             ),
-            None => (
+            Some((basic, PieceRule::FlatPie { right_px, left_px }, _)) => (
+                score < 0.0,
+                "flat_pie_thick_end",
+                format!(
+                    "B{basic} falls gently to the left and is {:.1}× wider at its right end ({right_px:.1} against {left_px:.1} px): a flat 撇, written from its right end",
+                    right_px / left_px.max(1e-9)
+                ),
+            ),
+            _ => (
                 score < 0.0,
                 "top_down_left_right",
                 "pieces run top-to-bottom / left-to-right (a flat diagonal from its thick end)".to_string(),

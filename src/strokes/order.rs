@@ -36,8 +36,18 @@ pub const COMPONENT_OVERLAP: f64 = 0.05;
 /// ... and by at most this fraction of the extent of the part before the cut.
 pub const COMPONENT_OVERLAP_OF_PART: f64 = 0.25;
 
-fn key(s: &Stroke) -> f64 {
+/// The end of a stroke that places it in the top-to-bottom/left-to-right order: the one with
+/// the smaller key y + 0.5x (work px), usually its start. A flat 撇 written from its right end
+/// (禾's first stroke) or a 提 written up from its foot is placed by its top-left end: its
+/// start is further down the order than the stroke is.
+fn key_point(s: &Stroke) -> [f64; 2] {
     let p = s.points_px.first().copied().unwrap_or([0.0, 0.0]);
+    let q = s.points_px.last().copied().unwrap_or(p);
+    if q[1] + 0.5 * q[0] < p[1] + 0.5 * p[0] { q } else { p }
+}
+
+fn key(s: &Stroke) -> f64 {
+    let p = key_point(s);
     p[1] + 0.5 * p[0]
 }
 
@@ -847,6 +857,8 @@ pub fn order(
         done[i] = true;
         out_idx.push(i);
         let p0 = strokes[i].points_px.first().copied().unwrap_or([0.0, 0.0]);
+        let kp = key_point(&strokes[i]);
+        let by = if kp == p0 { "its start" } else { "its top-left end" };
         let (after, is_last, key) = (before[i].clone(), last[i], keys[i]);
         let rule = if forced {
             "order_cycle"
@@ -873,19 +885,13 @@ pub fn order(
                 )
             } else if rules.is_empty() {
                 format!(
-                    "#{}: S{i}, top-to-bottom/left-to-right by its start ({:.0}, {:.0})",
+                    "#{}: S{i}, top-to-bottom/left-to-right by {by} ({:.0}, {:.0})",
                     step + 1,
-                    p0[0],
-                    p0[1]
+                    kp[0],
+                    kp[1]
                 )
             } else {
-                format!(
-                    "#{}: S{i}, {} then by its start ({:.0}, {:.0})",
-                    step + 1,
-                    rules.join(", "),
-                    p0[0],
-                    p0[1]
-                )
+                format!("#{}: S{i}, {} then by {by} ({:.0}, {:.0})", step + 1, rules.join(", "), kp[0], kp[1])
             }
         });
         log.push(Decision::new(Stage::Order, rule, vec![format!("S{i}")], text).at(p0));
@@ -1139,5 +1145,26 @@ mod rule_tests {
         s[1] = stroke(&[[45.0, 10.0], [45.0, 90.0]]);
         let (_, log) = order_of(&s);
         assert!(!log.iter().any(|d| d.text.contains("slant_hook_after_its_left")));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stroke(points_px: Vec<[f64; 2]>) -> Stroke {
+        let width_px = vec![4.0; points_px.len()];
+        Stroke { points_px, width_px, basic: Vec::new(), kind: "line".into() }
+    }
+
+    #[test]
+    fn a_stroke_is_placed_by_its_top_left_end() {
+        // A 横 from the left: its start. A flat 撇 written from its right end (165, 27) is
+        // placed by its left end (80, 44): key 84 rather than 109.5.
+        let heng = stroke(vec![[40.0, 100.0], [200.0, 98.0]]);
+        assert_eq!(key_point(&heng), [40.0, 100.0]);
+        let pie = stroke(vec![[165.0, 27.0], [80.0, 44.0]]);
+        assert_eq!(key_point(&pie), [80.0, 44.0]);
+        assert!((key(&pie) - 84.0).abs() < 1e-12);
     }
 }

@@ -185,6 +185,44 @@ fn a_flat_diagonal_starts_at_a_clearly_thicker_end_only() {
 }
 
 #[test]
+fn a_long_steep_diagonal_much_wider_at_its_foot_is_a_ti_written_upwards() {
+    use crate::strokes::connect::{PieceRule, piece_direction};
+    // 氵's third stroke: from (48, 210) up to (88, 120), about 66°, 98 px.
+    let (foot, top) = ([48.0, 210.0], [88.0, 120.0]);
+    // 2.9× wider at the foot: a 提, from the foot up, whichever way it was traced.
+    assert!(piece_direction(foot, top, 16.0, 5.5).0);
+    assert!(!piece_direction(top, foot, 5.5, 16.0).0);
+    assert!(matches!(piece_direction(foot, top, 16.0, 5.5).1, PieceRule::SteepTi { .. }));
+    // The same line tapering to its foot, or only 1.5× wider there: a 撇, from the top down.
+    assert_eq!(piece_direction(top, foot, 12.0, 5.0), (true, PieceRule::TopDownLeftRight));
+    assert_eq!(piece_direction(foot, top, 7.5, 5.0), (false, PieceRule::TopDownLeftRight));
+    // Short (杀's lower 撇, 39 px, blunt at its foot) or nearly vertical: still a 撇 / 竖.
+    let (s_foot, s_top) = ([60.0, 198.0], [80.0, 165.0]);
+    assert!(!piece_direction(s_foot, s_top, 16.0, 7.5).0);
+    let (v_foot, v_top) = ([100.0, 210.0], [110.0, 110.0]);
+    assert!(!piece_direction(v_foot, v_top, 16.0, 5.0).0);
+}
+
+#[test]
+fn a_nearly_flat_diagonal_much_wider_at_its_right_end_is_a_flat_pie() {
+    use crate::strokes::connect::{PieceRule, piece_direction, stroke_piece_direction};
+    // 夭's flat 撇: from (80, 44) right up to (165, 27), about 11°.
+    let (left, right) = ([80.0, 44.0], [165.0, 27.0]);
+    // 2.4× and 6.7 px wider at the right end: written from the right, however it was traced.
+    assert!(!stroke_piece_direction(left, right, 4.7, 11.4).0);
+    assert!(stroke_piece_direction(right, left, 11.4, 4.7).0);
+    assert!(matches!(stroke_piece_direction(right, left, 11.4, 4.7).1, PieceRule::FlatPie { .. }));
+    // The joins read it as the paper does: left to right.
+    assert!(piece_direction(left, right, 4.7, 11.4).0);
+    // A 横's end knob (2.1×, 5.5 px) and thin ends (5×, but 4 px apart) stay left to right.
+    assert!(stroke_piece_direction(left, right, 5.1, 10.6).0);
+    assert!(stroke_piece_direction(left, right, 1.0, 5.0).0);
+    // Flatter than 8.5°: a 横, whatever its widths.
+    let flat_right = [165.0, 35.0];
+    assert!(stroke_piece_direction(left, flat_right, 4.0, 13.0).0);
+}
+
+#[test]
 fn enclosure_roof_is_no_column_cut() {
     // 广: a 撇 hangs from the left end of the roof 横 and a vertical stands inside, apart from
     // the 撇. The 撇 is not a column of its own: the roof is written first, then the 撇, then
