@@ -139,6 +139,15 @@ fn golden_kui_short_first_piece_at_a_junction_is_no_hook() {
 }
 
 #[test]
+fn jian_shi_pie_runs_on_past_the_kou_corner() {
+    // 石 in 碱: the 撇 crosses 口's top-left corner, where 口's 竖 leaves the junction nearly as
+    // straight on from the 撇's upper part as the 撇's own lower part; further out the 撇's two
+    // parts are the straighter pair (trace::OUTER_PAIR_BRANCHES), so the 撇 stays one stroke and
+    // 口's 竖 another. All fourteen strokes found and matched (order 89 of 91, not asserted).
+    assert_strokes_found('碱', 14);
+}
+
+#[test]
 fn golden_ju_pie_stops_at_the_shi_corner() {
     // 倨's 尸: the 撇, traced up from its tip, reaches the box's top-left corner with D (summed
     // over the whole curve) within 45° of the 横, but the skeleton turns about 95° there; the

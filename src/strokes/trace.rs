@@ -205,6 +205,46 @@ pub fn branch_far_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2]>
     Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
 }
 
+/// At a junction of this many branches (two strokes crossing, or one crossing and two meeting
+/// it) a pair's deviation from straight on is ranked by the straighter of its near lines
+/// ([`branch_ray`]) and its outer lines ([`branch_outer_dir`]): the junction's blob bends the
+/// skeleton's last pixels towards the other stroke (石's 撇 at 口's top-left corner leaves the
+/// blob 23° from 口's 竖 and 25° from its own lower part, but further out its two parts run
+/// 16° apart and the 竖 30° from it). Elsewhere (3 branches: a stroke ending on another; 5 and
+/// more: several strokes in one blob, whose outer lines reach other strokes) the near lines
+/// alone rank. Only the ranking changes: a pair is still possible only within
+/// [`PAIR_MAX_DEG`] of its near lines.
+pub const OUTER_PAIR_BRANCHES: usize = 4;
+
+/// Direction (work px) of branch `e` of junction `n` further out, as [`branch_far_dir`] (from
+/// one stroke width beyond the junction's edge to four median radii further), but without the
+/// pixels within the radius and a stroke width of the branch's other node when that is a
+/// junction or a corner (a short branch's far pixels bend into the next junction); None if
+/// fewer than three pixels are left.
+pub fn branch_outer_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2]> {
+    let c = g.nodes[n].centre;
+    let r0 = g.nodes[n].radius.max(1.0);
+    let span = (2.0 * g.median_radius).max(4.0);
+    let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
+    let other = &g.nodes[g.other(e, n)];
+    let guard = if matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
+        other.radius.max(1.0) + span
+    } else {
+        0.0
+    };
+    let d = |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let pts: Vec<[i32; 2]> = g
+        .oriented(e, n)
+        .into_iter()
+        .filter(|&q| d(q, c) >= from && d(q, c) < to && d(q, other.centre) >= guard)
+        .collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let (a, b) = (pts[0], pts[pts.len() - 1]);
+    Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
+}
+
 /// How much the lower of two steep branches bends from its own line just outside the
 /// junction (degrees), if they are a stroke ending on a 横 and another starting under it
 /// ([`BEND_LOWER_MIN_DEG`]): `da`, `db` the near directions leaving the junction, `fa`, `fb`
@@ -257,6 +297,21 @@ pub struct EntryBend {
     pub bend_deg: f64,
 }
 
+/// A pair of branches that [`junction_pairs`] paired by their outer lines
+/// ([`OUTER_PAIR_BRANCHES`]) and the near lines alone would not have: junction, the two edges
+/// and their deviations from straight on near the junction and further out (degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OuterPair {
+    /// Junction node.
+    pub node: usize,
+    /// The two branches' edges.
+    pub edges: [usize; 2],
+    /// Deviation from straight on of their near lines, degrees.
+    pub near_deg: f64,
+    /// Deviation from straight on of their outer lines, degrees.
+    pub outer_deg: f64,
+}
+
 /// One branch of a junction: its edge and its partner's edge with the deviation from straight
 /// on (degrees), if paired.
 pub type BranchPair = (usize, Option<(usize, f64)>);
@@ -274,11 +329,16 @@ pub fn junction_pairs(g: &SkeletonGraph, dist: &[f32]) -> Vec<Vec<BranchPair>> {
     pairing(g, dist).0
 }
 
-/// [`junction_pairs`] and the pairs it kept apart by an entry knob or an entry bend.
-pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<EntryKnob>, Vec<EntryBend>) {
+/// What [`pairing`] found: the pairs of every junction and the decisions behind them.
+pub type Pairing = (Vec<Vec<BranchPair>>, Vec<EntryKnob>, Vec<EntryBend>, Vec<OuterPair>);
+
+/// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, and those
+/// it made by the outer lines.
+pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut out = vec![Vec::new(); g.nodes.len()];
     let mut knobs = Vec::new();
     let mut bends = Vec::new();
+    let mut outers = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -297,8 +357,16 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<En
         // The far lines only matter to the entry bend, which only looks at 4-branch junctions.
         let far: Vec<Option<[f64; 2]>> =
             if k == 4 { br.iter().map(|&e| branch_far_dir(g, e, n)).collect() } else { vec![None; k] };
+        let outer: Vec<Option<[f64; 2]>> = if k == OUTER_PAIR_BRANCHES {
+            br.iter().map(|&e| branch_outer_dir(g, e, n)).collect()
+        } else {
+            vec![None; k]
+        };
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
         let mut dev = vec![vec![f64::INFINITY; k]; k];
+        // The deviation the pairs are ranked by (the near one, or the outer one if straighter).
+        let mut rank = vec![vec![f64::INFINITY; k]; k];
+        let mut outer_dev = vec![vec![f64::INFINITY; k]; k];
         // Each unordered pair once (i < j); its deviation is stored both ways.
         for i in 0..k {
             for j in i + 1..k {
@@ -332,26 +400,47 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> (Vec<Vec<BranchPair>>, Vec<En
                     (None, None) => {
                         dev[i][j] = d;
                         dev[j][i] = d;
+                        let o = match (outer[i], outer[j]) {
+                            (Some(oa), Some(ob)) => angle_between(oa, [-ob[0], -ob[1]]),
+                            _ => f64::INFINITY,
+                        };
+                        outer_dev[i][j] = o;
+                        outer_dev[j][i] = o;
+                        rank[i][j] = d.min(o);
+                        rank[j][i] = d.min(o);
                     }
                 }
             }
         }
-        let mate = straightest_pairs(&dev);
+        let mate = straightest_pairs(&dev, &rank);
+        if k == OUTER_PAIR_BRANCHES {
+            let near_mate = straightest_pairs(&dev, &dev);
+            for i in 0..k {
+                if let Some(j) = mate[i]
+                    && i < j
+                    && near_mate[i] != Some(j)
+                {
+                    let (near_deg, outer_deg) = (dev[i][j], outer_dev[i][j]);
+                    outers.push(OuterPair { node: n, edges: [br[i], br[j]], near_deg, outer_deg });
+                }
+            }
+        }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    (out, knobs, bends)
+    (out, knobs, bends, outers)
 }
 
-/// The pairing: the straightest pair of branches first, then the straightest of the rest, and
-/// so on, each below [`PAIR_MAX_DEG`]; `dev[i][j]` is the deviation from straight on, degrees.
-fn straightest_pairs(dev: &[Vec<f64>]) -> Vec<Option<usize>> {
+/// The pairing: the straightest pair of branches first (by `rank[i][j]`), then the straightest
+/// of the rest, and so on, each with `dev[i][j]` below [`PAIR_MAX_DEG`]; both are deviations
+/// from straight on, degrees.
+fn straightest_pairs(dev: &[Vec<f64>], rank: &[Vec<f64>]) -> Vec<Option<usize>> {
     let k = dev.len();
     let mut pairs: Vec<(f64, usize, usize)> =
-        (0..k).flat_map(|i| (i + 1..k).map(move |j| (i, j))).map(|(i, j)| (dev[i][j], i, j)).collect();
+        (0..k).flat_map(|i| (i + 1..k).map(move |j| (i, j))).map(|(i, j)| (rank[i][j], i, j)).collect();
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut mate = vec![None; k];
-    for (d, i, j) in pairs {
-        if d < PAIR_MAX_DEG && mate[i].is_none() && mate[j].is_none() {
+    for (_, i, j) in pairs {
+        if dev[i][j] < PAIR_MAX_DEG && mate[i].is_none() && mate[j].is_none() {
             mate[i] = Some(j);
             mate[j] = Some(i);
         }
@@ -424,9 +513,10 @@ pub struct BasicStroke {
 /// Traces all basic strokes of the graph; every alive edge ends up in exactly one.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let (pairs, knobs, bends) = pairing(g, dist);
+    let (pairs, knobs, bends, outers) = pairing(g, dist);
     log_knobs(g, &knobs, t, log);
     log_bends(g, &bends, t, log);
+    log_outer_pairs(g, &outers, t, log);
     log_pairs(g, &pairs, t, log);
     let mut consumed = vec![false; g.edges.len()];
     let mut out: Vec<BasicStroke> = Vec::new();
@@ -577,6 +667,36 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
             )
             .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
             .angle(b.bend_deg),
+        );
+    }
+}
+
+/// Records every pair made by the outer lines.
+fn log_outer_pairs(g: &SkeletonGraph, outers: &[OuterPair], t: &Similarity, log: &mut Vec<Decision>) {
+    for o in outers {
+        let c = g.nodes[o.node].centre;
+        let d = |e: usize| {
+            let v = branch_dir(g, e, o.node);
+            -v[1].atan2(v[0]).to_degrees()
+        };
+        let (node, a, b, near_deg, outer_deg) =
+            (o.node, d(o.edges[0]), d(o.edges[1]), o.near_deg, o.outer_deg);
+        log.push(
+            Decision::new(
+                Stage::Trace,
+                "outer_pairs",
+                vec![format!("N{}", o.node)],
+                lazy_text!(
+                    "junction N{}: the branches at {:.0}° and {:.0}° run {:.0}° off straight just outside it but {:.0}° further out, where the junction's blob no longer bends them: paired as one stroke by their outer lines",
+                    node,
+                    a,
+                    b,
+                    near_deg,
+                    outer_deg
+                ),
+            )
+            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
+            .angle(o.outer_deg),
         );
     }
 }
@@ -869,6 +989,32 @@ mod tests {
         // Too straight near the junction, or not steep: no rule.
         assert_eq!(entry_bend(up, [-0.1, 1.0], up_far, down_far, 5.7), None);
         assert_eq!(entry_bend([1.0, -0.2], [-1.0, 0.6], [1.0, -0.2], [-1.0, 0.2], dev), None);
+    }
+
+    #[test]
+    fn outer_lines_rank_the_pairs_the_near_lines_limit_them() {
+        // 石's 撇 at 口's top-left corner: branches 0 (the 撇 above), 1 (口's 竖), 2 (the 撇
+        // below), 3 (口's 横). Near the junction 0-1 is straightest (23°), so greedily 0-1 and
+        // then 2-3 (38°); further out 0-2 run 16° apart and 0-1 30°.
+        let inf = f64::INFINITY;
+        let dev = vec![
+            vec![inf, 23.0, 25.0, inf],
+            vec![23.0, inf, inf, inf],
+            vec![25.0, inf, inf, 38.0],
+            vec![inf, inf, 38.0, inf],
+        ];
+        assert_eq!(straightest_pairs(&dev, &dev), vec![Some(1), Some(0), Some(3), Some(2)]);
+        let outer =
+            [[inf, 30.0, 16.0, inf], [30.0, inf, inf, inf], [16.0, inf, inf, 37.0], [inf, inf, 37.0, inf]];
+        let rank: Vec<Vec<f64>> =
+            (0..4).map(|i| (0..4).map(|j| dev[i][j].min(outer[i][j])).collect()).collect();
+        // The 撇's two parts pair; 口's 竖 and 横 meet at a corner, unpaired.
+        assert_eq!(straightest_pairs(&dev, &rank), vec![Some(2), None, Some(0), None]);
+        // A pair straight only further out is still no pair: the near lines limit it.
+        let mut far_only = dev.clone();
+        far_only[0][2] = PAIR_MAX_DEG + 5.0;
+        far_only[2][0] = PAIR_MAX_DEG + 5.0;
+        assert_eq!(straightest_pairs(&far_only, &rank)[0], Some(1));
     }
 
     #[test]
