@@ -205,6 +205,15 @@ fn golden_zhuang_nv_pie_dian_is_one_stroke() {
 }
 
 #[test]
+fn golden_jiao_nv_crossed_heng_and_pie_are_two_strokes() {
+    // 姣's 女: the 横 runs into the corner where the 撇 starts, but the 撇点 crossed it on the
+    // way (and crosses the 撇 below): on that closed triangle a 横 and a 撇 are two strokes
+    // (connect: no_join_crossed_heng_pie), not a 横撇. All nine strokes found and matched (order
+    // 33 of 36 pairs, not asserted).
+    assert_strokes_found('姣', 9);
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);

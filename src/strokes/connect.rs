@@ -93,6 +93,25 @@ pub(crate) fn pie_then_steep_right(into: [f64; 2], out: [f64; 2]) -> bool {
     pie && out[0] > 0.0 && out[1] > 0.36 * out[0]
 }
 
+/// Whether a piece whose chord runs `into` a joint (image px, y down) runs flat to the right
+/// (within about 27°) and the next one's chord leaves it `out` down-left at least about 27°
+/// off vertical (a 撇): a 横撇's turn (or 女's 横 meeting its 撇).
+pub(crate) fn flat_then_pie(into: [f64; 2], out: [f64; 2]) -> bool {
+    into[0] > 0.0 && into[1].abs() < 0.5 * into[0] && out[1] > 0.0 && -out[0] > 0.5 * out[1]
+}
+
+/// Whether basic stroke `b` passes through a junction between its two ends (another stroke
+/// crosses it or ends on it there).
+fn crosses_junction(g: &SkeletonGraph, b: &BasicStroke) -> bool {
+    g.nodes.iter().enumerate().any(|(i, nd)| {
+        nd.alive
+            && nd.kind == NodeKind::Junction
+            && i != b.start_node
+            && i != b.end_node
+            && nd.pixels.iter().any(|p| b.pixels.contains(p))
+    })
+}
+
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
 const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
@@ -399,6 +418,30 @@ pub fn connect(
                         vec![format!("B{}", first.basic), format!("B{}", second.basic)],
                         lazy_text!(
                             "B{} runs down into corner N{n} and B{} leaves it to the right (turn {turn:.0}°), but the ink reaches only {behind:.1} radii behind the corner (a 竖折's corner is heavier): two strokes meeting square",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
+        }
+        // A 横撇's 横 runs free into its corner (又, 水, 夕; 夂's starts at the 撇 before it). In
+        // 女 the 撇点 crosses the 横 and then the 撇 below the corner where they meet: a 横 that
+        // was crossed before it turns into a 撇 at a corner closing a cycle is two strokes.
+        if !hook && g.nodes[n].kind == NodeKind::Corner {
+            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
+            let (ci, co) = (chord(first), chord(second));
+            let co = [-co[0], -co[1]];
+            if flat_then_pie(ci, co) && g.on_cycle(n, &bridge) && crosses_junction(g, &basics[first.basic]) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_join_crossed_heng_pie",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        lazy_text!(
+                            "B{} runs flat into corner N{n} after another stroke crossed it, and B{} leaves it down-left (turn {turn:.0}°) on a closed loop: a 横撇's 横 runs free, so a 横 and a 撇 (女), two strokes",
                             first.basic, second.basic
                         ),
                     )
@@ -784,6 +827,17 @@ mod tests {
         assert!(!pie_then_steep_right([-30.0, 40.0], [60.0, 15.0]));
         // A steep 撇 (within 27° of vertical) is not a 撇 here.
         assert!(!pie_then_steep_right([-10.0, 40.0], [14.0, 14.0]));
+    }
+
+    #[test]
+    fn a_heng_turns_into_a_pie() {
+        // 女's 横 (or a 横撇's) runs right, the 撇 leaves the corner down-left.
+        assert!(flat_then_pie([90.0, -12.0], [-58.0, 81.0]));
+        // A 横折's 竖 leaning a little left is no 撇.
+        assert!(!flat_then_pie([90.0, -12.0], [-10.0, 90.0]));
+        // A steep first piece is no 横; a piece down-right is no 撇.
+        assert!(!flat_then_pie([20.0, 60.0], [-58.0, 81.0]));
+        assert!(!flat_then_pie([90.0, -12.0], [58.0, 81.0]));
     }
 
     #[test]
