@@ -214,6 +214,14 @@ fn golden_jiao_nv_crossed_heng_and_pie_are_two_strokes() {
 }
 
 #[test]
+fn golden_jiao_zhui_box_side_and_bottom_are_two_strokes() {
+    // 膲's 隹: the left 竖 hangs from the 撇 and turns at its foot into the bottom 横, which runs
+    // on past the right 竖 standing on it to a free tip: a box's side and bottom (connect:
+    // no_join_box_side), not a 竖折.
+    assert_golden('膲', 16);
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);

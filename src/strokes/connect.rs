@@ -405,6 +405,33 @@ pub fn connect(
                 continue;
             }
         }
+        // A 竖折's 竖 starts free (山, 凵) or where its stroke's 横 starts (匚): one hanging from
+        // the middle of another stroke, turning into a 横 that runs on past a stroke ending on
+        // it to a free tip, is a box's side and bottom (隹's left 竖 hangs from the 撇, its right
+        // 竖 stands on the bottom 横): two strokes.
+        if !hook
+            && turn > 45.0
+            && g.nodes[n].kind == NodeKind::Corner
+            && down_then_right(into, out)
+            && g.nodes[end_node(&basics[first.basic], !first.last)].kind == NodeKind::Junction
+            && is_free_tip(g, &basics[second.basic], !second.last)
+            && crosses_junction(g, &basics[second.basic])
+        {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_box_side",
+                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                    lazy_text!(
+                        "B{} hangs from another stroke and runs down into corner N{n}, and B{} leaves it to the right past a stroke standing on it (turn {turn:.0}°): a box's side and bottom (隹), two strokes",
+                        first.basic, second.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
+        }
         // A 竖折 at a square corner is two strokes (臼's left 竖 and bottom 横 when the frame
         // does not close on the right).
         if !hook && turn > 45.0 && g.nodes[n].kind == NodeKind::Corner && down_then_right(into, out) {
