@@ -847,9 +847,8 @@ fn orient(
             }
             score += if fw { b.length.max(1.0) } else { -b.length.max(1.0) };
         }
-        match named.filter(|t| t.2 != (score < 0.0)) {
+        let (rule, why) = match named.filter(|t| t.2 != (score < 0.0)) {
             Some((basic, PieceRule::SteepTi { foot_px, top_px }, _)) => (
-                score < 0.0,
                 "steep_ti_thick_foot",
                 format!(
                     "B{basic} rises steeply to the right and is {:.1}× wider at its foot than at its top ({foot_px:.1} against {top_px:.1} px): a 提, written upwards from its foot",
@@ -857,7 +856,6 @@ fn orient(
                 ),
             ),
             Some((basic, PieceRule::FlatPie { right_px, left_px }, _)) => (
-                score < 0.0,
                 "flat_pie_thick_end",
                 format!(
                     "B{basic} falls gently to the left and is {:.1}× wider at its right end ({right_px:.1} against {left_px:.1} px): a flat 撇, written from its right end",
@@ -865,11 +863,11 @@ fn orient(
                 ),
             ),
             _ => (
-                score < 0.0,
                 "top_down_left_right",
                 "pieces run top-to-bottom / left-to-right (a flat diagonal from its thick end)".to_string(),
             ),
-        }
+        };
+        (score < 0.0, rule, why)
     };
     if flip {
         chain.reverse();
