@@ -222,6 +222,15 @@ fn golden_jiao_zhui_box_side_and_bottom_are_two_strokes() {
 }
 
 #[test]
+fn golden_yan_jiu_box_side_and_bottom_are_two_strokes() {
+    // 焰's 臼: the left 竖 starts at the corner with the short 撇, carries the inner 横 standing
+    // on it and turns at its foot into the bottom 横, which ends at the corner with the right
+    // side: a box's side and bottom (connect: no_join_box_corner), not a 竖折. All twelve
+    // strokes found and matched (order 64 of 66 pairs, not asserted).
+    assert_strokes_found('焰', 12);
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);

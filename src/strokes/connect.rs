@@ -432,6 +432,32 @@ pub fn connect(
             );
             continue;
         }
+        // Nor is a 竖 that starts at another stroke and carries strokes standing on it a 竖折's,
+        // when the 横 it turns into ends at a corner too: 臼's left side (its inner 横 stand on
+        // it) and its bottom, closed by the right side.
+        if !hook
+            && turn > 45.0
+            && g.nodes[n].kind == NodeKind::Corner
+            && down_then_right(into, out)
+            && g.nodes[end_node(&basics[first.basic], !first.last)].kind != NodeKind::End
+            && g.nodes[end_node(&basics[second.basic], !second.last)].kind == NodeKind::Corner
+            && crosses_junction(g, &basics[first.basic])
+        {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_box_corner",
+                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                    lazy_text!(
+                        "B{} starts at another stroke, carries strokes standing on it and runs down into corner N{n}; B{} leaves it to the right to another corner (turn {turn:.0}°): a box's side and bottom (臼), two strokes",
+                        first.basic, second.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
+        }
         // A 竖折 at a square corner is two strokes (臼's left 竖 and bottom 横 when the frame
         // does not close on the right).
         if !hook && turn > 45.0 && g.nodes[n].kind == NodeKind::Corner && down_then_right(into, out) {
