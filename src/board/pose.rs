@@ -1,4 +1,4 @@
-//! Timestamped board pose estimates (`base_from_board`, mm), their velocity, constant-velocity
+//! Timestamped board pose estimates (`base_from_board`, mm), their velocity, constant-twist
 //! prediction, and the tracker's pose filter (none, alpha-beta on position and rotation, or the
 //! multiple-model bank of `board::multi_model`).
 //!
@@ -99,7 +99,7 @@ impl BoardEstimate {
     /// The pose predicted to session time `at_s` with the velocity decaying exponentially with
     /// time constant `decay_s` (s): the board moves v·τ·(1 − e^(−Δt/τ)) instead of v·Δt, as a
     /// person's push ends rather than going on; the rotation rate decays alike. `decay_s` ≤ 0,
-    /// or a time before the estimate's stamp, is constant velocity ([`Self::predict`]).
+    /// or a time before the estimate's stamp, is the undamped constant twist ([`Self::predict`]).
     pub fn predict_decaying(&self, at_s: f64, decay_s: f64) -> Isometry3<f64> {
         if decay_s <= 0.0 || at_s <= self.stamp_s {
             return self.predict(at_s);
@@ -308,7 +308,7 @@ impl PoseFilter {
     }
 }
 
-/// The constant twist that carries `from` to `to` in `dt_s` seconds (the inverse of
+/// The constant twist that carries `from` to `to` in `dt_s` seconds (> 0; the inverse of
 /// [`BoardEstimate::predict`]): the velocity of the board origin at `to` (base frame, mm/s) and
 /// the rotation rate (base frame, rad/s). With no rotation it is the chord velocity.
 pub fn twist_between(from: &Isometry3<f64>, to: &Isometry3<f64>, dt_s: f64) -> (Vector3<f64>, Vector3<f64>) {
@@ -410,6 +410,44 @@ mod tests {
             BoardEstimate { linear_velocity_mm_s: e.linear_velocity_mm_s + Vector3::new(0.0, 0.0, 7.0), ..e };
         let z = screw.predict(0.2).translation.vector.z;
         assert!((z - 1.4).abs() < 1e-9, "{z}");
+    }
+
+    #[test]
+    fn the_twist_between_two_poses_predicts_one_from_the_other_both_ways() {
+        // A tilted board screwing about an oblique axis: turning and sliding along it.
+        let from = Isometry3::from_parts(
+            Translation3::new(-40.0, -480.0, 50.0),
+            UnitQuaternion::from_euler_angles(3.0, 0.2, -0.4),
+        );
+        let axis = Vector3::new(0.3, -0.2, 1.0).normalize();
+        let pivot = Vector3::new(10.0, -470.0, 40.0);
+        let (rate, slide, dt) = (0.6, 5.0, 0.25);
+        let q = UnitQuaternion::from_scaled_axis(axis * (rate * dt));
+        let to = Isometry3::from_parts(
+            Translation3::from(pivot + q * (from.translation.vector - pivot) + axis * (slide * dt)),
+            q * from.rotation,
+        );
+        let (v, w) = twist_between(&from, &to, dt);
+        assert!((w - axis * rate).norm() < 1e-9, "{w}");
+        let expected_v = (axis * rate).cross(&(to.translation.vector - pivot)) + axis * slide;
+        assert!((v - expected_v).norm() < 1e-9, "{v} vs {expected_v}");
+        // Forward from `from` (its velocity turned back by the twist) and backward from `to`.
+        let at_to = BoardEstimate {
+            base_from_board: to,
+            linear_velocity_mm_s: v,
+            angular_velocity_rad_s: w,
+            stamp_s: 1.0,
+            tracked: true,
+        };
+        let back = at_to.predicted(1.0 - dt);
+        assert!((back.base_from_board.translation.vector - from.translation.vector).norm() < 1e-9);
+        assert!(back.base_from_board.rotation.angle_to(&from.rotation) < 1e-12);
+        let ahead = back.predict(1.0);
+        assert!((ahead.translation.vector - to.translation.vector).norm() < 1e-9);
+        // No rotation: the chord velocity.
+        let moved = Isometry3::from_parts(Translation3::new(-38.0, -481.0, 50.0), from.rotation);
+        let (v0, w0) = twist_between(&from, &moved, 0.1);
+        assert!((v0 - Vector3::new(20.0, -10.0, 0.0)).norm() < 1e-9 && w0.norm() < 1e-12);
     }
 
     #[test]

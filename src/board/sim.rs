@@ -309,7 +309,8 @@ impl BoardSim {
             + if motion == Motion::Translate { v * dt } else { Vector3::zeros() };
         self.base_from_board =
             Isometry3::from_parts(Translation3::from(new_origin), q * self.base_from_board.rotation);
-        self.linear_velocity_mm_s = v;
+        // Stamped with the new pose: under a rotation the origin's velocity has turned with it.
+        self.linear_velocity_mm_s = if motion == Motion::Rotate { q * v } else { v };
         self.angular_velocity_rad_s = w;
         self.t_s = t_s;
     }

@@ -136,7 +136,7 @@ pub struct Controller {
     last_estimate: Option<BoardEstimate>,
     /// Duration of the blend, s (profile `tracking.blend_ms`; 0 = none).
     blend_s: f64,
-    /// Time constant of the velocity decay assumed by the prediction, s (0 = constant velocity).
+    /// Time constant of the velocity decay assumed by the prediction, s (0 = constant twist).
     velocity_decay_s: f64,
     /// Critically damped smoother of the board pose: natural frequency, rad/s.
     smooth_omega: f64,
@@ -463,7 +463,8 @@ impl Controller {
                     let mut e = prev;
                     e.base_from_board = a.lerp_slerp(&b, w);
                     e.stamp_s = if holding || !self.predict { prev.stamp_s } else { t_s + self.lookahead_s };
-                    e.linear_velocity_mm_s = prev.linear_velocity_mm_s;
+                    // The origin's velocity as the twist has turned it by the new stamp.
+                    e.linear_velocity_mm_s = prev.predicted(e.stamp_s).linear_velocity_mm_s;
                     e.angular_velocity_rad_s = prev.angular_velocity_rad_s;
                     e
                 }

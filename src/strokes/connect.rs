@@ -219,19 +219,8 @@ pub fn connect(
         }
     }
     cands.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let natural: Vec<bool> = basics
-        .iter()
-        .map(|b| {
-            let p = &b.points_px;
-            p.len() < 2
-                || forward_piece(
-                    p[0],
-                    p[p.len() - 1],
-                    mean_width(&b.width_px, true),
-                    mean_width(&b.width_px, false),
-                )
-        })
-        .collect();
+    let natural: Vec<bool> =
+        basics.iter().map(|b| piece_rule(b, false, false).is_none_or(|(fw, _)| fw)).collect();
     let mut parent: Vec<usize> = (0..basics.len()).collect();
     fn find(p: &mut [usize], x: usize) -> usize {
         let mut r = x;
@@ -682,9 +671,10 @@ const STEEP_TI_RATIO: f64 = 2.0;
 /// or a 撇's head, written downwards, whatever their widths.
 const STEEP_TI_MAX_SLOPE: f64 = 5.0;
 
-/// Shortest piece the steep-提 rule reads, px of the 256 px work image (chord length): a short
+/// Shortest piece the steep-提 rule reads, px of the 256 px work image (chord length, about 40
+/// px of a glyph rendered at 256 px with its margin): a short
 /// 撇 or 点 can end in a blunt, thick foot (杀 慰 県), a 提 of 氵 spans a third of the glyph.
-const STEEP_TI_MIN_LEN_PX: f64 = 40.0;
+const STEEP_TI_MIN_LEN_PX: f64 = 45.0;
 
 /// A nearly flat "/" piece (8.5–15°, below the thick-end band of [`piece_direction`]) is read
 /// from its thick end when setting a stroke's direction if that end is this many times wider ...
@@ -692,9 +682,9 @@ const STEEP_TI_MIN_LEN_PX: f64 = 40.0;
 /// most about 2× its start) ...
 const FLAT_PIE_RATIO: f64 = 2.2;
 
-/// ... and at least this much wider, px (a width difference survives thinner ink, where the
+/// ... and at least this much wider, work px (a width difference survives thinner ink, where the
 /// ratio of two thin ends grows: −2 px direction 0.993 → 0.987 on the ratio alone).
-const FLAT_PIE_MIN_DIFF_PX: f64 = 6.0;
+const FLAT_PIE_MIN_DIFF_PX: f64 = 7.0;
 
 /// Flattest piece read by [`FLAT_PIE_RATIO`], |dy| / |dx| (about 8.5°).
 const FLAT_PIE_MIN_SLOPE: f64 = 0.15;
@@ -763,7 +753,8 @@ pub fn piece_direction(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> (bool, Pie
 }
 
 /// [`piece_direction`] as a stroke's direction reads it: a nearly flat "/" piece much wider at
-/// one end also starts there (a flat 撇 from its right end; a flat 提 from its left). Not used
+/// its right end starts there (a flat 撇; a flat piece wider at its left end is read left to
+/// right anyway). Points and widths in work px, as for [`piece_direction`]. Not used
 /// for the joins: read into them it cost count_exact 0.758 → 0.747, as pieces written against
 /// their new direction were kept apart.
 pub fn stroke_piece_direction(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> (bool, PieceRule) {
@@ -773,9 +764,6 @@ pub fn stroke_piece_direction(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> (bo
         let (right_px, left_px) = if dx > 0.0 { (wb, wa) } else { (wa, wb) };
         if right_px > FLAT_PIE_RATIO * left_px {
             return (dx < 0.0, PieceRule::FlatPie { right_px, left_px });
-        }
-        if left_px > FLAT_PIE_RATIO * right_px {
-            return (dx > 0.0, PieceRule::FlatThickEnd);
         }
     }
     piece_direction(a, b, wa, wb)
@@ -789,6 +777,21 @@ fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
         w.reverse();
     }
     (p, w)
+}
+
+/// [`piece_direction`] (or, `for_stroke`, [`stroke_piece_direction`]) of basic stroke `b` run
+/// reversed if `reversed`, measured in work px (its points and widths are input image px, and
+/// the rules' lengths are work px); None for a piece of fewer than two points.
+fn piece_rule(b: &BasicStroke, reversed: bool, for_stroke: bool) -> Option<(bool, PieceRule)> {
+    let (p, w) = piece_points(b, reversed);
+    let (&first, &last) = (p.first()?, p.last()?);
+    if p.len() < 2 {
+        return None;
+    }
+    let k = 1.0 / px_scale(b);
+    let (a, z) = ([first[0] * k, first[1] * k], [last[0] * k, last[1] * k]);
+    let (wa, wz) = (mean_width(&w, true) * k, mean_width(&w, false) * k);
+    Some(if for_stroke { stroke_piece_direction(a, z, wa, wz) } else { piece_direction(a, z, wa, wz) })
 }
 
 fn mean_width(w: &[f64], head: bool) -> f64 {
@@ -859,21 +862,21 @@ fn orient(
         let mut score = 0.0;
         // A steep 提 read from its foot or a flat 撇 from its right end (named in the sentence if
         // the stroke ends up its way).
-        let mut named: Option<(usize, PieceRule, bool)> = None;
+        let mut named: Vec<(usize, PieceRule, f64)> = Vec::new();
         for r in &chain {
             let b = &basics[r.basic];
-            let (p, w) = piece_points(b, r.reversed);
-            if p.len() < 2 {
+            let Some((fw, rule)) = piece_rule(b, r.reversed, true) else {
                 continue;
-            }
-            let (fw, rule) =
-                stroke_piece_direction(p[0], p[p.len() - 1], mean_width(&w, true), mean_width(&w, false));
+            };
+            let vote = if fw { b.length.max(1.0) } else { -b.length.max(1.0) };
             if matches!(rule, PieceRule::SteepTi { .. } | PieceRule::FlatPie { .. }) {
-                named = Some((r.basic, rule, fw));
+                named.push((r.basic, rule, vote));
             }
-            score += if fw { b.length.max(1.0) } else { -b.length.max(1.0) };
+            score += vote;
         }
-        let (rule, why) = match named.filter(|t| t.2 != (score < 0.0)) {
+        // The sentence names such a piece only if its vote decided the direction.
+        let decided = named.into_iter().find(|&(_, _, vote)| (score < 0.0) != (score - vote < 0.0));
+        let (rule, why) = match decided {
             Some((basic, PieceRule::SteepTi { foot_px, top_px }, _)) => (
                 "steep_ti_thick_foot",
                 format!(

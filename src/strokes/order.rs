@@ -37,9 +37,9 @@ pub const COMPONENT_OVERLAP: f64 = 0.05;
 pub const COMPONENT_OVERLAP_OF_PART: f64 = 0.25;
 
 /// The end of a stroke that places it in the top-to-bottom/left-to-right order: the one with
-/// the smaller key y + 0.5x (work px), usually its start. A flat 撇 written from its right end
-/// (禾's first stroke) or a 提 written up from its foot is placed by its top-left end: its
-/// start is further down the order than the stroke is.
+/// the smaller key y + 0.5x (input image px), usually its start. A flat 撇 written from its right
+/// end (禾's first stroke) is placed by its left end, a 提 written up from its foot by its tip:
+/// its start is further down the order than the stroke is.
 fn key_point(s: &Stroke) -> [f64; 2] {
     let p = s.points_px.first().copied().unwrap_or([0.0, 0.0]);
     let q = s.points_px.last().copied().unwrap_or(p);
@@ -858,7 +858,7 @@ pub fn order(
         out_idx.push(i);
         let p0 = strokes[i].points_px.first().copied().unwrap_or([0.0, 0.0]);
         let kp = key_point(&strokes[i]);
-        let by = if kp == p0 { "its start" } else { "its top-left end" };
+        let by = if kp == p0 { "its start" } else { "its end (key y + 0.5x below its start's)" };
         let (after, is_last, key) = (before[i].clone(), last[i], keys[i]);
         let rule = if forced {
             "order_cycle"

@@ -208,12 +208,13 @@ fn a_nearly_flat_diagonal_much_wider_at_its_right_end_is_a_flat_pie() {
     use crate::strokes::connect::{PieceRule, piece_direction, stroke_piece_direction};
     // 夭's flat 撇: from (80, 44) right up to (165, 27), about 11°.
     let (left, right) = ([80.0, 44.0], [165.0, 27.0]);
-    // 2.4× and 6.7 px wider at the right end: written from the right, however it was traced.
-    assert!(!stroke_piece_direction(left, right, 4.7, 11.4).0);
-    assert!(stroke_piece_direction(right, left, 11.4, 4.7).0);
-    assert!(matches!(stroke_piece_direction(right, left, 11.4, 4.7).1, PieceRule::FlatPie { .. }));
-    // The joins read it as the paper does: left to right.
-    assert!(piece_direction(left, right, 4.7, 11.4).0);
+    // 2.5× and 7.2 px wider at the right end: written from the right, however it was traced.
+    assert!(!stroke_piece_direction(left, right, 4.7, 11.9).0);
+    assert!(stroke_piece_direction(right, left, 11.9, 4.7).0);
+    assert!(matches!(stroke_piece_direction(right, left, 11.9, 4.7).1, PieceRule::FlatPie { .. }));
+    // 6.7 px wider is not enough; and the joins read it as the paper does: left to right.
+    assert!(stroke_piece_direction(left, right, 4.7, 11.4).0);
+    assert!(piece_direction(left, right, 4.7, 11.9).0);
     // A 横's end knob (2.1×, 5.5 px) and thin ends (5×, but 4 px apart) stay left to right.
     assert!(stroke_piece_direction(left, right, 5.1, 10.6).0);
     assert!(stroke_piece_direction(left, right, 1.0, 5.0).0);

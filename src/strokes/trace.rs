@@ -192,42 +192,19 @@ pub const BEND_FAR_MAX_DEG: f64 = 6.0;
 /// pixel between one stroke width beyond the junction's edge and four median radii further;
 /// None if fewer than three pixels lie there.
 pub fn branch_far_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2]> {
-    let c = g.nodes[n].centre;
-    let r0 = g.nodes[n].radius.max(1.0);
-    let span = (2.0 * g.median_radius).max(4.0);
-    let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
-    let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
-    let pts: Vec<[i32; 2]> = g.oriented(e, n).into_iter().filter(|&q| d(q) >= from && d(q) < to).collect();
-    if pts.len() < 3 {
-        return None;
-    }
-    let (a, b) = (pts[0], pts[pts.len() - 1]);
-    Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
+    far_dir(g, e, n, false)
 }
 
-/// At a junction of this many branches (two strokes crossing, or one crossing and two meeting
-/// it) a pair's deviation from straight on is ranked by the straighter of its near lines
-/// ([`branch_ray`]) and its outer lines ([`branch_outer_dir`]): the junction's blob bends the
-/// skeleton's last pixels towards the other stroke (石's 撇 at 口's top-left corner leaves the
-/// blob 23° from 口's 竖 and 25° from its own lower part, but further out its two parts run
-/// 16° apart and the 竖 30° from it). Elsewhere (3 branches: a stroke ending on another; 5 and
-/// more: several strokes in one blob, whose outer lines reach other strokes) the near lines
-/// alone rank. Only the ranking changes: a pair is still possible only within
-/// [`PAIR_MAX_DEG`] of its near lines.
-pub const OUTER_PAIR_BRANCHES: usize = 4;
-
-/// Direction (work px) of branch `e` of junction `n` further out, as [`branch_far_dir`] (from
-/// one stroke width beyond the junction's edge to four median radii further), but without the
-/// pixels within the radius and a stroke width of the branch's other node when that is a
-/// junction or a corner (a short branch's far pixels bend into the next junction); None if
-/// fewer than three pixels are left.
-pub fn branch_outer_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2]> {
+/// The far line of branch `e` of junction `n` (see [`branch_far_dir`]); with `guard_other`,
+/// without the pixels within the radius and a stroke width of the branch's other node when that
+/// is a junction or a corner.
+fn far_dir(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Option<[f64; 2]> {
     let c = g.nodes[n].centre;
     let r0 = g.nodes[n].radius.max(1.0);
     let span = (2.0 * g.median_radius).max(4.0);
     let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
     let other = &g.nodes[g.other(e, n)];
-    let guard = if matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
+    let guard = if guard_other && matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
         other.radius.max(1.0) + span
     } else {
         0.0
@@ -243,6 +220,26 @@ pub fn branch_outer_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2
     }
     let (a, b) = (pts[0], pts[pts.len() - 1]);
     Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
+}
+
+/// At a junction of this many branches (two strokes crossing, or one crossing and two meeting
+/// it) a pair's deviation from straight on is ranked by the straighter of its near lines
+/// ([`branch_ray`]) and its outer lines ([`branch_outer_dir`]): the junction's blob bends the
+/// skeleton's last pixels towards the other stroke (石's 撇 at 口's top-left corner leaves the
+/// blob 23° from 口's 竖 and 25° from its own lower part, but further out its two parts run
+/// 15° apart and the 竖 30° from it). Elsewhere (3 branches: a stroke ending on another; 5 and
+/// more: several strokes in one blob, whose outer lines reach other strokes) the near lines
+/// alone rank. Only the ranking changes: a pair is still possible only within
+/// [`PAIR_MAX_DEG`] of its near lines.
+pub const OUTER_PAIR_BRANCHES: usize = 4;
+
+/// Direction (work px) of branch `e` of junction `n` further out, as [`branch_far_dir`] (from
+/// one stroke width beyond the junction's edge to four median radii further), but without the
+/// pixels within the radius and a stroke width of the branch's other node when that is a
+/// junction or a corner (a short branch's far pixels bend into the next junction); None if
+/// fewer than three pixels are left.
+pub fn branch_outer_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2]> {
+    far_dir(g, e, n, true)
 }
 
 /// How much the lower of two steep branches bends from its own line just outside the
@@ -419,6 +416,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                 if let Some(j) = mate[i]
                     && i < j
                     && near_mate[i] != Some(j)
+                    && outer_dev[i][j] < dev[i][j]
                 {
                     let (near_deg, outer_deg) = (dev[i][j], outer_dev[i][j]);
                     outers.push(OuterPair { node: n, edges: [br[i], br[j]], near_deg, outer_deg });
