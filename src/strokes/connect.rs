@@ -424,7 +424,8 @@ pub fn connect(
         }
         // Nor is a 竖 that starts at another stroke and carries strokes standing on it a 竖折's,
         // when the 横 it turns into ends at a corner too: 臼's left side (its inner 横 stand on
-        // it) and its bottom, closed by the right side.
+        // it) and its bottom. (A corner on a cycle was already kept apart by `no_join_frame`
+        // above unless its bottom rises; this rule takes the open ones and the rising bottoms.)
         if !hook
             && turn > 45.0
             && g.nodes[n].kind == NodeKind::Corner
