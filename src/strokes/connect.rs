@@ -395,54 +395,56 @@ pub fn connect(
                 continue;
             }
         }
-        // A 竖折's 竖 starts free (山, 凵) or where its stroke's 横 starts (匚): one hanging from
-        // the middle of another stroke, turning into a 横 that runs on past a stroke ending on
-        // it to a free tip, is a box's side and bottom (隹's left 竖 hangs from the 撇, its right
-        // 竖 stands on the bottom 横): two strokes.
-        if !hook
-            && turn > 45.0
-            && g.nodes[n].kind == NodeKind::Corner
-            && down_then_right(into, out)
-            && g.nodes[end_node(&basics[first.basic], !first.last)].kind == NodeKind::Junction
+        // The box rules and the square corner below all read a sharp turn at a corner from down
+        // to the right.
+        let down_right_corner =
+            !hook && turn > 45.0 && g.nodes[n].kind == NodeKind::Corner && down_then_right(into, out);
+        let first_start = g.nodes[end_node(&basics[first.basic], !first.last)].kind;
+        let box_rule = if !down_right_corner {
+            None
+        } else if first_start == NodeKind::Junction
             && is_free_tip(g, &basics[second.basic], !second.last)
             && crosses_junction(g, &basics[second.basic])
         {
-            log.push(
-                Decision::new(
-                    Stage::Connect,
-                    "no_join_box_side",
-                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                    lazy_text!(
-                        "B{} hangs from another stroke and runs down into corner N{n}, and B{} leaves it to the right past a stroke standing on it (turn {turn:.0}°): a box's side and bottom (隹), two strokes",
-                        first.basic, second.basic
-                    ),
-                )
-                .at(at_px)
-                .angle(turn),
-            );
-            continue;
-        }
-        // Nor is a 竖 that starts at another stroke and carries strokes standing on it a 竖折's,
-        // when the 横 it turns into ends at a corner too: 臼's left side (its inner 横 stand on
-        // it) and its bottom. (A corner on a cycle was already kept apart by `no_join_frame`
-        // above unless its bottom rises; this rule takes the open ones and the rising bottoms.)
-        if !hook
-            && turn > 45.0
-            && g.nodes[n].kind == NodeKind::Corner
-            && down_then_right(into, out)
-            && g.nodes[end_node(&basics[first.basic], !first.last)].kind != NodeKind::End
+            // A 竖折's 竖 starts free (山, 凵) or where its stroke's 横 starts (匚): one hanging
+            // from the middle of another stroke, turning into a 横 that runs on past a stroke
+            // ending on it to a free tip, is a box's side and bottom (隹's left 竖 hangs from the
+            // 撇, its right 竖 stands on the bottom 横): two strokes.
+            Some((
+                "no_join_box_side",
+                lazy_text!(
+                    "B{} hangs from another stroke and runs down into corner N{n}, and B{} leaves it to the right past a stroke standing on it (turn {turn:.0}°): a box's side and bottom (隹), two strokes",
+                    first.basic,
+                    second.basic
+                ),
+            ))
+        } else if first_start != NodeKind::End
             && g.nodes[end_node(&basics[second.basic], !second.last)].kind == NodeKind::Corner
             && crosses_junction(g, &basics[first.basic])
         {
+            // Nor is a 竖 that starts at another stroke and carries strokes standing on it a
+            // 竖折's, when the 横 it turns into ends at a corner too: 臼's left side (its inner 横
+            // stand on it) and its bottom. (A corner on a cycle was already kept apart by
+            // `no_join_frame` above unless its bottom rises; this rule takes the open ones and
+            // the rising bottoms.)
+            Some((
+                "no_join_box_corner",
+                lazy_text!(
+                    "B{} starts at another stroke, carries strokes standing on it and runs down into corner N{n}; B{} leaves it to the right to another corner (turn {turn:.0}°): a box's side and bottom (臼), two strokes",
+                    first.basic,
+                    second.basic
+                ),
+            ))
+        } else {
+            None
+        };
+        if let Some((rule, text)) = box_rule {
             log.push(
                 Decision::new(
                     Stage::Connect,
-                    "no_join_box_corner",
+                    rule,
                     vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                    lazy_text!(
-                        "B{} starts at another stroke, carries strokes standing on it and runs down into corner N{n}; B{} leaves it to the right to another corner (turn {turn:.0}°): a box's side and bottom (臼), two strokes",
-                        first.basic, second.basic
-                    ),
+                    text,
                 )
                 .at(at_px)
                 .angle(turn),
@@ -451,7 +453,7 @@ pub fn connect(
         }
         // A 竖折 at a square corner is two strokes (臼's left 竖 and bottom 横 when the frame
         // does not close on the right).
-        if !hook && turn > 45.0 && g.nodes[n].kind == NodeKind::Corner && down_then_right(into, out) {
+        if down_right_corner {
             let node = &g.nodes[n];
             let behind = ink_run(dist, g.work_width, node.centre, so) / node.radius.max(1.0);
             if behind < SQUARE_CORNER_MAX_BEHIND_RADII {

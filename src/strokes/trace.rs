@@ -833,19 +833,20 @@ fn trace_one(
                 (e, local.map_or(a, |v| a.max(angle_between(v, l))), a)
             })
             .collect();
+        // The node's centre, input image px, where its decisions are placed.
+        let cpx = t.apply([g.nodes[far].centre[0] + 0.5, g.nodes[far].centre[1] + 0.5]);
         let mut corner_stop = None;
         if let Some(&(_, both, a)) = cands.iter().min_by(|x, y| x.2.total_cmp(&y.2))
             && a < ALIGN_MAX_DEG
             && cands.iter().all(|c| c.1 >= ALIGN_MAX_DEG)
         {
             corner_stop = Some(StopReason::CornerTurn { d_angle_deg: a, local_angle_deg: both });
-            let cpx = t.apply([g.nodes[far].centre[0] + 0.5, g.nodes[far].centre[1] + 0.5]);
             log.push(
                 Decision::new(
                     Stage::Trace,
                     "corner_turns",
                     vec![format!("B{id}"), format!("N{far}")],
-                    format!(
+                    lazy_text!(
                         "B{id} reaches corner N{far}: a branch lies {a:.0}° from D, but {both:.0}° from the direction just before the corner (the skeleton turns there): the trace stops, the joining decides"
                     ),
                 )
@@ -861,7 +862,6 @@ fn trace_one(
         match cands.first() {
             Some(&(e, both, a)) if both < ALIGN_MAX_DEG => {
                 crossings += 1;
-                let cpx = t.apply([g.nodes[far].centre[0] + 0.5, g.nodes[far].centre[1] + 0.5]);
                 log.push(
                     Decision::new(
                         Stage::Trace,
