@@ -135,6 +135,38 @@ pub struct IkSolution {
     pub wrist_sin: f64,
 }
 
+/// Up to eight inverse solutions of one pose, held inline (no allocation: the control loop
+/// solves one pose every tick). Dereferences to a slice of the solutions found.
+#[derive(Debug, Clone, Copy)]
+pub struct IkSolutions {
+    sols: [IkSolution; 8],
+    len: usize,
+}
+
+impl IkSolutions {
+    fn push(&mut self, s: IkSolution) {
+        if let Some(slot) = self.sols.get_mut(self.len) {
+            *slot = s;
+            self.len += 1;
+        }
+    }
+}
+
+impl std::ops::Deref for IkSolutions {
+    type Target = [IkSolution];
+    fn deref(&self) -> &[IkSolution] {
+        &self.sols[..self.len]
+    }
+}
+
+impl<'a> IntoIterator for &'a IkSolutions {
+    type Item = &'a IkSolution;
+    type IntoIter = std::slice::Iter<'a, IkSolution>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
 /// Forward and inverse kinematics of one arm, optionally with a tool (TCP) offset.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Kinematics {
@@ -283,8 +315,8 @@ impl Kinematics {
     }
 
     /// All inverse solutions (up to 8) of a TCP pose in the base frame, unfiltered by
-    /// singularity margins; joints wrapped into (−π, π].
-    pub fn ik_all(&self, base_from_tcp: &Isometry3<f64>) -> Result<Vec<IkSolution>, IkError> {
+    /// singularity margins; joints wrapped into (−π, π]. Allocation-free unless it fails.
+    pub fn ik_all(&self, base_from_tcp: &Isometry3<f64>) -> Result<IkSolutions, IkError> {
         let m = base_from_tcp.to_homogeneous();
         if m.iter().any(|v| !v.is_finite()) {
             return Err(IkError::NonFinite);
@@ -309,8 +341,10 @@ impl Kinematics {
         let shoulder_mm = (r * r - d4 * d4).max(0.0).sqrt();
         let phi = p05.y.atan2(p05.x);
         let beta = (d4 / r).clamp(-1.0, 1.0).asin();
-        let mut out = Vec::with_capacity(8);
-        let mut reason = String::from("no branch solves the pose");
+        let empty = IkSolution { joints: [0.0; 6], shoulder_mm, elbow_sin: 0.0, wrist_sin: 0.0 };
+        let mut out = IkSolutions { sols: [empty; 8], len: 0 };
+        // The wrist-to-shoulder distance of the last branch out of reach (mm), for the message.
+        let mut out_of_reach_mm: Option<f64> = None;
         for th1 in [phi + beta, phi + PI - beta] {
             let (s1, c1) = th1.sin_cos();
             // z1 in base: (sin θ1, −cos θ1, 0); z6·z1 = cos θ5.
@@ -334,12 +368,7 @@ impl Kinematics {
                 let (px, py) = (t14[(0, 3)], t14[(1, 3)]);
                 let c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
                 if c3.abs() > 1.0 + 1e-9 {
-                    reason = format!(
-                        "wrist {:.1} mm from the shoulder, the arm reaches {:.1}..{:.1} mm",
-                        px.hypot(py),
-                        (a2.abs() - a3.abs()).abs(),
-                        a2.abs() + a3.abs()
-                    );
+                    out_of_reach_mm = Some(px.hypot(py));
                     continue;
                 }
                 let a3a = c3.clamp(-1.0, 1.0).acos();
@@ -357,7 +386,15 @@ impl Kinematics {
             }
         }
         if out.is_empty() {
-            return Err(IkError::Unreachable(reason));
+            return Err(IkError::Unreachable(match out_of_reach_mm {
+                Some(r_mm) => format!(
+                    "wrist {:.1} mm from the shoulder, the arm reaches {:.1}..{:.1} mm",
+                    r_mm,
+                    (a2.abs() - a3.abs()).abs(),
+                    a2.abs() + a3.abs()
+                ),
+                None => "no branch solves the pose".into(),
+            }));
         }
         Ok(out)
     }
@@ -370,7 +407,7 @@ impl Kinematics {
         }
         let sols = self.ik_all(base_from_tcp)?;
         let mut best: Option<(f64, JointsRad, IkSolution)> = None;
-        for s in sols {
+        for &s in &sols {
             let mut q = s.joints;
             for i in 0..6 {
                 q[i] = near[i] + wrap_pi(q[i] - near[i]);
