@@ -141,6 +141,38 @@ fn thinning_matches_the_reference_on_random_shapes() {
 }
 
 #[test]
+fn staircase_pass_matches_the_pixel_by_pixel_scan() {
+    // Dense random pixels: many corners next to each other, where a removal changes the codes
+    // of the pixels after it (also across words and strips).
+    let mut rng = fastrand::Rng::with_seed(0x5ca1);
+    for case in 0..300 {
+        let (w, h) = (rng.usize(1..200), rng.usize(1..40));
+        let density = rng.u8(1..6);
+        let mut b = Bitmap::new(w, h);
+        for v in b.data.iter_mut() {
+            *v = (rng.u8(..10) < density) as u8;
+        }
+        let mut slow = b.clone();
+        let (wi, hi) = (w as i32, h as i32);
+        for y in 0..hi {
+            for x in 0..wi {
+                if !slow.get(x, y) {
+                    continue;
+                }
+                let c = thin::NEIGHBOURS
+                    .iter()
+                    .enumerate()
+                    .fold(0u32, |c, (k, &(dx, dy))| c | (slow.get(x + dx, y + dy) as u32) << k);
+                if c == 0b0000_0101 || c == 0b0001_0100 || c == 0b0101_0000 || c == 0b0100_0001 {
+                    slow.set(x as usize, y as usize, false);
+                }
+            }
+        }
+        assert_same(&thin::remove_staircase_corners_for_test(&b), &slow, &format!("staircase, case {case}"));
+    }
+}
+
+#[test]
 fn thinning_matches_the_reference_on_rendered_glyphs() {
     for (i, b) in rendered_glyphs().iter().enumerate() {
         assert_same(&thin(b), &reference::thin::thin(b), &format!("thin, glyph {i}"));

@@ -182,6 +182,14 @@ pub(super) fn thin_portable_for_test(b: &Bitmap) -> Bitmap {
     img.to_bitmap()
 }
 
+/// The staircase pass alone on `b`, for the equivalence test.
+#[cfg(test)]
+pub(super) fn remove_staircase_corners_for_test(b: &Bitmap) -> Bitmap {
+    let mut img = Packed::from_bitmap(b);
+    remove_staircase_corners(&mut img);
+    img.to_bitmap()
+}
+
 /// The Zhang–Suen sub-iterations on `img` until two in a row delete nothing; `avx2`: use the
 /// AVX2 sweep (the processor must have it).
 fn thin_packed(img: &mut Packed, avx2: bool) {
@@ -235,24 +243,43 @@ fn thin_packed(img: &mut Packed, avx2: bool) {
 /// Staircase corners: a pixel whose only two neighbours are perpendicular 4-neighbours
 /// (N+E, E+S, S+W, W+N) is redundant for 8-connectivity. One raster scan, each removal seen by
 /// the pixels after it.
+///
+/// The corners of a word are found bitwise ([`staircase_corners`]); the first is removed and the
+/// word's corners found again (the removal can change its east neighbour's code), so the result
+/// is that of testing the pixels one by one in raster order.
 fn remove_staircase_corners(img: &mut Packed) {
     let rows = img.rows;
     for y in 1..rows - 1 {
         for k in (1..img.cols - 1).map(|c| c * rows + y) {
-            let mut bits = img.words[k];
-            while bits != 0 {
-                let j = bits.trailing_zeros();
-                bits &= bits - 1;
+            if img.words[k] == 0 {
+                continue;
+            }
+            // Bits of this word still to be tested (the pixels after the last one removed).
+            let mut todo = !0u64;
+            loop {
                 let wd = &img.words;
                 let up = [wd[k - rows - 1], wd[k - 1], wd[k + rows - 1]];
                 let mid = [wd[k - rows], wd[k], wd[k + rows]];
                 let down = [wd[k - rows + 1], wd[k + 1], wd[k + rows + 1]];
-                let p = planes(up, mid, down);
-                let code = (0..8).fold(0u32, |c, i| c | (((p[i] >> j) & 1) as u32) << i);
-                if code == 0b0000_0101 || code == 0b0001_0100 || code == 0b0101_0000 || code == 0b0100_0001 {
-                    img.words[k] &= !(1u64 << j);
+                let corners = staircase_corners(up, mid, down) & todo;
+                if corners == 0 {
+                    break;
                 }
+                let j = corners.trailing_zeros();
+                img.words[k] &= !(1u64 << j);
+                todo = (!0u64).checked_shl(j + 1).unwrap_or(0);
             }
         }
     }
+}
+
+/// Bit j set where pixel j of `mid[1]` is ink and its neighbour code is exactly N+E, E+S, S+W
+/// or W+N (two perpendicular 4-neighbours, no diagonal one), bitwise over the word.
+#[inline(always)]
+fn staircase_corners(up: [u64; 3], mid: [u64; 3], down: [u64; 3]) -> u64 {
+    let p = planes(up, mid, down);
+    let (n, e, s, w) = (p[0], p[2], p[4], p[6]);
+    let diagonal = p[1] | p[3] | p[5] | p[7];
+    let pairs = (n & e & !s & !w) | (e & s & !n & !w) | (s & w & !n & !e) | (w & n & !s & !e);
+    mid[1] & !diagonal & pairs
 }
