@@ -120,18 +120,29 @@ impl Bitmap {
         n + chunks.remainder().iter().filter(|&&v| v != 0).count()
     }
 
-    /// Indices (`y · width + x`) of the ink pixels in raster order; fast on sparse images.
+    /// Indices (`y · width + x`) of the ink pixels in raster order; fast on sparse images
+    /// (32 background pixels skipped at a time, the ink of eight pixels found from one mask).
     pub fn ink_indices(&self) -> Vec<usize> {
         let mut out = Vec::new();
-        let mut i = 0;
-        loop {
-            i = components::find_ne(&self.data, i, 0);
-            if i >= self.data.len() {
-                return out;
+        let word = |c: &[u8]| {
+            let mut a = [0u8; 8];
+            a.copy_from_slice(c);
+            u64::from_le_bytes(a)
+        };
+        let mut blocks = self.data.chunks_exact(32);
+        let mut base = 0;
+        for block in &mut blocks {
+            let v = [0, 8, 16, 24].map(|o| word(&block[o..o + 8]));
+            if v[0] | v[1] | v[2] | v[3] != 0 {
+                for (k, &x) in v.iter().enumerate() {
+                    push_ink(&mut out, base + 8 * k, x);
+                }
             }
-            out.push(i);
-            i += 1;
+            base += 32;
         }
+        let rest = blocks.remainder();
+        out.extend(rest.iter().enumerate().filter(|&(_, &v)| v != 0).map(|(i, _)| base + i));
+        out
     }
 
     /// As a gray image, ink black on white, converted in place (no new buffer).
@@ -149,6 +160,16 @@ impl Bitmap {
         let raw: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();
         GrayImage::from_raw(self.width as u32, self.height as u32, raw)
             .unwrap_or_else(|| GrayImage::new(self.width as u32, self.height as u32))
+    }
+}
+
+/// Appends `base + i` for every non-zero byte i of the eight pixels `v` (little-endian), in order.
+#[inline]
+fn push_ink(out: &mut Vec<usize>, base: usize, v: u64) {
+    let mut m = packed::nonzero_byte_high_bits(v);
+    while m != 0 {
+        out.push(base + (m.trailing_zeros() / 8) as usize);
+        m &= m - 1;
     }
 }
 

@@ -57,12 +57,7 @@ pub fn measure(skeleton: &Bitmap, distance: &[f32]) -> Option<(PenWidth, f64)> {
     let on = skeleton.ink_indices();
     let mut ends: Vec<f64> = Vec::new();
     for &i in &on {
-        let (x, y) = ((i % skeleton.width) as i32, (i / skeleton.width) as i32);
-        let mut n = 0;
-        for (dx, dy) in super::thin::NEIGHBOURS {
-            n += skeleton.get(x + dx, y + dy) as usize;
-        }
-        if n == 1 {
+        if neighbour_count(skeleton, i) == 1 {
             ends.push(distance[i] as f64);
         }
     }
@@ -75,6 +70,21 @@ pub fn measure(skeleton: &Bitmap, distance: &[f32]) -> Option<(PenWidth, f64)> {
     let low_radius_px = nth(&mut all, na / 10);
     let low2 = nth(&mut all, na / 50);
     Some((PenWidth { end_radius_px, low_radius_px, eroded_px: 0.0 }, low2))
+}
+
+/// How many of the eight neighbours of pixel `i` (`y · width + x`) are ink; outside the image
+/// counts as background. Away from the border the three rows are read as slices.
+fn neighbour_count(b: &Bitmap, i: usize) -> u32 {
+    let w = b.width;
+    let (x, y) = (i % w, i / w);
+    if x >= 1 && y >= 1 && x + 1 < w && y + 1 < b.height {
+        let row = |r: usize| &b.data[r - 1..r + 2];
+        let (up, mid, down) = (row(i - w), row(i), row(i + w));
+        let ink = |v: &[u8]| v.iter().map(|&p| (p != 0) as u32).sum::<u32>();
+        return ink(up) + ink(down) + (mid[0] != 0) as u32 + (mid[2] != 0) as u32;
+    }
+    let (x, y) = (x as i32, y as i32);
+    super::thin::NEIGHBOURS.iter().map(|&(dx, dy)| b.get(x + dx, y + dy) as u32).sum()
 }
 
 /// The element a full sort would put at `k` (`v` is not empty).
@@ -162,6 +172,24 @@ mod tests {
         let d = distance_transform(&b);
         let s = thin(&b);
         normalise(b, d, s, 256.0)
+    }
+
+    #[test]
+    fn neighbour_count_matches_the_pixel_test() {
+        let mut rng = fastrand::Rng::with_seed(3);
+        for _ in 0..100 {
+            let (w, h) = (rng.usize(1..40), rng.usize(1..40));
+            let mut b = Bitmap::new(w, h);
+            for v in b.data.iter_mut() {
+                *v = (rng.u8(..3) == 0) as u8;
+            }
+            for i in 0..w * h {
+                let (x, y) = ((i % w) as i32, (i / w) as i32);
+                let slow: u32 =
+                    crate::glyph::thin::NEIGHBOURS.iter().map(|&(dx, dy)| b.get(x + dx, y + dy) as u32).sum();
+                assert_eq!(neighbour_count(&b, i), slow, "{w}x{h} at ({x}, {y})");
+            }
+        }
     }
 
     #[test]
