@@ -274,8 +274,10 @@ fn median_half_width_work(width_px: &[f64], scale: f64) -> f64 {
         return 0.0;
     }
     let mut w = width_px.to_vec();
-    w.sort_by(f64::total_cmp);
-    w[w.len() / 2] / 2.0 / scale
+    let mid = w.len() / 2;
+    // The element a full sort would put in the middle, without sorting the rest.
+    let (_, median, _) = w.select_nth_unstable_by(mid, f64::total_cmp);
+    *median / 2.0 / scale
 }
 
 /// Outward unit tangent at an end: from the first point at least `len` away (or the far end)
