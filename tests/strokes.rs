@@ -307,11 +307,21 @@ fn bad_inputs_are_errors() {
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     assert!(extract_file(&cut, &cfg).is_err());
     assert!(extract_file(&good, &cfg).is_ok());
+    // Truncated JPEG (the decoder alone would fill the missing scan with gray).
+    let jpg = dir.path().join("good.jpg");
+    DynamicImage::ImageLuma8(demo_glyph()).to_rgb8().save(&jpg).unwrap();
+    let bytes = std::fs::read(&jpg).unwrap();
+    let cut = dir.path().join("cut.jpg");
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 4]).unwrap();
+    let e = extract_file(&cut, &cfg).unwrap_err();
+    assert!(e.to_string().contains("truncated JPEG"), "{e}");
+    assert!(extract_file(&jpg, &cfg).is_ok());
     // No ink, all ink.
     let blank = DynamicImage::ImageLuma8(GrayImage::from_pixel(64, 64, Luma([250])));
     assert!(matches!(extract_image(&blank, &cfg), Err(ExtractError::Glyph(_))));
     let ink = DynamicImage::ImageLuma8(GrayImage::from_pixel(64, 64, Luma([5])));
-    assert!(extract_image(&ink, &cfg).is_err());
+    let e = extract_image(&ink, &cfg).unwrap_err();
+    assert!(e.to_string().contains("all ink"), "{e}");
     // Too large (checked from the header before decoding).
     let big = dir.path().join("big.png");
     GrayImage::from_pixel(300, 300, Luma([255])).save(&big).unwrap();

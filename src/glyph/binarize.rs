@@ -2,12 +2,24 @@
 
 use image::GrayImage;
 
-use super::Bitmap;
+use super::{Bitmap, GlyphError};
 
 /// Otsu's threshold: ink is gray ≤ the returned level. `None` when the image has (almost) no
 /// contrast (range below 24 gray levels), i.e. there is nothing to separate.
 pub fn otsu_threshold(gray: &GrayImage) -> Option<u8> {
     otsu_with_histogram(gray).map(|(t, _)| t)
+}
+
+/// The error for an image [`otsu_threshold`] finds no contrast in: a uniform dark image (mean
+/// gray below 128) is all ink, a uniform light one has none.
+pub(super) fn no_contrast_error(gray: &GrayImage) -> GlyphError {
+    let px = gray.as_raw();
+    let sum: u64 = px.iter().map(|&v| u64::from(v)).sum();
+    if !px.is_empty() && sum < 128 * px.len() as u64 {
+        GlyphError::AllInk { percent: 100.0 }
+    } else {
+        GlyphError::NoInk
+    }
 }
 
 /// [`otsu_threshold`] and the gray-level histogram it was computed from.

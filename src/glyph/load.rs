@@ -3,7 +3,7 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use image::{DynamicImage, ImageReader, Limits};
+use image::{DynamicImage, ImageFormat, ImageReader, Limits};
 
 use super::GlyphError;
 
@@ -31,6 +31,13 @@ pub fn load_bytes(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage, GlyphEr
     let mut reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| GlyphError::Decode(image::ImageError::IoError(e)))?;
+    if reader.format() == Some(ImageFormat::Jpeg) && !jpeg_has_end(bytes) {
+        // The JPEG decoder fills a cut-off scan with gray instead of failing.
+        return Err(GlyphError::Decode(image::ImageError::IoError(std::io::Error::new(
+            std::io::ErrorKind::UnexpectedEof,
+            "truncated JPEG: no end-of-image marker after the last scan",
+        ))));
+    }
     let mut limits = Limits::default();
     limits.max_image_width = Some(width);
     limits.max_image_height = Some(height);
@@ -38,4 +45,52 @@ pub fn load_bytes(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage, GlyphEr
     limits.max_alloc = Some(pixels.saturating_mul(16).saturating_add(64 << 20));
     reader.limits(limits);
     Ok(reader.decode()?)
+}
+
+/// Whether a JPEG stream has an end-of-image marker (FF D9) after its last start-of-scan marker
+/// (FF DA). Inside entropy-coded data a 0xFF byte is always followed by 00 or a restart marker,
+/// so FF D9 there is the real end; an embedded thumbnail's end lies before the main scan.
+fn jpeg_has_end(bytes: &[u8]) -> bool {
+    let last_scan = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
+    match last_scan {
+        Some(at) => bytes[at..].windows(2).any(|w| w == [0xFF, 0xD9]),
+        None => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn jpeg() -> Vec<u8> {
+        let img = image::GrayImage::from_fn(64, 48, |x, y| {
+            image::Luma([if (20..28).contains(&x) && y > 8 { 0 } else { 255 }])
+        });
+        let mut out = Cursor::new(Vec::new());
+        DynamicImage::ImageLuma8(img).write_to(&mut out, ImageFormat::Jpeg).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn a_whole_jpeg_loads() {
+        let img = load_bytes(&jpeg(), 1 << 20).unwrap();
+        assert_eq!((img.width(), img.height()), (64, 48));
+    }
+
+    #[test]
+    fn a_truncated_jpeg_is_refused() {
+        let bytes = jpeg();
+        let scan = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]).unwrap();
+        for cut in [bytes.len() - 2, (scan + bytes.len()) / 2, scan + 20, scan / 2] {
+            let e = load_bytes(&bytes[..cut], 1 << 20).unwrap_err();
+            // Cut inside the scan: the decoder would fill it with gray; our check refuses it.
+            if cut > scan {
+                assert!(e.to_string().contains("truncated JPEG"), "cut at {cut}: {e}");
+            }
+        }
+        // Trailing bytes after the end marker (some cameras append data) are fine.
+        let mut longer = bytes.clone();
+        longer.extend_from_slice(b"trailer");
+        assert!(load_bytes(&longer, 1 << 20).is_ok());
+    }
 }

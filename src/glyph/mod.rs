@@ -354,7 +354,8 @@ pub fn prepare_timed(
     // The mask and its ink count (for Otsu: from the histogram, the pixels at or below t).
     let (mask, ink) = match cfg.threshold {
         ThresholdMode::Otsu => {
-            let (t, hist) = binarize::otsu_with_histogram(&gray).ok_or(GlyphError::NoInk)?;
+            let (t, hist) =
+                binarize::otsu_with_histogram(&gray).ok_or_else(|| binarize::no_contrast_error(&gray))?;
             let ink = hist[..=t as usize].iter().sum::<u64>() as usize;
             (threshold_mask(&gray, t), ink)
         }
@@ -365,7 +366,7 @@ pub fn prepare_timed(
         }
         ThresholdMode::Adaptive => {
             if otsu_threshold(&gray).is_none() {
-                return Err(GlyphError::NoInk);
+                return Err(binarize::no_contrast_error(&gray));
             }
             let mask = adaptive_mask(&gray, cfg.adaptive_window_px.max(3), cfg.adaptive_offset);
             let ink = mask.count();

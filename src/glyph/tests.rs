@@ -130,7 +130,11 @@ fn prepare_rejects_bad_images() {
     let blank = DynamicImage::ImageLuma8(GrayImage::from_pixel(32, 32, image::Luma([255])));
     assert!(matches!(prepare(&blank, &cfg), Err(GlyphError::NoInk)));
     let black = DynamicImage::ImageLuma8(GrayImage::from_pixel(32, 32, image::Luma([0])));
-    assert!(matches!(prepare(&black, &cfg), Err(GlyphError::NoInk | GlyphError::AllInk { .. })));
+    assert!(matches!(prepare(&black, &cfg), Err(GlyphError::AllInk { .. })));
+    let mut adaptive = cfg.clone();
+    adaptive.threshold = crate::profile::ThresholdMode::Adaptive;
+    assert!(matches!(prepare(&black, &adaptive), Err(GlyphError::AllInk { .. })));
+    assert!(matches!(prepare(&blank, &adaptive), Err(GlyphError::NoInk)));
     let mostly = DynamicImage::ImageLuma8(GrayImage::from_fn(32, 32, |x, y| {
         image::Luma([if x == 0 && y == 0 { 255 } else { 0 }])
     }));
