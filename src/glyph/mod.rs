@@ -124,19 +124,16 @@ impl Bitmap {
     /// (32 background pixels skipped at a time, the ink of eight pixels found from one mask).
     pub fn ink_indices(&self) -> Vec<usize> {
         let mut out = Vec::new();
-        let word = |c: &[u8]| {
-            let mut a = [0u8; 8];
-            a.copy_from_slice(c);
-            u64::from_le_bytes(a)
-        };
         let mut blocks = self.data.chunks_exact(32);
         let mut base = 0;
         for block in &mut blocks {
-            let v = [0, 8, 16, 24].map(|o| word(&block[o..o + 8]));
-            if v[0] | v[1] | v[2] | v[3] != 0 {
-                for (k, &x) in v.iter().enumerate() {
-                    push_ink(&mut out, base + 8 * k, x);
-                }
+            let (a, b) = (word8(&block[..8]), word8(&block[8..16]));
+            let (c, d) = (word8(&block[16..24]), word8(&block[24..]));
+            if a | b | c | d != 0 {
+                push_ink(&mut out, base, a);
+                push_ink(&mut out, base + 8, b);
+                push_ink(&mut out, base + 16, c);
+                push_ink(&mut out, base + 24, d);
             }
             base += 32;
         }
@@ -163,8 +160,16 @@ impl Bitmap {
     }
 }
 
+/// Eight pixels (`c`: 8 bytes) as one little-endian word.
+#[inline(always)]
+fn word8(c: &[u8]) -> u64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(c);
+    u64::from_le_bytes(a)
+}
+
 /// Appends `base + i` for every non-zero byte i of the eight pixels `v` (little-endian), in order.
-#[inline]
+#[inline(always)]
 fn push_ink(out: &mut Vec<usize>, base: usize, v: u64) {
     let mut m = packed::nonzero_byte_high_bits(v);
     while m != 0 {
