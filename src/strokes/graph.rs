@@ -221,13 +221,21 @@ impl SkeletonGraph {
         for (i, p) in pixels_of() {
             let mut c = 0u8;
             if p[0] >= 1 && p[1] >= 1 && (p[0] as usize) + 1 < w && (p[1] as usize) + 1 < h {
-                // Inside the frame: the neighbours by offset.
-                let at = |dx: i32, dy: i32| {
-                    (data[(i as isize + dy as isize * w as isize + dx as isize) as usize] != 0) as u8
+                // Inside the frame: the 3 × 3 neighbourhood as three row slices.
+                let row = |r: usize| {
+                    let s = &data[r - 1..r + 2];
+                    [(s[0] != 0) as u8, (s[1] != 0) as u8, (s[2] != 0) as u8]
                 };
-                for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
-                    c |= at(dx, dy) << k;
-                }
+                let (up, mid, down) = (row(i - w), row(i), row(i + w));
+                // NEIGHBOURS order: N, NE, E, SE, S, SW, W, NW.
+                c = up[1]
+                    | up[2] << 1
+                    | mid[2] << 2
+                    | down[2] << 3
+                    | down[1] << 4
+                    | down[0] << 5
+                    | mid[0] << 6
+                    | up[0] << 7;
             } else {
                 for (k, &(dx, dy)) in NEIGHBOURS.iter().enumerate() {
                     c |= (skel.get(p[0] + dx, p[1] + dy) as u8) << k;
