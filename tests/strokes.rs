@@ -263,13 +263,11 @@ fn golden_heng_shu_gou_hook_off_a_short_vertical() {
 }
 
 #[test]
-#[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);
 }
 
 #[test]
-#[ignore = "extractor not there yet: 我 7 strokes matched, order 18/21 pairs (the 斜钩, starting highest, is written before the 竖钩 and the 提 of 手)"]
 fn golden_wo_seven_strokes() {
     assert_golden('我', 7);
 }

@@ -154,6 +154,54 @@ fn is_level(d: [f64; 2]) -> bool {
     d[0].abs() > 0.0 && d[1].abs() < CROSSING_LEVEL_SLOPE * d[0].abs()
 }
 
+/// A horizontal crossing a 竖钩 at or below this fraction of the 竖钩's height (0 at its top, 1
+/// at its lowest point) comes after it.
+pub const LOW_CROSSING_DEPTH: f64 = 0.5;
+
+/// When the horizontal `h` crossing `c` at `c`'s point `ic` is written after `c`, the rule:
+/// a 竖钩 first when the horizontal crosses its lower half (the 提 of 扌 我, the 横 of 子; the
+/// 横 across the top of 寸 手 才 still comes first); a 撇 first when it crosses the horizontal
+/// of a 横折弯钩 (九 丸; 力 刀, whose 横折钩 ends leftwards, keep the 横 first).
+fn crossing_exception(h: &Stroke, c: &Stroke, ic: usize) -> Option<&'static str> {
+    if c.kind.contains('钩') && is_down(c) && depth_fraction(c, ic) >= LOW_CROSSING_DEPTH {
+        return Some("vertical_hook_before_low_crossing");
+    }
+    if falls(c) == Some(true) && turns(h) && ends_rightwards(h) {
+        return Some("pie_before_heng_zhe_wan_gou");
+    }
+    None
+}
+
+/// How far down a stroke's point `i` lies within the stroke's vertical extent (0 at its
+/// highest point, 1 at its lowest).
+fn depth_fraction(s: &Stroke, i: usize) -> f64 {
+    let p = &s.points_px;
+    let (top, bottom) =
+        p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(t, b), q| (t.min(q[1]), b.max(q[1])));
+    let y = p[i.min(p.len() - 1)][1];
+    if bottom > top { (y - top) / (bottom - top) } else { 0.0 }
+}
+
+/// Whether a stroke runs mainly downwards from its start to its end.
+fn is_down(s: &Stroke) -> bool {
+    let p = &s.points_px;
+    let (a, b) = (p[0], p[p.len() - 1]);
+    b[1] - a[1] > 2.0 * (b[0] - a[0]).abs()
+}
+
+/// Whether a stroke's last tenth (at least 3 points) heads right, level or rising.
+fn ends_rightwards(s: &Stroke) -> bool {
+    let p = &s.points_px;
+    let n = p.len();
+    if n < 4 {
+        return false;
+    }
+    let k = (n / 10).max(3).min(n - 1);
+    let (a, b) = (p[n - 1 - k], p[n - 1]);
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    dx > 0.0 && dy < 0.5 * dx
+}
+
 fn is_flat(d: [f64; 2]) -> bool {
     d[0].abs() > 0.0 && d[1].abs() < 0.3 * d[0].abs()
 }
@@ -744,10 +792,16 @@ pub fn order(
                     let db = local_dir(b, ib, reach);
                     let (fa, fb) = (is_level(da), is_level(db));
                     if fa && !fb && interior(b, ib, w) && interior(a, ia, 0.5 * w) {
-                        before[j].push((i, "horizontal_before_crossing"));
+                        match crossing_exception(a, b, ib) {
+                            Some(rule) => before[i].push((j, rule)),
+                            None => before[j].push((i, "horizontal_before_crossing")),
+                        }
                         continue;
                     } else if fb && !fa && interior(a, ia, w) && interior(b, ib, 0.5 * w) {
-                        before[i].push((j, "horizontal_before_crossing"));
+                        match crossing_exception(b, a, ia) {
+                            Some(rule) => before[j].push((i, rule)),
+                            None => before[i].push((j, "horizontal_before_crossing")),
+                        }
                         continue;
                     }
                 }
@@ -1047,6 +1101,43 @@ mod rule_tests {
         assert_eq!(idx, vec![1, 0]);
         assert!(log.iter().any(|d| d.text.contains("after S1 (horizontal_before_crossing)")));
         assert!(is_level([80.0, -32.0]) && !is_level([80.0, -45.0]));
+    }
+
+    /// 我 / 扌: the 提 crossing the lower half of the 竖钩 comes after it; a 横 across its top
+    /// (寸) still comes first.
+    #[test]
+    fn vertical_hook_before_the_ti_crossing_its_lower_half() {
+        let mut hook = stroke(&[[60.0, 10.0], [60.0, 100.0], [50.0, 92.0]]);
+        hook.kind = "钩".into();
+        let ti = stroke(&[[30.0, 80.0], [90.0, 62.0]]);
+        let (idx, log) = order_of(&[ti.clone(), hook.clone()]);
+        assert_eq!(idx, vec![1, 0]);
+        assert!(log.iter().any(|d| d.text.contains("(vertical_hook_before_low_crossing)")));
+        let top = stroke(&[[30.0, 30.0], [90.0, 26.0]]);
+        let (idx, _) = order_of(&[hook.clone(), top]);
+        assert_eq!(idx, vec![1, 0]);
+        // A plain 竖 (no hook) keeps the 横 first (十 土).
+        let mut plain = hook;
+        plain.kind = "line".into();
+        let (idx, _) = order_of(&[plain, ti]);
+        assert_eq!(idx, vec![1, 0]);
+    }
+
+    /// 九: the 撇 crossing the 横 of the 横折弯钩 comes first; the 横折钩 of 力 (ending
+    /// leftwards) keeps its 横 first.
+    #[test]
+    fn pie_before_the_heng_zhe_wan_gou_it_crosses() {
+        let pie = stroke(&[[60.0, 5.0], [55.0, 50.0], [20.0, 110.0]]);
+        let mut yi =
+            stroke(&[[20.0, 40.0], [80.0, 36.0], [78.0, 90.0], [86.0, 100.0], [110.0, 100.0], [112.0, 88.0]]);
+        yi.kind = "折钩".into();
+        let (idx, log) = order_of(&[yi, pie.clone()]);
+        assert_eq!(idx, vec![1, 0]);
+        assert!(log.iter().any(|d| d.text.contains("(pie_before_heng_zhe_wan_gou)")));
+        let mut li = stroke(&[[20.0, 40.0], [80.0, 36.0], [76.0, 100.0], [64.0, 92.0]]);
+        li.kind = "折钩".into();
+        let (idx, _) = order_of(&[pie, li]);
+        assert_eq!(idx, vec![1, 0]);
     }
 
     /// 凶 with its 竖折 joined at a 折: the 撇 and 点 inside, then the 竖折, then the right
