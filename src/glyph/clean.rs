@@ -6,7 +6,7 @@ use super::components::{find_ne, rfind_ne};
 use super::skew::{correction_deg, estimate_skew};
 use super::{
     Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, distance_transform, fill_pinholes, lap,
-    remove_specks, thin,
+    remove_specks,
 };
 use crate::profile::ExtractionConfig;
 
@@ -72,10 +72,10 @@ pub(super) fn crop_scale(
     times.clean_s += lap(t);
     let distance = distance_transform(&binary);
     times.distance_s += lap(t);
-    let skeleton = thin(&binary);
+    let (skeleton, on) = super::thin::thin_with_ink(&binary);
     // A thick pen's glyph is eroded to the usual width and thinned again (timed as thinning).
     let (binary, distance, skeleton, pen) =
-        super::pen::normalise(binary, distance, skeleton, cfg.work_size_px as f64);
+        super::pen::normalise_at(binary, distance, (skeleton, &on), cfg.work_size_px as f64);
     times.thin_s += lap(t);
     Ok(Glyph {
         image_width: w as u32,

@@ -37,6 +37,23 @@ impl Packed {
         Self { width: w, height: h, cols, rows, words }
     }
 
+    /// Indices (`y · width + x`) of the ink pixels in raster order (as [`Bitmap::ink_indices`]
+    /// of [`Self::to_bitmap`], from the words: 64 pixels per test).
+    pub fn ink_indices(&self) -> Vec<usize> {
+        let mut out = Vec::new();
+        for y in 0..self.height {
+            for c in 1..self.cols - 1 {
+                let mut bits = self.words[c * self.rows + y + 1];
+                let base = y * self.width + (c - 1) * 64;
+                while bits != 0 {
+                    out.push(base + bits.trailing_zeros() as usize);
+                    bits &= bits - 1;
+                }
+            }
+        }
+        out
+    }
+
     /// Unpacks to a 0/1 bitmap.
     pub fn to_bitmap(&self) -> Bitmap {
         let (w, h) = (self.width, self.height);
@@ -126,6 +143,7 @@ mod tests {
             }
             let p = Packed::from_bitmap(&b);
             assert_eq!(p.to_bitmap(), b, "{w}x{h}");
+            assert_eq!(p.ink_indices(), b.ink_indices(), "{w}x{h}");
             for y in 0..h {
                 for x in 0..w {
                     let bit = (p.words[(1 + x / 64) * p.rows + y + 1] >> (x % 64)) & 1;

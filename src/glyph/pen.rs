@@ -54,9 +54,13 @@ pub struct PenWidth {
 /// Measures the pen on `skeleton` (one-pixel skeleton, work px) with `distance` (half widths):
 /// None when the skeleton has fewer than [`MIN_ENDS`] line ends.
 pub fn measure(skeleton: &Bitmap, distance: &[f32]) -> Option<(PenWidth, f64)> {
-    let on = skeleton.ink_indices();
+    measure_at(skeleton, &skeleton.ink_indices(), distance)
+}
+
+/// [`measure`] given the skeleton's [`Bitmap::ink_indices`] `on`.
+fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32]) -> Option<(PenWidth, f64)> {
     let mut ends: Vec<f64> = Vec::new();
-    for &i in &on {
+    for &i in on {
         if neighbour_count(skeleton, i) == 1 {
             ends.push(distance[i] as f64);
         }
@@ -127,7 +131,19 @@ pub fn normalise(
     skeleton: Bitmap,
     work_px: f64,
 ) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
-    let Some((mut pen, low2)) = measure(&skeleton, &distance) else {
+    let on = skeleton.ink_indices();
+    normalise_at(binary, distance, (skeleton, &on), work_px)
+}
+
+/// [`normalise`] given the skeleton's [`Bitmap::ink_indices`] (`skeleton.1`).
+pub(super) fn normalise_at(
+    binary: Bitmap,
+    distance: Vec<f32>,
+    skeleton: (Bitmap, &[usize]),
+    work_px: f64,
+) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
+    let (skeleton, on) = skeleton;
+    let Some((mut pen, low2)) = measure_at(&skeleton, on, &distance) else {
         return (binary, distance, skeleton, PenWidth::default());
     };
     let e = erosion_px(&pen, low2, work_px);

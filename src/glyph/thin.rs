@@ -167,10 +167,15 @@ fn ink_rows(strip: &[u64]) -> (usize, usize) {
 
 /// Thins `b` (values 0 or 1) to a one-pixel-wide 8-connected skeleton (same size).
 pub fn thin(b: &Bitmap) -> Bitmap {
+    thin_with_ink(b).0
+}
+
+/// [`thin`], with the skeleton's [`Bitmap::ink_indices`] (taken from the packed image).
+pub(super) fn thin_with_ink(b: &Bitmap) -> (Bitmap, Vec<usize>) {
     let mut img = Packed::from_bitmap(b);
     thin_packed(&mut img, has_avx2());
     remove_staircase_corners(&mut img);
-    img.to_bitmap()
+    (img.to_bitmap(), img.ink_indices())
 }
 
 /// [`thin`] without AVX2 whatever the processor, for the equivalence test.
