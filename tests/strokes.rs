@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use image::{DynamicImage, GrayImage, Luma};
 use scribe::profile::ExtractionConfig;
+use scribe::strokes::degrade::change_weight;
 use scribe::strokes::edit::{Edit, EditList};
 use scribe::strokes::reference::{demo_glyph, load_char, render_char};
 use scribe::strokes::score::score_char;
@@ -60,6 +61,20 @@ fn golden_gua_stacked_tu_verticals_are_two_strokes() {
     // 圭 in 挂: the upper 土's 竖 ends on the middle 横 and the lower 土's 竖 starts under it,
     // nearly in line; the lower one's entry knob keeps them apart (trace::entry_knob).
     assert_golden('挂', 9);
+}
+
+#[test]
+fn gua_thick_ti_through_a_split_crossing_is_one_stroke() {
+    // 挂 with every stroke 1 px thicker: thinning splits the crossing of 扌's 提 and 竖 into two
+    // junctions along the 竖, too far apart to merge; the 提's halves, unpaired at one each and
+    // in line, are traced as one stroke through both (trace::split_crossings).
+    let rc = load_char(&fixtures(), '挂').unwrap();
+    let img = DynamicImage::ImageLuma8(change_weight(&render_char(&rc, 256), 1));
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    assert!(ex.decisions.iter().any(|d| d.rule == "split_crossing"), "no split crossing in 挂 at +1 px");
+    let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+    let s = score_char(&pred, &rc.medians_px(256), 12.8);
+    assert_eq!((s.n_pred, s.matched), (9, 9), "挂 at +1 px: {s:?}");
 }
 
 #[test]

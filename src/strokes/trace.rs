@@ -446,6 +446,85 @@ fn straightest_pairs(dev: &[Vec<f64>], rank: &[Vec<f64>]) -> Vec<Option<usize>> 
     mate
 }
 
+/// Two junctions on one stroke closer than this many of its widths (two median half widths:
+/// the full width, thickening included) can be the two halves of one crossing: thinning splits
+/// a slanted stroke crossing another (扌's 提 through its 竖) into two T-junctions along the
+/// crossed stroke, the farther apart the thicker the ink (the graph merges only those closer
+/// than the core width, so at +1 px 扌's crossings stay split).
+pub const SPLIT_CROSSING_WIDTHS: f64 = 1.5;
+
+/// Largest deviation from straight on (degrees) of the two halves of a split crossing: stricter
+/// than [`PAIR_MAX_DEG`], as the two halves meet the crossed stroke at two places (鲦, 鲞: a
+/// stroke ending on a 横 and the next starting under it 35–40° further on are two).
+pub const SPLIT_MAX_DEG: f64 = 20.0;
+
+/// A crossing that thinning split into two junctions `from` and `to` joined by the edge `via`
+/// of the crossed stroke: the unpaired branch `arrive` at `from` and the unpaired branch
+/// `leave` at `to` run on straight through each other, so a trace arriving on one continues
+/// on the other (the edge `via` stays the crossed stroke's).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitCrossing {
+    /// Junction the trace arrives at.
+    pub from: usize,
+    /// Edge it arrives on (unpaired at `from`).
+    pub arrive: usize,
+    /// Edge between the two junctions (paired through at both: the crossed stroke).
+    pub via: usize,
+    /// Junction the trace leaves from.
+    pub to: usize,
+    /// Edge it leaves on (unpaired at `to`).
+    pub leave: usize,
+    /// Deviation of the two branches from straight on, degrees.
+    pub dev_deg: f64,
+    /// Length of `via`, work px.
+    pub gap_px: f64,
+}
+
+/// The split crossings of the graph ([`SplitCrossing`]), each listed from both sides: for an
+/// edge `via` between two junctions, shorter than [`SPLIT_CROSSING_WIDTHS`] stroke widths and
+/// paired straight through at both ends, the straightest pair of branches unpaired at either
+/// end (one at each) that deviate less than [`PAIR_MAX_DEG`] from straight on and whose lines
+/// pass within the pairing's offset limit ([`PAIR_MAX_OFFSET_RADII`]).
+pub fn split_crossings(g: &SkeletonGraph, pairs: &[Vec<BranchPair>]) -> Vec<SplitCrossing> {
+    let limit = SPLIT_CROSSING_WIDTHS * 2.0 * g.median_radius;
+    let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
+    let partner = |n: usize, e: usize| pairs.get(n)?.iter().find(|p| p.0 == e).map(|p| p.1.map(|m| m.0));
+    let unpaired = |n: usize| -> Vec<usize> {
+        pairs.get(n).map_or(Vec::new(), |ps| ps.iter().filter(|p| p.1.is_none()).map(|p| p.0).collect())
+    };
+    let mut out = Vec::new();
+    for (via, ed) in g.edges.iter().enumerate() {
+        let (a, b) = (ed.a, ed.b);
+        if !ed.alive
+            || a == b
+            || g.nodes[a].kind != NodeKind::Junction
+            || g.nodes[b].kind != NodeKind::Junction
+            || ed.pixels.len().saturating_sub(1) as f64 >= limit
+        {
+            continue;
+        }
+        let gap = chain_length(&ed.pixels);
+        if gap >= limit
+            || !matches!(partner(a, via), Some(Some(_)))
+            || !matches!(partner(b, via), Some(Some(_)))
+        {
+            continue;
+        }
+        // One stroke ends at each: a junction with two strokes ending on it is another shape.
+        let (&[ea], &[eb]) = (unpaired(a).as_slice(), unpaired(b).as_slice()) else { continue };
+        if ea == eb {
+            continue;
+        }
+        let ((pa, da), (pb, db)) = (branch_ray(g, ea, a), branch_ray(g, eb, b));
+        let dev_deg = angle_between(da, [-db[0], -db[1]]);
+        if dev_deg < SPLIT_MAX_DEG && branch_offset(pa, da, pb, db) <= max_offset {
+            out.push(SplitCrossing { from: a, arrive: ea, via, to: b, leave: eb, dev_deg, gap_px: gap });
+            out.push(SplitCrossing { from: b, arrive: eb, via, to: a, leave: ea, dev_deg, gap_px: gap });
+        }
+    }
+    out
+}
+
 /// Why a trace ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "reason")]
@@ -516,6 +595,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
     log_bends(g, &bends, t, log);
     log_outer_pairs(g, &outers, t, log);
     log_pairs(g, &pairs, t, log);
+    let splits = split_crossings(g, &pairs);
     let mut consumed = vec![false; g.edges.len()];
     let mut out: Vec<BasicStroke> = Vec::new();
     // End points, top-left first (raster order: top row first, then left).
@@ -550,7 +630,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
             continue;
         }
         let Some(&e) = g.nodes[n].edges.iter().find(|&&e| !consumed[e]) else { continue };
-        let b = trace_one(g, &pairs, n, e, &mut consumed, out.len(), dist, w, t, log);
+        let b = trace_one(g, &pairs, &splits, n, e, &mut consumed, out.len(), dist, w, t, log);
         out.push(b);
     }
     // Whatever is left (edges between junctions, rings): start at the top-left free edge end.
@@ -568,7 +648,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
             }
         }
         let Some((e, n, _)) = best else { break };
-        let b = trace_one(g, &pairs, n, e, &mut consumed, out.len(), dist, w, t, log);
+        let b = trace_one(g, &pairs, &splits, n, e, &mut consumed, out.len(), dist, w, t, log);
         out.push(b);
     }
     let partner = |n: usize, e: usize| pairs.get(n)?.iter().find(|p| p.0 == e)?.1.map(|m| m.0);
@@ -750,6 +830,7 @@ fn log_pairs(g: &SkeletonGraph, pairs: &[Vec<BranchPair>], t: &Similarity, log: 
 fn trace_one(
     g: &SkeletonGraph,
     pairs: &[Vec<BranchPair>],
+    splits: &[SplitCrossing],
     start: usize,
     first_edge: usize,
     consumed: &mut [bool],
@@ -765,6 +846,8 @@ fn trace_one(
     let mut node = start;
     let mut edge = first_edge;
     let mut crossings = 0;
+    // The first junction and the crossed stroke's edge of a split crossing just passed.
+    let mut via: Option<(usize, usize)> = None;
     let stop = loop {
         consumed[edge] = true;
         let p = g.oriented(edge, node);
@@ -773,7 +856,20 @@ fn trace_one(
             // Through the node: last pixel → node centre → first pixel of the branch.
             let c = g.nodes[node].centre;
             let ci = [c[0].round() as i32, c[1].round() as i32];
-            if g.nodes[node].kind == NodeKind::Junction {
+            if let Some((first, e)) = via.take() {
+                // A split crossing: through the first junction's centre, along the crossed
+                // stroke's edge (not consumed: it stays that stroke's) to the second one's.
+                let c0 = g.nodes[first].centre;
+                steps.extend(line_steps(last, [c0[0].round() as i32, c0[1].round() as i32]));
+                for q in g.oriented(e, first) {
+                    let from = *steps.last().unwrap_or(&last);
+                    steps.extend(line_steps(from, q));
+                }
+                let from = *steps.last().unwrap_or(&last);
+                steps.extend(line_steps(from, ci));
+                let from = *steps.last().unwrap_or(&last);
+                steps.extend(line_steps(from, p[0]));
+            } else if g.nodes[node].kind == NodeKind::Junction {
                 steps.extend(line_steps(last, ci));
                 let from = *steps.last().unwrap_or(&last);
                 steps.extend(line_steps(from, p[0]));
@@ -810,6 +906,30 @@ fn trace_one(
         if kind == NodeKind::Junction && g.edges[edge].a != g.edges[edge].b {
             match paired {
                 Some(Some(m)) if !consumed[m] => {}
+                Some(None)
+                    if let Some(s) =
+                        splits.iter().find(|s| s.from == far && s.arrive == edge && !consumed[s.leave]) =>
+                {
+                    crossings += 1;
+                    let (to, gap, dev) = (s.to, s.gap_px * t.scale, s.dev_deg);
+                    let c = g.nodes[far].centre;
+                    log.push(
+                        Decision::new(
+                            Stage::Trace,
+                            "split_crossing",
+                            vec![format!("B{id}"), format!("N{far}"), format!("N{to}")],
+                            lazy_text!(
+                                "B{id} reaches junction N{far}, where its branch pairs with none, but runs on {dev:.0}° off straight into the unpaired branch of junction N{to}, {gap:.1} px along the stroke it crosses (thinning split the crossing in two): continues through both"
+                            ),
+                        )
+                        .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
+                        .angle(s.dev_deg),
+                    );
+                    via = Some((far, s.via));
+                    node = to;
+                    edge = s.leave;
+                    continue;
+                }
                 _ => {
                     node = far;
                     break StopReason::Unpaired;
