@@ -270,6 +270,14 @@ fn golden_yan_jiu_box_side_and_bottom_are_two_strokes() {
 }
 
 #[test]
+fn golden_heng_shu_gou_hook_off_a_short_vertical() {
+    // 亨's 了: the 竖钩's 竖 is cut short by the 横撇 ending on it, and its hook, leaving the
+    // foot to the left and rising, is 0.57 of what is left of the 竖 (over HOOK_BACK_RATIO):
+    // still its hook (connect::SHU_GOU_RATIO), not a stroke of its own.
+    assert_golden('亨', 7);
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);
@@ -322,11 +330,21 @@ fn bad_inputs_are_errors() {
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     assert!(extract_file(&cut, &cfg).is_err());
     assert!(extract_file(&good, &cfg).is_ok());
+    // Truncated JPEG (the decoder alone would fill the missing scan with gray).
+    let jpg = dir.path().join("good.jpg");
+    DynamicImage::ImageLuma8(demo_glyph()).to_rgb8().save(&jpg).unwrap();
+    let bytes = std::fs::read(&jpg).unwrap();
+    let cut = dir.path().join("cut.jpg");
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 4]).unwrap();
+    let e = extract_file(&cut, &cfg).unwrap_err();
+    assert!(e.to_string().contains("truncated JPEG"), "{e}");
+    assert!(extract_file(&jpg, &cfg).is_ok());
     // No ink, all ink.
     let blank = DynamicImage::ImageLuma8(GrayImage::from_pixel(64, 64, Luma([250])));
     assert!(matches!(extract_image(&blank, &cfg), Err(ExtractError::Glyph(_))));
     let ink = DynamicImage::ImageLuma8(GrayImage::from_pixel(64, 64, Luma([5])));
-    assert!(extract_image(&ink, &cfg).is_err());
+    let e = extract_image(&ink, &cfg).unwrap_err();
+    assert!(e.to_string().contains("all ink"), "{e}");
     // Too large (checked from the header before decoding).
     let big = dir.path().join("big.png");
     GrayImage::from_pixel(300, 300, Luma([255])).save(&big).unwrap();
