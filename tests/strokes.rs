@@ -255,6 +255,14 @@ fn golden_yan_jiu_box_side_and_bottom_are_two_strokes() {
 }
 
 #[test]
+fn golden_heng_shu_gou_hook_off_a_short_vertical() {
+    // 亨's 了: the 竖钩's 竖 is cut short by the 横撇 ending on it, and its hook, leaving the
+    // foot to the left and rising, is 0.57 of what is left of the 竖 (over HOOK_BACK_RATIO):
+    // still its hook (connect::SHU_GOU_RATIO), not a stroke of its own.
+    assert_golden('亨', 7);
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);

@@ -3,7 +3,8 @@
 //! a short basic stroke (below `hook_ratio` of the median length) that touches another one is a
 //! hook: its points are ordered away from the stroke it touches (reversed if needed) and it is
 //! appended at the end — so is a piece up to [`HOOK_BACK_RATIO`] of the stroke it turns back
-//! from sharply, ending in a free tip (子's 竖钩); a basic stroke that touches nothing stays
+//! from sharply, ending in a free tip (子's 竖钩), or up to [`SHU_GOU_RATIO`] of a 竖 it leaves
+//! at the foot to the left, rising (了's 竖钩 under a crossing stroke); a basic stroke that touches nothing stays
 //! alone (a dot, or a plain line). At a junction, two nearly straight ends are joined only if the
 //! tracer's pairing paired their branches.
 //! Then each stroke gets its writing direction: a hook goes last; otherwise the paper's rule,
@@ -22,6 +23,19 @@ use crate::profile::ExtractionConfig;
 /// from, ends in a free tip and is at most this fraction of that stroke's length is its hook
 /// (子's 竖钩, 卯's 横折钩).
 pub const HOOK_BACK_RATIO: f64 = 0.5;
+
+/// A 竖钩's hook (the 竖 straight down, the hook leaving its foot to the left and rising, ending
+/// in a free tip) is its hook up to this fraction of the 竖's length: a 竖 cut short by the
+/// strokes crossing it (亨 了, 槳 丬's neighbour, 帮) leaves a hook of 0.5–0.75 of what is left.
+pub const SHU_GOU_RATIO: f64 = 0.8;
+
+/// Whether a piece whose chord runs `into` a joint (image px, y down) runs straight down (within
+/// about 20°) and the next one's chord leaves it `out` to the left, rising by about 11–45°: a
+/// 竖钩's turn.
+pub(crate) fn down_then_rise_left(into: [f64; 2], out: [f64; 2]) -> bool {
+    let down = into[1] > 0.0 && into[0].abs() < 0.36 * into[1];
+    down && out[0] < 0.0 && -out[1] > 0.2 * -out[0] && -out[1] < -out[0]
+}
 
 /// Smallest turn of a hook that turns back from its stroke, degrees: a 竖弯钩's hook (屯, 死,
 /// 乚) rises off the flat end of the 弯 at only 50–60° as the joint's directions are measured.
@@ -278,12 +292,16 @@ pub fn connect(
         // (the half of 田's bottom that turns off the 横折 continues through the middle vertical).
         let short = if la < lb { a } else { b };
         let tip_free = is_free_tip(g, &basics[short.basic], !short.last);
-        let hook = tip_free
-            && (la.min(lb) < hook_len
-                || (turn > HOOK_BACK_MIN_TURN_DEG
-                    && la.min(lb) < HOOK_BACK_RATIO * la.max(lb)
-                    && long_in
-                    && short_back));
+        let back = turn > HOOK_BACK_MIN_TURN_DEG && long_in && short_back;
+        let short_hook = la.min(lb) < hook_len || (back && la.min(lb) < HOOK_BACK_RATIO * la.max(lb));
+        // A 竖钩's hook may be longer, against a 竖 cut short by the strokes crossing it.
+        let shu_gou = !short_hook && back && la.min(lb) < SHU_GOU_RATIO * la.max(lb) && {
+            let long = if la < lb { b } else { a };
+            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
+            let (ci, co) = (chord(long), chord(short));
+            down_then_rise_left(ci, [-co[0], -co[1]])
+        };
+        let hook = tip_free && (short_hook || shu_gou);
         let at_px = basics[a.basic].points_px[if a.last { basics[a.basic].points_px.len() - 1 } else { 0 }];
         // Both pieces keep their natural writing direction in the joined stroke: A then B, or
         // B then A. A hook only needs the long piece to run into the joint.
@@ -570,7 +588,13 @@ pub fn connect(
         parent[ra] = rb;
         link[a.basic][a.last as usize] = Some((b, turn));
         link[b.basic][b.last as usize] = Some((a, turn));
-        let what = if hook {
+        let what = if hook && shu_gou {
+            let (s, l) = if la < lb { (a.basic, b.basic) } else { (b.basic, a.basic) };
+            format!(
+                "B{s} leaves the foot of B{l}, which runs straight down, to the left and rising, and ends free; it is {:.2} of B{l}'s length (up to {SHU_GOU_RATIO}): a 竖钩's hook, joined",
+                la.min(lb) / la.max(lb)
+            )
+        } else if hook {
             let s = if la < lb { a.basic } else { b.basic };
             format!(
                 "B{s} is {:.2} of the median length and touches the other: joined as a hook",
@@ -593,7 +617,13 @@ pub fn connect(
         log.push(
             Decision::new(
                 Stage::Connect,
-                if hook { "join_hook" } else { "join_turn" },
+                if hook && shu_gou {
+                    "join_shu_gou_hook"
+                } else if hook {
+                    "join_hook"
+                } else {
+                    "join_turn"
+                },
                 vec![format!("B{}", a.basic), format!("B{}", b.basic)],
                 {
                     let node = if g.nodes[n].kind == NodeKind::Junction { "junction" } else { "corner" };
@@ -996,6 +1026,19 @@ mod tests {
         assert!(!pie_then_steep_right([-30.0, 40.0], [60.0, 15.0]));
         // A steep 撇 (within 27° of vertical) is not a 撇 here.
         assert!(!pie_then_steep_right([-10.0, 40.0], [14.0, 14.0]));
+    }
+
+    #[test]
+    fn shu_gou_turns_down_then_rises_left() {
+        // 了's 竖钩: straight down, then the hook leaves the foot to the left, rising about 18°.
+        assert!(down_then_rise_left([-2.0, 50.0], [-30.0, -10.0]));
+        // A flat piece to the left (口's bottom 横 read from the right 竖's foot) does not rise.
+        assert!(!down_then_rise_left([-2.0, 50.0], [-30.0, 1.0]));
+        // Nor is a steep rise (a piece running back up, over 45°) or a slanting first piece.
+        assert!(!down_then_rise_left([-2.0, 50.0], [-10.0, -30.0]));
+        assert!(!down_then_rise_left([-30.0, 50.0], [-30.0, -10.0]));
+        // A 竖提 rises to the right.
+        assert!(!down_then_rise_left([-2.0, 50.0], [30.0, -10.0]));
     }
 
     #[test]
