@@ -263,6 +263,22 @@ fn golden_heng_shu_gou_hook_off_a_short_vertical() {
 }
 
 #[test]
+fn golden_yi_gong_shu_zhe_closing_a_frame_is_one_stroke() {
+    // 夷's 弓: the 竖折折钩's 竖 leans out to the left as it runs down into a corner on a closed
+    // loop, and the ink there reaches two radii behind the corner (connect: frame_shu_zhe); a
+    // frame's left side stands upright or leans in and was kept apart from its bottom.
+    assert_golden('夷', 6);
+}
+
+#[test]
+fn mei_mu_shu_zhe_closing_a_frame_is_one_stroke() {
+    // 梅's 母: the first stroke, a 竖折 leaning left into the heavy bottom-left corner of the
+    // closed frame, is one stroke (connect: frame_shu_zhe). All eleven strokes found and
+    // matched (order 49 of 55 pairs, not asserted).
+    assert_strokes_found('梅', 11);
+}
+
+#[test]
 #[ignore = "extractor not there yet: 九 strokes right but order reversed (horizontal-before-crossing rule)"]
 fn golden_jiu_two_strokes() {
     assert_golden('九', 2);

@@ -148,6 +148,15 @@ pub(crate) fn pie_then_down(into: [f64; 2], out: [f64; 2]) -> bool {
 /// turn is two strokes.
 pub const SQUARE_CORNER_MAX_BEHIND_RADII: f64 = 1.3;
 
+/// A frame's left side runs down upright or leaning in (Kai's 口, 日); a 竖折 closing a frame
+/// (母, 毌, 弓's 竖折折钩) leans out: its chord's leftward share, |dx| / length (about 6°), above
+/// which `no_join_frame` lets the turn join when its corner is heavy too.
+const FRAME_SHU_ZHE_MIN_LEAN: f64 = 0.1;
+
+/// ... and the ink behind that corner reaches at least this many node radii (measured as for
+/// [`SQUARE_CORNER_MAX_BEHIND_RADII`]; a frame's square corner shows about 1.2) ...
+const FRAME_SHU_ZHE_MIN_BEHIND_RADII: f64 = 1.7;
+
 /// Length of the ink run from `c` along `d` in the distance map `dist` (row-major, `width`
 /// wide, 0 = background), work px (at most 64 px).
 pub(crate) fn ink_run(dist: &[f32], width: usize, c: [f64; 2], d: [f64; 2]) -> f64 {
@@ -390,13 +399,45 @@ pub fn connect(
         // A counter-clockwise turn (down then right, 竖折) at a corner that closes a cycle of the
         // skeleton is two strokes meeting at a frame corner (口, 日, 田: the bottom is written
         // last), not one turning stroke; an open 竖折 (山, 凵) is on no cycle.
+        let mut shu_zhe_frame = false;
         if !hook && turn > 45.0 {
             let cross = into[0] * out[1] - into[1] * out[0];
             // ... unless the second piece rises to the right: a 竖提 (民, 讠) turns up sharply.
             // ... and a frame's closing bottom is flat: 女's 撇点 turns down-right (steeper than
             // about 27°) at the corner its own triangle closes, and stays one stroke.
             let steep = out[1].abs() > 0.5 * out[0].abs();
-            if cross < 0.0 && !rises_right(out) && !steep && g.on_cycle(n, &bridge) {
+            let frame = cross < 0.0 && !rises_right(out) && !steep && g.on_cycle(n, &bridge);
+            // ... unless the 竖 starts at a corner (毌's and 母's where the 横折 starts, 弓's) and
+            // leans out to the left as it runs down (a frame's left side stands upright or leans
+            // in) into a heavy corner: a 竖折 closing a frame (母, 毌, 弓), and no box's side.
+            let leaning =
+                frame && g.nodes[end_node(&basics[first.basic], !first.last)].kind == NodeKind::Corner && {
+                    let ci =
+                        out_dir(&basics[first.basic], first.last, basics[first.basic].pixels.len() as f64);
+                    ci[0] < -FRAME_SHU_ZHE_MIN_LEAN * ci[0].hypot(ci[1])
+                };
+            let behind = if leaning {
+                let node = &g.nodes[n];
+                ink_run(dist, g.work_width, node.centre, so) / node.radius.max(1.0)
+            } else {
+                0.0
+            };
+            if leaning && behind >= FRAME_SHU_ZHE_MIN_BEHIND_RADII {
+                shu_zhe_frame = true;
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "frame_shu_zhe",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        lazy_text!(
+                            "B{} leans left as it runs down into corner N{n} of a closed frame and B{} leaves it to the right (turn {turn:.0}°), the ink reaching {behind:.1} radii behind the corner: a 竖折's heavy corner (母, 毌, 弓), not a frame's side and bottom",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+            } else if frame {
                 log.push(
                     Decision::new(
                         Stage::Connect,
@@ -418,7 +459,7 @@ pub fn connect(
         let down_right_corner =
             !hook && turn > 45.0 && g.nodes[n].kind == NodeKind::Corner && down_then_right(into, out);
         let first_start = g.nodes[end_node(&basics[first.basic], !first.last)].kind;
-        let box_rule = if !down_right_corner {
+        let box_rule = if !down_right_corner || shu_zhe_frame {
             None
         } else if first_start == NodeKind::Junction
             && is_free_tip(g, &basics[second.basic], !second.last)
