@@ -120,18 +120,26 @@ impl Bitmap {
         n + chunks.remainder().iter().filter(|&&v| v != 0).count()
     }
 
-    /// Indices (`y · width + x`) of the ink pixels in raster order; fast on sparse images.
+    /// Indices (`y · width + x`) of the ink pixels in raster order; fast on sparse images
+    /// (32 background pixels skipped at a time, the ink of eight pixels found from one mask).
     pub fn ink_indices(&self) -> Vec<usize> {
         let mut out = Vec::new();
-        let mut i = 0;
-        loop {
-            i = components::find_ne(&self.data, i, 0);
-            if i >= self.data.len() {
-                return out;
+        let mut blocks = self.data.chunks_exact(32);
+        let mut base = 0;
+        for block in &mut blocks {
+            let (a, b) = (word8(&block[..8]), word8(&block[8..16]));
+            let (c, d) = (word8(&block[16..24]), word8(&block[24..]));
+            if a | b | c | d != 0 {
+                push_ink(&mut out, base, a);
+                push_ink(&mut out, base + 8, b);
+                push_ink(&mut out, base + 16, c);
+                push_ink(&mut out, base + 24, d);
             }
-            out.push(i);
-            i += 1;
+            base += 32;
         }
+        let rest = blocks.remainder();
+        out.extend(rest.iter().enumerate().filter(|&(_, &v)| v != 0).map(|(i, _)| base + i));
+        out
     }
 
     /// As a gray image, ink black on white, converted in place (no new buffer).
@@ -149,6 +157,24 @@ impl Bitmap {
         let raw: Vec<u8> = self.data.iter().map(|&v| if v != 0 { 0 } else { 255 }).collect();
         GrayImage::from_raw(self.width as u32, self.height as u32, raw)
             .unwrap_or_else(|| GrayImage::new(self.width as u32, self.height as u32))
+    }
+}
+
+/// Eight pixels (`c`: 8 bytes) as one little-endian word.
+#[inline(always)]
+fn word8(c: &[u8]) -> u64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(c);
+    u64::from_le_bytes(a)
+}
+
+/// Appends `base + i` for every non-zero byte i of the eight pixels `v` (little-endian), in order.
+#[inline(always)]
+fn push_ink(out: &mut Vec<usize>, base: usize, v: u64) {
+    let mut m = packed::nonzero_byte_high_bits(v);
+    while m != 0 {
+        out.push(base + (m.trailing_zeros() / 8) as usize);
+        m &= m - 1;
     }
 }
 
@@ -333,7 +359,8 @@ pub fn prepare_timed(
     // The mask and its ink count (for Otsu: from the histogram, the pixels at or below t).
     let (mask, ink) = match cfg.threshold {
         ThresholdMode::Otsu => {
-            let (t, hist) = binarize::otsu_with_histogram(&gray).ok_or(GlyphError::NoInk)?;
+            let (t, hist) =
+                binarize::otsu_with_histogram(&gray).ok_or_else(|| binarize::no_contrast_error(&gray))?;
             let ink = hist[..=t as usize].iter().sum::<u64>() as usize;
             (threshold_mask(&gray, t), ink)
         }
@@ -344,7 +371,7 @@ pub fn prepare_timed(
         }
         ThresholdMode::Adaptive => {
             if otsu_threshold(&gray).is_none() {
-                return Err(GlyphError::NoInk);
+                return Err(binarize::no_contrast_error(&gray));
             }
             let mask = adaptive_mask(&gray, cfg.adaptive_window_px.max(3), cfg.adaptive_offset);
             let ink = mask.count();
