@@ -145,6 +145,7 @@ pub struct IkSolutions {
 
 impl IkSolutions {
     fn push(&mut self, s: IkSolution) {
+        debug_assert!(self.len < self.sols.len(), "more than eight IK solutions");
         if let Some(slot) = self.sols.get_mut(self.len) {
             *slot = s;
             self.len += 1;

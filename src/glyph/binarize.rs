@@ -10,13 +10,14 @@ pub fn otsu_threshold(gray: &GrayImage) -> Option<u8> {
     otsu_with_histogram(gray).map(|(t, _)| t)
 }
 
-/// The error for an image [`otsu_threshold`] finds no contrast in: a uniform dark image (mean
-/// gray below 128) is all ink, a uniform light one has none.
+/// The error for an image [`otsu_threshold`] finds no contrast in: when most of its pixels are
+/// darker than mid-gray (128) it is all ink (the share reported is of those pixels), otherwise
+/// it has none.
 pub(super) fn no_contrast_error(gray: &GrayImage) -> GlyphError {
     let px = gray.as_raw();
-    let sum: u64 = px.iter().map(|&v| u64::from(v)).sum();
-    if !px.is_empty() && sum < 128 * px.len() as u64 {
-        GlyphError::AllInk { percent: 100.0 }
+    let dark = px.iter().filter(|&&v| v < 128).count();
+    if !px.is_empty() && 2 * dark > px.len() {
+        GlyphError::AllInk { percent: 100.0 * dark as f64 / px.len() as f64 }
     } else {
         GlyphError::NoInk
     }

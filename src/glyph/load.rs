@@ -47,14 +47,39 @@ pub fn load_bytes(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage, GlyphEr
     Ok(reader.decode()?)
 }
 
-/// Whether a JPEG stream has an end-of-image marker (FF D9) after its last start-of-scan marker
-/// (FF DA). Inside entropy-coded data a 0xFF byte is always followed by 00 or a restart marker,
-/// so FF D9 there is the real end; an embedded thumbnail's end lies before the main scan.
+/// Whether a JPEG stream has an end-of-image marker (FF D9) after its first start-of-scan
+/// (FF DA). The header segments are walked by their length fields from the start-of-image
+/// marker, so bytes inside them (an EXIF thumbnail) and data appended after the image (a motion
+/// photo's video) are not mistaken for markers.
 fn jpeg_has_end(bytes: &[u8]) -> bool {
-    let last_scan = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
-    match last_scan {
-        Some(at) => bytes[at..].windows(2).any(|w| w == [0xFF, 0xD9]),
-        None => false,
+    if !bytes.starts_with(&[0xFF, 0xD8]) {
+        return false;
+    }
+    let mut at = 2;
+    loop {
+        // Fill bytes (FF FF ...) may precede a marker.
+        while bytes.get(at) == Some(&0xFF) && bytes.get(at + 1) == Some(&0xFF) {
+            at += 1;
+        }
+        let (Some(&0xFF), Some(&marker)) = (bytes.get(at), bytes.get(at + 1)) else {
+            return false;
+        };
+        match marker {
+            0xD9 => return true,
+            // Stand-alone markers without a length.
+            0x01 | 0xD0..=0xD7 => at += 2,
+            _ => {
+                let (Some(&hi), Some(&lo)) = (bytes.get(at + 2), bytes.get(at + 3)) else {
+                    return false;
+                };
+                let body = usize::from(u16::from_be_bytes([hi, lo]));
+                let next = at + 2 + body;
+                if marker == 0xDA {
+                    return bytes.get(next..).is_some_and(|rest| rest.windows(2).any(|w| w == [0xFF, 0xD9]));
+                }
+                at = next;
+            }
+        }
     }
 }
 
@@ -91,6 +116,9 @@ mod tests {
         // Trailing bytes after the end marker (some cameras append data) are fine.
         let mut longer = bytes.clone();
         longer.extend_from_slice(b"trailer");
+        assert!(load_bytes(&longer, 1 << 20).is_ok());
+        // ... even when they hold what looks like another start of scan.
+        longer.extend_from_slice(&[0xFF, 0xDA, 0, 0, 1, 2]);
         assert!(load_bytes(&longer, 1 << 20).is_ok());
     }
 }

@@ -158,12 +158,21 @@ fn is_level(d: [f64; 2]) -> bool {
 /// at its lowest point) comes after it.
 pub const LOW_CROSSING_DEPTH: f64 = 0.5;
 
+/// A 竖钩 crossed by more horizontals than this is written after all of them (事 争), so the
+/// lower-half exception does not apply to it.
+pub const LOW_CROSSING_MAX_LEVEL: usize = 2;
+
 /// When the horizontal `h` crossing `c` at `c`'s point `ic` is written after `c`, the rule:
-/// a 竖钩 first when the horizontal crosses its lower half (the 提 of 扌 我, the 横 of 子; the
-/// 横 across the top of 寸 手 才 still comes first); a 撇 first when it crosses the horizontal
-/// of a 横折弯钩 (九 丸; 力 刀, whose 横折钩 ends leftwards, keep the 横 first).
-fn crossing_exception(h: &Stroke, c: &Stroke, ic: usize) -> Option<&'static str> {
-    if c.kind.contains('钩') && is_down(c) && depth_fraction(c, ic) >= LOW_CROSSING_DEPTH {
+/// a 竖钩 crossed by at most [`LOW_CROSSING_MAX_LEVEL`] horizontals (`c_level_crossings`)
+/// first when the horizontal crosses its lower half (the 提 of 扌 and 我; the 横 across the top of
+/// 寸 手 才 still comes first); a 撇 first when it crosses the horizontal of
+/// a 横折弯钩 (九 丸; 力 刀, whose 横折钩 ends leftwards, keep the 横 first).
+fn crossing_exception(h: &Stroke, c: &Stroke, ic: usize, c_level_crossings: usize) -> Option<&'static str> {
+    if c.kind.contains('钩')
+        && c_level_crossings <= LOW_CROSSING_MAX_LEVEL
+        && is_down(c)
+        && depth_fraction(c, ic) >= LOW_CROSSING_DEPTH
+    {
         return Some("vertical_hook_before_low_crossing");
     }
     if falls(c) == Some(true) && turns(h) && ends_rightwards(h) {
@@ -172,24 +181,50 @@ fn crossing_exception(h: &Stroke, c: &Stroke, ic: usize) -> Option<&'static str>
     None
 }
 
+/// For each stroke, how many level strokes ([`is_level`] where they cross) cross it; counted
+/// for downward 钩 strokes only (the others are never asked), 0 elsewhere.
+fn level_crossings(strokes: &[Stroke], samples: &[Vec<(usize, [f64; 2])>], widths: &[f64]) -> Vec<usize> {
+    let mut out = vec![0; strokes.len()];
+    for (k, c) in strokes.iter().enumerate() {
+        if !c.kind.contains('钩') || c.points_px.len() < 2 || !is_down(c) {
+            continue;
+        }
+        for (j, h) in strokes.iter().enumerate() {
+            if j == k || h.points_px.len() < 2 {
+                continue;
+            }
+            if let Some((ih, _)) = crossing(&samples[j], &samples[k]) {
+                let reach = (1.5 * 0.5 * (widths[j] + widths[k])).max(8.0) as usize;
+                if is_level(local_dir(h, ih, reach)) {
+                    out[k] += 1;
+                }
+            }
+        }
+    }
+    out
+}
+
 /// How far down a stroke's point `i` lies within the stroke's vertical extent (0 at its
 /// highest point, 1 at its lowest).
 fn depth_fraction(s: &Stroke, i: usize) -> f64 {
     let p = &s.points_px;
+    let Some(&at) = p.get(i).or(p.last()) else {
+        return 0.0;
+    };
     let (top, bottom) =
         p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(t, b), q| (t.min(q[1]), b.max(q[1])));
-    let y = p[i.min(p.len() - 1)][1];
-    if bottom > top { (y - top) / (bottom - top) } else { 0.0 }
+    if bottom > top { (at[1] - top) / (bottom - top) } else { 0.0 }
 }
 
 /// Whether a stroke runs mainly downwards from its start to its end.
 fn is_down(s: &Stroke) -> bool {
-    let p = &s.points_px;
-    let (a, b) = (p[0], p[p.len() - 1]);
+    let (Some(a), Some(b)) = (s.points_px.first(), s.points_px.last()) else {
+        return false;
+    };
     b[1] - a[1] > 2.0 * (b[0] - a[0]).abs()
 }
 
-/// Whether a stroke's last tenth (at least 3 points) heads right, level or rising.
+/// Whether a stroke's last tenth of points (at least 3 steps) heads right, level or rising.
 fn ends_rightwards(s: &Stroke) -> bool {
     let p = &s.points_px;
     let n = p.len();
@@ -761,6 +796,8 @@ pub fn order(
     let samples: Vec<Vec<(usize, [f64; 2])>> =
         if cfg.order_rules { strokes.iter().map(crossing_samples).collect() } else { Vec::new() };
     let widths: Vec<f64> = strokes.iter().map(width).collect();
+    let level_crossed =
+        if cfg.order_rules { level_crossings(&strokes, &samples, &widths) } else { vec![0; n] };
     if cfg.order_rules {
         for i in 0..n {
             for j in 0..n {
@@ -792,13 +829,13 @@ pub fn order(
                     let db = local_dir(b, ib, reach);
                     let (fa, fb) = (is_level(da), is_level(db));
                     if fa && !fb && interior(b, ib, w) && interior(a, ia, 0.5 * w) {
-                        match crossing_exception(a, b, ib) {
+                        match crossing_exception(a, b, ib, level_crossed[j]) {
                             Some(rule) => before[i].push((j, rule)),
                             None => before[j].push((i, "horizontal_before_crossing")),
                         }
                         continue;
                     } else if fb && !fa && interior(a, ia, w) && interior(b, ib, 0.5 * w) {
-                        match crossing_exception(b, a, ia) {
+                        match crossing_exception(b, a, ia, level_crossed[i]) {
                             Some(rule) => before[j].push((i, rule)),
                             None => before[i].push((j, "horizontal_before_crossing")),
                         }
@@ -1121,6 +1158,17 @@ mod rule_tests {
         plain.kind = "line".into();
         let (idx, _) = order_of(&[plain, ti]);
         assert_eq!(idx, vec![1, 0]);
+    }
+
+    /// 事: a 竖钩 crossed by three horizontals is written after all of them, the low one too.
+    #[test]
+    fn vertical_hook_crossed_by_many_comes_last() {
+        let mut hook = stroke(&[[60.0, 10.0], [60.0, 100.0], [50.0, 92.0]]);
+        hook.kind = "钩".into();
+        let hs = [30.0, 55.0, 80.0].map(|y| stroke(&[[30.0, y], [90.0, y - 4.0]]));
+        let (idx, log) = order_of(&[hook, hs[0].clone(), hs[1].clone(), hs[2].clone()]);
+        assert_eq!(idx, vec![1, 2, 3, 0]);
+        assert!(!log.iter().any(|d| d.text.contains("vertical_hook_before_low_crossing")));
     }
 
     /// 九: the 撇 crossing the 横 of the 横折弯钩 comes first; the 横折钩 of 力 (ending

@@ -482,8 +482,8 @@ pub struct SplitCrossing {
 
 /// The split crossings of the graph ([`SplitCrossing`]), each listed from both sides: for an
 /// edge `via` between two junctions, shorter than [`SPLIT_CROSSING_WIDTHS`] stroke widths and
-/// paired straight through at both ends, the straightest pair of branches unpaired at either
-/// end (one at each) that deviate less than [`PAIR_MAX_DEG`] from straight on and whose lines
+/// paired straight through at both ends, with exactly one unpaired branch at each end: those
+/// two branches when they deviate less than [`SPLIT_MAX_DEG`] from straight on and their lines
 /// pass within the pairing's offset limit ([`PAIR_MAX_OFFSET_RADII`]).
 pub fn split_crossings(g: &SkeletonGraph, pairs: &[Vec<BranchPair>]) -> Vec<SplitCrossing> {
     let limit = SPLIT_CROSSING_WIDTHS * 2.0 * g.median_radius;
