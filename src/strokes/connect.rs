@@ -68,6 +68,13 @@ fn out_dir(b: &BasicStroke, last: bool, reach: f64) -> [f64; 2] {
     [(tip[0] - inner[0]) as f64, (tip[1] - inner[1]) as f64]
 }
 
+/// Outward direction of a whole basic stroke at its end `r` (its chord, from the other end):
+/// the shape of the piece, not of the joint.
+fn chord_of(basics: &[BasicStroke], r: EndRef) -> [f64; 2] {
+    let b = &basics[r.basic];
+    out_dir(b, r.last, b.pixels.len() as f64)
+}
+
 /// Largest turn of a 竖提 (straight down, then up to the right), degrees.
 const TI_MAX_TURN_DEG: f64 = 160.0;
 
@@ -306,8 +313,7 @@ pub fn connect(
         // A 竖钩's hook may be longer, against a 竖 cut short by the strokes crossing it.
         let shu_gou = !short_hook && back && la.min(lb) < SHU_GOU_RATIO * la.max(lb) && {
             let long = if la < lb { b } else { a };
-            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
-            let (ci, co) = (chord(long), chord(short));
+            let (ci, co) = (chord_of(basics, long), chord_of(basics, short));
             down_then_rise_left(ci, [-co[0], -co[1]])
         };
         let hook = tip_free && (short_hook || shu_gou);
@@ -327,9 +333,8 @@ pub fn connect(
         // diagonal starts at its thick end, THICK_END_RATIO): a 撇 ending there tapers into it.
         let mut ti_start: Option<usize> = None;
         if !natural_ok && !hook {
-            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
             for (v, t) in [(a, b), (b, a)] {
-                let (ci, co) = (chord(v), chord(t));
+                let (ci, co) = (chord_of(basics, v), chord_of(basics, t));
                 let w = &basics[t.basic].width_px;
                 let (w_joint, w_tip) = (mean_width(w, !t.last), mean_width(w, t.last));
                 if natural[v.basic] == v.last
@@ -366,11 +371,7 @@ pub fn connect(
         if hook {
             let (long, short) = if la < lb { (b, a) } else { (a, b) };
             // Whole pieces (their chords), not the joint: a 斜钩 flattens just before its hook.
-            let chord = |r: EndRef| {
-                let p = &basics[r.basic].pixels;
-                out_dir(&basics[r.basic], r.last, p.len() as f64)
-            };
-            let (into, so) = (chord(long), chord(short));
+            let (into, so) = (chord_of(basics, long), chord_of(basics, short));
             let out = [-so[0], -so[1]];
             let far_free = g.nodes[end_node(&basics[long.basic], !long.last)].kind == NodeKind::End;
             if flat_then_up(into, out) || (!far_free && flat_then_back_up(into, out)) {
@@ -536,8 +537,7 @@ pub fn connect(
         // 女 the 撇点 crosses the 横 and then the 撇 below the corner where they meet: a 横 that
         // was crossed before it turns into a 撇 at a corner closing a cycle is two strokes.
         if !hook && g.nodes[n].kind == NodeKind::Corner {
-            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
-            let (ci, co) = (chord(first), chord(second));
+            let (ci, co) = (chord_of(basics, first), chord_of(basics, second));
             let co = [-co[0], -co[1]];
             if flat_then_pie(ci, co) && g.on_cycle(n, &bridge) && crosses_junction(g, &basics[first.basic]) {
                 log.push(
@@ -577,8 +577,7 @@ pub fn connect(
         // Nor from a 撇 into a piece running down-right steeper than about 20° (whole pieces,
         // their chords): 衤's 横撇 and its last 点, 豕, 的, 旅; 女's 撇点 turns flatter.
         if !hook {
-            let chord = |r: EndRef| out_dir(&basics[r.basic], r.last, basics[r.basic].pixels.len() as f64);
-            let (ci, co) = (chord(first), chord(second));
+            let (ci, co) = (chord_of(basics, first), chord_of(basics, second));
             // ... and the 撇-then-down turn read from the chords too, at any turn (疗 喈: the
             // joint's directions bend towards each other there).
             let co = [-co[0], -co[1]];
