@@ -35,7 +35,7 @@ pub fn load_bytes(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage, GlyphEr
         // The JPEG decoder fills a cut-off scan with gray instead of failing.
         return Err(GlyphError::Decode(image::ImageError::IoError(std::io::Error::new(
             std::io::ErrorKind::UnexpectedEof,
-            "truncated JPEG: no end-of-image marker after the last scan",
+            "truncated JPEG: no end-of-image marker after the scan data",
         ))));
     }
     let mut limits = Limits::default();
@@ -67,7 +67,7 @@ fn jpeg_has_end(bytes: &[u8]) -> bool {
         match marker {
             0xD9 => return true,
             // Stand-alone markers without a length.
-            0x01 | 0xD0..=0xD7 => at += 2,
+            0x01 | 0xD0..=0xD8 => at += 2,
             _ => {
                 let (Some(&hi), Some(&lo)) = (bytes.get(at + 2), bytes.get(at + 3)) else {
                     return false;
