@@ -75,7 +75,7 @@ pub(super) fn crop_scale(
     let (skeleton, on) = super::thin::thin_with_ink(&binary);
     // A thick pen's glyph is eroded to the usual width and thinned again (timed as thinning).
     let (binary, distance, skeleton, pen) =
-        super::pen::normalise_at(binary, distance, (skeleton, &on), cfg.work_size_px as f64);
+        super::pen::normalise_at(binary, distance, skeleton, &on, cfg.work_size_px as f64);
     times.thin_s += lap(t);
     Ok(Glyph {
         image_width: w as u32,

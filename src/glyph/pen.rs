@@ -132,17 +132,17 @@ pub fn normalise(
     work_px: f64,
 ) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
     let on = skeleton.ink_indices();
-    normalise_at(binary, distance, (skeleton, &on), work_px)
+    normalise_at(binary, distance, skeleton, &on, work_px)
 }
 
-/// [`normalise`] given the skeleton's [`Bitmap::ink_indices`] (`skeleton.1`).
+/// [`normalise`] given the skeleton's [`Bitmap::ink_indices`] `on`.
 pub(super) fn normalise_at(
     binary: Bitmap,
     distance: Vec<f32>,
-    skeleton: (Bitmap, &[usize]),
+    skeleton: Bitmap,
+    on: &[usize],
     work_px: f64,
 ) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
-    let (skeleton, on) = skeleton;
     let Some((mut pen, low2)) = measure_at(&skeleton, on, &distance) else {
         return (binary, distance, skeleton, PenWidth::default());
     };

@@ -166,6 +166,14 @@ const FRAME_SHU_ZHE_MIN_BEHIND_RADII: f64 = 1.7;
 
 /// Length of the ink run from `c` along `d` in the distance map `dist` (row-major, `width`
 /// wide, 0 = background), work px (at most 64 px).
+/// How far the ink reaches behind corner node `n`, against the direction `so` the second piece
+/// leaves it by (outward, as [`out_dir`]), in node radii: a 竖折's heavy corner reaches farther
+/// than two strokes meeting square.
+fn ink_behind_radii(dist: &[f32], g: &SkeletonGraph, n: usize, so: [f64; 2]) -> f64 {
+    let node = &g.nodes[n];
+    ink_run(dist, g.work_width, node.centre, so) / node.radius.max(1.0)
+}
+
 pub(crate) fn ink_run(dist: &[f32], width: usize, c: [f64; 2], d: [f64; 2]) -> f64 {
     let l = d[0].hypot(d[1]);
     if l <= 0.0 || width == 0 {
@@ -413,16 +421,10 @@ pub fn connect(
             // in) into a heavy corner: a 竖折 closing a frame (母, 毌, 弓), and no box's side.
             let leaning =
                 frame && g.nodes[end_node(&basics[first.basic], !first.last)].kind == NodeKind::Corner && {
-                    let ci =
-                        out_dir(&basics[first.basic], first.last, basics[first.basic].pixels.len() as f64);
+                    let ci = chord_of(basics, first);
                     ci[0] < -FRAME_SHU_ZHE_MIN_LEAN * ci[0].hypot(ci[1])
                 };
-            let behind = if leaning {
-                let node = &g.nodes[n];
-                ink_run(dist, g.work_width, node.centre, so) / node.radius.max(1.0)
-            } else {
-                0.0
-            };
+            let behind = if leaning { ink_behind_radii(dist, g, n, so) } else { 0.0 };
             if leaning && behind >= FRAME_SHU_ZHE_MIN_BEHIND_RADII {
                 shu_zhe_frame = true;
                 log.push(
@@ -514,8 +516,7 @@ pub fn connect(
         // A 竖折 at a square corner is two strokes (臼's left 竖 and bottom 横 when the frame
         // does not close on the right).
         if down_right_corner {
-            let node = &g.nodes[n];
-            let behind = ink_run(dist, g.work_width, node.centre, so) / node.radius.max(1.0);
+            let behind = ink_behind_radii(dist, g, n, so);
             if behind < SQUARE_CORNER_MAX_BEHIND_RADII {
                 log.push(
                     Decision::new(

@@ -392,6 +392,17 @@ impl SkeletonGraph {
         if self.edges[e].a == n { self.edges[e].b } else { self.edges[e].a }
     }
 
+    /// Whether edge `e` is alive and links two different junctions (the edges that
+    /// the junction merge contracts when short, and the trace's split crossings bridge).
+    pub fn links_two_junctions(&self, e: usize) -> bool {
+        self.edges.get(e).is_some_and(|ed| {
+            ed.alive
+                && ed.a != ed.b
+                && self.nodes[ed.a].kind == NodeKind::Junction
+                && self.nodes[ed.b].kind == NodeKind::Junction
+        })
+    }
+
     /// Whether node `n` lies on a cycle of the graph (two of its edges are not bridges): a
     /// corner of a closed frame (口, 日) rather than of an open turn (山, 凵). `bridge` is
     /// [`Self::bridges`] of this graph (computed once by the caller, not per node).
@@ -587,11 +598,7 @@ impl SkeletonGraph {
         loop {
             let mut best: Option<(usize, f64, f64)> = None;
             for (e, ed) in self.edges.iter().enumerate() {
-                if !ed.alive || ed.a == ed.b {
-                    continue;
-                }
-                let (na, nb) = (&self.nodes[ed.a], &self.nodes[ed.b]);
-                if na.kind != NodeKind::Junction || nb.kind != NodeKind::Junction {
+                if !self.links_two_junctions(e) {
                     continue;
                 }
                 let limit = cfg.junction_merge_ratio * 0.5 * (self.node_width(ed.a) + self.node_width(ed.b));

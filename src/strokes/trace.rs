@@ -495,12 +495,7 @@ pub fn split_crossings(g: &SkeletonGraph, pairs: &[Vec<BranchPair>]) -> Vec<Spli
     let mut out = Vec::new();
     for (via, ed) in g.edges.iter().enumerate() {
         let (a, b) = (ed.a, ed.b);
-        if !ed.alive
-            || a == b
-            || g.nodes[a].kind != NodeKind::Junction
-            || g.nodes[b].kind != NodeKind::Junction
-            || ed.pixels.len().saturating_sub(1) as f64 >= limit
-        {
+        if !g.links_two_junctions(via) || ed.pixels.len().saturating_sub(1) as f64 >= limit {
             continue;
         }
         let gap = chain_length(&ed.pixels);
