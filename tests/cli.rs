@@ -142,6 +142,11 @@ fn bench_strokes_scores_the_fixtures_and_honours_exclude_and_font() {
     let (code, _, stderr) = run(&["--exclude", "/nonexistent/list.txt"]);
     assert_eq!(code, Some(2), "{stderr}");
     assert!(stderr.contains("--exclude"), "{stderr}");
+    // --dump creates its folder and writes one PNG per character, named by its code point.
+    let dump = dir.path().join("new/dump");
+    let (code, _, stderr) = run(&["--chars", "十", "--dump", dump.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(image::open(dump.join("5341.png")).is_ok(), "{stderr}");
 }
 
 #[test]

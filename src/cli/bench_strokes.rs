@@ -204,6 +204,10 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     if args.weight_px.abs() > 32 {
         return Err(CommandError::input(format!("--weight-px must be within ±32, got {}", args.weight_px)));
     }
+    if let Some(dir) = &args.dump {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CommandError::runtime(format!("--dump {}: {e}", dir.display())))?;
+    }
     let font = match &args.font {
         Some(p) => Some(GlyphFont::open(p, args.font_index).map_err(CommandError::input)?),
         None => None,
@@ -273,7 +277,9 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
                 }
                 if let Some(dir) = &args.dump {
                     let png = super::extract::draw_strokes(&img.to_luma8(), &ex.strokes);
-                    png.save(dir.join(format!("{:x}.png", ch as u32))).map_err(CommandError::runtime)?;
+                    let path = dir.join(format!("{:x}.png", ch as u32));
+                    png.save(&path)
+                        .map_err(|e| CommandError::runtime(format!("--dump {}: {e}", path.display())))?;
                 }
                 ex.strokes.into_iter().map(|s| s.points_px).collect()
             }
