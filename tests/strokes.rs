@@ -109,6 +109,14 @@ fn golden_de_pie_then_dot_is_two_strokes() {
 }
 
 #[test]
+fn golden_sao_ti_then_dot_is_two_strokes() {
+    // 搔: 虫's 提 rises into the corner where its 点 hangs down-right from the tip; they are two
+    // strokes (connect::ti_then_dot), and so are 公's 撇折 and 点 in 凇.
+    assert_golden('搔', 12);
+    assert_golden('凇', 10);
+}
+
+#[test]
 fn golden_liao_pie_then_down_by_the_chords() {
     // 疗: a 撇 and a piece running straight down from its end are two strokes, read from the
     // whole pieces (their joint's directions bend towards each other).

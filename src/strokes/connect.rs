@@ -134,6 +134,16 @@ fn crosses_junction(g: &SkeletonGraph, b: &BasicStroke) -> bool {
     })
 }
 
+/// Whether a piece running `into` a joint (image px, y down; measured over the joint's reach)
+/// rises to the right there by more than about 14°, its whole chord `ci` rising too, and the
+/// next piece's chord `co` leaves it down-right more than about 11° off vertical: a 提 and the
+/// 点 touching its tip (虫's, 厶's in 公), two strokes. A 横 runs into a 横折's or 横斜钩's
+/// shoulder flat (at most about 11° up there over the 801).
+pub(crate) fn ti_then_dot(into: [f64; 2], ci: [f64; 2], co: [f64; 2]) -> bool {
+    let rising = into[0] > 0.0 && -into[1] > 0.25 * into[0] && ci[0] > 0.0 && ci[1] < 0.0;
+    rising && co[1] > 0.0 && co[0] > 0.2 * co[1]
+}
+
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
 const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
@@ -590,6 +600,27 @@ pub fn connect(
                         vec![format!("B{}", first.basic), format!("B{}", second.basic)],
                         lazy_text!(
                             "B{} is a 撇 into N{n} and B{} runs on down-right steeply or straight down (turn {turn:.0}°): no stroke turns so, two strokes",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
+        }
+        // Nor from a 提 into a 点 hanging down-right from its tip, ending free (虫, 公's 厶):
+        // the 提 rises into the joint, no 横 does.
+        if !hook && is_free_tip(g, &basics[second.basic], !second.last) {
+            let (ci, co) = (chord_of(basics, first), chord_of(basics, second));
+            if ti_then_dot(into, ci, [-co[0], -co[1]]) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_join_ti_then_dot",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        lazy_text!(
+                            "B{} rises to the right into N{n} (a 提) and B{} hangs from its tip down-right to a free end (turn {turn:.0}°): a 提 and a 点 (虫), two strokes",
                             first.basic, second.basic
                         ),
                     )
@@ -1091,6 +1122,18 @@ mod tests {
         // A steep first piece is no 横; a piece down-right is no 撇.
         assert!(!flat_then_pie([20.0, 60.0], [-58.0, 81.0]));
         assert!(!flat_then_pie([90.0, -12.0], [58.0, 81.0]));
+    }
+
+    #[test]
+    fn a_ti_does_not_turn_into_the_dot_at_its_tip() {
+        // 虫: the 提 rises into the joint (about 35° there), the 点 leaves it down-right.
+        assert!(ti_then_dot([81.0, -58.0], [96.0, -28.0], [49.0, 87.0]));
+        // A 横折's 横 runs into its shoulder flat (a little up: about 11°): one stroke.
+        assert!(!ti_then_dot([96.0, -20.0], [98.0, -19.0], [56.0, 82.0]));
+        // The piece after a 提 running straight down (within about 11°) is no 点.
+        assert!(!ti_then_dot([81.0, -58.0], [96.0, -28.0], [10.0, 99.0]));
+        // A piece falling into the joint is no 提.
+        assert!(!ti_then_dot([81.0, 58.0], [96.0, 28.0], [49.0, 87.0]));
     }
 
     #[test]
