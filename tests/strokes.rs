@@ -78,6 +78,14 @@ fn gua_thick_ti_through_a_split_crossing_is_one_stroke() {
 }
 
 #[test]
+fn golden_gua_ti_thick_below_the_crossing_is_one_stroke() {
+    // 掛: 扌's 提 is much thicker at its start below the 竖钩 than at its tip above, and the
+    // pairing leaves its halves unpaired (an entry knob); in line, rising right to two free
+    // ends, they are one 提 (connect::ti_halves), and all eleven strokes are found in order.
+    assert_golden('掛', 11);
+}
+
+#[test]
 fn wa_stacked_tu_verticals_swinging_aside_are_two_strokes() {
     // 圭 in 洼: the lower 土's 竖 starts a little left of the upper one's foot and its skeleton
     // swings over to it under the middle 横, with no wider entry knob; the bend on the lower

@@ -144,6 +144,26 @@ pub(crate) fn ti_then_dot(into: [f64; 2], ci: [f64; 2], co: [f64; 2]) -> bool {
     rising && co[1] > 0.0 && co[0] > 0.2 * co[1]
 }
 
+/// Largest turn, degrees, at which [`ti_halves`] reads two unpaired pieces at a crossing as one
+/// 提 (the 提's halves in 扌 meet at 0–11°).
+const TI_CROSSING_MAX_TURN_DEG: f64 = 12.0;
+
+/// Whether two pieces meeting at a junction, with chords `ca` and `cb` pointing out of it
+/// through the joint (as [`chord_of`], image px, y down), make one 提: both run on a diagonal
+/// rising to the right 15–50° off horizontal, and the piece at the lower left (the 提's start)
+/// is at least 1.3 times as thick on average (widths `wa`, `wb`, px) as the one at the upper
+/// right (its tip).
+fn ti_halves(ca: [f64; 2], wa: &[f64], cb: [f64; 2], wb: &[f64]) -> bool {
+    let diagonal = |c: [f64; 2]| {
+        let l = c[0].hypot(c[1]);
+        l > 0.0 && c[0] * c[1] < 0.0 && (0.26..0.77).contains(&(c[1].abs() / l))
+    };
+    let mean = |w: &[f64]| if w.is_empty() { 0.0 } else { w.iter().sum::<f64>() / w.len() as f64 };
+    // `ca` points from a's far end into the joint: down-left if a is the upper-right half.
+    let (lower, upper) = if ca[0] < 0.0 { (wb, wa) } else { (wa, wb) };
+    diagonal(ca) && diagonal(cb) && mean(lower) > 1.3 * mean(upper)
+}
+
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
 const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
@@ -298,7 +318,37 @@ pub fn connect(
         // pairing: if it gave one of them a straighter partner, they are not one stroke.
         if g.nodes[n].kind == NodeKind::Junction && turn < PAIR_MAX_DEG {
             let partners = partner_at(a) == Some(edge_at(b));
-            if !partners {
+            // ... unless both were left without a partner where a stroke crosses a 提: the
+            // 提's thick start below the crossing reads as another stroke's entry knob to the
+            // pairing (扌 in 掛 攔 擰), and the two halves run on in line to free ends.
+            let ti_halves = !partners
+                && partner_at(a).is_none()
+                && partner_at(b).is_none()
+                && turn < TI_CROSSING_MAX_TURN_DEG
+                && g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() == 4
+                && is_free_tip(g, &basics[a.basic], !a.last)
+                && is_free_tip(g, &basics[b.basic], !b.last)
+                && ti_halves(
+                    chord_of(basics, a),
+                    &basics[a.basic].width_px,
+                    chord_of(basics, b),
+                    &basics[b.basic].width_px,
+                );
+            if ti_halves {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "ti_through_crossing",
+                        vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                        lazy_text!(
+                            "B{} and B{} are unpaired at crossing N{n} but run on in line (turn {turn:.0}°) as a diagonal rising to the right to two free ends, thicker at its lower left: one 提 crossing a stroke (扌), not a stroke ending on it and another starting",
+                            a.basic, b.basic
+                        ),
+                    )
+                    .angle(turn),
+                );
+            }
+            if !partners && !ti_halves {
                 log.push(
                     Decision::new(
                         Stage::Connect,
@@ -1134,6 +1184,19 @@ mod tests {
         assert!(!ti_then_dot([81.0, -58.0], [96.0, -28.0], [10.0, 99.0]));
         // A piece falling into the joint is no 提.
         assert!(!ti_then_dot([81.0, 58.0], [96.0, 28.0], [49.0, 87.0]));
+    }
+
+    #[test]
+    fn ti_halves_rise_right_and_thin_towards_the_tip() {
+        let (tip, start) = ([6.0; 8], [12.0; 8]);
+        // 扌's 提: the upper-right half runs down-left into the crossing, the lower-left half
+        // leaves it on down-left; the start is twice as thick as the tip.
+        assert!(ti_halves([-84.0, 54.0], &tip, [85.0, -52.0], &start));
+        // Thin at the start: two strokes (a stroke ending and another starting).
+        assert!(!ti_halves([-84.0, 54.0], &start, [85.0, -52.0], &tip));
+        // A vertical (stacked 土's 竖) or a down-right diagonal (捺) is no 提.
+        assert!(!ti_halves([0.0, 90.0], &tip, [0.0, -90.0], &start));
+        assert!(!ti_halves([84.0, 54.0], &tip, [-85.0, -52.0], &start));
     }
 
     #[test]
