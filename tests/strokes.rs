@@ -236,6 +236,22 @@ fn golden_zheng_sharp_shu_ti_is_one_stroke() {
 }
 
 #[test]
+fn golden_you_shu_ti_foot_is_no_stroke() {
+    // 铀's 钅 ends in a 竖提 whose turn thins to a junction with a foot running on down into
+    // the corner's ink (trace::corner_foot): left out, the 竖 and the 提 end at the junction
+    // and are joined; without it the 竖 ran on into the foot and the 提 was a stroke of its
+    // own (11 strokes, 9 matched).
+    assert_golden('铀', 10);
+}
+
+#[test]
+fn golden_dun_shi_radical_shu_ti_is_one_stroke() {
+    // 饨's 饣: the same foot under its 竖提 (7 strokes, not 8). The order is 20 of 21 pairs
+    // (not asserted).
+    assert_strokes_found('饨', 7);
+}
+
+#[test]
 fn golden_zhuang_nv_pie_dian_is_one_stroke() {
     // 妝's 女: the 撇点 turns down-right at the corner of the triangle it closes with the 撇 and
     // the 横; a frame's closing bottom is flat, so this corner is no frame corner and the 撇点

@@ -313,6 +313,92 @@ pub struct OuterPair {
 /// on (degrees), if paired.
 pub type BranchPair = (usize, Option<(usize, f64)>);
 
+/// A turning stroke (竖提 as in 钅 饣 民, 撇折 as in 糸) thinned at a junction of three branches
+/// leaves a foot: where it turns sharply, the skeleton runs on a little past the turn into the
+/// ink of the corner and ends free there, and the turn's two pieces meet at a junction beside
+/// it. The foot is that short free branch: it continues the piece arriving from above within
+/// this many degrees of straight on ...
+pub const FOOT_MAX_IN_LINE_DEG: f64 = 30.0;
+
+/// ... and lies within this of straight on from the piece leaving to the right (degrees): it
+/// points out of the corner between the two ...
+pub const FOOT_MAX_SIDE_DEG: f64 = 60.0;
+
+/// ... which turn sharply: their deviation from straight on is at least this (degrees; they
+/// leave the junction less than 70° apart, a 竖提's turn; a 竖 with a 横 starting at its side
+/// turns about 90°) ...
+pub const FOOT_MIN_TURN_DEG: f64 = 110.0;
+
+/// ... the piece above arrives running down, within this of straight down (degrees), and the
+/// one leaving runs to the right, from this far below the horizontal ...
+pub const FOOT_ARRIVAL_MAX_TILT_DEG: f64 = 60.0;
+
+/// ... (degrees) ...
+pub const FOOT_LEAVE_MIN_DEG: f64 = -30.0;
+
+/// ... up to this far above it (degrees): a turn written down and then to the right ...
+pub const FOOT_LEAVE_MAX_DEG: f64 = 60.0;
+
+/// ... the foot is at most this many junction radii long (the corner's ink reaches about
+/// 1 / sin(35°) ≈ 1.7 radii past the turn for the sharpest, plus the brush's press; measured
+/// 1.8–2.5 on the 801 glyphs) ...
+pub const FOOT_MAX_LENGTH_RADII: f64 = 2.6;
+
+/// ... and at least as wide as the glyph's strokes all along (its mean half width over the
+/// median half width): the corner's ink, where a stroke's own end tapers (measured 1.05–1.55
+/// for the feet, 0.45–0.82 for the tapering ends that otherwise look alike).
+pub const FOOT_MIN_WIDTH_RADII: f64 = 1.0;
+
+/// Whether a branch of a three-branch junction is the foot of a turning stroke: `dt` is its
+/// direction leaving the junction, `du` and `dv` the other two branches' (all work px, y
+/// down), `len` its length and `width` its mean half width (work px), `node_radius` the
+/// junction's radius and `median_radius` the glyph's median half width (work px); the caller
+/// checks that it ends free. Returns the edges' roles as (arriving piece, leaving piece)
+/// indices 0 (`du`) or 1 (`dv`), if it is one. See [`FOOT_MAX_IN_LINE_DEG`] and the limits
+/// after it.
+pub fn corner_foot(
+    dt: [f64; 2],
+    du: [f64; 2],
+    dv: [f64; 2],
+    len: f64,
+    width: f64,
+    node_radius: f64,
+    median_radius: f64,
+) -> Option<(usize, usize)> {
+    if len > FOOT_MAX_LENGTH_RADII * node_radius || width < FOOT_MIN_WIDTH_RADII * median_radius {
+        return None;
+    }
+    let dev = |a: [f64; 2], b: [f64; 2]| angle_between(a, [-b[0], -b[1]]);
+    // The arriving piece is the one the foot continues more nearly straight.
+    let (up, side, ui, vi) = if dev(dt, du) <= dev(dt, dv) { (du, dv, 0, 1) } else { (dv, du, 1, 0) };
+    let leave = -side[1].atan2(side[0]).to_degrees();
+    let ok = dev(dt, up) <= FOOT_MAX_IN_LINE_DEG
+        && dev(dt, side) <= FOOT_MAX_SIDE_DEG
+        && dev(up, side) >= FOOT_MIN_TURN_DEG
+        && angle_between(up, [0.0, -1.0]) <= FOOT_ARRIVAL_MAX_TILT_DEG
+        && (FOOT_LEAVE_MIN_DEG..=FOOT_LEAVE_MAX_DEG).contains(&leave);
+    ok.then_some((ui, vi))
+}
+
+/// The foot of a turning stroke that [`pairing`] left out of every pair ([`corner_foot`]):
+/// the tracer leaves its pixels out, so that the turn's two pieces end at the junction and the
+/// joining can make one stroke of them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CornerFoot {
+    /// Junction node.
+    pub node: usize,
+    /// The foot's edge (it ends free).
+    pub foot: usize,
+    /// Edge of the piece arriving from above.
+    pub arrive: usize,
+    /// Edge of the piece leaving to the right.
+    pub leave: usize,
+    /// The foot's length, work px.
+    pub length_px: f64,
+    /// The turn's two pieces' deviation from straight on, degrees.
+    pub turn_deg: f64,
+}
+
 /// The pairing of the branches at every junction: `pairs[n]` lists, for each edge at junction
 /// `n` (loops left out), its partner — the branch that continues it straight through — and the
 /// deviation from straight on, degrees. The straightest pair is taken first, then the
@@ -323,19 +409,32 @@ pub type BranchPair = (usize, Option<(usize, f64)>);
 /// whose lower branch starts with an entry knob ([`entry_knob`]; `dist`: half widths of the
 /// work image). Non-junction nodes have an empty list.
 pub fn junction_pairs(g: &SkeletonGraph, dist: &[f32]) -> Vec<Vec<BranchPair>> {
-    pairing(g, dist).0
+    pairing(g, dist).pairs
 }
 
 /// What [`pairing`] found: the pairs of every junction and the decisions behind them.
-pub type Pairing = (Vec<Vec<BranchPair>>, Vec<EntryKnob>, Vec<EntryBend>, Vec<OuterPair>);
+#[derive(Debug, Clone, Default)]
+pub struct Pairing {
+    /// [`junction_pairs`].
+    pub pairs: Vec<Vec<BranchPair>>,
+    /// Pairs kept apart by an entry knob.
+    pub knobs: Vec<EntryKnob>,
+    /// Pairs kept apart by an entry bend.
+    pub bends: Vec<EntryBend>,
+    /// Pairs made by the outer lines.
+    pub outers: Vec<OuterPair>,
+    /// Branches left unpaired as the foot of a turning stroke.
+    pub feet: Vec<CornerFoot>,
+}
 
-/// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, and those
-/// it made by the outer lines.
+/// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, those it made
+/// by the outer lines, and the feet of turning strokes it left out.
 pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut out = vec![Vec::new(); g.nodes.len()];
     let mut knobs = Vec::new();
     let mut bends = Vec::new();
     let mut outers = Vec::new();
+    let mut feet = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -409,6 +508,16 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                 }
             }
         }
+        // The foot of a turning stroke pairs with neither piece.
+        if k == 3
+            && let Some((t, f)) = find_foot(g, dist, n, &br, &rays)
+        {
+            dev[t].fill(f64::INFINITY);
+            for row in dev.iter_mut() {
+                row[t] = f64::INFINITY;
+            }
+            feet.push(f);
+        }
         let mate = straightest_pairs(&dev, &rank);
         if k == OUTER_PAIR_BRANCHES {
             let near_mate = straightest_pairs(&dev, &dev);
@@ -425,7 +534,50 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    (out, knobs, bends, outers)
+    Pairing { pairs: out, knobs, bends, outers, feet }
+}
+
+/// The foot of a turning stroke among the three branches `br` of junction `n` (`rays`: their
+/// [`branch_ray`]s), if one ends free and passes [`corner_foot`]: its index in `br` and what
+/// was found.
+fn find_foot(
+    g: &SkeletonGraph,
+    dist: &[f32],
+    n: usize,
+    br: &[usize],
+    rays: &[([f64; 2], [f64; 2])],
+) -> Option<(usize, CornerFoot)> {
+    let w = g.work_width;
+    for t in 0..br.len() {
+        let e = br[t];
+        if g.nodes[g.other(e, n)].kind != NodeKind::End {
+            continue;
+        }
+        let px = &g.edges[e].pixels;
+        let width = px
+            .iter()
+            .map(|q| dist.get(q[1] as usize * w + q[0] as usize).copied().unwrap_or(0.0) as f64)
+            .sum::<f64>()
+            / px.len().max(1) as f64;
+        let len = chain_length(px);
+        let (u, v) = match t {
+            0 => (1, 2),
+            1 => (0, 2),
+            _ => (0, 1),
+        };
+        let Some((a, l)) =
+            corner_foot(rays[t].1, rays[u].1, rays[v].1, len, width, g.nodes[n].radius, g.median_radius)
+        else {
+            continue;
+        };
+        let (arrive, leave) = ([u, v][a], [u, v][l]);
+        let (da, dl) = (rays[arrive].1, rays[leave].1);
+        let turn_deg = angle_between(da, [-dl[0], -dl[1]]);
+        let foot =
+            CornerFoot { node: n, foot: e, arrive: br[arrive], leave: br[leave], length_px: len, turn_deg };
+        return Some((t, foot));
+    }
+    None
 }
 
 /// The pairing: the straightest pair of branches first (by `rank[i][j]`), then the straightest
@@ -582,16 +734,22 @@ pub struct BasicStroke {
     pub length: f64,
 }
 
-/// Traces all basic strokes of the graph; every alive edge ends up in exactly one.
+/// Traces all basic strokes of the graph; every alive edge ends up in exactly one, but the feet
+/// of turning strokes ([`CornerFoot`]), which are left out.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let (pairs, knobs, bends, outers) = pairing(g, dist);
+    let Pairing { pairs, knobs, bends, outers, feet } = pairing(g, dist);
     log_knobs(g, &knobs, t, log);
     log_bends(g, &bends, t, log);
     log_outer_pairs(g, &outers, t, log);
+    log_feet(g, &feet, t, log);
     log_pairs(g, &pairs, t, log);
     let splits = split_crossings(g, &pairs);
     let mut consumed = vec![false; g.edges.len()];
+    // A turning stroke's foot is no stroke: its pixels are left out.
+    for f in &feet {
+        consumed[f.foot] = true;
+    }
     let mut out: Vec<BasicStroke> = Vec::new();
     // End points, top-left first (raster order: top row first, then left).
     let mut ends: Vec<usize> = (0..g.nodes.len())
@@ -740,6 +898,27 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
             )
             .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
             .angle(b.bend_deg),
+        );
+    }
+}
+
+/// Records every foot of a turning stroke left out of the tracing.
+fn log_feet(g: &SkeletonGraph, feet: &[CornerFoot], t: &Similarity, log: &mut Vec<Decision>) {
+    for f in feet {
+        let c = g.nodes[f.node].centre;
+        let (node, len, turn) = (f.node, f.length_px * t.scale, f.turn_deg);
+        log.push(
+            Decision::new(
+                Stage::Trace,
+                "corner_foot",
+                vec![format!("N{}", f.node)],
+                lazy_text!(
+                    "junction N{node}: the {len:.1} px branch that ends free there runs on from the stroke arriving from above into the ink of a sharp turn ({turn:.0}° off straight) to the stroke leaving to the right, and is as wide as the strokes: the turn's foot (竖提, 撇折), not a stroke; left out, so that the two pieces end at the junction and can be joined"
+                ),
+            )
+            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
+            .angle(f.turn_deg)
+            .distance(f.length_px * t.scale),
         );
     }
 }
@@ -1081,6 +1260,37 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A direction leaving a junction at `deg` (image angle: counter-clockwise from the right,
+    /// y down in the vector).
+    fn at(deg: f64) -> [f64; 2] {
+        let r = deg.to_radians();
+        [r.cos(), -r.sin()]
+    }
+
+    #[test]
+    fn corner_foot_is_a_wide_short_branch_past_a_sharp_down_then_right_turn() {
+        // 饨's 饣: the 竖 leaves the junction up (86°), the 提 up to the right (36°), and the
+        // foot runs on down (-100°) 21 px, 8.9 px half wide (junction radius 11.2, median 6.5).
+        let (t, u, v) = (at(-100.0), at(86.0), at(36.0));
+        assert_eq!(corner_foot(t, u, v, 21.3, 8.9, 11.2, 6.5), Some((0, 1)));
+        // The branches in another order: the roles follow the geometry.
+        assert_eq!(corner_foot(t, v, u, 21.3, 8.9, 11.2, 6.5), Some((1, 0)));
+        // 糸's 撇折 (係): arriving down-left (51°), leaving flat to the right (4°).
+        assert_eq!(corner_foot(at(-135.0), at(51.0), at(4.0), 18.5, 7.0, 8.8, 6.5), Some((0, 1)));
+        // A stroke's tapering end, not the corner's ink: a stroke of its own.
+        assert_eq!(corner_foot(t, u, v, 21.3, 0.8 * 6.5, 11.2, 6.5), None);
+        // Longer than the corner's ink reaches.
+        assert_eq!(corner_foot(t, u, v, 2.7 * 11.2, 8.9, 11.2, 6.5), None);
+        // A 竖 running on down past a 横 that starts at its side (阳: 82° and 7°, 105° off
+        // straight): no sharp turn.
+        assert_eq!(corner_foot(at(-90.0), at(82.0), at(7.0), 18.0, 6.5, 10.0, 6.5), None);
+        // 人's apex (餄): the 撇 leaves down to the left, the 捺 down to the right, the head
+        // runs up: no stroke arrives running down there.
+        assert_eq!(corner_foot(at(84.0), at(-112.0), at(-48.0), 30.0, 9.5, 10.3, 6.5), None);
+        // The mirror image (a turn down then to the left) is no 竖提.
+        assert_eq!(corner_foot(at(-80.0), at(94.0), at(144.0), 21.3, 8.9, 11.2, 6.5), None);
+    }
 
     #[test]
     fn entry_bend_needs_the_lower_branch_to_swing_aside_alone() {
