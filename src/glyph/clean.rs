@@ -3,11 +3,10 @@
 use std::time::Instant;
 
 use super::components::{find_ne, rfind_ne};
+use super::distance::distance_of_runs;
+use super::runs::Runs;
 use super::skew::{correction_deg, estimate_skew};
-use super::{
-    Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, distance_transform, fill_pinholes, lap,
-    remove_specks,
-};
+use super::{Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, lap, remove_specks};
 use crate::profile::ExtractionConfig;
 
 /// The work frame of the ink box `[x0, y0, x1, y1]` (input px, exclusive ends): its longer side
@@ -62,17 +61,18 @@ pub(super) fn crop_scale(
     let binary = scale_to_work(&mask, &image_from_work, ww, wh);
     times.scale_s += lap(t);
     let f = deskew([x0, y0, x1, y1], &mask, binary, image_from_work, cfg, times, t);
-    let mut binary = f.binary;
-    remove_specks(&mut binary, cfg.speck_area_px);
-    fill_pinholes(&mut binary, cfg.pinhole_area_px);
-    // Any ink left (the first ink pixel, not a count).
-    if find_ne(&binary.data, 0, 0) == binary.data.len() {
+    // From here on the ink runs, found once, serve every step: the specks and pinholes, the
+    // distance transform and the packing for the thinning.
+    let ink =
+        Runs::ink(&f.binary).without_specks(cfg.speck_area_px).with_pinholes_filled(cfg.pinhole_area_px);
+    if ink.is_empty() {
         return Err(GlyphError::NoInk);
     }
+    let binary = ink.to_bitmap();
     times.clean_s += lap(t);
-    let distance = distance_transform(&binary);
+    let distance = distance_of_runs(&ink);
     times.distance_s += lap(t);
-    let (skeleton, on) = super::thin::thin_with_ink(&binary);
+    let (skeleton, on) = super::thin::thin_runs_with_ink(&ink);
     // A thick pen's glyph is eroded to the usual width and thinned again (timed as thinning).
     let (binary, distance, skeleton, pen) =
         super::pen::normalise_at(binary, distance, skeleton, &on, cfg.work_size_px as f64);

@@ -5,11 +5,11 @@
 //! every value to fit, which is every glyph at work size; i32 otherwise) in a buffer padded with
 //! background. Each pass is split into a part from the previous row (independent per pixel, so
 //! it vectorises: eight i16 lanes per SSE2 instruction), done over the row's span from its first
-//! to its last ink pixel, and a part along the ink runs of the row (found once); background stays
-//! 0. The backward pass writes the px value of each ink pixel as it finishes it.
+//! to its last ink pixel, and a part along the ink runs of the row ([`Runs`], found once, or
+//! shared with the clean-up steps); background stays 0. The backward pass writes the px value of each ink pixel as it finishes it.
 
 use super::Bitmap;
-use super::components::find_ne;
+use super::runs::Runs;
 
 /// Images whose longer side is at most this many px use i16 chamfer values: every value the
 /// passes compute is at most 3 · (side) + 4 ≤ 30 004 < `i16::MAX`.
@@ -58,50 +58,37 @@ chamfer_int!(i32, 1 << 30);
 /// Chamfer (3, 4) distance to the background, in px (≈ Euclidean within 8 %); 0 on background.
 /// Outside the image counts as background.
 pub fn distance_transform(b: &Bitmap) -> Vec<f32> {
-    if b.width.max(b.height) <= MAX_SIDE_I16 {
-        // The i16 buffers are kept per thread and reused from glyph to glyph.
+    distance_of_runs(&Runs::ink(b))
+}
+
+/// [`distance_transform`] of the image whose ink runs are `ink`.
+pub(super) fn distance_of_runs(ink: &Runs) -> Vec<f32> {
+    if ink.width.max(ink.height) <= MAX_SIDE_I16 {
+        // The i16 buffer is kept per thread and reused from glyph to glyph.
         SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut s) => chamfer_in::<i16>(b, &mut s),
-            Err(_) => chamfer_in::<i16>(b, &mut Scratch::default()),
+            Ok(mut d) => chamfer_in::<i16>(ink, &mut d),
+            Err(_) => chamfer_in::<i16>(ink, &mut Vec::new()),
         })
     } else {
-        chamfer::<i32>(b)
-    }
-}
-
-/// The working buffers of [`chamfer_in`]: the padded chamfer values and the ink runs.
-struct Scratch<T> {
-    /// Padded chamfer values.
-    d: Vec<T>,
-    /// Ink runs `(x0, x1)` of all rows.
-    runs: Vec<(usize, usize)>,
-    /// Where each row's runs start in `runs`.
-    row_start: Vec<usize>,
-}
-
-impl<T> Default for Scratch<T> {
-    fn default() -> Self {
-        Self { d: Vec::new(), runs: Vec::new(), row_start: Vec::new() }
+        chamfer_in::<i32>(ink, &mut Vec::new())
     }
 }
 
 thread_local! {
-    static SCRATCH: std::cell::RefCell<Scratch<i16>> = std::cell::RefCell::new(Scratch::default());
+    /// The padded chamfer values of [`chamfer_in`] (i16), reused.
+    static SCRATCH: std::cell::RefCell<Vec<i16>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// [`distance_transform`] with i32 values whatever the size, for the equivalence test.
 #[cfg(test)]
 pub(super) fn distance_transform_i32(b: &Bitmap) -> Vec<f32> {
-    chamfer::<i32>(b)
+    chamfer_in::<i32>(&Runs::ink(b), &mut Vec::new())
 }
 
-fn chamfer<T: Chamfer>(b: &Bitmap) -> Vec<f32> {
-    chamfer_in::<T>(b, &mut Scratch::default())
-}
-
-/// [`chamfer`] with its working buffers in `scratch` (any previous content is overwritten).
-fn chamfer_in<T: Chamfer>(b: &Bitmap, scratch: &mut Scratch<T>) -> Vec<f32> {
-    let (w, h) = (b.width, b.height);
+/// The chamfer passes over the ink runs `ink`, with the padded values in `d` (any previous
+/// content is overwritten).
+fn chamfer_in<T: Chamfer>(ink: &Runs, d: &mut Vec<T>) -> Vec<f32> {
+    let (w, h) = (ink.width, ink.height);
     let mut out = vec![0.0f32; w * h];
     if w == 0 || h == 0 {
         return out;
@@ -109,35 +96,26 @@ fn chamfer_in<T: Chamfer>(b: &Bitmap, scratch: &mut Scratch<T>) -> Vec<f32> {
     // Padded with a background row above and below and a background column left and right
     // (outside the image counts as background): pixel (x, y) is d[(y + 1) · pw + x + 1].
     let pw = w + 2;
-    let Scratch { d, runs, row_start } = scratch;
     d.clear();
     d.resize(pw * (h + 2), T::ZERO);
-    // The ink runs of every row, found once: runs[row_start[y]..row_start[y + 1]] are row y's,
-    // as (x0, x1) in image columns.
-    runs.clear();
-    row_start.clear();
     for y in 0..h {
-        row_start.push(runs.len());
-        let row = &b.data[y * w..(y + 1) * w];
-        ink_runs(row, runs);
-        let dst = &mut d[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
-        for (o, &v) in dst.iter_mut().zip(row) {
-            *o = if v != 0 { T::INF } else { T::ZERO };
+        let row = &mut d[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
+        for r in ink.row(y) {
+            row[r[0] as usize..r[1] as usize].fill(T::INF);
         }
     }
-    row_start.push(runs.len());
     // The span of columns of row y from its first ink run to its last (None: no ink).
     let span = |y: usize| {
-        let rs = &runs[row_start[y]..row_start[y + 1]];
-        Some((rs.first()?.0, rs.last()?.1))
+        let rs = ink.row(y);
+        Some((rs.first()?[0] as usize, rs.last()?[1] as usize))
     };
     // Forward: d = min(d, W + 3, N + 3, NW + 4, NE + 4); the row above is final.
     for y in 0..h {
         let Some((x0, x1)) = span(y) else { continue };
         let (above, cur) = d.split_at_mut((y + 1) * pw);
         vertical(&mut cur[..pw], &above[y * pw..], x0, x1);
-        for &(r0, r1) in &runs[row_start[y]..row_start[y + 1]] {
-            along_run(&mut cur[r0 + 1..r1 + 1]);
+        for r in ink.row(y) {
+            along_run(&mut cur[r[0] as usize + 1..r[1] as usize + 1]);
         }
     }
     // A pixel next to the background is at distance ~0.5 px from the edge; chamfer gives 3 (= 1 px).
@@ -156,7 +134,8 @@ fn chamfer_in<T: Chamfer>(b: &Bitmap, scratch: &mut Scratch<T>) -> Vec<f32> {
         let cur = &mut cur[(y + 1) * pw..];
         vertical(cur, &below[..pw], x0, x1);
         let out = &mut out[y * w..(y + 1) * w];
-        for &(r0, r1) in &runs[row_start[y]..row_start[y + 1]] {
+        for r in ink.row(y) {
+            let (r0, r1) = (r[0] as usize, r[1] as usize);
             let mut prev = T::ZERO;
             for (v, o) in cur[r0 + 1..r1 + 1].iter_mut().zip(&mut out[r0..r1]).rev() {
                 prev = (*v).min(prev + T::THREE);
@@ -182,24 +161,6 @@ fn vertical<T: Chamfer>(cur: &mut [T], other: &[T], x0: usize, x1: usize) {
         cur[a..b].iter_mut().zip(&other[a..b]).zip(other[a - 1..b - 1].iter().zip(&other[a + 1..b + 1]))
     {
         *c = (*c).min(o + T::THREE).min(l + T::FOUR).min(r + T::FOUR);
-    }
-}
-
-/// Appends the ink runs `(x0, x1)` of `row` to `runs`.
-fn ink_runs(row: &[u8], runs: &mut Vec<(usize, usize)>) {
-    let w = row.len();
-    let mut x = 0;
-    while x < w {
-        if row[x] == 0 {
-            x = find_ne(row, x, 0);
-            continue;
-        }
-        let mut end = find_ne(row, x, row[x]);
-        while end < w && row[end] != 0 {
-            end = find_ne(row, end, row[end]);
-        }
-        runs.push((x, end));
-        x = end;
     }
 }
 

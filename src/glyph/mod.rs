@@ -10,6 +10,7 @@ mod distance;
 mod load;
 mod packed;
 pub mod pen;
+mod runs;
 pub mod skew;
 pub mod thin;
 

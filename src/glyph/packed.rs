@@ -1,6 +1,7 @@
 //! A bit-packed binary image with a frame of background, for the bitwise thinning.
 
 use super::Bitmap;
+use super::runs::Runs;
 
 /// A binary image, 64 pixels per word, stored column of words by column of words: pixel (x, y)
 /// is bit `x % 64` of word `(1 + x / 64) · rows + y + 1`, so the words of one 64-pixel-wide strip
@@ -32,6 +33,28 @@ impl Packed {
             let src = &b.data[y * w..(y + 1) * w];
             for (j, chunk) in src.chunks(64).enumerate() {
                 words[(j + 1) * rows + y + 1] = pack64(chunk);
+            }
+        }
+        Self { width: w, height: h, cols, rows, words }
+    }
+
+    /// Packs the image whose ink runs are `ink` (bit ranges set word by word).
+    pub fn from_runs(ink: &Runs) -> Self {
+        let (w, h) = (ink.width, ink.height);
+        let cols = w.div_ceil(64) + 2;
+        let rows = h + 2;
+        let mut words = vec![0u64; cols * rows];
+        for y in 0..h {
+            for r in ink.row(y) {
+                let (x0, x1) = (r[0] as usize, r[1] as usize);
+                // Words x0 / 64 ..= (x1 - 1) / 64, each its part of the run.
+                for j in x0 / 64..=(x1 - 1) / 64 {
+                    let lo = x0.max(j * 64) - j * 64;
+                    let hi = x1.min(j * 64 + 64) - j * 64;
+                    // Bits lo..hi (hi - lo ≥ 1).
+                    let bits = (!0u64 >> (64 - (hi - lo))) << lo;
+                    words[(j + 1) * rows + y + 1] |= bits;
+                }
             }
         }
         Self { width: w, height: h, cols, rows, words }
@@ -96,7 +119,7 @@ pub(super) fn nonzero_byte_high_bits(v: u64) -> u64 {
 }
 
 /// Up to 64 pixels (bytes, non-zero = ink) to one word, pixel i → bit i.
-fn pack64(px: &[u8]) -> u64 {
+pub(super) fn pack64(px: &[u8]) -> u64 {
     let mut word = 0u64;
     let mut chunks = px.chunks_exact(8);
     let mut shift = 0;
@@ -136,13 +159,14 @@ mod tests {
     #[test]
     fn pack_unpack_round_trip() {
         let mut rng = fastrand::Rng::with_seed(7);
-        for &(w, h) in &[(1, 1), (7, 3), (63, 2), (64, 5), (65, 4), (130, 9), (200, 1)] {
+        for &(w, h) in &[(1, 1), (7, 3), (63, 2), (64, 5), (65, 4), (128, 3), (130, 9), (200, 1)] {
             let mut b = Bitmap::new(w, h);
             for v in b.data.iter_mut() {
                 *v = rng.bool() as u8;
             }
             let p = Packed::from_bitmap(&b);
             assert_eq!(p.to_bitmap(), b, "{w}x{h}");
+            assert_eq!(Packed::from_runs(&Runs::ink(&b)), p, "{w}x{h}");
             assert_eq!(p.ink_indices(), b.ink_indices(), "{w}x{h}");
             for y in 0..h {
                 for x in 0..w {

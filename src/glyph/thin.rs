@@ -17,6 +17,7 @@
 
 use super::Bitmap;
 use super::packed::Packed;
+use super::runs::Runs;
 
 /// Offsets of P1..P8 (N, NE, E, SE, S, SW, W, NW) as (dx, dy), y down.
 pub const NEIGHBOURS: [(i32, i32); 8] =
@@ -167,12 +168,17 @@ fn ink_rows(strip: &[u64]) -> (usize, usize) {
 
 /// Thins `b` (values 0 or 1) to a one-pixel-wide 8-connected skeleton (same size).
 pub fn thin(b: &Bitmap) -> Bitmap {
-    thin_with_ink(b).0
+    thin_packed_with_ink(Packed::from_bitmap(b)).0
 }
 
-/// [`thin`], with the skeleton's [`Bitmap::ink_indices`] (taken from the packed image).
-pub(super) fn thin_with_ink(b: &Bitmap) -> (Bitmap, Vec<usize>) {
-    let mut img = Packed::from_bitmap(b);
+/// [`thin`] of the image whose ink runs are `ink`, with the skeleton's [`Bitmap::ink_indices`]
+/// (taken from the packed image).
+pub(super) fn thin_runs_with_ink(ink: &Runs) -> (Bitmap, Vec<usize>) {
+    thin_packed_with_ink(Packed::from_runs(ink))
+}
+
+/// Thins the packed image; the skeleton and its ink indices.
+fn thin_packed_with_ink(mut img: Packed) -> (Bitmap, Vec<usize>) {
     thin_packed(&mut img, has_avx2());
     remove_staircase_corners(&mut img);
     (img.to_bitmap(), img.ink_indices())
