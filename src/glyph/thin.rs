@@ -8,9 +8,10 @@
 //! The image is bit-packed (64 pixels per word, strip by strip: see [`Packed`]) and each
 //! sub-iteration evaluates the deletion rule on 64 pixels at once with bitwise logic (the rule is
 //! [`LUT`], checked bit for bit by a test). A sub-iteration sweeps each 64-pixel strip over the
-//! rows from its first to its last ink word with contiguous loads, which the compiler turns into
-//! vector instructions (AVX2 when the processor has it: four words per instruction); the
-//! deletions are applied after the sweep, as the rule requires.
+//! rows near the pixels deleted in the previous two sub-iterations (at first: from its first to
+//! its last ink word) with contiguous loads, which the compiler turns into vector instructions
+//! (AVX2 when the processor has it: four words per instruction); the deletions are applied after
+//! the sweep, as the rule requires.
 //!
 //! Neighbour code: bit 0 = N (above), then clockwise: NE, E, SE, S, SW, W, NW (bit 7) — the
 //! paper's P1..P8.
@@ -201,24 +202,58 @@ pub(super) fn remove_staircase_corners_for_test(b: &Bitmap) -> Bitmap {
     img.to_bitmap()
 }
 
+/// A range of word rows `lo..hi` of one strip (`lo >= hi`: empty).
+type Rows = (usize, usize);
+
+/// The smallest range holding both `a` and `b`.
+fn union(a: Rows, b: Rows) -> Rows {
+    match (a.0 < a.1, b.0 < b.1) {
+        (false, _) => b,
+        (_, false) => a,
+        _ => (a.0.min(b.0), a.1.max(b.1)),
+    }
+}
+
 /// The Zhang–Suen sub-iterations on `img` until two in a row delete nothing; `avx2`: use the
 /// AVX2 sweep (the processor must have it).
+///
+/// Only the words whose 3 × 3 word neighbourhood lost pixels in the previous two sub-iterations
+/// are evaluated (the rule is a function of the neighbourhood and the sub-iteration's parity:
+/// a word evaluated two sub-iterations ago whose neighbourhood has not changed since keeps no
+/// deletable pixel); per strip, as one range of rows, the union of the deletions of its own
+/// and its two neighbouring strips, one row wider on each side.
 fn thin_packed(img: &mut Packed, avx2: bool) {
     let (cols, rows) = (img.cols, img.rows);
     let mut del = vec![0u64; cols * rows];
     // Per strip, the rows from its first to its last ink word (the frame strips stay empty).
-    let mut spans: Vec<(usize, usize)> = (0..cols)
+    let mut spans: Vec<Rows> = (0..cols)
         .map(
             |c| if c == 0 || c + 1 == cols { (0, 0) } else { ink_rows(&img.words[c * rows..(c + 1) * rows]) },
         )
         .collect();
+    // Per parity of the sub-iteration, the rows of each strip that lost pixels the last time
+    // (at first: everything, so that the first sub-iteration of each parity evaluates all).
+    let mut deleted: [Vec<Rows>; 2] = [spans.clone(), spans.clone()];
+    // The rows to evaluate in each strip in this sub-iteration.
+    let mut todo: Vec<Rows> = vec![(0, 0); cols];
     let mut step = 0usize;
     // Consecutive sub-iterations without a deletion; two end the thinning.
     let mut idle = 0;
     while idle < 2 {
-        let mut any = 0u64;
-        // The frame strips' spans are empty: `c - 1` and `c + 1` below are strips.
-        for (c, &(lo, hi)) in spans.iter().enumerate() {
+        for c in 1..cols - 1 {
+            let mut r = (0, 0);
+            for d in &deleted {
+                r = union(r, union(d[c - 1], union(d[c], d[c + 1])));
+            }
+            let (lo, hi) = spans[c];
+            // One row wider on each side, within the strip's ink.
+            todo[c] = if r.0 < r.1 { (r.0.saturating_sub(1).max(lo), (r.1 + 1).min(hi)) } else { (0, 0) };
+        }
+        let mut any = false;
+        // The frame strips are never evaluated: `c - 1` and `c + 1` below are strips.
+        for c in 1..cols - 1 {
+            let (lo, hi) = todo[c];
+            deleted[step][c] = (0, 0);
             if lo >= hi {
                 continue;
             }
@@ -228,14 +263,19 @@ fn thin_packed(img: &mut Packed, avx2: bool) {
                 &wd[c * rows..(c + 1) * rows],
                 &wd[(c + 1) * rows..(c + 2) * rows],
             );
-            any |= sweep_strip(avx2, step, strips, (lo, hi), &mut del[c * rows + lo..c * rows + hi]);
+            let d = &mut del[c * rows + lo..c * rows + hi];
+            if sweep_strip(avx2, step, strips, (lo, hi), d) != 0 {
+                let (a, b) = ink_rows(d);
+                deleted[step][c] = (lo + a, lo + b);
+                any = true;
+            }
         }
-        if any == 0 {
+        if !any {
             idle += 1;
         } else {
             idle = 0;
-            for (c, span) in spans.iter_mut().enumerate() {
-                let (lo, hi) = *span;
+            for c in 1..cols - 1 {
+                let (lo, hi) = deleted[step][c];
                 if lo >= hi {
                     continue;
                 }
@@ -243,8 +283,9 @@ fn thin_packed(img: &mut Packed, avx2: bool) {
                 for (v, &d) in img.words[base + lo..base + hi].iter_mut().zip(&del[base + lo..base + hi]) {
                     *v &= !d;
                 }
-                let (a, b) = ink_rows(&img.words[base + lo..base + hi]);
-                *span = if a < b { (lo + a, lo + b) } else { (0, 0) };
+                let (slo, shi) = spans[c];
+                let (a, b) = ink_rows(&img.words[base + slo..base + shi]);
+                spans[c] = if a < b { (slo + a, slo + b) } else { (0, 0) };
             }
         }
         step ^= 1;
