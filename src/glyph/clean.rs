@@ -4,6 +4,7 @@ use std::time::Instant;
 
 use super::components::{find_ne, rfind_ne};
 use super::distance::distance_of_runs;
+use super::packed::pack64;
 use super::runs::Runs;
 use super::skew::{correction_deg, estimate_skew};
 use super::{Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, lap, remove_specks};
@@ -402,17 +403,17 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
             *o = (q == 15) as u8;
             *m = (q + 1) & 14;
         }
-        let mut i = 0;
-        loop {
-            i = find_ne(&mixed, i, 0);
-            if i >= ww {
-                break;
+        // The mixed pixels, 64 at a time as the set bits of a word (no branch per pixel).
+        for (c, chunk) in mixed.chunks(64).enumerate() {
+            let mut bits = pack64(chunk);
+            while bits != 0 {
+                let i = c * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                // The bilinear value, term for term as on f64 samples.
+                let t = &across[i];
+                let b = (1.0 - ay) * t[pa[i] as usize] + ay * t[pb[i] as usize];
+                out[i] = (b >= 0.5) as u8;
             }
-            // The bilinear value, term for term as on f64 samples.
-            let t = &across[i];
-            let b = (1.0 - ay) * t[pa[i] as usize] + ay * t[pb[i] as usize];
-            out[i] = (b >= 0.5) as u8;
-            i += 1;
         }
     }
     binary
