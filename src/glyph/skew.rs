@@ -189,16 +189,31 @@ fn energy(points: &[[f32; 2]], bbox: [f32; 4], deg: f64, hist: &mut Vec<u32>) ->
     let lo = bbox[0] - b0.max(b1);
     let hi = bbox[1] - b0.min(b1);
     let n = (hi - lo) as usize + 2;
+    // Two half histograms, filled by alternate points (consecutive points mostly share a bin:
+    // one histogram would wait for each increment before the next), added bin by bin.
     hist.clear();
-    hist.resize(n, 0);
+    hist.resize(2 * n, 0);
+    let (even, odd) = hist.split_at_mut(n);
     let off = 0.5 - lo;
-    for p in points {
-        let i = (p[0] - p[1] * t + off) as usize;
-        if let Some(c) = hist.get_mut(i) {
+    let bin = |p: &[f32; 2]| (p[0] - p[1] * t + off) as usize;
+    let mut pairs = points.chunks_exact(2);
+    for pq in &mut pairs {
+        if let Some(c) = even.get_mut(bin(&pq[0])) {
+            *c += 1;
+        }
+        if let Some(c) = odd.get_mut(bin(&pq[1])) {
             *c += 1;
         }
     }
-    hist.iter().map(|&c| (c * c) as f64).sum()
+    for p in pairs.remainder() {
+        if let Some(c) = even.get_mut(bin(p)) {
+            *c += 1;
+        }
+    }
+    // Σ count², summed as integers: exactly the f64 sum of the squares, which are integers far
+    // below 2⁵³ in total, whatever the order.
+    let sum: u64 = even.iter().zip(odd.iter()).map(|(&a, &b)| ((a + b) * (a + b)) as u64).sum();
+    sum as f64
 }
 
 #[cfg(test)]
@@ -241,6 +256,37 @@ mod tests {
         assert_eq!(correction_deg(-1.9), 0.0);
         assert_eq!(correction_deg(6.0), 0.0);
         assert_eq!(correction_deg(-8.0), -8.0 - DESKEW_TARGET_DEG);
+    }
+
+    #[test]
+    fn energy_matches_the_single_histogram_sum() {
+        let mut rng = fastrand::Rng::with_seed(0x5e3);
+        let mut hist = Vec::new();
+        for _ in 0..500 {
+            let n = rng.usize(0..400);
+            // Clustered points, many in the same bin.
+            let points: Vec<[f32; 2]> = (0..n)
+                .map(|_| [(rng.f32() * 40.0).floor() + rng.f32() * 0.2, rng.f32() * 300.0 - 50.0])
+                .collect();
+            let deg = rng.f64() * 40.0 - 20.0;
+            let b = bbox(&points);
+            let t = deg.to_radians().tan() as f32;
+            // The plain version: one histogram, the squares summed as f64 in bin order.
+            let slow = if points.is_empty() {
+                0.0
+            } else {
+                let (b0, b1) = (b[2] * t, b[3] * t);
+                let (lo, hi) = (b[0] - b0.max(b1), b[1] - b0.min(b1));
+                let mut h = vec![0u32; (hi - lo) as usize + 2];
+                for p in &points {
+                    if let Some(c) = h.get_mut((p[0] - p[1] * t + 0.5 - lo) as usize) {
+                        *c += 1;
+                    }
+                }
+                h.iter().map(|&c| (c * c) as f64).sum::<f64>()
+            };
+            assert_eq!(energy(&points, b, deg, &mut hist).to_bits(), slow.to_bits(), "{n} points at {deg}");
+        }
     }
 
     #[test]
