@@ -7,7 +7,7 @@ use super::distance::distance_of_runs;
 use super::packed::pack64;
 use super::runs::Runs;
 use super::skew::{correction_deg, estimate_skew};
-use super::{Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, lap, remove_specks};
+use super::{Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, lap};
 use crate::profile::ExtractionConfig;
 
 /// The work frame of the ink box `[x0, y0, x1, y1]` (input px, exclusive ends): its longer side
@@ -39,17 +39,20 @@ pub(super) fn crop_scale(
     t: &mut Instant,
 ) -> Result<Glyph, GlyphError> {
     let ink = ink as u32;
-    // Specks at input resolution: tiny against the glyph (0.1 % of the ink), at least 3 px.
-    remove_specks(&mut mask, (ink / 1000).max(3));
+    // Specks at input resolution: tiny against the glyph (0.1 % of the ink), at least 3 px
+    // (as `remove_specks`, keeping the runs for the ink box and the scaling).
+    let runs = Runs::ink(&mask);
+    let min_area = (ink / 1000).max(3);
+    let kept = runs.components_kept(true, |area, _| area >= min_area);
+    runs.paint(&mut mask, 0, |k| !kept[k]);
+    let runs = runs.filtered(|k| kept[k]);
     let (w, h) = (mask.width, mask.height);
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0usize, 0usize);
     for y in 0..h {
-        let row = &mask.data[y * w..(y + 1) * w];
-        let first = find_ne(row, 0, 0);
-        if first < w {
-            let last = rfind_ne(row, 0);
-            x0 = x0.min(first);
-            x1 = x1.max(last + 1);
+        let row = runs.row(y);
+        if let (Some(first), Some(last)) = (row.first(), row.last()) {
+            x0 = x0.min(first[0] as usize);
+            x1 = x1.max(last[1] as usize);
             y0 = y0.min(y);
             y1 = y1.max(y + 1);
         }
@@ -59,7 +62,7 @@ pub(super) fn crop_scale(
     }
     times.input_specks_s += lap(t);
     let (image_from_work, ww, wh) = work_frame([x0, y0, x1, y1], cfg);
-    let binary = scale_to_work(&mask, &image_from_work, ww, wh);
+    let binary = scale_runs_to_work(&mask, &runs, &image_from_work, ww, wh);
     times.scale_s += lap(t);
     let f = deskew([x0, y0, x1, y1], &mask, binary, image_from_work, cfg, times, t);
     // From here on the ink runs, found once, serve every step: the specks and pinholes, the
@@ -181,7 +184,7 @@ pub(super) fn rotated_work_frame(
 
 /// Samples the ink mask (input px) at every work pixel through a rotated `image_from_work`:
 /// when upsampling (scale ≤ 1), the bilinear interpolation of the mask at the pixel centre,
-/// thresholded at one half (as [`scale_to_work`], here in 16.16 fixed point); when downsampling,
+/// thresholded at one half (as [`scale_runs_to_work`], here in 16.16 fixed point); when downsampling,
 /// the majority of an n × n grid of nearest-pixel samples over the work pixel, n = ⌈scale⌉.
 /// Only the work pixels whose source lies in the ink box (`ink_box`, input px) are computed.
 pub(super) fn sample_rotated(
@@ -287,11 +290,24 @@ pub(super) fn sample_rotated(
     out
 }
 
-/// Samples the ink mask (input px) at every work pixel: `image_from_work` maps work px to input
-/// px; `ww × wh` work px. Downsampling (scale > 1): the majority of the source box. Upsampling:
-/// the bilinear interpolation of the mask, thresholded at one half — computed in f64 only where
-/// the four source pixels differ (where they agree it is their value).
+/// [`scale_runs_to_work`] finding the mask's ink runs itself (for the equivalence test).
+#[cfg(test)]
 pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usize, wh: usize) -> Bitmap {
+    scale_runs_to_work(mask, &Runs::ink(mask), image_from_work, ww, wh)
+}
+
+/// Samples the ink mask (input px) at every work pixel: `image_from_work` maps work px to input
+/// px; `ww × wh` work px; `runs`: the mask's ink runs. Downsampling (scale > 1): the majority of
+/// the source box. Upsampling: the bilinear interpolation of the mask, thresholded at one half —
+/// computed in f64 only where the four source pixels differ (where they agree it is their
+/// value), the source rows read as runs.
+fn scale_runs_to_work(
+    mask: &Bitmap,
+    runs: &Runs,
+    image_from_work: &Similarity,
+    ww: usize,
+    wh: usize,
+) -> Bitmap {
     let (w, h) = (mask.width, mask.height);
     let scale = image_from_work.scale;
     let mut binary = Bitmap::new(ww, wh);
@@ -353,22 +369,14 @@ pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usi
         if r == 0 {
             return; // outside: background
         }
-        let row = &mask.data[(r - 1) * w..r * w];
-        let mut x = find_ne(row, 0, 0);
-        while x < w {
-            // The run of ink (any non-zero value) from x.
-            let mut end = find_ne(row, x, row[x]);
-            while end < w && row[end] != 0 {
-                end = find_ne(row, end, row[end]);
-            }
-            let (x0, x1) = (x as i32, end as i32);
+        for run in runs.row(r - 1) {
+            let (x0, x1) = (run[0] as i32, run[1] as i32);
             for p in &mut out[cols(x0, x1)] {
                 *p |= 1;
             }
             for p in &mut out[cols(x0 - 1, x1 - 1)] {
                 *p |= 2;
             }
-            x = find_ne(row, end, 0);
         }
     };
     // The last two pair rows computed (consecutive work rows mostly read the same two), and

@@ -130,7 +130,7 @@ impl Runs {
     }
 
     /// These runs less the runs k with `keep(k)` false.
-    fn filtered(&self, keep: impl Fn(usize) -> bool) -> Self {
+    pub(super) fn filtered(&self, keep: impl Fn(usize) -> bool) -> Self {
         let mut bounds = Vec::with_capacity(self.bounds.len());
         let mut row_start = Vec::with_capacity(self.height + 1);
         for y in 0..self.height {
