@@ -206,7 +206,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     }
     if let Some(dir) = &args.dump {
         std::fs::create_dir_all(dir)
-            .map_err(|e| CommandError::runtime(format!("--dump {}: {e}", dir.display())))?;
+            .map_err(|e| CommandError::input(format!("--dump {}: {e}", dir.display())))?;
     }
     let font = match &args.font {
         Some(p) => Some(GlyphFont::open(p, args.font_index).map_err(CommandError::input)?),

@@ -58,7 +58,8 @@ fn relabel(b: &mut Bitmap, value: u8, conn8: bool, replace: u8, keep: impl Fn(u3
     runs.paint(b, replace, |k| !kept[k]);
 }
 
-/// Removes 8-connected ink blobs smaller than `min_area` px².
+/// Removes 8-connected ink blobs smaller than `min_area` px² (any non-zero pixel counts as ink;
+/// removed pixels become 0).
 pub fn remove_specks(b: &mut Bitmap, min_area: u32) {
     relabel(b, 1, true, 0, |area, _| area >= min_area);
 }

@@ -6,7 +6,8 @@
 //! background. Each pass is split into a part from the previous row (independent per pixel, so
 //! it vectorises: eight i16 lanes per SSE2 instruction), done over the row's span from its first
 //! to its last ink pixel, and a part along the ink runs of the row ([`Runs`], found once, or
-//! shared with the clean-up steps); background stays 0. The backward pass writes the px value of each ink pixel as it finishes it.
+//! shared with the clean-up steps); background stays 0. The backward pass writes the px value
+//! of each ink pixel as it finishes it.
 
 use super::Bitmap;
 use super::runs::Runs;

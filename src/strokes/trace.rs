@@ -316,37 +316,39 @@ pub type BranchPair = (usize, Option<(usize, f64)>);
 /// A turning stroke (竖提 as in 钅 饣 民, 撇折 as in 糸) thinned at a junction of three branches
 /// leaves a foot: where it turns sharply, the skeleton runs on a little past the turn into the
 /// ink of the corner and ends free there, and the turn's two pieces meet at a junction beside
-/// it. The foot is that short free branch: it continues the piece arriving from above within
-/// this many degrees of straight on ...
+/// it. The foot is that short free branch ([`corner_foot`]). This constant: the foot continues
+/// the piece arriving from above within this many degrees of straight on.
 pub const FOOT_MAX_IN_LINE_DEG: f64 = 30.0;
 
-/// ... and lies within this of straight on from the piece leaving to the right (degrees): it
-/// points out of the corner between the two ...
+/// A foot ([`corner_foot`]) lies within this many degrees of straight on from the piece leaving
+/// to the right: it points out of the corner between the two pieces.
 pub const FOOT_MAX_SIDE_DEG: f64 = 60.0;
 
-/// ... which turn sharply: their deviation from straight on is at least this (degrees; they
-/// leave the junction less than 70° apart, a 竖提's turn; a 竖 with a 横 starting at its side
-/// turns about 90°) ...
+/// The turn at a foot ([`corner_foot`]) is sharp: the arriving and leaving pieces deviate from
+/// straight on by at least this many degrees (they leave the junction less than 70° apart, a
+/// 竖提's turn; a 竖 with a 横 starting at its side turns about 90°).
 pub const FOOT_MIN_TURN_DEG: f64 = 110.0;
 
-/// ... the piece above arrives running down, within this of straight down (degrees), and the
-/// one leaving runs to the right, from this far below the horizontal ...
+/// The piece arriving at a foot's junction ([`corner_foot`]) runs down: it leaves the junction
+/// within this many degrees of straight up (image y flipped).
 pub const FOOT_ARRIVAL_MAX_TILT_DEG: f64 = 60.0;
 
-/// ... (degrees) ...
+/// Lowest direction of the piece leaving a foot's junction to the right ([`corner_foot`]),
+/// degrees above the horizontal (negative: below it; image y flipped).
 pub const FOOT_LEAVE_MIN_DEG: f64 = -30.0;
 
-/// ... up to this far above it (degrees): a turn written down and then to the right ...
+/// Highest direction of the piece leaving a foot's junction to the right ([`corner_foot`]),
+/// degrees above the horizontal (image y flipped): a turn written down and then to the right.
 pub const FOOT_LEAVE_MAX_DEG: f64 = 60.0;
 
-/// ... the foot is at most this many junction radii long (the corner's ink reaches about
-/// 1 / sin(35°) ≈ 1.7 radii past the turn for the sharpest, plus the brush's press; measured
-/// 1.8–2.5 on the 801 glyphs) ...
+/// A foot ([`corner_foot`]) is at most this many junction radii long (the corner's ink reaches
+/// about 1 / sin(35°) ≈ 1.7 radii past the turn for the sharpest, plus the brush's press;
+/// measured 1.8–2.5 on the 801 glyphs).
 pub const FOOT_MAX_LENGTH_RADII: f64 = 2.6;
 
-/// ... and at least as wide as the glyph's strokes all along (its mean half width over the
-/// median half width): the corner's ink, where a stroke's own end tapers (measured 1.05–1.55
-/// for the feet, 0.45–0.82 for the tapering ends that otherwise look alike).
+/// A foot ([`corner_foot`]) is at least as wide as the glyph's strokes: its mean half width is
+/// at least this many median half widths (the corner's ink, where a stroke's own end tapers;
+/// measured 1.05–1.55 for the feet, 0.45–0.82 for the tapering ends that otherwise look alike).
 pub const FOOT_MIN_WIDTH_RADII: f64 = 1.0;
 
 /// Whether a branch of a three-branch junction is the foot of a turning stroke: `dt` is its
@@ -366,6 +368,10 @@ pub fn corner_foot(
     median_radius: f64,
 ) -> Option<(usize, usize)> {
     if len > FOOT_MAX_LENGTH_RADII * node_radius || width < FOOT_MIN_WIDTH_RADII * median_radius {
+        return None;
+    }
+    // A branch without a direction has no angle to any other (`angle_between` would read 0°).
+    if [dt, du, dv].iter().any(|d| !d[0].hypot(d[1]).is_normal()) {
         return None;
     }
     let dev = |a: [f64; 2], b: [f64; 2]| angle_between(a, [-b[0], -b[1]]);
@@ -1290,6 +1296,15 @@ mod tests {
         assert_eq!(corner_foot(at(84.0), at(-112.0), at(-48.0), 30.0, 9.5, 10.3, 6.5), None);
         // The mirror image (a turn down then to the left) is no 竖提.
         assert_eq!(corner_foot(at(-80.0), at(94.0), at(144.0), 21.3, 8.9, 11.2, 6.5), None);
+        // Each angle limit alone (every other one met): a turn of 100° (< 110°) ...
+        assert_eq!(corner_foot(at(-90.0), at(115.0), at(35.0), 21.3, 8.9, 11.2, 6.5), None);
+        // ... a piece arriving 70° off straight down (> 60°) ...
+        assert_eq!(corner_foot(at(-160.0), at(20.0), at(-20.0), 21.3, 8.9, 11.2, 6.5), None);
+        // ... and one leaving 32° below the horizontal (< −30°); at 28° below it is a foot.
+        assert_eq!(corner_foot(at(190.0), at(35.0), at(-32.0), 21.3, 8.9, 11.2, 6.5), None);
+        assert_eq!(corner_foot(at(190.0), at(35.0), at(-28.0), 21.3, 8.9, 11.2, 6.5), Some((0, 1)));
+        // A branch of no length has no direction: no foot.
+        assert_eq!(corner_foot([0.0, 0.0], u, v, 21.3, 8.9, 11.2, 6.5), None);
     }
 
     #[test]
