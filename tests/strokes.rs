@@ -125,6 +125,14 @@ fn golden_sao_ti_then_dot_is_two_strokes() {
 }
 
 #[test]
+fn golden_hun_shu_ti_read_from_the_chords() {
+    // 昏: 氏's 竖提 turns about 139° (past the largest turn) and its skeleton bends left into
+    // the corner; read from the whole pieces the 竖 runs straight down and the 提 rises right
+    // to a free end: one stroke (connect "shu_ti_by_the_chords").
+    assert_golden('昏', 8);
+}
+
+#[test]
 fn golden_liao_pie_then_down_by_the_chords() {
     // 疗: a 撇 and a piece running straight down from its end are two strokes, read from the
     // whole pieces (their joint's directions bend towards each other).

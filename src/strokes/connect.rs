@@ -683,7 +683,29 @@ pub fn connect(
         // A 竖提 (钅, 讠) turns from straight down sharply up to the right, often past the
         // largest turn: allowed up to TI_MAX_TURN_DEG.
         let ti = turn <= TI_MAX_TURN_DEG && down_then_rise(into, out);
-        let ok = turn <= cfg.join_max_turn_deg || hook || ti;
+        // ... or read from the whole pieces, the 提 ending free: the skeleton of a sharp 竖提
+        // bends left into the corner (氏 in 昏 羝, 钅 in 铰), the joint's directions do not show
+        // the 竖 running straight down.
+        let ti_chords = !ti && !hook && turn > cfg.join_max_turn_deg && turn <= TI_MAX_TURN_DEG && {
+            let (ci, co) = (chord_of(basics, first), chord_of(basics, second));
+            down_then_rise(ci, [-co[0], -co[1]]) && is_free_tip(g, &basics[second.basic], !second.last)
+        };
+        if ti_chords {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "shu_ti_by_the_chords",
+                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                    lazy_text!(
+                        "B{} runs straight down into corner N{n} as a whole and B{} rises from it to the right to a free end (turn {turn:.0}°, up to {TI_MAX_TURN_DEG:.0}°): a 竖提 whose skeleton bends into the corner",
+                        first.basic, second.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+        }
+        let ok = turn <= cfg.join_max_turn_deg || hook || ti || ti_chords;
         if !ok {
             log.push(
                 Decision::new(
