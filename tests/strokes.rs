@@ -133,6 +133,13 @@ fn golden_hun_shu_ti_read_from_the_chords() {
 }
 
 #[test]
+fn yong_pie_takes_no_hook() {
+    // 涌: the short piece leaving the foot of a 撇 back to the left, rising, at a corner is no
+    // hook of it (connect::pie_then_back_left): all ten strokes found and directed right.
+    assert_strokes_found('涌', 10);
+}
+
+#[test]
 fn golden_liao_pie_then_down_by_the_chords() {
     // 疗: a 撇 and a piece running straight down from its end are two strokes, read from the
     // whole pieces (their joint's directions bend towards each other).

@@ -164,6 +164,15 @@ fn ti_halves(ca: [f64; 2], wa: &[f64], cb: [f64; 2], wb: &[f64]) -> bool {
     diagonal(ca) && diagonal(cb) && mean(lower) > 1.3 * mean(upper)
 }
 
+/// Whether a piece whose chord runs `into` a joint (image px, y down) is a 撇 (down-left, more
+/// than about 24° off vertical) and the short piece read as its hook leaves it `out` to the left
+/// and rising by less than 45°: no stroke hooks off a 撇 (a 竖钩's or 弯钩's stem runs closer
+/// to vertical, 刀's leans about 20°).
+pub(crate) fn pie_then_back_left(into: [f64; 2], out: [f64; 2]) -> bool {
+    let pie = into[1] > 0.0 && -into[0] > 0.45 * into[1];
+    pie && out[0] < 0.0 && out[1] < 0.0 && -out[1] < -out[0]
+}
+
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
 const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
@@ -442,6 +451,23 @@ pub fn connect(
             let (into, so) = (chord_of(basics, long), chord_of(basics, short));
             let out = [-so[0], -so[1]];
             let far_free = g.nodes[end_node(&basics[long.basic], !long.last)].kind == NodeKind::End;
+            // (At a corner: at a junction the short piece is often a crossing stroke's end.)
+            if g.nodes[n].kind == NodeKind::Corner && pie_then_back_left(into, out) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_hook_off_pie",
+                        vec![format!("B{}", long.basic), format!("B{}", short.basic)],
+                        lazy_text!(
+                            "B{} would be a hook of B{} at N{n}, but B{} is a 撇 (down-left, well off vertical) and B{} leaves its foot back to the left, rising (turn {turn:.0}°): a 撇 takes no hook, two strokes",
+                            short.basic, long.basic, long.basic, short.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
             if flat_then_up(into, out) || (!far_free && flat_then_back_up(into, out)) {
                 log.push(
                     Decision::new(
@@ -1219,6 +1245,16 @@ mod tests {
         // A vertical (stacked 土's 竖) or a down-right diagonal (捺) is no 提.
         assert!(!ti_halves([0.0, 90.0], &tip, [0.0, -90.0], &start));
         assert!(!ti_halves([84.0, 54.0], &tip, [-85.0, -52.0], &start));
+    }
+
+    #[test]
+    fn a_pie_takes_no_hook_back_to_the_left() {
+        // A 撇 about 28° off vertical, the short piece leaving its foot left and rising 20°.
+        assert!(pie_then_back_left([-47.0, 87.0], [-94.0, -34.0]));
+        // 刀's 横折钩 leans about 20°: its hook stays.
+        assert!(!pie_then_back_left([-34.0, 94.0], [-92.0, -38.0]));
+        // A hook rising steeply (over 45°) is not read by this rule.
+        assert!(!pie_then_back_left([-47.0, 87.0], [-22.0, -97.0]));
     }
 
     #[test]
