@@ -330,7 +330,7 @@ pub fn connect(
             // ... unless both were left without a partner where a stroke crosses a 提: the
             // 提's thick start below the crossing reads as another stroke's entry knob to the
             // pairing (扌 in 掛 攔 擰), and the two halves run on in line to free ends.
-            let ti_halves = !partners
+            let ti_crossing = !partners
                 && partner_at(a).is_none()
                 && partner_at(b).is_none()
                 && turn < TI_CROSSING_MAX_TURN_DEG
@@ -343,7 +343,7 @@ pub fn connect(
                     chord_of(basics, b),
                     &basics[b.basic].width_px,
                 );
-            if ti_halves {
+            if ti_crossing {
                 log.push(
                     Decision::new(
                         Stage::Connect,
@@ -357,7 +357,7 @@ pub fn connect(
                     .angle(turn),
                 );
             }
-            if !partners && !ti_halves {
+            if !partners && !ti_crossing {
                 log.push(
                     Decision::new(
                         Stage::Connect,
@@ -620,28 +620,34 @@ pub fn connect(
                 continue;
             }
         }
+        // The two pieces' whole chords in writing direction (into the joint, then out of it), for
+        // the rules below that read whole pieces.
+        let ci = chord_of(basics, first);
+        let co = chord_of(basics, second);
+        let co = [-co[0], -co[1]];
         // A 横撇's 横 runs free into its corner (又, 水, 夕; 夂's starts at the 撇 before it). In
         // 女 the 撇点 crosses the 横 and then the 撇 below the corner where they meet: a 横 that
         // was crossed before it turns into a 撇 at a corner closing a cycle is two strokes.
-        if !hook && g.nodes[n].kind == NodeKind::Corner {
-            let (ci, co) = (chord_of(basics, first), chord_of(basics, second));
-            let co = [-co[0], -co[1]];
-            if flat_then_pie(ci, co) && g.on_cycle(n, &bridge) && crosses_junction(g, &basics[first.basic]) {
-                log.push(
-                    Decision::new(
-                        Stage::Connect,
-                        "no_join_crossed_heng_pie",
-                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                        lazy_text!(
-                            "B{} runs flat into corner N{n} after another stroke crossed it, and B{} leaves it down-left (turn {turn:.0}°) on a closed loop: a 横撇's 横 runs free, so a 横 and a 撇 (女), two strokes",
-                            first.basic, second.basic
-                        ),
-                    )
-                    .at(at_px)
-                    .angle(turn),
-                );
-                continue;
-            }
+        if !hook
+            && g.nodes[n].kind == NodeKind::Corner
+            && flat_then_pie(ci, co)
+            && g.on_cycle(n, &bridge)
+            && crosses_junction(g, &basics[first.basic])
+        {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_crossed_heng_pie",
+                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                    lazy_text!(
+                        "B{} runs flat into corner N{n} after another stroke crossed it, and B{} leaves it down-left (turn {turn:.0}°) on a closed loop: a 横撇's 横 runs free, so a 横 and a 撇 (女), two strokes",
+                        first.basic, second.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
         }
         // No compound stroke turns from a 撇 straight down: 了's and 子's 横撇 ends where the
         // 竖钩 starts (their skeletons bend there), two strokes.
@@ -664,10 +670,8 @@ pub fn connect(
         // Nor from a 撇 into a piece running down-right steeper than about 20° (whole pieces,
         // their chords): 衤's 横撇 and its last 点, 豕, 的, 旅; 女's 撇点 turns flatter.
         if !hook {
-            let (ci, co) = (chord_of(basics, first), chord_of(basics, second));
             // ... and the 撇-then-down turn read from the chords too, at any turn (疗 喈: the
             // joint's directions bend towards each other there).
-            let co = [-co[0], -co[1]];
             if pie_then_steep_right(ci, co) || pie_then_down(ci, co) {
                 log.push(
                     Decision::new(
@@ -687,24 +691,21 @@ pub fn connect(
         }
         // Nor from a 提 into a 点 hanging down-right from its tip, ending free (虫, 公's 厶):
         // the 提 rises into the joint, no 横 does.
-        if !hook && is_free_tip(g, &basics[second.basic], !second.last) {
-            let (ci, co) = (chord_of(basics, first), chord_of(basics, second));
-            if ti_then_dot(into, ci, [-co[0], -co[1]]) {
-                log.push(
-                    Decision::new(
-                        Stage::Connect,
-                        "no_join_ti_then_dot",
-                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                        lazy_text!(
-                            "B{} rises to the right into N{n} (a 提) and B{} hangs from its tip down-right to a free end (turn {turn:.0}°): a 提 and a 点 (虫), two strokes",
-                            first.basic, second.basic
-                        ),
-                    )
-                    .at(at_px)
-                    .angle(turn),
-                );
-                continue;
-            }
+        if !hook && is_free_tip(g, &basics[second.basic], !second.last) && ti_then_dot(into, ci, co) {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_ti_then_dot",
+                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                    lazy_text!(
+                        "B{} rises to the right into N{n} (a 提) and B{} hangs from its tip down-right to a free end (turn {turn:.0}°): a 提 and a 点 (虫), two strokes",
+                        first.basic, second.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
         }
         // A 竖提 (钅, 讠) turns from straight down sharply up to the right, often past the
         // largest turn: allowed up to TI_MAX_TURN_DEG.
@@ -712,25 +713,12 @@ pub fn connect(
         // ... or read from the whole pieces, the 提 ending free: the skeleton of a sharp 竖提
         // bends left into the corner (氏 in 昏 羝, 钅 in 铰), the joint's directions do not show
         // the 竖 running straight down.
-        let ti_chords = !ti && !hook && turn > cfg.join_max_turn_deg && turn <= TI_MAX_TURN_DEG && {
-            let (ci, co) = (chord_of(basics, first), chord_of(basics, second));
-            down_then_rise(ci, [-co[0], -co[1]]) && is_free_tip(g, &basics[second.basic], !second.last)
-        };
-        if ti_chords {
-            log.push(
-                Decision::new(
-                    Stage::Connect,
-                    "shu_ti_by_the_chords",
-                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
-                    lazy_text!(
-                        "B{} runs straight down into corner N{n} as a whole and B{} rises from it to the right to a free end (turn {turn:.0}°, up to {TI_MAX_TURN_DEG:.0}°): a 竖提 whose skeleton bends into the corner",
-                        first.basic, second.basic
-                    ),
-                )
-                .at(at_px)
-                .angle(turn),
-            );
-        }
+        let ti_chords = !ti
+            && !hook
+            && turn > cfg.join_max_turn_deg
+            && turn <= TI_MAX_TURN_DEG
+            && down_then_rise(ci, co)
+            && is_free_tip(g, &basics[second.basic], !second.last);
         let ok = turn <= cfg.join_max_turn_deg || hook || ti || ti_chords;
         if !ok {
             log.push(
@@ -774,6 +762,11 @@ pub fn connect(
             format!(
                 "B{t} rises steeply from the 竖's foot, much thicker there than at its tip: a 提 starting there, joined as 竖提"
             )
+        } else if ti_chords {
+            format!(
+                "B{} runs straight down into the joint as a whole and B{} rises from it to the right to a free end (up to {TI_MAX_TURN_DEG:.0}°): a 竖提 whose skeleton bends into the corner, joined",
+                first.basic, second.basic
+            )
         } else if head {
             let s = if la < lb { a.basic } else { b.basic };
             format!(
@@ -791,6 +784,8 @@ pub fn connect(
                     "join_shu_gou_hook"
                 } else if hook {
                     "join_hook"
+                } else if ti_chords {
+                    "shu_ti_by_the_chords"
                 } else {
                     "join_turn"
                 },
@@ -1232,13 +1227,15 @@ mod tests {
         assert!(!ti_then_dot([81.0, -58.0], [96.0, -28.0], [10.0, 99.0]));
         // A piece falling into the joint is no 提.
         assert!(!ti_then_dot([81.0, 58.0], [96.0, 28.0], [49.0, 87.0]));
+        // Nor one that only rises at the joint while its whole chord falls (a 横's end bent up).
+        assert!(!ti_then_dot([81.0, -58.0], [96.0, 28.0], [49.0, 87.0]));
     }
 
     #[test]
     fn ti_halves_rise_right_and_thin_towards_the_tip() {
         let (tip, start) = ([6.0; 8], [12.0; 8]);
-        // 扌's 提: the upper-right half runs down-left into the crossing, the lower-left half
-        // leaves it on down-left; the start is twice as thick as the tip.
+        // 扌's 提: the upper-right half runs down-left into the crossing, the lower-left half's
+        // chord runs up-right into it; the start is twice as thick as the tip.
         assert!(ti_halves([-84.0, 54.0], &tip, [85.0, -52.0], &start));
         // Thin at the start: two strokes (a stroke ending and another starting).
         assert!(!ti_halves([-84.0, 54.0], &start, [85.0, -52.0], &tip));
