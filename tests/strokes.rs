@@ -333,6 +333,14 @@ fn golden_yi_gong_shu_zhe_closing_a_frame_is_one_stroke() {
 }
 
 #[test]
+fn golden_ao_heng_running_out_of_a_loop_corner_is_one_stroke() {
+    // 凹's 横折折折 runs down into a corner of a closed skeleton loop, but its last 横 runs on
+    // flat through the foot of the inner 竖 to a free end (connect: shu_zhe_runs_out); a
+    // frame's bottom stops at its right side and was kept apart (no_join_frame): 6 strokes.
+    assert_golden('凹', 5);
+}
+
+#[test]
 fn mei_mu_shu_zhe_closing_a_frame_is_one_stroke() {
     // 梅's 母: the first stroke, a 竖折 leaning left into the heavy bottom-left corner of the
     // closed frame, is one stroke (connect: frame_shu_zhe). All eleven strokes found and

@@ -203,6 +203,10 @@ const FRAME_SHU_ZHE_MIN_LEAN: f64 = 0.1;
 /// [`SQUARE_CORNER_MAX_BEHIND_RADII`]; a frame's square corner shows about 1.2) ...
 const FRAME_SHU_ZHE_MIN_BEHIND_RADII: f64 = 1.7;
 
+/// Largest slope (rise over run of its chord, about 35°) of the 横 that `no_join_frame` lets a
+/// corner of a closed skeleton cycle join as a 竖折 when it runs on through a stroke to a free tip.
+const RUN_OUT_MAX_SLOPE: f64 = 0.7;
+
 /// Length of the ink run from `c` along `d` in the distance map `dist` (row-major, `width`
 /// wide, 0 = background), work px (at most 64 px).
 /// How far the ink reaches behind corner node `n`, against the direction `so` the second piece
@@ -495,13 +499,31 @@ pub fn connect(
         // skeleton is two strokes meeting at a frame corner (口, 日, 田: the bottom is written
         // last), not one turning stroke; an open 竖折 (山, 凵) is on no cycle.
         let mut shu_zhe_frame = false;
+        // Set when the corner closes a cycle but its 横 runs out (logged with the join below).
+        let mut shu_zhe_runs_out = false;
         if !hook && turn > 45.0 {
             let cross = into[0] * out[1] - into[1] * out[0];
             // ... unless the second piece rises to the right: a 竖提 (民, 讠) turns up sharply.
             // ... and a frame's closing bottom is flat: 女's 撇点 turns down-right (steeper than
             // about 27°) at the corner its own triangle closes, and stays one stroke.
             let steep = out[1].abs() > 0.5 * out[0].abs();
-            let frame = cross < 0.0 && !rises_right(out) && !steep && g.on_cycle(n, &bridge);
+            let closed = cross < 0.0 && !rises_right(out) && !steep && g.on_cycle(n, &bridge);
+            // ... unless the bottom runs on through a stroke crossing or standing on it to a free
+            // tip: a frame's bottom ends at its right side, a 竖折's 横 runs out past it (母's in
+            // 嗨 莓 毒, the last 折 of 凹's 横折折折 under the inner 竖): the cycle is closed by the
+            // other strokes, not this corner.
+            // (A 竖 that leans in as it runs down is a frame's side all the same (騖 鄖), and a
+            // 横 runs out flat: a 捺 leaving a 撇's foot (攵 in 微) is steeper.)
+            let runs_out = closed
+                && is_free_tip(g, &basics[second.basic], !second.last)
+                && crosses_junction(g, &basics[second.basic])
+                && {
+                    let (ci, so) = (chord_of(basics, first), chord_of(basics, second));
+                    ci[0] < FRAME_SHU_ZHE_MIN_LEAN * ci[0].hypot(ci[1])
+                        && so[1].abs() < RUN_OUT_MAX_SLOPE * so[0].abs()
+                };
+            shu_zhe_runs_out = runs_out;
+            let frame = closed && !runs_out;
             // ... unless the 竖 starts at a corner (毌's and 母's where the 横折 starts, 弓's) and
             // leans out to the left as it runs down (a frame's left side stands upright or leans
             // in) into a heavy corner: a 竖折 closing a frame (母, 毌, 弓), and no box's side.
@@ -767,6 +789,11 @@ pub fn connect(
                 "B{} runs straight down into the joint as a whole and B{} rises from it to the right to a free end (up to {TI_MAX_TURN_DEG:.0}°): a 竖提 whose skeleton bends into the corner, joined",
                 first.basic, second.basic
             )
+        } else if shu_zhe_runs_out {
+            format!(
+                "B{} runs down into a corner that closes a loop, but B{} leaves it flat to the right through a stroke crossing or standing on it to a free end: a frame's bottom stops at its right side, so a turn from down to the right whose 横 runs out (凹, 母), joined",
+                first.basic, second.basic
+            )
         } else if head {
             let s = if la < lb { a.basic } else { b.basic };
             format!(
@@ -786,6 +813,8 @@ pub fn connect(
                     "join_hook"
                 } else if ti_chords {
                     "shu_ti_by_the_chords"
+                } else if shu_zhe_runs_out {
+                    "shu_zhe_runs_out"
                 } else {
                     "join_turn"
                 },
