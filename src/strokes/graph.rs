@@ -27,6 +27,13 @@ const SERIF_RADII: f64 = 3.0;
 /// Turn (degrees) over about half a stroke width above which an edge is split at a corner.
 pub const CORNER_TURN_DEG: f64 = 50.0;
 
+/// Turn (degrees) over twice that span above which an edge with no sharper corner is split at a
+/// rounded one: where two strokes start at a corner (尸's and 阝's top left, 斤's 撇 into its
+/// 竖撇) the skeleton rounds it off and turns too slowly over the short span to pass
+/// [`CORNER_TURN_DEG`]. Measured on the 801 at 50 / 55 / 60 / 65 / 70°: count_exact 0.824 /
+/// 0.835 / 0.834 / 0.828 / 0.824, held-out 0.838 / 0.838 / 0.838 / 0.819 / 0.812.
+pub const ROUNDED_CORNER_TURN_DEG: f64 = 60.0;
+
 /// Half width of a brush tip as a fraction of the work size (2.5 px at 256 px): the median half
 /// width at the free ends of the skeleton above it is the glyph's
 /// [`SkeletonGraph::excess_radius`]. Tapered brush strokes end at about this half width (the
@@ -741,8 +748,6 @@ impl SkeletonGraph {
                 continue;
             }
             let p = &self.edges[e].pixels;
-            let n = p.len();
-            let mut best: Option<(usize, f64)> = None;
             // Keep clear of corners already split (a rounded corner turns in two halves).
             // Near a line end a sharp turn is the brush's entry or exit (a serif), not a corner
             // between two strokes: keep SERIF_RADII median radii clear of free ends.
@@ -754,20 +759,8 @@ impl SkeletonGraph {
             };
             let lo = keep(self.nodes[self.edges[e].a].kind);
             let hi = keep(self.nodes[self.edges[e].b].kind);
-            if n > lo + hi {
-                for i in lo..n - hi {
-                    if surely_turns_less(p[i - l], p[i], p[i + l])
-                        || !may_turn_more(p[i - l], p[i], p[i + l], CORNER_COS_BOUND)
-                    {
-                        continue;
-                    }
-                    let t = turn_deg(p[i - l], p[i], p[i + l]);
-                    if t > CORNER_TURN_DEG && best.is_none_or(|b| t > b.1) {
-                        best = Some((i, t));
-                    }
-                }
-            }
-            if let Some((i, t)) = best {
+            let best = find_corner(p, l, lo, hi);
+            if let Some((i, t, span)) = best {
                 // Refine: the pixel farthest from the chord between the two arms.
                 let (a, b) = (self.edges[e].a, self.edges[e].b);
                 let pix = self.edges[e].pixels.clone();
@@ -779,24 +772,60 @@ impl SkeletonGraph {
                 self.remove_edge(e);
                 self.add_edge(a, id, pix[..=i].to_vec());
                 self.add_edge(id, b, pix[i..].to_vec());
-                log.push(
-                    Decision::new(
-                        Stage::Skeleton,
+                let (x, y) = (pix[i][0], pix[i][1]);
+                let (rule, text) = if span == l {
+                    (
                         "corner_split",
-                        vec![format!("N{id}")],
+                        lazy_text!("the skeleton turns {t:.0}° at ({x}, {y}): split there (corner N{id})"),
+                    )
+                } else {
+                    (
+                        "rounded_corner_split",
                         lazy_text!(
-                            "the skeleton turns {t:.0}° at ({}, {}): split there (corner N{id})",
-                            pix[i][0],
-                            pix[i][1]
+                            "the skeleton turns {t:.0}° over {span} px at ({x}, {y}) but under {CORNER_TURN_DEG:.0}° over {l} px: a rounded corner where two strokes meet (尸, 阝), split there (corner N{id})"
                         ),
                     )
-                    .angle(t),
-                );
+                };
+                log.push(Decision::new(Stage::Skeleton, rule, vec![format!("N{id}")], text).angle(t));
                 // Re-examine both halves (the new edges are at the end of the list).
             }
             e += 1;
         }
     }
+}
+
+/// The sharpest corner of an edge's pixel chain `p` (work px), keeping `lo` and `hi` pixels
+/// clear of its two ends: the index, its turn (degrees) and the span (px each side) it was
+/// measured over. A turn over `l` px beyond [`CORNER_TURN_DEG`] first; if there is none, a turn
+/// over `2 l` px beyond [`ROUNDED_CORNER_TURN_DEG`] (a rounded corner, clear of the ends by at
+/// least `2 l`).
+fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize, f64, usize)> {
+    let n = p.len();
+    let mut best: Option<(usize, f64, usize)> = None;
+    if n > lo + hi {
+        for i in lo..n - hi {
+            if surely_turns_less(p[i - l], p[i], p[i + l])
+                || !may_turn_more(p[i - l], p[i], p[i + l], CORNER_COS_BOUND)
+            {
+                continue;
+            }
+            let t = turn_deg(p[i - l], p[i], p[i + l]);
+            if t > CORNER_TURN_DEG && best.is_none_or(|b| t > b.1) {
+                best = Some((i, t, l));
+            }
+        }
+    }
+    let l2 = 2 * l;
+    let (lo2, hi2) = (lo.max(l2), hi.max(l2));
+    if best.is_none() && n > lo2 + hi2 {
+        for i in lo2..n - hi2 {
+            let t = turn_deg(p[i - l2], p[i], p[i + l2]);
+            if t > ROUNDED_CORNER_TURN_DEG && best.is_none_or(|b| t > b.1) {
+                best = Some((i, t, l2));
+            }
+        }
+    }
+    best
 }
 
 fn refine_corner(p: &[[i32; 2]], i: usize, l: usize) -> usize {
@@ -1074,6 +1103,41 @@ mod speed_tests {
         }
         // Ends, junctions, ring corners and lone pixels were all seen.
         assert!(kinds.iter().all(|&c| c > 0), "{kinds:?}");
+    }
+
+    /// An 8-connected chain: `arm` px right along y = 0, a quarter circle of `radius` px turning
+    /// down, then `arm` px down (work px, y down; consecutive duplicates dropped).
+    fn rounded_l(arm: i32, radius: f64) -> Vec<[i32; 2]> {
+        let mut p: Vec<[i32; 2]> = (0..arm).map(|x| [x, 0]).collect();
+        let steps = (radius * 4.0) as i32;
+        for k in 0..=steps {
+            let a = std::f64::consts::FRAC_PI_2 * k as f64 / steps as f64;
+            let q = [arm + (radius * a.sin()).round() as i32, (radius * (1.0 - a.cos())).round() as i32];
+            if p.last() != Some(&q) {
+                p.push(q);
+            }
+        }
+        let [x, y] = *p.last().unwrap();
+        p.extend((1..=arm).map(|k| [x, y + k]));
+        p
+    }
+
+    #[test]
+    fn a_rounded_corner_is_found_over_the_wider_span_only_when_no_sharp_one_is() {
+        // Radius 6: over 4 px either side the chain turns about 40° (under 50°), over 8 px
+        // about 80° (over 60°): a rounded corner, found over the wider span near the arc's middle.
+        let p = rounded_l(20, 6.0);
+        let (i, t, span) = find_corner(&p, 4, 4, 4).expect("a rounded corner");
+        assert_eq!(span, 8, "{t}");
+        assert!(t > ROUNDED_CORNER_TURN_DEG, "{t}");
+        assert!((p[i][0] - 24).abs() <= 2 && (p[i][1] - 2).abs() <= 2, "{:?}", p[i]);
+        // A sharp corner (radius 1) turns over 50° over the short span: found there.
+        let sharp = rounded_l(20, 1.0);
+        assert_eq!(find_corner(&sharp, 4, 4, 4).map(|c| c.2), Some(4));
+        // A wide bend (radius 30) is no corner over either span.
+        assert_eq!(find_corner(&rounded_l(20, 30.0), 4, 4, 4), None);
+        // Too short to keep the wider span clear of the ends: no rounded corner.
+        assert_eq!(find_corner(&rounded_l(3, 6.0), 4, 4, 4), None);
     }
 
     #[test]
