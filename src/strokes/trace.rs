@@ -861,16 +861,29 @@ pub fn arrival_dir(g: &SkeletonGraph, pixels: &[[i32; 2]]) -> [f64; 2] {
     [(p1[0] - p0[0]) as f64, (p1[1] - p0[1]) as f64]
 }
 
+/// A tracing decision about junction `node` of `g`: its rule, the node as its subject, placed at
+/// the node's centre (`t` maps work px to the output frame).
+fn junction_decision(
+    g: &SkeletonGraph,
+    node: usize,
+    t: &Similarity,
+    rule: &str,
+    text: crate::strokes::decision::Text,
+) -> Decision {
+    let c = g.nodes[node].centre;
+    Decision::new(Stage::Trace, rule, vec![format!("N{node}")], text).at(t.apply([c[0] + 0.5, c[1] + 0.5]))
+}
+
 /// Records every pair of branches kept apart by an entry knob.
 fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut Vec<Decision>) {
     for k in knobs {
-        let c = g.nodes[k.node].centre;
         let (node, wider_px, dev_deg) = (k.node, k.wider_px * t.scale, k.dev_deg);
         log.push(
-            Decision::new(
-                Stage::Trace,
+            junction_decision(
+                g,
+                k.node,
+                t,
                 "entry_knob",
-                vec![format!("N{}", k.node)],
                 lazy_text!(
                     "junction N{}: the branch below is {:.1} px wider than the one above and they bend {:.0}° (a stroke ends on it and another starts under it with its entry knob): not paired",
                     node,
@@ -878,7 +891,6 @@ fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut V
                     dev_deg
                 ),
             )
-            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
             .angle(k.dev_deg)
             .distance(k.wider_px * t.scale),
         );
@@ -888,12 +900,12 @@ fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut V
 /// Records every pair of branches kept apart by an entry bend.
 fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut Vec<Decision>) {
     for b in bends {
-        let c = g.nodes[b.node].centre;
         log.push(
-            Decision::new(
-                Stage::Trace,
+            junction_decision(
+                g,
+                b.node,
+                t,
                 "entry_bend",
-                vec![format!("N{}", b.node)],
                 {
                     let (node, bend_deg) = (b.node, b.bend_deg);
                     lazy_text!(
@@ -902,7 +914,6 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
                     )
                 },
             )
-            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
             .angle(b.bend_deg),
         );
     }
@@ -911,18 +922,17 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
 /// Records every foot of a turning stroke left out of the tracing.
 fn log_feet(g: &SkeletonGraph, feet: &[CornerFoot], t: &Similarity, log: &mut Vec<Decision>) {
     for f in feet {
-        let c = g.nodes[f.node].centre;
         let (node, len, turn) = (f.node, f.length_px * t.scale, f.turn_deg);
         log.push(
-            Decision::new(
-                Stage::Trace,
+            junction_decision(
+                g,
+                f.node,
+                t,
                 "corner_foot",
-                vec![format!("N{}", f.node)],
                 lazy_text!(
                     "junction N{node}: the {len:.1} px branch that ends free there runs on from the stroke arriving from above into the ink of a sharp turn ({turn:.0}° off straight) to the stroke leaving to the right, and is as wide as the strokes: the turn's foot (竖提, 撇折), not a stroke; left out, so that the two pieces end at the junction and can be joined"
                 ),
             )
-            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
             .angle(f.turn_deg)
             .distance(f.length_px * t.scale),
         );
@@ -932,7 +942,6 @@ fn log_feet(g: &SkeletonGraph, feet: &[CornerFoot], t: &Similarity, log: &mut Ve
 /// Records every pair made by the outer lines.
 fn log_outer_pairs(g: &SkeletonGraph, outers: &[OuterPair], t: &Similarity, log: &mut Vec<Decision>) {
     for o in outers {
-        let c = g.nodes[o.node].centre;
         let d = |e: usize| {
             let v = branch_dir(g, e, o.node);
             -v[1].atan2(v[0]).to_degrees()
@@ -940,10 +949,11 @@ fn log_outer_pairs(g: &SkeletonGraph, outers: &[OuterPair], t: &Similarity, log:
         let (node, a, b, near_deg, outer_deg) =
             (o.node, d(o.edges[0]), d(o.edges[1]), o.near_deg, o.outer_deg);
         log.push(
-            Decision::new(
-                Stage::Trace,
+            junction_decision(
+                g,
+                o.node,
+                t,
                 "outer_pairs",
-                vec![format!("N{}", o.node)],
                 lazy_text!(
                     "junction N{}: the branches at {:.0}° and {:.0}° run {:.0}° off straight just outside it but {:.0}° further out, where the junction's blob no longer bends them: paired as one stroke by their outer lines",
                     node,
@@ -953,7 +963,6 @@ fn log_outer_pairs(g: &SkeletonGraph, outers: &[OuterPair], t: &Similarity, log:
                     outer_deg
                 ),
             )
-            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
             .angle(o.outer_deg),
         );
     }
