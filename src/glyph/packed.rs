@@ -25,26 +25,28 @@ pub struct Packed {
 impl Packed {
     /// Packs `b` (any non-zero value is ink).
     pub fn from_bitmap(b: &Bitmap) -> Self {
-        let (w, h) = (b.width, b.height);
-        let cols = w.div_ceil(64) + 2;
-        let rows = h + 2;
-        let mut words = vec![0u64; cols * rows];
-        for y in 0..h {
+        let mut p = Self::empty(b.width, b.height);
+        let (w, rows) = (b.width, p.rows);
+        for y in 0..b.height {
             let src = &b.data[y * w..(y + 1) * w];
             for (j, chunk) in src.chunks(64).enumerate() {
-                words[(j + 1) * rows + y + 1] = pack64(chunk);
+                p.words[(j + 1) * rows + y + 1] = pack64(chunk);
             }
         }
-        Self { width: w, height: h, cols, rows, words }
+        p
+    }
+
+    /// A `width × height` image without ink, with its one-word frame of background.
+    fn empty(width: usize, height: usize) -> Self {
+        let (cols, rows) = (width.div_ceil(64) + 2, height + 2);
+        Self { width, height, cols, rows, words: vec![0u64; cols * rows] }
     }
 
     /// Packs the image whose ink runs are `ink` (bit ranges set word by word).
     pub fn from_runs(ink: &Runs) -> Self {
-        let (w, h) = (ink.width, ink.height);
-        let cols = w.div_ceil(64) + 2;
-        let rows = h + 2;
-        let mut words = vec![0u64; cols * rows];
-        for y in 0..h {
+        let mut p = Self::empty(ink.width, ink.height);
+        let rows = p.rows;
+        for y in 0..ink.height {
             for r in ink.row(y) {
                 let (x0, x1) = (r[0] as usize, r[1] as usize);
                 // Words x0 / 64 ..= (x1 - 1) / 64, each its part of the run.
@@ -53,11 +55,11 @@ impl Packed {
                     let hi = x1.min(j * 64 + 64) - j * 64;
                     // Bits lo..hi (hi - lo ≥ 1).
                     let bits = (!0u64 >> (64 - (hi - lo))) << lo;
-                    words[(j + 1) * rows + y + 1] |= bits;
+                    p.words[(j + 1) * rows + y + 1] |= bits;
                 }
             }
         }
-        Self { width: w, height: h, cols, rows, words }
+        p
     }
 
     /// Indices (`y · width + x`) of the ink pixels in raster order (as [`Bitmap::ink_indices`]
