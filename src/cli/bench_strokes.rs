@@ -132,7 +132,7 @@ impl StageTimes {
         };
         let mut t = Instant::now();
         let mut log = vec![crate::strokes::deskew_decision(&g)];
-        let graph = SkeletonGraph::build(&g.skeleton, &g.distance, cfg, &mut log);
+        let graph = SkeletonGraph::build_with_ink(&g.skeleton, &g.skeleton_ink, &g.distance, cfg, &mut log);
         self.graph_s += lap(&mut t);
         let mut basics = trace::trace(&graph, &g.distance, &g.upright_from_work, &mut log);
         self.trace_s += lap(&mut t);

@@ -78,8 +78,8 @@ pub(super) fn crop_scale(
     times.distance_s += lap(t);
     let (skeleton, on) = super::thin::thin_runs_with_ink(&ink);
     // A thick pen's glyph is eroded to the usual width and thinned again (timed as thinning).
-    let (binary, distance, skeleton, pen) =
-        super::pen::normalise_at(binary, distance, skeleton, &on, cfg.work_size_px as f64);
+    let (binary, distance, skeleton, skeleton_ink, pen) =
+        super::pen::normalise_at(binary, distance, skeleton, on, cfg.work_size_px as f64);
     times.thin_s += lap(t);
     Ok(Glyph {
         image_width: w as u32,
@@ -87,6 +87,7 @@ pub(super) fn crop_scale(
         ink_bbox_px: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
         binary,
         skeleton,
+        skeleton_ink,
         distance,
         image_from_work: f.image_from_work,
         upright_from_work: f.upright_from_work,

@@ -247,6 +247,12 @@ fn prepare_matches_the_reference_on_rendered_glyphs() {
             assert_same(&g.skeleton, &r.skeleton, &format!("skeleton {ch} {size}"));
             assert!(g.distance.iter().zip(&r.distance).all(|(a, b)| a.to_bits() == b.to_bits()));
             assert_eq!((g.ink_bbox_px, g.image_from_work), (r.ink_bbox_px, r.image_from_work));
+            assert_eq!(g.skeleton_ink, g.skeleton.ink_indices(), "skeleton indices {ch} {size}");
         }
+        // A thick pen's glyph is eroded and thinned again: the indices are of the new skeleton.
+        let img = DynamicImage::ImageLuma8(crate::strokes::degrade::change_weight(&render_char(&rc, 256), 3));
+        let g = prepare(&img, &cfg).expect("thick glyph");
+        assert!(g.pen.eroded_px > 0.0, "{ch}: {:?}", g.pen);
+        assert_eq!(g.skeleton_ink, g.skeleton.ink_indices(), "skeleton indices {ch} +3 px");
     }
 }

@@ -254,6 +254,9 @@ pub struct Glyph {
     pub binary: Bitmap,
     /// One-pixel 8-connected skeleton of `binary`, work px.
     pub skeleton: Bitmap,
+    /// Indices (`y · width + x`, work px) of the skeleton's pixels in raster order, as
+    /// [`Bitmap::ink_indices`] gives them (kept from the thinning, for the skeleton graph).
+    pub skeleton_ink: Vec<usize>,
     /// Distance of each ink pixel to the background (≈ half the local stroke width), work px.
     pub distance: Vec<f32>,
     /// Maps work px to input image px (with the deskew rotation, if any).

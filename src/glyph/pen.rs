@@ -8,7 +8,7 @@
 //! places. Eroding by about d gives the thinning ink of the usual width again (where strokes
 //! touched, they stay joined: that part is lost with the ink).
 
-use super::{Bitmap, distance_transform, thin};
+use super::{Bitmap, distance_transform, thin::thin_with_ink};
 
 /// Usual median half width at the skeleton's line ends, as a fraction of the work size: the
 /// graph's [`crate::strokes::graph::END_RADIUS_FRAC`] (3.5 px at 256 px). The erosion brings the
@@ -132,29 +132,31 @@ pub fn normalise(
     work_px: f64,
 ) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
     let on = skeleton.ink_indices();
-    normalise_at(binary, distance, skeleton, &on, work_px)
+    let (b, d, s, _, pen) = normalise_at(binary, distance, skeleton, on, work_px);
+    (b, d, s, pen)
 }
 
-/// [`normalise`] given the skeleton's [`Bitmap::ink_indices`] `on`.
+/// [`normalise`] given the skeleton's [`Bitmap::ink_indices`] `on`; also returns the indices
+/// of the skeleton it gives (`on` itself when nothing was eroded).
 pub(super) fn normalise_at(
     binary: Bitmap,
     distance: Vec<f32>,
     skeleton: Bitmap,
-    on: &[usize],
+    on: Vec<usize>,
     work_px: f64,
-) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
-    let Some((mut pen, low2)) = measure_at(&skeleton, on, &distance) else {
-        return (binary, distance, skeleton, PenWidth::default());
+) -> (Bitmap, Vec<f32>, Bitmap, Vec<usize>, PenWidth) {
+    let Some((mut pen, low2)) = measure_at(&skeleton, &on, &distance) else {
+        return (binary, distance, skeleton, on, PenWidth::default());
     };
     let e = erosion_px(&pen, low2, work_px);
     if e <= 0.0 {
-        return (binary, distance, skeleton, pen);
+        return (binary, distance, skeleton, on, pen);
     }
     let b = erode(&binary, &distance, e);
     let d = distance_transform(&b);
-    let s = thin(&b);
+    let (s, s_on) = thin_with_ink(&b);
     pen.eroded_px = e;
-    (b, d, s, pen)
+    (b, d, s, s_on, pen)
 }
 
 #[cfg(test)]
@@ -186,7 +188,7 @@ mod tests {
 
     fn prepared(b: Bitmap) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
         let d = distance_transform(&b);
-        let s = thin(&b);
+        let s = crate::glyph::thin(&b);
         normalise(b, d, s, 256.0)
     }
 

@@ -386,12 +386,14 @@ pub fn prepare(
     let skeleton = thin::thin(&binary);
     let (binary, distance, skeleton, pen) =
         super::pen::normalise(binary, distance, skeleton, cfg.work_size_px as f64);
+    let skeleton_ink = skeleton.ink_indices();
     Ok(Glyph {
         image_width: w as u32,
         image_height: h as u32,
         ink_bbox_px: [x0 as u32, y0 as u32, x1 as u32, y1 as u32],
         binary,
         skeleton,
+        skeleton_ink,
         distance,
         image_from_work: f.image_from_work,
         upright_from_work: f.upright_from_work,

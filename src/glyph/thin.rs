@@ -169,7 +169,12 @@ fn ink_rows(strip: &[u64]) -> (usize, usize) {
 
 /// Thins `b` (values 0 or 1) to a one-pixel-wide 8-connected skeleton (same size).
 pub fn thin(b: &Bitmap) -> Bitmap {
-    thin_packed_with_ink(Packed::from_bitmap(b)).0
+    thin_with_ink(b).0
+}
+
+/// [`thin`] with the skeleton's [`Bitmap::ink_indices`] (taken from the packed image).
+pub(super) fn thin_with_ink(b: &Bitmap) -> (Bitmap, Vec<usize>) {
+    thin_packed_with_ink(Packed::from_bitmap(b))
 }
 
 /// [`thin`] of the image whose ink runs are `ink`, with the skeleton's [`Bitmap::ink_indices`]

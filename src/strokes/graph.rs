@@ -167,9 +167,20 @@ impl SkeletonGraph {
     /// Builds and cleans the graph of `skel`, using `dist` (half widths) for the scale of every
     /// clean-up rule; records each clean-up in `log`.
     pub fn build(skel: &Bitmap, dist: &[f32], cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> Self {
-        // Skeleton pixel indices in raster order: the scans below visit only these.
-        let on = skel.ink_indices();
-        let mut g = Self::raw(skel, dist, &on);
+        Self::build_with_ink(skel, &skel.ink_indices(), dist, cfg, log)
+    }
+
+    /// [`Self::build`] given the skeleton's pixel indices in raster order (`on`, as
+    /// [`Bitmap::ink_indices`] gives them; e.g. [`crate::glyph::Glyph::skeleton_ink`]): the
+    /// scans visit only these.
+    pub fn build_with_ink(
+        skel: &Bitmap,
+        on: &[usize],
+        dist: &[f32],
+        cfg: &ExtractionConfig,
+        log: &mut Vec<Decision>,
+    ) -> Self {
+        let mut g = Self::raw(skel, dist, on);
         g.work_width = skel.width;
         let mut radii: Vec<f64> = on.iter().map(|&i| dist[i] as f64).collect();
         // The element a full sort would put in the middle (the order is total).

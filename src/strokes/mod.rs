@@ -187,7 +187,8 @@ pub fn extract_glyph(
 ) -> Result<Extraction, ExtractError> {
     let mut decisions = vec![deskew_decision(g)];
     decisions.extend(pen_decision(g));
-    let graph = graph::SkeletonGraph::build(&g.skeleton, &g.distance, cfg, &mut decisions);
+    let graph =
+        graph::SkeletonGraph::build_with_ink(&g.skeleton, &g.skeleton_ink, &g.distance, cfg, &mut decisions);
     // Tracing, connection and order run in the upright frame (their direction classes are
     // absolute); the points go back to the input image's frame at the end.
     let mut basics = trace::trace(&graph, &g.distance, &g.upright_from_work, &mut decisions);
