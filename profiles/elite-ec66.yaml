@@ -11,7 +11,7 @@ robot:
   monitor_port: 8056           # Elite EC state monitor port (125 Hz packets)
   control_rate_hz: 125         # one setpoint every 8 ms, the EC controller's cycle
   rpc_timeout_ms: 500          # timeout of every JSON-RPC call
-  tt_lookahead_ms: 40          # transparent transmission: controller-side smoothing window (10..1000 ms)
+  tt_lookahead_ms: 24          # transparent transmission: controller-side smoothing window (10..1000 ms); 3 points at 8 ms
   tt_smoothness: 0.1           # transparent transmission: smoothing gain (0..1)
   tt_response_enable: false    # false: the controller does not answer streamed points (throughput)
   home_joints_deg: [0, -90, 90, -90, -90, 0]   # approach/retract home, joint angles (deg)
@@ -90,6 +90,7 @@ tracking:
   switch_probability: 0.005    # multi-model: chance per camera frame that the board changes model
   blend_ms: 0                  # spread each new estimate's correction over this long (0: at once; the smoother spreads it)
   velocity_decay_ms: 300       # the prediction lets the board's velocity decay with this time constant (a push ends); 0 = constant velocity
+  measure_arm_delay: true      # predict the board by the arm's delay measured from its feedback (else the arm model's)
 
 dmp:
   alpha_y: 25                  # spring gain

@@ -362,6 +362,10 @@ pub struct TrackingConfig {
     /// The prediction to the command time assumes the board's velocity decays with this time
     /// constant, ms (a person's push ends rather than going on); 0 = constant velocity.
     pub velocity_decay_ms: f64,
+    /// Measure the arm's delay (setpoint → joints there) from its feedback while it writes and
+    /// predict the board that far ahead, instead of the delay the arm's model gives (used until
+    /// the arm has moved enough to measure it).
+    pub measure_arm_delay: bool,
 }
 
 /// DMP integrator.
@@ -523,7 +527,7 @@ impl Default for RobotConfig {
             monitor_port: 8056,
             control_rate_hz: 125.0,
             rpc_timeout_ms: 500,
-            tt_lookahead_ms: 40.0,
+            tt_lookahead_ms: 24.0,
             tt_smoothness: 0.1,
             tt_response_enable: false,
             home_joints_deg: [0.0, -90.0, 90.0, -90.0, -90.0, 0.0],
@@ -627,6 +631,7 @@ impl Default for TrackingConfig {
             switch_probability: 0.005,
             blend_ms: 0.0,
             velocity_decay_ms: 300.0,
+            measure_arm_delay: true,
         }
     }
 }

@@ -14,6 +14,7 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use super::arm_delay::ArmDelayEstimator;
 use super::plan::{Plan, SegmentKind};
 use super::safety::{HoldCause, Safety, SafetyEvent, SafetyState, StopCause, Transition};
 use crate::arm::JointsRad;
@@ -87,6 +88,10 @@ pub struct TickOutcome {
     pub state: SafetyState,
     /// Transitions during this tick.
     pub transitions: Vec<Transition>,
+    /// The arm's delay as measured so far, ms (`None`: not measured yet, the model's is used).
+    pub arm_delay_ms: Option<f64>,
+    /// This tick's setpoint was left unsent to shorten the arm's queue.
+    pub trimmed: bool,
 }
 
 /// Errors setting up a controller.
@@ -100,13 +105,29 @@ pub enum ControlError {
     Dmp(#[from] crate::dmp::DmpError),
 }
 
+/// Most setpoints left unsent in a session to shorten the arm's queue.
+pub const MAX_BUFFER_TRIMS: u32 = 3;
+
+/// State of the queue trimming (see [`Controller::set_buffer_trim`]).
+#[derive(Debug, Clone)]
+struct BufferTrim {
+    expected_delay_s: f64,
+    last_s: f64,
+    count: u32,
+}
+
 /// The control loop's state between ticks.
 pub struct Controller {
     skill: Skill,
     plan: Plan,
     mode: SessionMode,
     predict: bool,
+    /// The prediction's look-ahead from the model: period + arm lag + smoother lag, s.
     lookahead_s: f64,
+    /// The arm's delay measured from its feedback, when the profile asks for it.
+    arm_delay: Option<ArmDelayEstimator>,
+    /// Keeping a buffering controller's queue short, when the arm has one.
+    trim: Option<BufferTrim>,
     period_s: f64,
     loss_timeout_s: f64,
     max_speed_mm_s: f64,
@@ -198,6 +219,8 @@ impl Controller {
             mode: profile.session.mode,
             predict: profile.tracking.predict,
             lookahead_s: period_s + 2.0 / (std::f64::consts::TAU * profile.tracking.smoothing_hz),
+            arm_delay: profile.tracking.measure_arm_delay.then(|| ArmDelayEstimator::new(period_s)),
+            trim: None,
             period_s,
             loss_timeout_s: profile.tracking.loss_timeout_ms / 1000.0,
             max_speed_mm_s: profile.tracking.max_board_speed_mm_s,
@@ -228,9 +251,59 @@ impl Controller {
         })
     }
 
-    /// Extra time the board estimate is predicted beyond the command time, s (the arm's lag).
+    /// Extra time the board estimate is predicted beyond the command time, s (the arm's lag, as
+    /// modelled); used until the arm's delay has been measured, if the profile measures it.
     pub fn set_lookahead_s(&mut self, lookahead_s: f64) {
         self.lookahead_s = self.period_s + lookahead_s.max(0.0) + 2.0 / self.smooth_omega;
+    }
+
+    /// For an arm that queues the streamed points (the Elite EC's transparent transmission):
+    /// `expected_delay_s` is its delay with the queue at its prefill depth, s. When the measured
+    /// delay is over it by more than 0.6 of a period, the queue holds a point too many (a late
+    /// tick or a burst at the start sent two at once, and the controller plays one per period,
+    /// so the extra point stays and delays everything after it by a period): one setpoint is
+    /// then left unsent while the pen is up, which the queue absorbs as one skipped sample
+    /// of the travel. At most [`MAX_BUFFER_TRIMS`] per session, at least a second apart, each
+    /// followed by a fresh measurement; needs `tracking.measure_arm_delay`.
+    pub fn set_buffer_trim(&mut self, expected_delay_s: f64) {
+        self.trim = Some(BufferTrim { expected_delay_s, last_s: f64::NEG_INFINITY, count: 0 });
+    }
+
+    /// Setpoints left unsent so far to shorten the arm's queue (see [`Self::set_buffer_trim`]).
+    pub fn buffer_trims(&self) -> u32 {
+        self.trim.as_ref().map_or(0, |t| t.count)
+    }
+
+    /// Whether this tick's setpoint is to be left unsent to shorten the arm's queue.
+    fn trim_now(&mut self, t_s: f64, pen: PenState) -> bool {
+        let (Some(trim), Some(est)) = (self.trim.as_mut(), self.arm_delay.as_mut()) else { return false };
+        let Some(d) = est.delay_s() else { return false };
+        if pen != PenState::Up
+            || trim.count >= MAX_BUFFER_TRIMS
+            || t_s - trim.last_s < 1.0
+            || d <= trim.expected_delay_s + 0.6 * self.period_s
+        {
+            return false;
+        }
+        trim.count += 1;
+        trim.last_s = t_s;
+        est.restart();
+        true
+    }
+
+    /// The arm's delay measured from its feedback (setpoint's tick → joints there), s, if the
+    /// profile measures it and the arm has moved enough to tell.
+    pub fn measured_arm_delay_s(&self) -> Option<f64> {
+        self.arm_delay.as_ref().and_then(ArmDelayEstimator::delay_s)
+    }
+
+    /// How far ahead of the tick the board pose is predicted, s: the measured arm delay plus the
+    /// smoother's lag, else the model's look-ahead.
+    fn horizon_s(&self) -> f64 {
+        match self.measured_arm_delay_s() {
+            Some(d) => d + 2.0 / self.smooth_omega,
+            None => self.lookahead_s,
+        }
     }
 
     /// The safety state.
@@ -310,6 +383,9 @@ impl Controller {
         }
         if let Some(fault) = arm.and_then(|a| a.fault.clone()) {
             self.stop(t_s, StopCause::ArmFault(fault), &mut tr);
+        }
+        if let (Some(est), Some(fb)) = (self.arm_delay.as_mut(), arm) {
+            est.observe(t_s - fb.age_s, &fb.joints_rad);
         }
 
         // Tracking health.
@@ -407,7 +483,10 @@ impl Controller {
             pen,
             state: state.clone(),
             transitions: Vec::new(),
+            arm_delay_ms: None,
+            trimmed: false,
         };
+        let mut computed = None;
         if matches!(state, SafetyState::Writing | SafetyState::Holding { .. }) {
             // The stroke's acceleration and the board correction's are each within budget, but
             // their sum may not be: shape the pen point to stay under the limit (95 %) rather
@@ -428,11 +507,19 @@ impl Controller {
                     Ok(()) => {
                         self.last_joints = q;
                         self.last_board_mm = board_pt;
-                        out.setpoint_rad = Some(q);
+                        computed = Some(q);
+                        out.trimmed = self.trim_now(t_s, pen);
+                        if !out.trimmed {
+                            out.setpoint_rad = Some(q);
+                        }
                     }
                 },
             }
         }
+        if let Some(est) = self.arm_delay.as_mut() {
+            est.record_setpoint(t_s, computed.as_ref());
+        }
+        out.arm_delay_ms = self.measured_arm_delay_s().map(|d| d * 1000.0);
         out.state = self.safety.state().clone();
         out.transitions = tr;
         out
@@ -441,11 +528,12 @@ impl Controller {
     /// The board pose for this tick: predicted to the command time (unless holding or
     /// prediction is off), blended smoothly from the previous estimate after a new one.
     fn board_pose(&mut self, t_s: f64, estimate: &BoardEstimate, holding: bool) -> Isometry3<f64> {
+        let horizon_s = self.horizon_s();
         let at = |e: &BoardEstimate| {
             if holding || !self.predict {
                 e.base_from_board
             } else {
-                e.predict_decaying(t_s + self.lookahead_s, self.velocity_decay_s)
+                e.predict_decaying(t_s + horizon_s, self.velocity_decay_s)
             }
         };
         if self.blend_s > 0.0
@@ -462,7 +550,7 @@ impl Controller {
                     let (a, b) = (at(&old), at(&prev));
                     let mut e = prev;
                     e.base_from_board = a.lerp_slerp(&b, w);
-                    e.stamp_s = if holding || !self.predict { prev.stamp_s } else { t_s + self.lookahead_s };
+                    e.stamp_s = if holding || !self.predict { prev.stamp_s } else { t_s + horizon_s };
                     // The origin's velocity as the twist has turned it by the new stamp.
                     e.linear_velocity_mm_s = prev.predicted(e.stamp_s).linear_velocity_mm_s;
                     e.angular_velocity_rad_s = prev.angular_velocity_rad_s;

@@ -203,6 +203,13 @@ pub fn approach_joints(profile: &Profile, skill: &Skill, from: &JointsRad) -> Re
     }
 }
 
+/// How long after each control tick's deadline the arm task takes the queued setpoints. The
+/// control thread does not wake the arm task (a cross-thread wake-up is a system call, 5–20 µs of
+/// the tick here, 30–60 µs at its 99th percentile); the arm task runs on its own timer this far
+/// behind the ticks (tokio's timer has 1 ms resolution), and the board prediction looks this much
+/// further ahead. A tick later than this leaves its setpoint for the next pick-up, which sends both.
+pub const ARM_HANDOFF_OFFSET: Duration = Duration::from_millis(1);
+
 /// The delay from a streamed setpoint to the arm being there, s, for the board prediction:
 /// the sim arm's lag, or for the Elite EC the transparent-transmission look-ahead less the
 /// averaging window's centre (the controller averages each point with the queued ones after it).
@@ -268,6 +275,8 @@ fn record(
         true_base_from_board: truth.map(|t| t.base_from_board),
         true_board: truth,
         transitions: o.transitions,
+        arm_delay_ms: o.arm_delay_ms,
+        trimmed: o.trimmed,
     }
 }
 
@@ -760,6 +769,10 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
     arm.start_streaming(period).await?;
     let start = arm.latest_state().map_or(target, |s| s.joints_rad);
     let mut ctrl = controller(profile, skill, start)?;
+    ctrl.set_lookahead_s(arm_lag_s(profile) + ARM_HANDOFF_OFFSET.as_secs_f64());
+    if matches!(profile.robot.kind, RobotKind::EliteEc | RobotKind::EliteEcEmulated) {
+        ctrl.set_buffer_trim(arm_lag_s(profile) + ARM_HANDOFF_OFFSET.as_secs_f64());
+    }
     let kin = kinematics(profile)?;
     let mut world = World::new(profile, opts)?;
     let h = header(profile, skill, opts);
@@ -792,23 +805,28 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
             });
         };
         publish(&arm, None);
-        let mut poll = tokio::time::interval(Duration::from_secs_f64(period));
+        // The control thread only queues its setpoints (no waker is registered, so its tick never
+        // pays for waking this task); they are taken on this task's own timer, a fixed offset after
+        // each control tick, and sent in order.
+        let first = tokio::time::Instant::from_std(epoch + ARM_HANDOFF_OFFSET);
+        let mut poll = tokio::time::interval_at(first, Duration::from_secs_f64(period));
         poll.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-        loop {
-            tokio::select! {
-                sp = sp_rx.recv() => match sp {
-                    Some(q) => {
+        'session: loop {
+            poll.tick().await;
+            loop {
+                match sp_rx.try_recv() {
+                    Ok(q) => {
                         if let Err(e) = arm.stream(q).await {
                             tracing::warn!(error = %e, "arm stream failed");
                             publish(&arm, Some(Controller::stop_cause_of(&e)));
-                            break;
+                            break 'session;
                         }
-                        publish(&arm, None);
                     }
-                    None => break,
-                },
-                _ = poll.tick() => publish(&arm, None),
+                    Err(mpsc::error::TryRecvError::Empty) => break,
+                    Err(mpsc::error::TryRecvError::Disconnected) => break 'session,
+                }
             }
+            publish(&arm, None);
         }
         let _ = arm.stop_streaming().await;
         let _ = arm.stop().await;
@@ -974,5 +992,82 @@ fn sleep_until(deadline: Instant) {
     }
     while Instant::now() < deadline {
         std::hint::spin_loop();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::VecDeque;
+
+    use super::*;
+
+    /// A 2-stroke skill (一, 丨) in a 100 px box.
+    fn skill(p: &Profile) -> Skill {
+        let strokes = vec![
+            vec![[10.0, 20.0], [50.0, 22.0], [90.0, 20.0]],
+            vec![[50.0, 5.0], [51.0, 50.0], [50.0, 95.0]],
+        ];
+        Skill::from_strokes_px(&strokes, &[], [0.0, 0.0, 100.0, 100.0], p).expect("a skill")
+    }
+
+    /// Runs a controller against an arm that queues the sent setpoints behind `queue` points and
+    /// plays one per tick (a setpoint shows in the feedback `queue + 1` ticks after its own),
+    /// perfect tracking; returns the ticks' (pen, trimmed, measured delay ms).
+    fn run_queue(queue: usize, expected_delay_s: f64) -> Vec<(PenState, bool, Option<f64>)> {
+        let p = Profile::sim();
+        let sk = skill(&p);
+        let start = approach_joints(&p, &sk, &home_joints(&p)).expect("approach");
+        let mut ctrl = controller(&p, &sk, start).expect("controller");
+        ctrl.set_buffer_trim(expected_delay_s);
+        let nominal = p.board.base_from_board.isometry();
+        let kin = kinematics(&p).expect("kinematics");
+        let period = p.control_period_s();
+        let mut fifo: VecDeque<JointsRad> = std::iter::repeat_n(start, queue).collect();
+        let mut joints = start;
+        let mut out = Vec::new();
+        for tick in 0..4000 {
+            let t = tick as f64 * period;
+            let fb = ArmFeedback {
+                joints_rad: joints,
+                base_from_flange: kin.base_from_flange(&joints),
+                age_s: 0.0,
+                fault: None,
+            };
+            let cmds = if tick == 0 { vec![OperatorCommand::Arm, OperatorCommand::Start] } else { vec![] };
+            let o = ctrl.tick(t, &BoardEstimate::exact(nominal, t), Some(&fb), &cmds);
+            out.push((o.pen, o.trimmed, o.arm_delay_ms));
+            if let Some(q) = o.setpoint_rad {
+                fifo.push_back(q);
+            }
+            // One point played per period; an empty queue holds.
+            if let Some(q) = fifo.pop_front() {
+                joints = q;
+            }
+            if o.state.is_stopped() {
+                break;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_queue_a_point_too_long_is_trimmed_once_with_the_pen_up() {
+        let period = Profile::sim().control_period_s();
+        // Four points queued where three were expected.
+        let ticks = run_queue(4, 4.0 * period);
+        let trims: Vec<_> = ticks.iter().filter(|t| t.1).collect();
+        assert_eq!(trims.len(), 1, "one trim");
+        assert!(trims.iter().all(|t| t.0 == PenState::Up), "trimmed only with the pen up");
+        let last = ticks.iter().rev().find_map(|t| t.2).expect("a measured delay");
+        assert!((last - 4.0 * period * 1000.0).abs() < 1.5, "delay after the trim {last} ms");
+    }
+
+    #[test]
+    fn a_queue_at_its_expected_depth_is_left_alone() {
+        let period = Profile::sim().control_period_s();
+        let ticks = run_queue(3, 4.0 * period);
+        assert!(ticks.iter().all(|t| !t.1), "no trim");
+        let last = ticks.iter().rev().find_map(|t| t.2).expect("a measured delay");
+        assert!((last - 4.0 * period * 1000.0).abs() < 1.5, "measured {last} ms");
     }
 }

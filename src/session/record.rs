@@ -112,6 +112,12 @@ pub struct TickRecord {
     /// Safety transitions in this tick.
     #[serde(skip_serializing_if = "Vec::is_empty", default)]
     pub transitions: Vec<Transition>,
+    /// The arm's delay as measured so far (setpoint's tick → joints there), ms.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub arm_delay_ms: Option<f64>,
+    /// The setpoint was left unsent to shorten the arm's queue.
+    #[serde(skip_serializing_if = "std::ops::Not::not", default)]
+    pub trimmed: bool,
 }
 
 /// A line of the log.
@@ -263,6 +269,12 @@ pub struct Report {
     pub compute_p99_us: f64,
     /// Ticks dropped by the recorder channel.
     pub dropped_ticks: u64,
+    /// The arm's delay last measured in the session, ms (`None`: not measured).
+    #[serde(default)]
+    pub arm_delay_ms: Option<f64>,
+    /// Setpoints left unsent to shorten the arm's queue.
+    #[serde(default)]
+    pub buffer_trims: usize,
 }
 
 /// Distance from `p` to the polyline `path`, mm.
@@ -403,6 +415,8 @@ pub fn report(log: &Log) -> Report {
         jitter_max_us: late.iter().copied().fold(0.0, f64::max),
         compute_p99_us: percentile(&compute, 0.99),
         dropped_ticks: log.end.as_ref().map_or(0, |(_, d)| *d),
+        arm_delay_ms: log.ticks.iter().rev().find_map(|t| t.arm_delay_ms),
+        buffer_trims: log.ticks.iter().filter(|t| t.trimmed).count(),
     }
 }
 
@@ -440,6 +454,9 @@ impl Report {
             "  tick jitter p99 {:.0} µs (max {:.0} µs), compute p99 {:.1} µs, dropped {}\n",
             self.jitter_p99_us, self.jitter_max_us, self.compute_p99_us, self.dropped_ticks
         ));
+        if let Some(d) = self.arm_delay_ms {
+            s.push_str(&format!("  arm delay {d:.1} ms (measured), queue trims {}\n", self.buffer_trims));
+        }
         s.push_str(&format!("  end: {}\n", state_text(&self.final_state)));
         s
     }
