@@ -8,18 +8,17 @@
 //! the EC emulator the delay measured this way ranged over 28.5–35.5 ms in five runs of the same
 //! session while the model says 24.9 ms, and the pen error grew with the mismatch.
 //!
-//! Method: for every candidate delay on a 1 ms grid, the squared joint distance between the
-//! measured joints and the setpoint history interpolated that long before the measurement,
-//! averaged with exponential forgetting; the estimate is the minimum, refined by a parabola
-//! through its neighbours. While the arm is nearly still the cost curve is flat and the
-//! estimate is not updated. No allocation after construction.
+//! Method: for every candidate delay on a 1 ms grid up to a maximum, the squared joint distance
+//! between the measured joints and the setpoint history interpolated that long before the
+//! measurement, averaged with exponential forgetting; the estimate is the minimum, refined by a
+//! parabola through its neighbours. While the arm is nearly still the cost curve is flat and the
+//! estimate is kept, not updated; a minimum at either end of the range is no estimate (the true
+//! delay may lie beyond it). No allocation after construction.
 
 use std::collections::VecDeque;
 
 use crate::arm::JointsRad;
 
-/// Longest delay considered, s.
-pub const MAX_ARM_DELAY_S: f64 = 0.080;
 /// Grid step of the candidate delays, s.
 const STEP_S: f64 = 0.001;
 /// Forgetting time constant of the cost curve, s.
@@ -34,8 +33,11 @@ const CONTRAST: f64 = 0.25;
 #[derive(Debug, Clone)]
 pub struct ArmDelayEstimator {
     period_s: f64,
-    /// Setpoints of consecutive ticks, newest last.
+    /// Longest delay considered, s.
+    max_delay_s: f64,
+    /// Setpoints of consecutive ticks, newest last, at most `history_len`.
     history: VecDeque<JointsRad>,
+    history_len: usize,
     /// Tick time of the newest setpoint in `history`, s.
     newest_t_s: f64,
     /// Forgetting-averaged squared joint error per candidate delay, rad².
@@ -45,21 +47,28 @@ pub struct ArmDelayEstimator {
     /// Time covered by the measurements since the (re)start, s.
     observed_s: f64,
     estimate_s: Option<f64>,
+    /// `estimate_s` comes from the measurements since the (re)start.
+    measured: bool,
 }
 
 impl ArmDelayEstimator {
-    /// An estimator for setpoints every `period_s` seconds.
-    pub fn new(period_s: f64) -> Self {
+    /// An estimator for setpoints every `period_s` seconds and delays up to `max_delay_s`
+    /// (clamped to 10 ms .. 1 s).
+    pub fn new(period_s: f64, max_delay_s: f64) -> Self {
         let period_s = period_s.max(1e-4);
-        let cap = (MAX_ARM_DELAY_S / period_s).ceil() as usize + 3;
+        let max_delay_s = max_delay_s.clamp(0.01, 1.0);
+        let history_len = (max_delay_s / period_s).ceil() as usize + 3;
         Self {
             period_s,
-            history: VecDeque::with_capacity(cap),
+            max_delay_s,
+            history: VecDeque::with_capacity(history_len),
+            history_len,
             newest_t_s: f64::NEG_INFINITY,
-            cost: vec![0.0; (MAX_ARM_DELAY_S / STEP_S).round() as usize + 1],
+            cost: vec![0.0; (max_delay_s / STEP_S).round() as usize + 1],
             last_measured_s: f64::NEG_INFINITY,
             observed_s: 0.0,
             estimate_s: None,
+            measured: false,
         }
     }
 
@@ -73,7 +82,7 @@ impl ArmDelayEstimator {
         if !self.history.is_empty() && (t_s - self.newest_t_s - self.period_s).abs() > 0.25 * self.period_s {
             self.history.clear();
         }
-        if self.history.len() == self.history.capacity() {
+        if self.history.len() >= self.history_len {
             self.history.pop_front();
         }
         self.history.push_back(*q);
@@ -95,7 +104,7 @@ impl ArmDelayEstimator {
             return;
         }
         let oldest_t_s = self.newest_t_s - (n - 1) as f64 * self.period_s;
-        if measured_s - MAX_ARM_DELAY_S < oldest_t_s || measured_s > self.newest_t_s + self.period_s {
+        if measured_s - self.max_delay_s < oldest_t_s || measured_s > self.newest_t_s + self.period_s {
             return; // the history does not span every candidate yet
         }
         let dt = if self.last_measured_s.is_finite() { measured_s - self.last_measured_s } else { 0.0 };
@@ -121,24 +130,34 @@ impl ArmDelayEstimator {
             return;
         }
         let i = best.0;
+        if i == 0 || i + 1 == self.cost.len() {
+            return; // at an end of the range: the delay may lie beyond it
+        }
         let mut d = i as f64 * STEP_S;
-        if i > 0 && i + 1 < self.cost.len() {
-            let (l, m, r) = (self.cost[i - 1], self.cost[i], self.cost[i + 1]);
-            let curv = l - 2.0 * m + r;
-            if curv > 0.0 {
-                d += (0.5 * (l - r) / curv).clamp(-0.5, 0.5) * STEP_S;
-            }
+        let (l, m, r) = (self.cost[i - 1], self.cost[i], self.cost[i + 1]);
+        let curv = l - 2.0 * m + r;
+        if curv > 0.0 {
+            d += (0.5 * (l - r) / curv).clamp(-0.5, 0.5) * STEP_S;
         }
         self.estimate_s = Some(d);
+        self.measured = true;
     }
 
-    /// Forgets the measurement (after the delay was changed on purpose); the setpoint history
-    /// is kept.
-    pub fn restart(&mut self) {
+    /// Starts measuring afresh after the delay was shortened on purpose by `shift_s` (s): the
+    /// estimate becomes the old one less the shift until new measurements replace it; the
+    /// setpoint history is kept.
+    pub fn restart(&mut self, shift_s: f64) {
         self.cost.iter_mut().for_each(|c| *c = 0.0);
         self.last_measured_s = f64::NEG_INFINITY;
         self.observed_s = 0.0;
-        self.estimate_s = None;
+        self.estimate_s = self.estimate_s.map(|d| (d - shift_s).max(0.0));
+        self.measured = false;
+    }
+
+    /// Whether [`Self::delay_s`] comes from measurements since the last (re)start (else it is
+    /// the shifted estimate from before it, or none).
+    pub fn is_measured(&self) -> bool {
+        self.measured
     }
 
     /// The measured delay, s, once the arm has moved enough to tell.
@@ -162,7 +181,7 @@ mod tests {
 
     fn run(true_delay_s: f64, seconds: f64) -> ArmDelayEstimator {
         let period = 0.008;
-        let mut e = ArmDelayEstimator::new(period);
+        let mut e = ArmDelayEstimator::new(period, 0.08);
         let ticks = (seconds / period) as usize;
         for k in 0..ticks {
             let t = k as f64 * period;
@@ -184,7 +203,7 @@ mod tests {
 
     #[test]
     fn a_still_arm_gives_no_estimate() {
-        let mut e = ArmDelayEstimator::new(0.008);
+        let mut e = ArmDelayEstimator::new(0.008, 0.08);
         for k in 0..400 {
             let t = k as f64 * 0.008;
             e.record_setpoint(t, Some(&[0.1; 6]));
@@ -204,9 +223,24 @@ mod tests {
     }
 
     #[test]
+    fn a_delay_beyond_the_range_gives_no_estimate() {
+        assert_eq!(run(0.095, 3.0).delay_s(), None);
+    }
+
+    #[test]
+    fn a_restart_shifts_the_estimate_until_measured_again() {
+        let mut e = run(0.03, 2.0);
+        let before = e.delay_s().expect("an estimate");
+        assert!(e.is_measured());
+        e.restart(0.008);
+        assert!(!e.is_measured());
+        assert!((e.delay_s().expect("kept") - (before - 0.008)).abs() < 1e-12);
+    }
+
+    #[test]
     fn the_estimate_follows_a_change_of_delay() {
         let period = 0.008;
-        let mut e = ArmDelayEstimator::new(period);
+        let mut e = ArmDelayEstimator::new(period, 0.08);
         for k in 0..1500 {
             let t = k as f64 * period;
             let d = if t < 4.0 { 0.020 } else { 0.032 };

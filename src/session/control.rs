@@ -31,7 +31,7 @@ pub struct ArmFeedback {
     pub joints_rad: JointsRad,
     /// Measured flange pose, base frame (mm).
     pub base_from_flange: Isometry3<f64>,
-    /// Age of the state when the tick read it, s.
+    /// Age of the state at the tick's deadline (since the arm's packet was received), s.
     pub age_s: f64,
     /// Fault the arm reports, if any.
     pub fault: Option<String>,
@@ -105,15 +105,28 @@ pub enum ControlError {
     Dmp(#[from] crate::dmp::DmpError),
 }
 
-/// Most setpoints left unsent in a session to shorten the arm's queue.
-pub const MAX_BUFFER_TRIMS: u32 = 3;
+/// Most setpoints left unsent in a session to shorten the arm's queue (below the Elite EC's
+/// 3-point prefill at the 24 ms look-ahead, so trims alone never empty it).
+pub const MAX_BUFFER_TRIMS: u32 = 2;
+
+/// A setpoint is left unsent only while the pen tip's speed (base frame) is under this fraction
+/// of the acceleration limit times a period: the skipped sample then adds at most this fraction
+/// of the limit to the commanded acceleration.
+pub const TRIM_ACCEL_FRACTION: f64 = 0.05;
 
 /// State of the queue trimming (see [`Controller::set_buffer_trim`]).
 #[derive(Debug, Clone)]
 struct BufferTrim {
+    /// The arm's delay with its queue at the prefill depth, s.
     expected_delay_s: f64,
+    /// Session time of the last trim, s.
     last_s: f64,
+    /// Trims so far.
     count: u32,
+    /// The measured delay before the last trim, s, until a fresh measurement checks it.
+    before_s: Option<f64>,
+    /// A trim did not shorten the delay: no more trims.
+    disabled: bool,
 }
 
 /// The control loop's state between ticks.
@@ -128,6 +141,8 @@ pub struct Controller {
     arm_delay: Option<ArmDelayEstimator>,
     /// Keeping a buffering controller's queue short, when the arm has one.
     trim: Option<BufferTrim>,
+    /// The previous tick's commanded pen tip, base frame (mm), if it computed one.
+    prev_tool_base_mm: Option<Point3<f64>>,
     period_s: f64,
     loss_timeout_s: f64,
     max_speed_mm_s: f64,
@@ -219,8 +234,12 @@ impl Controller {
             mode: profile.session.mode,
             predict: profile.tracking.predict,
             lookahead_s: period_s + 2.0 / (std::f64::consts::TAU * profile.tracking.smoothing_hz),
-            arm_delay: profile.tracking.measure_arm_delay.then(|| ArmDelayEstimator::new(period_s)),
+            arm_delay: profile
+                .tracking
+                .measure_arm_delay
+                .then(|| ArmDelayEstimator::new(period_s, 2.0 * period_s + 0.05)),
             trim: None,
+            prev_tool_base_mm: None,
             period_s,
             loss_timeout_s: profile.tracking.loss_timeout_ms / 1000.0,
             max_speed_mm_s: profile.tracking.max_board_speed_mm_s,
@@ -253,41 +272,63 @@ impl Controller {
 
     /// Extra time the board estimate is predicted beyond the command time, s (the arm's lag, as
     /// modelled); used until the arm's delay has been measured, if the profile measures it.
+    /// The measured delay is searched up to twice the modelled one plus two periods.
     pub fn set_lookahead_s(&mut self, lookahead_s: f64) {
         self.lookahead_s = self.period_s + lookahead_s.max(0.0) + 2.0 / self.smooth_omega;
+        if self.arm_delay.is_some() {
+            let max_s = (2.0 * (lookahead_s.max(0.0) + self.period_s)).max(0.04);
+            self.arm_delay = Some(ArmDelayEstimator::new(self.period_s, max_s));
+        }
     }
 
     /// For an arm that queues the streamed points (the Elite EC's transparent transmission):
-    /// `expected_delay_s` is its delay with the queue at its prefill depth, s. When the measured
-    /// delay is over it by more than 0.6 of a period, the queue holds a point too many (a late
-    /// tick or a burst at the start sent two at once, and the controller plays one per period,
-    /// so the extra point stays and delays everything after it by a period): one setpoint is
-    /// then left unsent while the pen is up, which the queue absorbs as one skipped sample
-    /// of the travel. At most [`MAX_BUFFER_TRIMS`] per session, at least a second apart, each
-    /// followed by a fresh measurement; needs `tracking.measure_arm_delay`.
+    /// `expected_delay_s` is its delay with the queue at its prefill depth, s (the modelled lag
+    /// and the hand-off, without the model look-ahead's extra period). When the measured delay
+    /// is over it by more than 0.6 of a period, the queue holds a point too many (a late tick or
+    /// a burst at the start sent two at once, and the controller plays one per period, so the
+    /// extra point stays and delays everything after it by a period): one setpoint is then left
+    /// unsent, while writing with the pen up and the pen tip nearly at rest in the base frame
+    /// (under [`TRIM_ACCEL_FRACTION`] of the acceleration limit times a period, so the skipped
+    /// sample is a step of a few hundredths of a mm). At most [`MAX_BUFFER_TRIMS`] per session,
+    /// at least a second apart; after a trim the delay is measured afresh, and if it did not fall
+    /// by half a period there is no further trim. Needs `tracking.measure_arm_delay`.
     pub fn set_buffer_trim(&mut self, expected_delay_s: f64) {
-        self.trim = Some(BufferTrim { expected_delay_s, last_s: f64::NEG_INFINITY, count: 0 });
+        self.trim = Some(BufferTrim {
+            expected_delay_s,
+            last_s: f64::NEG_INFINITY,
+            count: 0,
+            before_s: None,
+            disabled: false,
+        });
     }
 
-    /// Setpoints left unsent so far to shorten the arm's queue (see [`Self::set_buffer_trim`]).
-    pub fn buffer_trims(&self) -> u32 {
-        self.trim.as_ref().map_or(0, |t| t.count)
-    }
-
-    /// Whether this tick's setpoint is to be left unsent to shorten the arm's queue.
-    fn trim_now(&mut self, t_s: f64, pen: PenState) -> bool {
+    /// Whether this tick's setpoint is to be left unsent to shorten the arm's queue; `tool_speed_mm_s`
+    /// is the pen tip's commanded speed in the base frame, mm/s.
+    fn trim_now(&mut self, t_s: f64, pen: PenState, tool_speed_mm_s: f64) -> bool {
+        let writing = matches!(self.safety.state(), SafetyState::Writing) && self.pending_stop.is_none();
+        let period = self.period_s;
+        let max_speed = TRIM_ACCEL_FRACTION * self.limits.config().max_tool_accel_mm_s2 * period;
         let (Some(trim), Some(est)) = (self.trim.as_mut(), self.arm_delay.as_mut()) else { return false };
-        let Some(d) = est.delay_s() else { return false };
-        if pen != PenState::Up
+        let Some(d) = est.delay_s().filter(|_| est.is_measured()) else { return false };
+        if let Some(before) = trim.before_s.take()
+            && before - d < 0.5 * period
+        {
+            trim.disabled = true; // the excess was not a queued point
+        }
+        if trim.disabled
+            || !writing
+            || pen != PenState::Up
+            || tool_speed_mm_s > max_speed
             || trim.count >= MAX_BUFFER_TRIMS
             || t_s - trim.last_s < 1.0
-            || d <= trim.expected_delay_s + 0.6 * self.period_s
+            || d <= trim.expected_delay_s + 0.6 * period
         {
             return false;
         }
         trim.count += 1;
         trim.last_s = t_s;
-        est.restart();
+        trim.before_s = Some(d);
+        est.restart(period);
         true
     }
 
@@ -498,6 +539,9 @@ impl Controller {
                 pose.rotation * self.board_from_tool_rot,
             );
             out.tool_base_mm = Some([tool.x, tool.y, tool.z]);
+            let tool_speed_mm_s =
+                self.prev_tool_base_mm.map_or(f64::INFINITY, |p| (tool - p).norm() / self.period_s);
+            self.prev_tool_base_mm = Some(tool);
             match self.kin.ik(&tcp, &self.last_joints) {
                 Err(e) => {
                     self.stop(t_s, StopCause::LimitViolation(format!("no inverse kinematics: {e}")), &mut tr)
@@ -508,13 +552,16 @@ impl Controller {
                         self.last_joints = q;
                         self.last_board_mm = board_pt;
                         computed = Some(q);
-                        out.trimmed = self.trim_now(t_s, pen);
+                        out.trimmed = self.trim_now(t_s, pen, tool_speed_mm_s);
                         if !out.trimmed {
                             out.setpoint_rad = Some(q);
                         }
                     }
                 },
             }
+        }
+        if computed.is_none() {
+            self.prev_tool_base_mm = None;
         }
         if let Some(est) = self.arm_delay.as_mut() {
             est.record_setpoint(t_s, computed.as_ref());

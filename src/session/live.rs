@@ -573,7 +573,7 @@ pub fn run_simulated(
 /// What the arm task shares with the control thread.
 #[derive(Debug, Clone, Default)]
 struct ArmLink {
-    state: Option<(ArmState, Instant)>,
+    state: Option<ArmState>,
     failure: Option<StopCause>,
 }
 
@@ -787,6 +787,9 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
     let camera_thread = world.offload_camera(epoch, truth_rx.clone())?;
     let (arm_tx, arm_rx) = watch::channel(ArmLink::default());
     let (sp_tx, mut sp_rx) = mpsc::channel::<JointsRad>(4);
+    // Dropped by the control thread when it ends (or panics): the arm task stops at once
+    // instead of at its next pick-up, and leaves what is still queued unsent.
+    let (done_tx, mut done_rx) = tokio::sync::oneshot::channel::<()>();
     let (cmd_tx, mut cmd_rx) = mpsc::channel::<OperatorCommand>(64);
     let (tele_tx, tele_rx) = mpsc::channel::<TickRecord>(256);
     let (status_tx, status_rx) = watch::channel(StatusSnapshot::initial(ctrl.plan().segments.len()));
@@ -797,7 +800,7 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
         let publish = |arm: &A, failure: Option<StopCause>| {
             arm_tx.send_modify(|l| {
                 if let Some(s) = arm.latest_state() {
-                    l.state = Some((s, Instant::now()));
+                    l.state = Some(s);
                 }
                 if failure.is_some() && l.failure.is_none() {
                     l.failure = failure;
@@ -812,7 +815,10 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
         let mut poll = tokio::time::interval_at(first, Duration::from_secs_f64(period));
         poll.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         'session: loop {
-            poll.tick().await;
+            tokio::select! {
+                _ = poll.tick() => {}
+                _ = &mut done_rx => break 'session,
+            }
             loop {
                 match sp_rx.try_recv() {
                     Ok(q) => {
@@ -846,7 +852,7 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
                 .borrow()
                 .state
                 .as_ref()
-                .map(|(s, _)| s.base_from_flange * flange_from_tcp * Point3::origin());
+                .map(|s| s.base_from_flange * flange_from_tcp * Point3::origin());
             let seg = status_rx_w.borrow().segment;
             let e = world.step(t, &writer_context(tip, seg));
             truth_tx.send_replace(world.board.truth());
@@ -884,6 +890,7 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
     let control = std::thread::Builder::new()
         .name("scribe-control".into())
         .spawn(move || -> Result<(SafetyState, u64), LiveError> {
+            let _done = done_tx;
             if let Err(e) = crate::arm::rt::make_current_thread_realtime(50) {
                 tracing::info!("control thread stays on the normal scheduler: {e}");
             }
@@ -901,9 +908,9 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
                 let (fb, failure) = {
                     let l = arm_rx.borrow();
                     (
-                        l.state
-                            .as_ref()
-                            .map(|(s, at)| feedback(s, woke.saturating_duration_since(*at).as_secs_f64())),
+                        l.state.as_ref().map(|s| {
+                            feedback(s, deadline.saturating_duration_since(s.received).as_secs_f64())
+                        }),
                         l.failure.clone(),
                     )
                 };
@@ -1013,7 +1020,10 @@ mod tests {
     /// Runs a controller against an arm that queues the sent setpoints behind `queue` points and
     /// plays one per tick (a setpoint shows in the feedback `queue + 1` ticks after its own),
     /// perfect tracking; returns the ticks' (pen, trimmed, measured delay ms).
-    fn run_queue(queue: usize, expected_delay_s: f64) -> Vec<(PenState, bool, Option<f64>)> {
+    fn run_queue(
+        queue: usize,
+        expected_delay_s: f64,
+    ) -> (Vec<(PenState, bool, Option<f64>)>, Vec<Point3<f64>>) {
         let p = Profile::sim();
         let sk = skill(&p);
         let start = approach_joints(&p, &sk, &home_joints(&p)).expect("approach");
@@ -1025,6 +1035,7 @@ mod tests {
         let mut fifo: VecDeque<JointsRad> = std::iter::repeat_n(start, queue).collect();
         let mut joints = start;
         let mut out = Vec::new();
+        let mut played = Vec::new();
         for tick in 0..4000 {
             let t = tick as f64 * period;
             let fb = ArmFeedback {
@@ -1042,30 +1053,38 @@ mod tests {
             // One point played per period; an empty queue holds.
             if let Some(q) = fifo.pop_front() {
                 joints = q;
+                played.push(kin.fk(&q) * Point3::origin());
             }
             if o.state.is_stopped() {
                 break;
             }
         }
-        out
+        (out, played)
     }
 
     #[test]
     fn a_queue_a_point_too_long_is_trimmed_once_with_the_pen_up() {
         let period = Profile::sim().control_period_s();
         // Four points queued where three were expected.
-        let ticks = run_queue(4, 4.0 * period);
+        let (ticks, played) = run_queue(4, 4.0 * period);
         let trims: Vec<_> = ticks.iter().filter(|t| t.1).collect();
         assert_eq!(trims.len(), 1, "one trim");
         assert!(trims.iter().all(|t| t.0 == PenState::Up), "trimmed only with the pen up");
         let last = ticks.iter().rev().find_map(|t| t.2).expect("a measured delay");
         assert!((last - 4.0 * period * 1000.0).abs() < 1.5, "delay after the trim {last} ms");
+        // The stream the arm played, skipped sample included, stays within the acceleration limit.
+        let limit = Profile::sim().robot.limits.max_tool_accel_mm_s2;
+        let worst = played
+            .windows(3)
+            .map(|w| (w[2].coords - 2.0 * w[1].coords + w[0].coords).norm() / (period * period))
+            .fold(0.0, f64::max);
+        assert!(worst <= limit, "played acceleration {worst:.0} mm/s² over {limit}");
     }
 
     #[test]
     fn a_queue_at_its_expected_depth_is_left_alone() {
         let period = Profile::sim().control_period_s();
-        let ticks = run_queue(3, 4.0 * period);
+        let (ticks, _) = run_queue(3, 4.0 * period);
         assert!(ticks.iter().all(|t| !t.1), "no trim");
         let last = ticks.iter().rev().find_map(|t| t.2).expect("a measured delay");
         assert!((last - 4.0 * period * 1000.0).abs() < 1.5, "measured {last} ms");
