@@ -209,6 +209,23 @@ fn jian_shi_pie_runs_on_past_the_kou_corner() {
 }
 
 #[test]
+fn golden_tong_pie_over_the_kou_corner_is_one_stroke() {
+    // 石 in 硐: the 撇 crosses 口's top-left corner, where 口's 竖 shares the branch below the
+    // junction with the 撇 for a few pixels. That shared ink is wider than the 撇 above, which
+    // the entry knob rule read as a 竖's pressed-in entry and left the 撇 in two pieces; the
+    // branch ends at the next junction before its far line, so the knob is not taken
+    // (trace::knob_branch_reaches, decision knob_on_shared_branch).
+    assert_golden('硐', 11);
+    let rc = load_char(&fixtures(), '硐').unwrap();
+    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
+        .unwrap();
+    assert!(
+        ex.decisions.iter().any(|d| d.rule == "knob_on_shared_branch"),
+        "硐: no knob_on_shared_branch decision"
+    );
+}
+
+#[test]
 fn golden_ju_pie_stops_at_the_shi_corner() {
     // 倨's 尸: the 撇, traced up from its tip, reaches the box's top-left corner with D (summed
     // over the whole curve) within 45° of the 横, but the skeleton turns about 95° there; the

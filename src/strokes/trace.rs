@@ -174,6 +174,15 @@ pub fn entry_knob(da: [f64; 2], wa: f64, wb: f64, dev: f64) -> Option<f64> {
     (down - up >= ENTRY_MIN_WIDER_PX).then_some(down - up)
 }
 
+/// Whether the lower branch of an entry knob is the lower stroke's own: its far line
+/// ([`branch_far_dir`], `lower_far`) exists, i.e. it runs on past the near window by at least
+/// three pixels before its next node. A shorter branch is ink two strokes share up to the next
+/// junction (石's 撇 crossing 口's top-left corner, 硐 礤 磁: 口's 竖 leaves the 撇 just below
+/// it), so its width is theirs together, not a 竖's pressed-in entry.
+pub fn knob_branch_reaches(lower_far: Option<[f64; 2]>) -> bool {
+    lower_far.is_some()
+}
+
 /// Two steep branches crossing a 横 (a junction of four branches) whose lines further out run
 /// on in line, but where the lower one bends at least this much (degrees) from its own line
 /// just outside the junction while the upper one runs straight in, are a stroke ending on the
@@ -425,6 +434,9 @@ pub struct Pairing {
     pub pairs: Vec<Vec<BranchPair>>,
     /// Pairs kept apart by an entry knob.
     pub knobs: Vec<EntryKnob>,
+    /// Pairs an entry knob would have kept apart, but whose lower branch ends within the near
+    /// window's reach ([`knob_branch_reaches`]): paired as any other.
+    pub shared: Vec<EntryKnob>,
     /// Pairs kept apart by an entry bend.
     pub bends: Vec<EntryBend>,
     /// Pairs made by the outer lines.
@@ -438,6 +450,7 @@ pub struct Pairing {
 pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut out = vec![Vec::new(); g.nodes.len()];
     let mut knobs = Vec::new();
+    let mut shared = Vec::new();
     let mut bends = Vec::new();
     let mut outers = Vec::new();
     let mut feet = Vec::new();
@@ -456,9 +469,8 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         let long: Vec<bool> =
             br.iter().map(|&e| chain_length(&g.edges[e].pixels) >= ENTRY_MIN_BRANCH_PX).collect();
         let k = br.len();
-        // The far lines only matter to the entry bend, which only looks at 4-branch junctions.
-        let far: Vec<Option<[f64; 2]>> =
-            if k == 4 { br.iter().map(|&e| branch_far_dir(g, e, n)).collect() } else { vec![None; k] };
+        // The far lines: the entry bend's (4-branch junctions) and the entry knob's reach.
+        let far: Vec<Option<[f64; 2]>> = br.iter().map(|&e| branch_far_dir(g, e, n)).collect();
         let outer: Vec<Option<[f64; 2]>> = if k == OUTER_PAIR_BRANCHES {
             br.iter().map(|&e| branch_outer_dir(g, e, n)).collect()
         } else {
@@ -477,11 +489,21 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                     continue;
                 }
                 let d = angle_between(da, [-db[0], -db[1]]);
+                let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
                 let knob = match (widths[i], widths[j]) {
                     (Some(wa), Some(wb)) if long[i] && long[j] && d < PAIR_MAX_DEG => {
                         entry_knob(da, wa, wb, d)
                     }
                     _ => None,
+                };
+                // The lower branch's width is its own only if it reaches past the near window.
+                let lower_far = if da[1] > 0.0 { far[i] } else { far[j] };
+                let knob = match knob {
+                    Some(wider_px) if !knob_branch_reaches(lower_far) => {
+                        shared.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px });
+                        None
+                    }
+                    other => other,
                 };
                 let bend = match (far[i], far[j]) {
                     (Some(fa), Some(fb))
@@ -491,7 +513,6 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                     }
                     _ => None,
                 };
-                let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
                 match (knob, bend) {
                     (Some(wider_px), _) => {
                         knobs.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px })
@@ -540,7 +561,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    Pairing { pairs: out, knobs, bends, outers, feet }
+    Pairing { pairs: out, knobs, shared, bends, outers, feet }
 }
 
 /// The foot of a turning stroke among the three branches `br` of junction `n` (`rays`: their
@@ -744,8 +765,9 @@ pub struct BasicStroke {
 /// of turning strokes ([`CornerFoot`]), which are left out.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let Pairing { pairs, knobs, bends, outers, feet } = pairing(g, dist);
+    let Pairing { pairs, knobs, shared, bends, outers, feet } = pairing(g, dist);
     log_knobs(g, &knobs, t, log);
+    log_shared_knobs(g, &shared, t, log);
     log_bends(g, &bends, t, log);
     log_outer_pairs(g, &outers, t, log);
     log_feet(g, &feet, t, log);
@@ -889,6 +911,28 @@ fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut V
                     node,
                     wider_px,
                     dev_deg
+                ),
+            )
+            .angle(k.dev_deg)
+            .distance(k.wider_px * t.scale),
+        );
+    }
+}
+
+/// Records every pair an entry knob would have kept apart but whose lower branch is shared ink.
+fn log_shared_knobs(g: &SkeletonGraph, shared: &[EntryKnob], t: &Similarity, log: &mut Vec<Decision>) {
+    for k in shared {
+        let (node, wider_px) = (k.node, k.wider_px * t.scale);
+        log.push(
+            junction_decision(
+                g,
+                k.node,
+                t,
+                "knob_on_shared_branch",
+                lazy_text!(
+                    "junction N{}: the branch below is {:.1} px wider than the one above, but it ends at the next junction within a stroke width or two: that width is two strokes' ink sharing the branch (石's 撇 over 口's corner), not an entry knob: paired as usual",
+                    node,
+                    wider_px
                 ),
             )
             .angle(k.dev_deg)
