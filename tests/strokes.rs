@@ -226,6 +226,21 @@ fn golden_tong_pie_over_the_kou_corner_is_one_stroke() {
 }
 
 #[test]
+fn golden_wan_shu_wan_gou_hook_by_the_chords() {
+    // 碗's 㔾: the skeleton rounds the 竖弯钩's corner into its hook, which turns only 49° at the
+    // joint but about 139° as whole pieces, and is longer than the paper's hook length; read
+    // from the chords it turns back (connect::turns_back) and is joined as the hook.
+    assert_strokes_found('碗', 13);
+    let rc = load_char(&fixtures(), '碗').unwrap();
+    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
+        .unwrap();
+    assert!(
+        ex.decisions.iter().any(|d| d.rule == "hook_back_by_the_chords"),
+        "碗: no hook_back_by_the_chords"
+    );
+}
+
+#[test]
 fn golden_ju_pie_stops_at_the_shi_corner() {
     // 倨's 尸: the 撇, traced up from its tip, reaches the box's top-left corner with D (summed
     // over the whole curve) within 45° of the 横, but the skeleton turns about 95° there; the

@@ -41,6 +41,15 @@ pub(crate) fn down_then_rise_left(into: [f64; 2], out: [f64; 2]) -> bool {
 /// 乚) rises off the flat end of the 弯 at only 50–60° as the joint's directions are measured.
 pub const HOOK_BACK_MIN_TURN_DEG: f64 = 50.0;
 
+/// Whether a piece turns back sharply enough from the one it hangs on to be a hook longer than
+/// the paper's hook length ([`HOOK_BACK_MIN_TURN_DEG`]): by the turn at the joint
+/// (`joint_deg`, over two stroke radii) or by the whole pieces' chords (`chord_deg`), both
+/// degrees from straight on. The skeleton rounds a 竖弯钩's corner into its hook, so the
+/// joint can turn under 50° where the pieces turn over 130° (碗's 㔾).
+pub fn turns_back(joint_deg: f64, chord_deg: f64) -> bool {
+    joint_deg.max(chord_deg) > HOOK_BACK_MIN_TURN_DEG
+}
+
 /// Smallest turn, degrees, at which `orient` takes a short end piece for a hook when it sets a
 /// stroke's direction (written last, so the stroke runs away from it). Stricter than
 /// [`HOOK_BACK_MIN_TURN_DEG`], which only decides the join: at 50° here direction accuracy
@@ -389,7 +398,13 @@ pub fn connect(
         // (the half of 田's bottom that turns off the 横折 continues through the middle vertical).
         let short = if la < lb { a } else { b };
         let tip_free = is_free_tip(g, &basics[short.basic], !short.last);
-        let back = turn > HOOK_BACK_MIN_TURN_DEG && long_in && short_back;
+        let chord_turn = {
+            let (ca, cb) = (chord_of(basics, a), chord_of(basics, b));
+            angle_between(ca, [-cb[0], -cb[1]])
+        };
+        let back = turns_back(turn, chord_turn) && long_in && short_back;
+        // Taken for a hook only by the whole pieces' turn (logged as its own rule).
+        let back_by_chords = back && turn <= HOOK_BACK_MIN_TURN_DEG && la.min(lb) >= hook_len;
         let short_hook = la.min(lb) < hook_len || (back && la.min(lb) < HOOK_BACK_RATIO * la.max(lb));
         // A 竖钩's hook may be longer, against a 竖 cut short by the strokes crossing it.
         let shu_gou = !short_hook && back && la.min(lb) < SHU_GOU_RATIO * la.max(lb) && {
@@ -768,7 +783,13 @@ pub fn connect(
         parent[ra] = rb;
         link[a.basic][a.last as usize] = Some((b, turn));
         link[b.basic][b.last as usize] = Some((a, turn));
-        let what = if hook && shu_gou {
+        let what = if hook && back_by_chords && !shu_gou {
+            let s = if la < lb { a.basic } else { b.basic };
+            format!(
+                "B{s} turns only {turn:.0}° from the other at the joint, where the skeleton rounds the corner, but {chord_turn:.0}° as whole pieces, and ends free at {:.2} of the other's length: a hook turning back (竖弯钩), joined",
+                la.min(lb) / la.max(lb)
+            )
+        } else if hook && shu_gou {
             let (s, l) = if la < lb { (a.basic, b.basic) } else { (b.basic, a.basic) };
             format!(
                 "B{s} leaves the foot of B{l}, which runs straight down, to the left and rising, and ends free; it is {:.2} of B{l}'s length (up to {SHU_GOU_RATIO}): a 竖钩's hook, joined",
@@ -809,6 +830,8 @@ pub fn connect(
                 Stage::Connect,
                 if hook && shu_gou {
                     "join_shu_gou_hook"
+                } else if hook && back_by_chords {
+                    "hook_back_by_the_chords"
                 } else if hook {
                     "join_hook"
                 } else if ti_chords {
@@ -1190,6 +1213,16 @@ mod tests {
         // Running left, or a hook up and to the side, is not this turn.
         assert!(!flat_then_up([-100.0, 5.0], [2.0, -40.0]));
         assert!(!flat_then_up([100.0, 5.0], [30.0, -40.0]));
+    }
+
+    #[test]
+    fn a_hook_turns_back_at_the_joint_or_as_whole_pieces() {
+        // 碗's 竖弯钩: 49° at the rounded joint, about 139° between the chords.
+        assert!(turns_back(49.0, 139.0));
+        assert!(turns_back(60.0, 40.0));
+        // A piece running on nearly straight both ways is no hook.
+        assert!(!turns_back(30.0, 35.0));
+        assert!(!turns_back(HOOK_BACK_MIN_TURN_DEG, HOOK_BACK_MIN_TURN_DEG));
     }
 
     #[test]
