@@ -1008,6 +1008,9 @@ mod tests {
 
     use super::*;
 
+    /// A tick as the queue tests see it: pen, trimmed, measured arm delay (ms).
+    type TickSummary = (PenState, bool, Option<f64>);
+
     /// A 2-stroke skill (一, 丨) in a 100 px box.
     fn skill(p: &Profile) -> Skill {
         let strokes = vec![
@@ -1020,10 +1023,7 @@ mod tests {
     /// Runs a controller against an arm that queues the sent setpoints behind `queue` points and
     /// plays one per tick (a setpoint shows in the feedback `queue + 1` ticks after its own),
     /// perfect tracking; returns the ticks' (pen, trimmed, measured delay ms).
-    fn run_queue(
-        queue: usize,
-        expected_delay_s: f64,
-    ) -> (Vec<(PenState, bool, Option<f64>)>, Vec<Point3<f64>>) {
+    fn run_queue(queue: usize, expected_delay_s: f64) -> (Vec<TickSummary>, Vec<Point3<f64>>) {
         let p = Profile::sim();
         let sk = skill(&p);
         let start = approach_joints(&p, &sk, &home_joints(&p)).expect("approach");
