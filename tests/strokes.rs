@@ -241,6 +241,18 @@ fn golden_wan_shu_wan_gou_hook_by_the_chords() {
 }
 
 #[test]
+fn golden_lian_pie_through_the_merged_crossing() {
+    // 奩's 大: the 撇 crosses the 横 where thinning merged two junctions, so its halves meet the
+    // crossing offset and the pairing gives neither a partner; the upper half already leans
+    // left and the pair bends left as a 撇 does (connect::pie_halves): one stroke, 14 in all.
+    assert_strokes_found('奩', 14);
+    let rc = load_char(&fixtures(), '奩').unwrap();
+    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
+        .unwrap();
+    assert!(ex.decisions.iter().any(|d| d.rule == "pie_through_crossing"), "奩: no pie_through_crossing");
+}
+
+#[test]
 fn golden_ju_pie_stops_at_the_shi_corner() {
     // 倨's 尸: the 撇, traced up from its tip, reaches the box's top-left corner with D (summed
     // over the whole curve) within 45° of the 横, but the skeleton turns about 95° there; the

@@ -173,6 +173,30 @@ fn ti_halves(ca: [f64; 2], wa: &[f64], cb: [f64; 2], wb: &[f64]) -> bool {
     diagonal(ca) && diagonal(cb) && mean(lower) > 1.3 * mean(upper)
 }
 
+/// Smallest and largest turn, degrees, of the whole pieces' chords at which [`pie_halves`] reads
+/// two unpaired pieces meeting nearly straight at a crossing as one 撇 bending left through it
+/// (奩's 大, 耂 in 者 and 老: 16–40° over the 801).
+const PIE_CROSSING_CHORD_DEG: std::ops::Range<f64> = 10.0..60.0;
+
+/// Whether two pieces meeting at a junction, with chords `ca` and `cb` pointing out of it
+/// through the joint (as [`chord_of`], image px, y down), make one 撇 that crosses a stroke
+/// there: the upper piece already runs down and to the left into the joint, the lower one
+/// leaves it down-left and the pair bends to the left (as a 撇 does) by `chord_deg` within
+/// [`PIE_CROSSING_CHORD_DEG`]. A 竖 ending on a 横 above a 撇 that starts under it (土 over 厶 in
+/// 溘, 覀 over 大 in 躚) runs straight down or to the right into the joint.
+fn pie_halves(ca: [f64; 2], cb: [f64; 2], chord_deg: f64) -> bool {
+    // The upper piece's chord points down into the joint; the lower one's, up.
+    let (upper, lower) = if ca[1] > 0.0 { (ca, cb) } else { (cb, ca) };
+    let leave = [-lower[0], -lower[1]];
+    let bends_left = upper[0] * leave[1] - upper[1] * leave[0] > 0.0;
+    upper[1] > 0.0
+        && upper[0] < 0.0
+        && leave[1] > 0.0
+        && leave[0] < 0.0
+        && bends_left
+        && PIE_CROSSING_CHORD_DEG.contains(&chord_deg)
+}
+
 /// Whether a piece whose chord runs `into` a joint (image px, y down) is a 撇 (down-left, more
 /// than about 24° off vertical) and the short piece read as its hook leaves it `out` to the left
 /// and rising by less than 45°: no stroke hooks off a 撇 (a 竖钩's or 弯钩's stem runs closer
@@ -370,7 +394,33 @@ pub fn connect(
                     .angle(turn),
                 );
             }
-            if !partners && !ti_crossing {
+            // ... or where a 撇 crosses a stroke: its two halves meet the junction offset (a
+            // merged crossing) and the pairing finds no straight pair for either.
+            let pie_crossing = !partners
+                && !ti_crossing
+                && partner_at(a).is_none()
+                && partner_at(b).is_none()
+                && turn < TI_CROSSING_MAX_TURN_DEG
+                && g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() == 4
+                && {
+                    let (ca, cb) = (chord_of(basics, a), chord_of(basics, b));
+                    pie_halves(ca, cb, angle_between(ca, [-cb[0], -cb[1]]))
+                };
+            if pie_crossing {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "pie_through_crossing",
+                        vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                        lazy_text!(
+                            "B{} and B{} are unpaired at crossing N{n} but run on in line (turn {turn:.0}°), the upper one already leaning left and the pair bending left as a 撇 does: one 撇 crossing a stroke (大, 耂), not a 竖 ending on it and a 撇 starting",
+                            a.basic, b.basic
+                        ),
+                    )
+                    .angle(turn),
+                );
+            }
+            if !partners && !ti_crossing && !pie_crossing {
                 log.push(
                     Decision::new(
                         Stage::Connect,
@@ -1304,6 +1354,29 @@ mod tests {
         // A vertical (stacked 土's 竖) or a down-right diagonal (捺) is no 提.
         assert!(!ti_halves([0.0, 90.0], &tip, [0.0, -90.0], &start));
         assert!(!ti_halves([84.0, 54.0], &tip, [-85.0, -52.0], &start));
+    }
+
+    #[test]
+    fn pie_halves_lean_and_bend_left() {
+        let bend = |ca: [f64; 2], cb: [f64; 2]| angle_between(ca, [-cb[0], -cb[1]]);
+        // 奩's 大: the upper half runs down into the crossing leaning a little left, the lower
+        // half leaves it down-left to the 撇's tail (its chord points back up-right).
+        let (upper, lower) = ([-15.0, 87.0], [165.0, -180.0]);
+        assert!(pie_halves(upper, lower, bend(upper, lower)));
+        assert!(pie_halves(lower, upper, bend(lower, upper)));
+        // 溘: 土's 竖 runs straight down (or leaning right) into the 横, 厶's 撇 starts under it.
+        for upper in [[0.0, 160.0], [8.0, 160.0]] {
+            assert!(!pie_halves(upper, [40.0, -60.0], bend(upper, [40.0, -60.0])));
+        }
+        // Bending right (a 撇 does not straighten towards vertical), or a 捺 leaving it.
+        let (upper, lower) = ([-60.0, 80.0], [10.0, -90.0]);
+        assert!(!pie_halves(upper, lower, bend(upper, lower)));
+        assert!(!pie_halves([-15.0, 87.0], [-120.0, -120.0], bend([-15.0, 87.0], [-120.0, -120.0])));
+        // In line (a straight 撇 the pairing would have paired) or turning too far.
+        let (upper, lower) = ([-50.0, 87.0], [100.0, -174.0]);
+        assert!(!pie_halves(upper, lower, bend(upper, lower)));
+        let (upper, lower) = ([-5.0, 87.0], [180.0, -20.0]);
+        assert!(!pie_halves(upper, lower, bend(upper, lower)));
     }
 
     #[test]
