@@ -197,6 +197,17 @@ fn pie_halves(ca: [f64; 2], cb: [f64; 2], chord_deg: f64) -> bool {
         && PIE_CROSSING_CHORD_DEG.contains(&chord_deg)
 }
 
+/// Whether the tracer's pairing kept a pair of branches at junction `n` apart by an entry knob
+/// or an entry bend (its decisions in `log`): a stroke ends there and another starts under it.
+fn kept_apart_by_entry(log: &[Decision], n: usize) -> bool {
+    let node = format!("N{n}");
+    log.iter().any(|d| {
+        d.stage == Stage::Trace
+            && matches!(d.rule.as_str(), "entry_knob" | "entry_bend")
+            && d.subjects.first() == Some(&node)
+    })
+}
+
 /// Whether a piece whose chord runs `into` a joint (image px, y down) is a 撇 (down-left, more
 /// than about 24° off vertical) and the short piece read as its hook leaves it `out` to the left
 /// and rising by less than 45°: no stroke hooks off a 撇 (a 竖钩's or 弯钩's stem runs closer
@@ -402,6 +413,7 @@ pub fn connect(
                 && partner_at(b).is_none()
                 && turn < TI_CROSSING_MAX_TURN_DEG
                 && g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() == 4
+                && !kept_apart_by_entry(log, n)
                 && {
                     let (ca, cb) = (chord_of(basics, a), chord_of(basics, b));
                     pie_halves(ca, cb, angle_between(ca, [-cb[0], -cb[1]]))
@@ -1377,6 +1389,21 @@ mod tests {
         assert!(!pie_halves(upper, lower, bend(upper, lower)));
         let (upper, lower) = ([-5.0, 87.0], [180.0, -20.0]);
         assert!(!pie_halves(upper, lower, bend(upper, lower)));
+    }
+
+    #[test]
+    fn an_entry_knob_at_the_junction_keeps_the_pie_halves_apart() {
+        let trace = |rule: &str, n: &str| {
+            let node = n.to_string();
+            Decision::new(Stage::Trace, rule, vec![n.to_string()], lazy_text!("junction {node}"))
+        };
+        // 辫 at +1 px: the pairing kept the two pieces apart at N42 by the lower one's entry knob.
+        let log = vec![trace("entry_knob", "N42"), trace("entry_bend", "N7")];
+        assert!(kept_apart_by_entry(&log, 42));
+        assert!(kept_apart_by_entry(&log, 7));
+        // Another junction's knob, or another rule at this one, does not count.
+        assert!(!kept_apart_by_entry(&log, 4));
+        assert!(!kept_apart_by_entry(&[trace("knob_on_shared_branch", "N42")], 42));
     }
 
     #[test]
