@@ -226,14 +226,20 @@ pub fn arm_lag_s(profile: &Profile) -> f64 {
     }
 }
 
-/// Builds the plan and controller for a session starting at joints `start`.
-fn controller(profile: &Profile, skill: &Skill, start: JointsRad) -> Result<Controller, LiveError> {
+/// Builds the plan and controller for a session starting at joints `start`, with the arm's
+/// modelled delay `arm_delay_s` (s) for the prediction until it is measured.
+fn controller(
+    profile: &Profile,
+    skill: &Skill,
+    start: JointsRad,
+    arm_delay_s: f64,
+) -> Result<Controller, LiveError> {
     let kin = kinematics(profile)?;
     let nominal = profile.board.base_from_board.isometry();
     let tip = nominal.inverse() * (kin.fk(&start) * Point3::origin());
     let plan = Plan::new(skill, &profile.pen, [tip.x, tip.y, tip.z])?;
     let mut c = Controller::new(profile, skill.clone(), plan, kin, start)?;
-    c.set_lookahead_s(arm_lag_s(profile));
+    c.set_lookahead_s(arm_delay_s);
     Ok(c)
 }
 
@@ -505,7 +511,7 @@ pub fn run_simulated(
     ready(arm.move_joints(start, APPROACH_JOINT_SPEED_FRACTION))
         .ok_or_else(|| LiveError::Thread("sim arm pending".into()))??;
     ready(arm.start_streaming(period)).ok_or_else(|| LiveError::Thread("sim arm pending".into()))??;
-    let mut ctrl = controller(profile, skill, start)?;
+    let mut ctrl = controller(profile, skill, start, arm_lag_s(profile))?;
     let mut world = World::new(profile, opts)?;
     let h = header(profile, skill, opts);
     let mut log = open_log(opts, &h)?;
@@ -768,10 +774,10 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
     arm.move_joints(target, APPROACH_JOINT_SPEED_FRACTION).await?;
     arm.start_streaming(period).await?;
     let start = arm.latest_state().map_or(target, |s| s.joints_rad);
-    let mut ctrl = controller(profile, skill, start)?;
-    ctrl.set_lookahead_s(arm_lag_s(profile) + ARM_HANDOFF_OFFSET.as_secs_f64());
+    let arm_delay_s = arm_lag_s(profile) + ARM_HANDOFF_OFFSET.as_secs_f64();
+    let mut ctrl = controller(profile, skill, start, arm_delay_s)?;
     if matches!(profile.robot.kind, RobotKind::EliteEc | RobotKind::EliteEcEmulated) {
-        ctrl.set_buffer_trim(arm_lag_s(profile) + ARM_HANDOFF_OFFSET.as_secs_f64());
+        ctrl.set_buffer_trim(arm_delay_s);
     }
     let kin = kinematics(profile)?;
     let mut world = World::new(profile, opts)?;
@@ -1027,7 +1033,7 @@ mod tests {
         let p = Profile::sim();
         let sk = skill(&p);
         let start = approach_joints(&p, &sk, &home_joints(&p)).expect("approach");
-        let mut ctrl = controller(&p, &sk, start).expect("controller");
+        let mut ctrl = controller(&p, &sk, start, arm_lag_s(&p)).expect("controller");
         ctrl.set_buffer_trim(expected_delay_s);
         let nominal = p.board.base_from_board.isometry();
         let kin = kinematics(&p).expect("kinematics");
