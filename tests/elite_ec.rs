@@ -263,6 +263,32 @@ async fn stale_monitor_is_a_fault_while_streaming() {
     assert!(matches!(&err, ArmError::Fault(m) if m.contains("stale")), "{err}");
 }
 
+/// The client's own runtime stalls (here: its only thread blocked for 60 ms) while the
+/// controller keeps sending: the packets wait in the socket, and the state is fresh again as
+/// soon as the reader runs. That is not a silent controller, so streaming goes on.
+#[tokio::test(flavor = "current_thread")]
+async fn a_stall_of_the_client_itself_is_not_a_stale_monitor() {
+    let emu = scribe::arm::elite_ec::EmulatorThread::start(EmulatorConfig::ephemeral(), false).unwrap();
+    let h = emu.handle();
+    let robot = RobotConfig::default();
+    let cfg = EliteEcConfig::with_addrs(&robot, h.control_addr().to_string(), h.monitor_addr().to_string());
+    assert_eq!(cfg.monitor_stale, Duration::from_millis(24));
+    let mut arm = EliteEc::new(cfg, Kinematics::for_robot(&robot).unwrap());
+    arm.connect().await.unwrap();
+    let q = stream_ready(&mut arm).await;
+    for _ in 0..3 {
+        arm.stream(q).await.unwrap();
+        tokio::time::sleep(PERIOD).await;
+    }
+    std::thread::sleep(Duration::from_millis(60));
+    arm.stream(q).await.expect("a stall of this runtime is not the controller's silence");
+    // A controller that really is silent is still a fault, at most a recheck later.
+    h.stop_monitor(true);
+    tokio::time::sleep(Duration::from_millis(40)).await;
+    let err = arm.stream(q).await.expect_err("silent monitor not reported");
+    assert!(matches!(&err, ArmError::Fault(m) if m.contains("stale")), "{err}");
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn garbled_monitor_packet_is_an_error_not_a_panic() {
     let (h, mut arm) = connected().await;

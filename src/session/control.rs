@@ -11,6 +11,8 @@
 //!   motion from its nominal pose as measured now (s = 1 for a rigid board). Pen height and tool
 //!   orientation still follow the current board.
 
+use std::sync::Arc;
+
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -129,9 +131,12 @@ struct BufferTrim {
     disabled: bool,
 }
 
-/// The control loop's state between ticks.
+/// The control loop's state between ticks. A clone is cheap (the skill is shared) and
+/// independent of the original: [`Controller::rehearse`] runs ticks on one.
+#[derive(Clone)]
 pub struct Controller {
-    skill: Skill,
+    /// Read-only after construction, so shared by clones.
+    skill: Arc<Skill>,
     plan: Plan,
     mode: SessionMode,
     predict: bool,
@@ -229,7 +234,7 @@ impl Controller {
         let mut limits = Limits::new(profile.robot.limits.clone(), period_s);
         limits.start_from(&(start_tcp * Point3::origin()), &start_joints);
         Ok(Self {
-            skill,
+            skill: Arc::new(skill),
             plan,
             mode: profile.session.mode,
             predict: profile.tracking.predict,
@@ -396,6 +401,15 @@ impl Controller {
 
     fn stop(&mut self, t_s: f64, cause: StopCause, out: &mut Vec<Transition>) {
         self.event(t_s, SafetyEvent::Stop(cause), out);
+    }
+
+    /// Runs the tick at session time `t_s` on a copy of the controller and throws the copy
+    /// away: the controller is unchanged. The real-time loop calls this just before a tick's
+    /// deadline with the latest inputs, so that the tick itself runs from warm caches (code,
+    /// skill, plan and estimator state) instead of paying their misses after the deadline.
+    pub fn rehearse(&self, t_s: f64, estimate: &BoardEstimate, arm: Option<&ArmFeedback>) {
+        let mut copy = self.clone();
+        std::hint::black_box(copy.tick(t_s, estimate, arm, &[]));
     }
 
     /// Runs one tick at session time `t_s` with the latest estimate, arm feedback and operator

@@ -905,10 +905,18 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
             let segments = ctrl.plan().segments.len();
             loop {
                 let deadline = epoch + Duration::from_secs_f64(tick as f64 * period);
-                sleep_until(deadline);
+                let t = tick as f64 * period;
+                sleep_coarse(deadline);
+                if Instant::now() + REHEARSAL_MARGIN < deadline {
+                    // Warm the caches for the tick (the OS sleep leaves them to other threads);
+                    // skipped when the tick is (nearly) late already.
+                    let estimate = *est_rx.borrow();
+                    let fb = arm_rx.borrow().state.as_ref().map(|s| feedback(s, 0.0));
+                    ctrl.rehearse(t, &estimate, fb.as_ref());
+                }
+                spin_until(deadline);
                 let woke = Instant::now();
                 let late_us = woke.saturating_duration_since(deadline).as_secs_f64() * 1e6;
-                let t = tick as f64 * period;
                 let estimate = *est_rx.borrow();
                 let truth = *truth_rx.borrow();
                 let (fb, failure) = {
@@ -993,16 +1001,23 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
     })
 }
 
-/// Sleeps until `deadline`: the OS sleep to about 1 ms before it, then a short spin.
-fn sleep_until(deadline: Instant) {
+/// How long before a deadline the OS sleep ends: the rest is the rehearsal and a spin.
+const SPIN_BEFORE_DEADLINE: Duration = Duration::from_micros(1000);
+
+/// Time left before a deadline that a rehearsal needs (measured on the 2-core VM: median 27 µs,
+/// p99 60–120 µs, at most 350 µs); with less, the tick runs cold rather than late.
+const REHEARSAL_MARGIN: Duration = Duration::from_micros(500);
+
+/// The OS sleep to about [`SPIN_BEFORE_DEADLINE`] before `deadline` (none when that is near).
+fn sleep_coarse(deadline: Instant) {
     let now = Instant::now();
-    if deadline <= now {
-        return;
+    if deadline > now + SPIN_BEFORE_DEADLINE + Duration::from_micros(500) {
+        std::thread::sleep(deadline - now - SPIN_BEFORE_DEADLINE);
     }
-    let left = deadline - now;
-    if left > Duration::from_micros(1500) {
-        std::thread::sleep(left - Duration::from_micros(1000));
-    }
+}
+
+/// Spins until `deadline`.
+fn spin_until(deadline: Instant) {
     while Instant::now() < deadline {
         std::hint::spin_loop();
     }
@@ -1085,6 +1100,53 @@ mod tests {
             .map(|w| (w[2].coords - 2.0 * w[1].coords + w[0].coords).norm() / (period * period))
             .fold(0.0, f64::max);
         assert!(worst <= limit, "played acceleration {worst:.0} mm/s² over {limit}");
+    }
+
+    #[test]
+    fn a_rehearsal_leaves_the_controller_unchanged() {
+        let p = Profile::sim();
+        let sk = skill(&p);
+        let start = approach_joints(&p, &sk, &home_joints(&p)).expect("approach");
+        let mut plain = controller(&p, &sk, start, arm_lag_s(&p)).expect("controller");
+        plain.set_buffer_trim(4.0 * p.control_period_s());
+        let mut rehearsed = plain.clone();
+        let nominal = p.board.base_from_board.isometry();
+        let moved = nominal * nalgebra::Isometry3::translation(3.0, -2.0, 0.0);
+        let kin = kinematics(&p).expect("kinematics");
+        let mut joints = start;
+        let mut ticks = 0;
+        for tick in 0..4000 {
+            let t = tick as f64 * p.control_period_s();
+            let fb = ArmFeedback {
+                joints_rad: joints,
+                base_from_flange: kin.base_from_flange(&joints),
+                age_s: 0.0,
+                fault: None,
+            };
+            let cmds = if tick == 0 { vec![OperatorCommand::Arm, OperatorCommand::Start] } else { vec![] };
+            // Rehearsed with other inputs than the tick gets: nothing of it may carry over.
+            rehearsed.rehearse(t, &BoardEstimate::exact(moved, t), None);
+            let est = BoardEstimate::exact(nominal, t);
+            let a = plain.tick(t, &est, Some(&fb), &cmds);
+            let b = rehearsed.tick(t, &est, Some(&fb), &cmds);
+            assert_eq!(a.setpoint_rad, b.setpoint_rad, "tick {tick}");
+            assert_eq!(a.target_board_mm, b.target_board_mm, "tick {tick}");
+            assert_eq!(a.state, b.state, "tick {tick}");
+            assert_eq!(a.arm_delay_ms, b.arm_delay_ms, "tick {tick}");
+            if let Some(q) = a.setpoint_rad {
+                joints = q;
+            }
+            ticks += 1;
+            if a.state.is_stopped() {
+                break;
+            }
+        }
+        assert!(ticks > 500, "{ticks} ticks compared");
+        assert!(
+            matches!(plain.state(), SafetyState::Stopped { cause: StopCause::Completed }),
+            "{:?}",
+            plain.state()
+        );
     }
 
     #[test]

@@ -13,6 +13,11 @@ use crate::arm::kinematics::{Kinematics, pose_to_isometry};
 use crate::arm::{Arm, ArmError, ArmInfo, ArmState, JointsRad};
 use crate::profile::RobotConfig;
 
+/// How long a stale-looking monitor gets to deliver a packet before streaming calls it a
+/// fault: one packet period (a stall of this process, not of the controller, delays the
+/// reader too; its packets are then waiting in the socket).
+pub const STALE_RECHECK: Duration = PERIOD;
+
 /// How the client connects and behaves.
 #[derive(Debug, Clone)]
 pub struct EliteEcConfig {
@@ -28,7 +33,8 @@ pub struct EliteEcConfig {
     pub tt_smoothness: f64,
     /// Ask for a reply to every streamed point.
     pub tt_response_enable: bool,
-    /// Monitor state older than this is a fault while streaming (3 packet periods).
+    /// Monitor state older than this is a fault while streaming (3 packet periods), unless a
+    /// packet arrives within [`STALE_RECHECK`] more.
     pub monitor_stale: Duration,
     /// `clearAlarm` attempts before giving up (the vendor's driver: 5, 0.2 s apart).
     pub alarm_clear_tries: u32,
@@ -311,6 +317,30 @@ impl EliteEc {
         }
     }
 
+    /// [`Self::monitor_fault`], except that a stale state gets up to one more packet period
+    /// ([`STALE_RECHECK`], looked at every millisecond) to turn fresh: when this task itself ran
+    /// late (the process was not scheduled), the reader task did not run either and the
+    /// controller's packets are waiting in the socket, so the age says nothing of the
+    /// controller. A monitor that is really silent is a fault at most [`STALE_RECHECK`] later.
+    async fn settled_monitor_fault(&self) -> Option<ArmError> {
+        let stale = |m: &Self| {
+            m.monitor.as_ref().and_then(Monitor::latest).is_some_and(|(_, age)| age > m.cfg.monitor_stale)
+        };
+        let first = self.monitor_fault()?;
+        if !stale(self) {
+            return Some(first);
+        }
+        let until = Instant::now() + STALE_RECHECK;
+        while Instant::now() < until {
+            tokio::time::sleep(Duration::from_millis(1)).await;
+            if !stale(self) {
+                tracing::warn!("{first}, but a packet came within the recheck: this task ran late");
+                return self.monitor_fault();
+            }
+        }
+        self.monitor_fault()
+    }
+
     /// Ends a stream after a fault: best-effort clear and stop (errors ignored: the fault is
     /// what gets reported).
     async fn abort_stream(&mut self) {
@@ -417,7 +447,7 @@ impl Arm for EliteEc {
             self.abort_stream().await;
             return Err(ArmError::Connection("control connection lost while streaming".into()));
         }
-        if let Some(e) = self.monitor_fault() {
+        if let Some(e) = self.settled_monitor_fault().await {
             self.abort_stream().await;
             return Err(e);
         }
