@@ -282,10 +282,17 @@ async fn a_stall_of_the_client_itself_is_not_a_stale_monitor() {
     }
     std::thread::sleep(Duration::from_millis(60));
     arm.stream(q).await.expect("a stall of this runtime is not the controller's silence");
-    // A controller that really is silent is still a fault, at most a recheck later.
+    // A controller that really is silent, while this task keeps its pace, is still a fault.
     h.stop_monitor(true);
-    tokio::time::sleep(Duration::from_millis(40)).await;
-    let err = arm.stream(q).await.expect_err("silent monitor not reported");
+    let mut err = None;
+    for _ in 0..250 {
+        if let Err(e) = arm.stream(q).await {
+            err = Some(e);
+            break;
+        }
+        tokio::time::sleep(PERIOD).await;
+    }
+    let err = err.expect("silent monitor not reported");
     assert!(matches!(&err, ArmError::Fault(m) if m.contains("stale")), "{err}");
 }
 

@@ -189,6 +189,8 @@ pub struct Controller {
     pending_transitions: Vec<Transition>,
     /// Last commanded board point (for holds: lift from here), board mm.
     last_board_mm: [f64; 3],
+    /// A rehearsal's copy: its transitions are not logged (they are not the session's).
+    rehearsal: bool,
 }
 
 impl std::fmt::Debug for Controller {
@@ -272,6 +274,7 @@ impl Controller {
             smooth_accel_budget_mm_s2: 0.5 * profile.robot.limits.max_tool_accel_mm_s2,
             smoothed: None,
             last_board_mm: start_board_mm,
+            rehearsal: false,
         })
     }
 
@@ -394,7 +397,9 @@ impl Controller {
 
     fn event(&mut self, t_s: f64, e: SafetyEvent, out: &mut Vec<Transition>) {
         if let Ok(Some(tr)) = self.safety.handle(t_s, e) {
-            tracing::info!(t_s, from = tr.from.name(), to = ?tr.to, "safety transition");
+            if !self.rehearsal {
+                tracing::info!(t_s, from = tr.from.name(), to = ?tr.to, "safety transition");
+            }
             out.push(tr);
         }
     }
@@ -404,11 +409,14 @@ impl Controller {
     }
 
     /// Runs the tick at session time `t_s` on a copy of the controller and throws the copy
-    /// away: the controller is unchanged. The real-time loop calls this just before a tick's
-    /// deadline with the latest inputs, so that the tick itself runs from warm caches (code,
-    /// skill, plan and estimator state) instead of paying their misses after the deadline.
+    /// away: the controller is unchanged and nothing is logged. The real-time loop calls this
+    /// just before a tick's deadline with the latest inputs, so that the tick itself runs from
+    /// warm caches (code, skill, plan and estimator state) instead of paying their misses after
+    /// the deadline. Unlike [`Self::tick`] it allocates (the copy's plan, estimator and DMP
+    /// state; the skill is shared): call it before the deadline, not in the tick.
     pub fn rehearse(&self, t_s: f64, estimate: &BoardEstimate, arm: Option<&ArmFeedback>) {
         let mut copy = self.clone();
+        copy.rehearsal = true;
         std::hint::black_box(copy.tick(t_s, estimate, arm, &[]));
     }
 

@@ -911,7 +911,10 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
                     // Warm the caches for the tick (the OS sleep leaves them to other threads);
                     // skipped when the tick is (nearly) late already.
                     let estimate = *est_rx.borrow();
-                    let fb = arm_rx.borrow().state.as_ref().map(|s| feedback(s, 0.0));
+                    let fb =
+                        arm_rx.borrow().state.as_ref().map(|s| {
+                            feedback(s, deadline.saturating_duration_since(s.received).as_secs_f64())
+                        });
                     ctrl.rehearse(t, &estimate, fb.as_ref());
                 }
                 spin_until(deadline);
@@ -1105,18 +1108,21 @@ mod tests {
     #[test]
     fn a_rehearsal_leaves_the_controller_unchanged() {
         let p = Profile::sim();
+        let period = p.control_period_s();
         let sk = skill(&p);
         let start = approach_joints(&p, &sk, &home_joints(&p)).expect("approach");
         let mut plain = controller(&p, &sk, start, arm_lag_s(&p)).expect("controller");
-        plain.set_buffer_trim(4.0 * p.control_period_s());
+        // The queue one point too long (as in the trim test), so the trim path runs too.
+        plain.set_buffer_trim(4.0 * period);
         let mut rehearsed = plain.clone();
         let nominal = p.board.base_from_board.isometry();
         let moved = nominal * nalgebra::Isometry3::translation(3.0, -2.0, 0.0);
         let kin = kinematics(&p).expect("kinematics");
+        let mut fifo: VecDeque<JointsRad> = std::iter::repeat_n(start, 4).collect();
         let mut joints = start;
-        let mut ticks = 0;
+        let (mut ticks, mut trims) = (0, 0);
         for tick in 0..4000 {
-            let t = tick as f64 * p.control_period_s();
+            let t = tick as f64 * period;
             let fb = ArmFeedback {
                 joints_rad: joints,
                 base_from_flange: kin.base_from_flange(&joints),
@@ -1129,19 +1135,21 @@ mod tests {
             let est = BoardEstimate::exact(nominal, t);
             let a = plain.tick(t, &est, Some(&fb), &cmds);
             let b = rehearsed.tick(t, &est, Some(&fb), &cmds);
-            assert_eq!(a.setpoint_rad, b.setpoint_rad, "tick {tick}");
-            assert_eq!(a.target_board_mm, b.target_board_mm, "tick {tick}");
-            assert_eq!(a.state, b.state, "tick {tick}");
-            assert_eq!(a.arm_delay_ms, b.arm_delay_ms, "tick {tick}");
+            assert_eq!(a, b, "tick {tick}");
             if let Some(q) = a.setpoint_rad {
+                fifo.push_back(q);
+            }
+            if let Some(q) = fifo.pop_front() {
                 joints = q;
             }
             ticks += 1;
+            trims += usize::from(a.trimmed);
             if a.state.is_stopped() {
                 break;
             }
         }
         assert!(ticks > 500, "{ticks} ticks compared");
+        assert_eq!(trims, 1, "the trim path ran");
         assert!(
             matches!(plain.state(), SafetyState::Stopped { cause: StopCause::Completed }),
             "{:?}",

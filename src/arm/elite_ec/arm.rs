@@ -14,8 +14,9 @@ use crate::arm::{Arm, ArmError, ArmInfo, ArmState, JointsRad};
 use crate::profile::RobotConfig;
 
 /// How long a stale-looking monitor gets to deliver a packet before streaming calls it a
-/// fault: one packet period (a stall of this process, not of the controller, delays the
-/// reader too; its packets are then waiting in the socket).
+/// fault, when the streaming task itself has just run late (over two packet periods since its
+/// previous point): one packet period. A stall of this process, not of the controller, delays
+/// the monitor's reader too; the controller's packets are then waiting in the socket.
 pub const STALE_RECHECK: Duration = PERIOD;
 
 /// How the client connects and behaves.
@@ -33,8 +34,8 @@ pub struct EliteEcConfig {
     pub tt_smoothness: f64,
     /// Ask for a reply to every streamed point.
     pub tt_response_enable: bool,
-    /// Monitor state older than this is a fault while streaming (3 packet periods), unless a
-    /// packet arrives within [`STALE_RECHECK`] more.
+    /// Monitor state older than this is a fault while streaming (3 packet periods); right after
+    /// a stall of the streaming task itself, only if no packet arrives within [`STALE_RECHECK`].
     pub monitor_stale: Duration,
     /// `clearAlarm` attempts before giving up (the vendor's driver: 5, 0.2 s apart).
     pub alarm_clear_tries: u32,
@@ -78,6 +79,16 @@ pub struct EliteEc {
     stream: Option<TtStream>,
     last_stream: StreamStats,
     kinematics_mismatch_mm: Option<f64>,
+    /// When `stream` was last called (the gap tells whether this task itself ran late).
+    last_stream_call: Option<Instant>,
+}
+
+/// What is wrong with the monitor.
+enum MonitorFault {
+    /// Its latest state is older than `monitor_stale`.
+    Stale(ArmError),
+    /// Anything else: no connection or state, connection lost, a controller fault.
+    Other(ArmError),
 }
 
 fn robot_state_name(s: i32) -> &'static str {
@@ -118,6 +129,7 @@ impl EliteEc {
             stream: None,
             last_stream: StreamStats::default(),
             kinematics_mismatch_mm: None,
+            last_stream_call: None,
         }
     }
 
@@ -299,43 +311,60 @@ impl EliteEc {
 
     /// The current fault of the monitor, if any: stale, ended or a controller fault.
     fn monitor_fault(&self) -> Option<ArmError> {
+        self.monitor_check().map(|f| match f {
+            MonitorFault::Stale(e) | MonitorFault::Other(e) => e,
+        })
+    }
+
+    /// [`Self::monitor_fault`], telling a stale state from the other faults.
+    fn monitor_check(&self) -> Option<MonitorFault> {
         let Some(m) = &self.monitor else {
-            return Some(ArmError::NotReady("no monitor connection".into()));
+            return Some(MonitorFault::Other(ArmError::NotReady("no monitor connection".into())));
         };
         if m.ended() {
             let e = m.error().map(|e| e.to_string()).unwrap_or_else(|| "ended".into());
-            return Some(ArmError::Fault(format!("monitor connection lost: {e}")));
+            return Some(MonitorFault::Other(ArmError::Fault(format!("monitor connection lost: {e}"))));
         }
         match m.latest() {
-            None => Some(ArmError::Fault("no monitor state".into())),
-            Some((_, age)) if age > self.cfg.monitor_stale => Some(ArmError::Fault(format!(
-                "monitor state stale: last packet {} ms ago (limit {} ms)",
-                age.as_millis(),
-                self.cfg.monitor_stale.as_millis()
-            ))),
-            Some((p, _)) => packet_fault(&p).map(ArmError::Fault),
+            None => Some(MonitorFault::Other(ArmError::Fault("no monitor state".into()))),
+            Some((_, age)) if age > self.cfg.monitor_stale => {
+                Some(MonitorFault::Stale(ArmError::Fault(format!(
+                    "monitor state stale: last packet {} ms ago (limit {} ms)",
+                    age.as_millis(),
+                    self.cfg.monitor_stale.as_millis()
+                ))))
+            }
+            Some((p, _)) => packet_fault(&p).map(|f| MonitorFault::Other(ArmError::Fault(f))),
         }
     }
 
-    /// [`Self::monitor_fault`], except that a stale state gets up to one more packet period
-    /// ([`STALE_RECHECK`], looked at every millisecond) to turn fresh: when this task itself ran
-    /// late (the process was not scheduled), the reader task did not run either and the
-    /// controller's packets are waiting in the socket, so the age says nothing of the
-    /// controller. A monitor that is really silent is a fault at most [`STALE_RECHECK`] later.
-    async fn settled_monitor_fault(&self) -> Option<ArmError> {
-        let stale = |m: &Self| {
-            m.monitor.as_ref().and_then(Monitor::latest).is_some_and(|(_, age)| age > m.cfg.monitor_stale)
+    /// [`Self::monitor_fault`] for a stream point; `own_gap` is the time since this task's
+    /// previous point. When that gap is over two packet periods, this task itself ran late (the
+    /// process was not scheduled), so the monitor's reader did not run either and the
+    /// controller's packets may be waiting in the socket: a stale state then gets up to
+    /// [`STALE_RECHECK`] more (looked at after each 1 ms sleep) to turn fresh. Otherwise, and for
+    /// every other fault, the answer is immediate.
+    async fn settled_monitor_fault(&self, own_gap: Option<Duration>) -> Option<ArmError> {
+        let stale = match self.monitor_check()? {
+            MonitorFault::Other(e) => return Some(e),
+            MonitorFault::Stale(e) => e,
         };
-        let first = self.monitor_fault()?;
-        if !stale(self) {
-            return Some(first);
+        if own_gap.is_none_or(|g| g <= 2 * PERIOD) {
+            return Some(stale);
         }
         let until = Instant::now() + STALE_RECHECK;
         while Instant::now() < until {
             tokio::time::sleep(Duration::from_millis(1)).await;
-            if !stale(self) {
-                tracing::warn!("{first}, but a packet came within the recheck: this task ran late");
-                return self.monitor_fault();
+            match self.monitor_check() {
+                None => {
+                    tracing::warn!(
+                        gap_ms = own_gap.map_or(0, |g| g.as_millis()),
+                        "{stale} after this task ran late; fresh again within the recheck"
+                    );
+                    return None;
+                }
+                Some(MonitorFault::Other(e)) => return Some(e),
+                Some(MonitorFault::Stale(_)) => {}
             }
         }
         self.monitor_fault()
@@ -433,6 +462,7 @@ impl Arm for EliteEc {
             smoothness: self.cfg.tt_smoothness,
             response_enable: self.cfg.tt_response_enable,
         };
+        self.last_stream_call = None;
         let rpc = self.rpc_mut()?;
         self.stream = Some(TtStream::start(rpc, params).await?);
         Ok(())
@@ -447,7 +477,9 @@ impl Arm for EliteEc {
             self.abort_stream().await;
             return Err(ArmError::Connection("control connection lost while streaming".into()));
         }
-        if let Some(e) = self.settled_monitor_fault().await {
+        let now = Instant::now();
+        let own_gap = self.last_stream_call.replace(now).map(|t| now - t);
+        if let Some(e) = self.settled_monitor_fault(own_gap).await {
             self.abort_stream().await;
             return Err(e);
         }

@@ -12,7 +12,7 @@ pub mod monitor;
 pub mod rpc;
 pub mod stream;
 
-pub use arm::{EliteEc, EliteEcConfig, packet_fault};
+pub use arm::{EliteEc, EliteEcConfig, STALE_RECHECK, packet_fault};
 pub use emulator::{Emulator, EmulatorConfig, EmulatorHandle, EmulatorThread};
 
 use crate::arm::kinematics::{Kinematics, KinematicsError};
