@@ -2,7 +2,8 @@
 //! at 256 px once, then runs `extract_image` over all of them REPEATS times and prints the mean
 //! time per glyph, so that a profiler (`perf record -g`) sees the extraction only, without the
 //! rendering, scoring and digest work of `scribe bench strokes`. With `--distance`, times only
-//! the distance transform, on each glyph's work-size binary image.
+//! the distance transform, on each glyph's work-size binary image. Prints the mean over all
+//! passes and the fastest pass (the least disturbed on a shared host).
 //! `cargo run --release --example extract_prof -- DATA_DIR [REPEATS] [--distance]`
 
 use std::path::Path;
@@ -49,12 +50,23 @@ fn main() {
     }
     let t0 = Instant::now();
     let mut n = 0usize;
+    // The fastest pass over all glyphs: on a shared host, the pass least disturbed.
+    let mut best = f64::INFINITY;
     for _ in 0..repeats {
+        let tp = Instant::now();
         for img in &imgs {
             std::hint::black_box(extract_image(img, &cfg).is_ok());
             n += 1;
         }
+        best = best.min(tp.elapsed().as_secs_f64());
     }
     let s = t0.elapsed().as_secs_f64();
-    println!("{n} extractions, {:.4} ms per glyph, {:.0} glyphs/s", 1000.0 * s / n as f64, n as f64 / s);
+    let per = imgs.len().max(1) as f64;
+    println!(
+        "{n} extractions, {:.4} ms per glyph, {:.0} glyphs/s; fastest pass {:.4} ms per glyph, {:.0} glyphs/s",
+        1000.0 * s / n as f64,
+        n as f64 / s,
+        1000.0 * best / per,
+        per / best
+    );
 }
