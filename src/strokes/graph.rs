@@ -815,7 +815,7 @@ fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize,
     let mut best: Option<(usize, f64, usize)> = None;
     if n > lo + hi {
         for i in lo..n - hi {
-            if surely_turns_less(p[i - l], p[i], p[i + l])
+            if surely_turns_less(p[i - l], p[i], p[i + l], CORNER_COS2_BOUND)
                 || !may_turn_more(p[i - l], p[i], p[i + l], CORNER_COS_BOUND)
             {
                 continue;
@@ -830,6 +830,9 @@ fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize,
     let (lo2, hi2) = (lo.max(l2), hi.max(l2));
     if best.is_none() && n > lo2 + hi2 {
         for i in lo2..n - hi2 {
+            if surely_turns_less(p[i - l2], p[i], p[i + l2], ROUNDED_COS2_BOUND) {
+                continue;
+            }
             let t = turn_deg(p[i - l2], p[i], p[i + l2]);
             if t > ROUNDED_CORNER_TURN_DEG && best.is_none_or(|b| t > b.1) {
                 best = Some((i, t, l2));
@@ -863,16 +866,21 @@ const CORNER_COS_BOUND: f64 = 0.642_787_609_686_539_3 + 1e-9;
 /// A square cosine a little above [`CORNER_COS_BOUND`]² (0.413 175 91…): margin 4 · 10⁻⁶.
 const CORNER_COS2_BOUND: f64 = 0.413_18;
 
-/// Whether the turn at `b` between `a→b` and `b→c` is certainly under [`CORNER_TURN_DEG`] (so
-/// [`may_turn_more`] is false), from integers without a square root: u·v > 0 and
-/// (u·v)² > [`CORNER_COS2_BOUND`] · |u|² · |v|² (exact products: the coordinates are small; the
-/// margin is far larger than the rounding of [`may_turn_more`]). False says nothing.
-fn surely_turns_less(a: [i32; 2], b: [i32; 2], c: [i32; 2]) -> bool {
+/// A square cosine a little above cos²([`ROUNDED_CORNER_TURN_DEG`]) = 0.25: margin 4 · 10⁻⁶.
+const ROUNDED_COS2_BOUND: f64 = 0.250_004;
+
+/// Whether the turn at `b` between `a→b` and `b→c` is certainly under the angle whose square
+/// cosine is a little below `cos2_bound` ([`CORNER_COS2_BOUND`]: [`CORNER_TURN_DEG`], so
+/// [`may_turn_more`] is false; [`ROUNDED_COS2_BOUND`]: [`ROUNDED_CORNER_TURN_DEG`], so
+/// [`turn_deg`] is at most that), from integers without a square root: u·v > 0 and
+/// (u·v)² > `cos2_bound` · |u|² · |v|² (exact products: the coordinates are small; the margin
+/// is far larger than the rounding of [`may_turn_more`] and [`turn_deg`]). False says nothing.
+fn surely_turns_less(a: [i32; 2], b: [i32; 2], c: [i32; 2], cos2_bound: f64) -> bool {
     let u = [(b[0] - a[0]) as i64, (b[1] - a[1]) as i64];
     let v = [(c[0] - b[0]) as i64, (c[1] - b[1]) as i64];
     let dot = u[0] * v[0] + u[1] * v[1];
     let (nu2, nv2) = (u[0] * u[0] + u[1] * u[1], v[0] * v[0] + v[1] * v[1]);
-    dot > 0 && (dot * dot) as f64 > CORNER_COS2_BOUND * (nu2 * nv2) as f64
+    dot > 0 && (dot * dot) as f64 > cos2_bound * (nu2 * nv2) as f64
 }
 
 /// Whether the turn at `b` between `a→b` and `b→c` may exceed the angle whose cosine is
@@ -1152,6 +1160,26 @@ mod speed_tests {
     }
 
     #[test]
+    fn rounded_corner_pre_check_skips_only_turns_under_the_limit() {
+        const { assert!(ROUNDED_COS2_BOUND > 0.25 + 3e-6) };
+        // Every integer turn over arms of up to 16 px (the widest span, 2 · 8): when the
+        // pre-check skips a turn, turn_deg does not exceed the rounded-corner limit.
+        let r = 16;
+        for ux in -r..=r {
+            for uy in -r..=r {
+                for vx in -r..=r {
+                    for vy in -r..=r {
+                        let (a, b, c) = ([0, 0], [ux, uy], [ux + vx, uy + vy]);
+                        if surely_turns_less(a, b, c, ROUNDED_COS2_BOUND) {
+                            assert!(turn_deg(a, b, c) <= ROUNDED_CORNER_TURN_DEG, "{a:?} {b:?} {c:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn corner_cosine_bound_matches_the_angle() {
         assert!((CORNER_COS_BOUND - 1e-9 - CORNER_TURN_DEG.to_radians().cos()).abs() < 1e-15);
         const { assert!(CORNER_COS2_BOUND > CORNER_COS_BOUND * CORNER_COS_BOUND + 3e-6) };
@@ -1166,7 +1194,7 @@ mod speed_tests {
                             assert!(turn_deg(a, b, c) <= CORNER_TURN_DEG, "{a:?} {b:?} {c:?}");
                         }
                         // The integer pre-check only ever skips what may_turn_more rules out.
-                        if surely_turns_less(a, b, c) {
+                        if surely_turns_less(a, b, c, CORNER_COS2_BOUND) {
                             assert!(!may_turn_more(a, b, c, CORNER_COS_BOUND), "{a:?} {b:?} {c:?}");
                         }
                     }
