@@ -54,8 +54,8 @@ pub(super) fn otsu_with_histogram(gray: &GrayImage) -> Option<(u8, [u64; 256])> 
 }
 
 /// Gray-level histogram. Eight interleaved tables, so that runs of equal pixels (the paper) do
-/// not wait on one counter; eight pixels at a time that are all white (255) or all black (0),
-/// most of a clean scan, are counted at once. The tables count u32 in blocks of 2³¹ pixels (at
+/// not wait on one counter; 32 or eight pixels at a time that are all white (255) or all black
+/// (0), most of a clean scan, are counted at once. The tables count u32 in blocks of 2³¹ pixels (at
 /// most 2²⁸ per counter, 2³¹ for the white and black counts) and are summed into u64.
 fn histogram(px: &[u8]) -> [u64; 256] {
     let mut hist = [0u64; 256];
@@ -63,19 +63,39 @@ fn histogram(px: &[u8]) -> [u64; 256] {
     for block in px.chunks(1 << 31) {
         let mut t = [[0u32; 256]; 8];
         let (mut white, mut black) = (0u32, 0u32);
-        let mut chunks = block.chunks_exact(8);
-        for c in &mut chunks {
+        // Eight pixels (`c`, 8 bytes) counted into the tables or, all white or all black, at once.
+        let mut eight = |c: &[u8], white: &mut u32, black: &mut u32| {
             let mut a = [0u8; 8];
             a.copy_from_slice(c);
             match u64::from_le_bytes(a) {
-                u64::MAX => white += 8,
-                0 => black += 8,
+                u64::MAX => *white += 8,
+                0 => *black += 8,
                 _ => {
                     for (k, &g) in c.iter().enumerate() {
                         t[k][g as usize] += 1;
                     }
                 }
             }
+        };
+        // 32 pixels at a time first: a block all white or all black (most of the background
+        // and of a stroke's inside) is one test.
+        let mut blocks = block.chunks_exact(32);
+        for c in &mut blocks {
+            let (a, b) = (word8(&c[..8]), word8(&c[8..16]));
+            let (d, e) = (word8(&c[16..24]), word8(&c[24..]));
+            if a & b & d & e == u64::MAX {
+                white += 32;
+            } else if a | b | d | e == 0 {
+                black += 32;
+            } else {
+                for q in c.chunks_exact(8) {
+                    eight(q, &mut white, &mut black);
+                }
+            }
+        }
+        let mut chunks = blocks.remainder().chunks_exact(8);
+        for c in &mut chunks {
+            eight(c, &mut white, &mut black);
         }
         for &g in chunks.remainder() {
             t[0][g as usize] += 1;
@@ -87,6 +107,14 @@ fn histogram(px: &[u8]) -> [u64; 256] {
         hist[0] += black as u64;
     }
     hist
+}
+
+/// Eight bytes as one little-endian word.
+#[inline(always)]
+fn word8(c: &[u8]) -> u64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(c);
+    u64::from_le_bytes(a)
 }
 
 /// Local-mean threshold: a pixel is ink when it is darker than the mean of the
@@ -124,7 +152,7 @@ mod tests {
     #[test]
     fn histogram_counts_every_pixel() {
         let mut rng = fastrand::Rng::with_seed(3);
-        for n in [0, 1, 3, 4, 5, 1000, 5000] {
+        for n in [0, 1, 3, 4, 5, 31, 33, 40, 1000, 5000] {
             // Runs of white and of black (counted eight at a time) between gray pixels.
             let px: Vec<u8> = (0..n)
                 .map(|i| match (i / 37) % 3 {
