@@ -394,6 +394,12 @@ fn scale_runs_to_work(
         held[s] = r;
         s
     };
+    // The work columns `cols(x0 - 1, x1)` whose pair of source pixels can hold ink of padded
+    // source row r (the column left of its first run to its last run's end); None: no ink.
+    let ink_cols = |r: usize| -> Option<(i32, i32)> {
+        let rs = if r == 0 { &[][..] } else { runs.row(r - 1) };
+        Some((rs.first()?[0] as i32 - 1, rs.last()?[1] as i32))
+    };
     // Per work row: the four source pixels as a 4-bit code, and where they are mixed.
     let mut mixed = vec![0u8; ww];
     for j in 0..wh {
@@ -404,28 +410,53 @@ fn scale_runs_to_work(
         let sa = slot_for(ra, rb, &mut slots);
         let sb = slot_for(rb, ra, &mut slots);
         let (pa, pb) = (&slots[sa][..], &slots[sb][..]);
+        // Only the work columns whose pair of source pixels can hold ink in either row (from
+        // the column left of the first run to the last run's end): elsewhere all four are
+        // background and the pixel stays 0.
+        let c = match (ink_cols(ra), ink_cols(rb)) {
+            (Some(a), Some(b)) => (a.0.min(b.0), a.1.max(b.1)),
+            (Some(c), None) | (None, Some(c)) => c,
+            (None, None) => continue,
+        };
         let out = &mut binary.data[j * ww..(j + 1) * ww];
-        for (((o, m), &a), &b) in out.iter_mut().zip(mixed.iter_mut()).zip(pa).zip(pb) {
-            let q = a | b << 2;
-            // 0 (all background) and 15 (all ink) are the value itself; (q + 1) & 14 is zero
-            // exactly for those two.
-            *o = (q == 15) as u8;
-            *m = (q + 1) & 14;
-        }
-        // The mixed pixels, 64 at a time as the set bits of a word (no branch per pixel).
-        for (c, chunk) in mixed.chunks(64).enumerate() {
-            let mut bits = pack64(chunk);
-            while bits != 0 {
-                let i = c * 64 + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                // The bilinear value, term for term as on f64 samples.
-                let t = &across[i];
-                let b = (1.0 - ay) * t[pa[i] as usize] + ay * t[pb[i] as usize];
-                out[i] = (b >= 0.5) as u8;
-            }
-        }
+        upsample_row(cols(c.0, c.1), out, pa, pb, ay, &across, &mut mixed);
     }
     binary
+}
+
+/// One work row of the upsampling, over the work columns `cols` only: `pa`, `pb` the two-pixel
+/// codes of the source rows above and below (bits f0, f1), `ay` the vertical weight of the
+/// lower row, `across` the horizontal interpolation of each code; `mixed`: scratch.
+fn upsample_row(
+    cols: std::ops::Range<usize>,
+    out: &mut [u8],
+    pa: &[u8],
+    pb: &[u8],
+    ay: f64,
+    across: &[[f64; 4]],
+    mixed: &mut [u8],
+) {
+    let (lo, out, mixed) = (cols.start, &mut out[cols.clone()], &mut mixed[cols.clone()]);
+    let (pa, pb) = (&pa[cols.clone()], &pb[cols]);
+    for (((o, m), &a), &b) in out.iter_mut().zip(mixed.iter_mut()).zip(pa).zip(pb) {
+        let q = a | b << 2;
+        // 0 (all background) and 15 (all ink) are the value itself; (q + 1) & 14 is zero
+        // exactly for those two.
+        *o = (q == 15) as u8;
+        *m = (q + 1) & 14;
+    }
+    // The mixed pixels, 64 at a time as the set bits of a word (no branch per pixel).
+    for (c, chunk) in mixed.chunks(64).enumerate() {
+        let mut bits = pack64(chunk);
+        while bits != 0 {
+            let i = c * 64 + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            // The bilinear value, term for term as on f64 samples.
+            let t = &across[lo + i];
+            let b = (1.0 - ay) * t[pa[i] as usize] + ay * t[pb[i] as usize];
+            out[i] = (b >= 0.5) as u8;
+        }
+    }
 }
 
 fn clamp_range(a: f64, b: f64, n: usize) -> (usize, usize) {
