@@ -157,6 +157,8 @@ struct RawScratch {
     code: Vec<u8>,
     /// Node id, [`FREE`] or [`VISITED`] of each skeleton pixel.
     state: Vec<u32>,
+    /// `[x, y]` of each skeleton pixel, in the order of the indices given.
+    xy: Vec<[i32; 2]>,
 }
 
 thread_local! {
@@ -217,16 +219,19 @@ impl SkeletonGraph {
     fn raw_in(skel: &Bitmap, dist: &[f32], on: &[usize], scratch: &mut RawScratch) -> Self {
         let (w, h) = (skel.width, skel.height);
         let idx = |p: [i32; 2]| p[1] as usize * w + p[0] as usize;
-        // (index, [x, y]) of every skeleton pixel, in raster order, without a division.
-        let pixels_of = || {
-            let mut y = 0usize;
-            on.iter().map(move |&i| {
-                while i >= (y + 1) * w {
-                    y += 1;
-                }
-                (i, [(i - y * w) as i32, y as i32])
-            })
-        };
+        // [x, y] of every skeleton pixel, in raster order, found once without a division.
+        let xy = &mut scratch.xy;
+        xy.clear();
+        let mut y = 0usize;
+        xy.extend(on.iter().map(|&i| {
+            while i >= (y + 1) * w {
+                y += 1;
+            }
+            [(i - y * w) as i32, y as i32]
+        }));
+        let xy = &*xy;
+        // (index, [x, y]) of every skeleton pixel, in raster order.
+        let pixels_of = || on.iter().copied().zip(xy.iter().copied());
         if scratch.code.len() < w * h {
             scratch.code.resize(w * h, 0);
             scratch.state.resize(w * h, FREE);
