@@ -44,8 +44,12 @@ pub(super) fn crop_scale(
     let runs = Runs::ink(&mask);
     let min_area = (ink / 1000).max(3);
     let kept = runs.components_kept(true, |area, _| area >= min_area);
-    runs.paint(&mut mask, 0, |k| !kept[k]);
-    let runs = runs.filtered(|k| kept[k]);
+    let runs = if kept.iter().all(|&k| k) {
+        runs
+    } else {
+        runs.paint(&mut mask, 0, |k| !kept[k]);
+        runs.filtered(|k| kept[k])
+    };
     let (w, h) = (mask.width, mask.height);
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0usize, 0usize);
     for y in 0..h {

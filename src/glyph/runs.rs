@@ -216,17 +216,24 @@ impl Runs {
     }
 
     /// These ink runs less the 8-connected blobs smaller than `min_area` px² (as
-    /// [`super::remove_specks`]).
-    pub fn without_specks(&self, min_area: u32) -> Self {
+    /// [`super::remove_specks`]); the runs themselves when there is none (the usual case).
+    pub fn without_specks(self, min_area: u32) -> Self {
         let kept = self.components_kept(true, |area, _| area >= min_area);
+        if kept.iter().all(|&k| k) {
+            return self;
+        }
         self.filtered(|k| kept[k])
     }
 
     /// These ink runs with the 4-connected background holes smaller than `max_area` px² that do
-    /// not touch the border filled (as [`super::fill_pinholes`]).
-    pub fn with_pinholes_filled(&self, max_area: u32) -> Self {
+    /// not touch the border filled (as [`super::fill_pinholes`]); the runs themselves when there
+    /// is none (the usual case: the gaps between the runs, all kept, give the runs back).
+    pub fn with_pinholes_filled(self, max_area: u32) -> Self {
         let gaps = self.complement();
         let kept = gaps.components_kept(false, |area, border| border || area >= max_area);
+        if kept.iter().all(|&k| k) {
+            return self;
+        }
         // Ink is what the background runs left open leave.
         gaps.complement_of(|k| kept[k])
     }
@@ -322,10 +329,14 @@ mod tests {
             for area in [1, 3, 12, 40, 500] {
                 let mut slow = b.clone();
                 crate::glyph::reference::components::remove_specks(&mut slow, area);
-                assert_eq!(ink.without_specks(area).to_bitmap(), slow, "specks {area}, case {case}");
+                assert_eq!(ink.clone().without_specks(area).to_bitmap(), slow, "specks {area}, case {case}");
                 let mut slow = b.clone();
                 crate::glyph::reference::components::fill_pinholes(&mut slow, area);
-                assert_eq!(ink.with_pinholes_filled(area).to_bitmap(), slow, "pinholes {area}, case {case}");
+                assert_eq!(
+                    ink.clone().with_pinholes_filled(area).to_bitmap(),
+                    slow,
+                    "pinholes {area}, case {case}"
+                );
             }
         }
     }
