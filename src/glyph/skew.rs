@@ -96,6 +96,11 @@ pub fn estimate_skew(b: &Bitmap) -> SkewEstimate {
     let fe: Vec<f64> = (-fine..=fine)
         .map(|k| {
             let r = centre + k as f64 * FINE_STEP_DEG;
+            // The centre and the two ends (± one coarse step) are coarse angles, exactly (small
+            // multiples of 0.5): their energies are the coarse search's.
+            if let Some(c) = coarse.iter().find(|c| c.0 == r) {
+                return joint(c.1);
+            }
             joint([
                 energy(&h, bh, UPRIGHT_HORIZONTAL_DEG + r, &mut hist),
                 energy(&v, bv, UPRIGHT_VERTICAL_DEG + r, &mut hist),
