@@ -28,11 +28,12 @@ pub(super) fn work_frame(ink_box: [usize; 4], cfg: &ExtractionConfig) -> (Simila
     (image_from_work, ww, wh)
 }
 
-/// From the ink mask at input resolution: drop specks relative to the total ink, find the ink box,
-/// crop it with the margin and scale its longer side to `work_size_px`, clean, thin, measure.
-/// Adds the time of each step to `times` (`t`: the start of the current step).
+/// From the ink runs of the mask at input resolution (`runs`, `ink` px): drop specks relative to
+/// the total ink, find the ink box, crop it with the margin and scale its longer side to
+/// `work_size_px`, clean, thin, measure. Adds the time of each step to `times` (`t`: the start
+/// of the current step).
 pub(super) fn crop_scale(
-    mut mask: Bitmap,
+    runs: Runs,
     ink: usize,
     cfg: &ExtractionConfig,
     times: &mut PrepareTimes,
@@ -41,16 +42,10 @@ pub(super) fn crop_scale(
     let ink = ink as u32;
     // Specks at input resolution: tiny against the glyph (0.1 % of the ink), at least 3 px
     // (as `remove_specks`, keeping the runs for the ink box and the scaling).
-    let runs = Runs::ink(&mask);
     let min_area = (ink / 1000).max(3);
     let kept = runs.components_kept(true, |area, _| area >= min_area);
-    let runs = if kept.iter().all(|&k| k) {
-        runs
-    } else {
-        runs.paint(&mut mask, 0, |k| !kept[k]);
-        runs.filtered(|k| kept[k])
-    };
-    let (w, h) = (mask.width, mask.height);
+    let runs = if kept.iter().all(|&k| k) { runs } else { runs.filtered(|k| kept[k]) };
+    let (w, h) = (runs.width, runs.height);
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0usize, 0usize);
     for y in 0..h {
         let row = runs.row(y);
@@ -66,9 +61,10 @@ pub(super) fn crop_scale(
     }
     times.input_specks_s += lap(t);
     let (image_from_work, ww, wh) = work_frame([x0, y0, x1, y1], cfg);
-    let binary = scale_runs_to_work(&mask, &runs, &image_from_work, ww, wh);
+    let binary = scale_runs_to_work(&runs, &image_from_work, ww, wh);
     times.scale_s += lap(t);
-    let f = deskew([x0, y0, x1, y1], &mask, binary, image_from_work, cfg, times, t);
+    // The mask (after the specks) only if the deskew resamples it.
+    let f = deskew([x0, y0, x1, y1], || runs.to_bitmap(), binary, image_from_work, cfg, times, t);
     // From here on the ink runs, found once, serve every step: the specks and pinholes, the
     // distance transform and the packing for the thinning.
     let ink =
@@ -121,7 +117,7 @@ pub(super) struct Framed {
 /// of each step to `times`.
 pub(super) fn deskew(
     ink_box: [usize; 4],
-    mask: &Bitmap,
+    mask: impl FnOnce() -> Bitmap,
     binary: Bitmap,
     image_from_work: Similarity,
     cfg: &ExtractionConfig,
@@ -140,9 +136,10 @@ pub(super) fn deskew(
             deskew,
         };
     }
-    let ((upright_from_work, image_from_upright), rw, rh) = rotated_work_frame(mask, ink_box, turn, cfg);
+    let mask = mask();
+    let ((upright_from_work, image_from_upright), rw, rh) = rotated_work_frame(&mask, ink_box, turn, cfg);
     let image_from_work = image_from_upright.after(&upright_from_work);
-    let binary = sample_rotated(mask, ink_box, &image_from_work, rw, rh);
+    let binary = sample_rotated(&mask, ink_box, &image_from_work, rw, rh);
     deskew.corrected_deg = turn;
     times.scale_s += lap(t);
     Framed { binary, image_from_work, upright_from_work, image_from_upright, deskew }
@@ -298,25 +295,20 @@ pub(super) fn sample_rotated(
 /// [`scale_runs_to_work`] finding the mask's ink runs itself (for the equivalence test).
 #[cfg(test)]
 pub(super) fn scale_to_work(mask: &Bitmap, image_from_work: &Similarity, ww: usize, wh: usize) -> Bitmap {
-    scale_runs_to_work(mask, &Runs::ink(mask), image_from_work, ww, wh)
+    scale_runs_to_work(&Runs::ink(mask), image_from_work, ww, wh)
 }
 
-/// Samples the ink mask (input px) at every work pixel: `image_from_work` maps work px to input
-/// px; `ww × wh` work px; `runs`: the mask's ink runs. Downsampling (scale > 1): the majority of
-/// the source box. Upsampling: the bilinear interpolation of the mask, thresholded at one half —
+/// Samples the ink mask (input px), given as its ink runs `runs`, at every work pixel:
+/// `image_from_work` maps work px to input px; `ww × wh` work px. Downsampling (scale > 1): the
+/// majority of the source box (on the mask, made from the runs). Upsampling: the bilinear interpolation of the mask, thresholded at one half —
 /// computed in f64 only where the four source pixels differ (where they agree it is their
 /// value), the source rows read as runs.
-fn scale_runs_to_work(
-    mask: &Bitmap,
-    runs: &Runs,
-    image_from_work: &Similarity,
-    ww: usize,
-    wh: usize,
-) -> Bitmap {
-    let (w, h) = (mask.width, mask.height);
+fn scale_runs_to_work(runs: &Runs, image_from_work: &Similarity, ww: usize, wh: usize) -> Bitmap {
+    let (w, h) = (runs.width, runs.height);
     let scale = image_from_work.scale;
     let mut binary = Bitmap::new(ww, wh);
     if scale > 1.0 {
+        let mask = runs.to_bitmap();
         // Downsampling: area average over the source box.
         for j in 0..wh {
             let sy0 = image_from_work.ty + j as f64 * scale;

@@ -359,27 +359,30 @@ pub fn prepare_timed(
         other => std::borrow::Cow::Owned(other.to_luma8()),
     };
     times.gray_s += lap(&mut t);
-    // Ink mask at input resolution.
-    // The mask and its ink count (for Otsu: from the histogram, the pixels at or below t).
-    let (mask, ink) = match cfg.threshold {
+    // The ink at input resolution, as the runs of its mask (the mask itself is made only where a
+    // step reads pixels: downsampling, deskew), and its ink count (for Otsu: from the histogram,
+    // the pixels at or below t).
+    let (ww, hh) = (w as usize, h as usize);
+    let (runs, ink) = match cfg.threshold {
         ThresholdMode::Otsu => {
             let (t, hist) =
                 binarize::otsu_with_histogram(&gray).ok_or_else(|| binarize::no_contrast_error(&gray))?;
             let ink = hist[..=t as usize].iter().sum::<u64>() as usize;
-            (threshold_mask(&gray, t), ink)
+            (runs::Runs::at_or_below(gray.as_raw(), ww, hh, t), ink)
         }
         ThresholdMode::Fixed => {
-            let mask = threshold_mask(&gray, cfg.fixed_threshold);
-            let ink = mask.count();
-            (mask, ink)
+            let runs = runs::Runs::at_or_below(gray.as_raw(), ww, hh, cfg.fixed_threshold);
+            let ink = runs.area();
+            (runs, ink)
         }
         ThresholdMode::Adaptive => {
             if otsu_threshold(&gray).is_none() {
                 return Err(binarize::no_contrast_error(&gray));
             }
             let mask = adaptive_mask(&gray, cfg.adaptive_window_px.max(3), cfg.adaptive_offset);
-            let ink = mask.count();
-            (mask, ink)
+            let runs = runs::Runs::ink(&mask);
+            let ink = runs.area();
+            (runs, ink)
         }
     };
     if ink == 0 {
@@ -390,13 +393,7 @@ pub fn prepare_timed(
         return Err(GlyphError::AllInk { percent: share * 100.0 });
     }
     times.threshold_s += lap(&mut t);
-    clean::crop_scale(mask, ink, cfg, times, &mut t)
-}
-
-/// Ink (1) where gray ≤ t.
-fn threshold_mask(gray: &GrayImage, t: u8) -> Bitmap {
-    let (w, h) = (gray.width() as usize, gray.height() as usize);
-    Bitmap { width: w, height: h, data: gray.as_raw().iter().map(|&g| (g <= t) as u8).collect() }
+    clean::crop_scale(runs, ink, cfg, times, &mut t)
 }
 
 #[cfg(test)]

@@ -120,8 +120,66 @@ pub(super) fn nonzero_byte_high_bits(v: u64) -> u64 {
     ((v & 0x7f7f_7f7f_7f7f_7f7f).wrapping_add(0x7f7f_7f7f_7f7f_7f7f) | v) & 0x8080_8080_8080_8080
 }
 
-/// Up to 64 pixels (bytes, non-zero = ink) to one word, pixel i → bit i.
+/// Up to 64 pixels (bytes, non-zero = ink) to one word, pixel i → bit i (a whole 64 with four
+/// SSE2 byte compares and masks on x86_64).
+#[inline]
 pub(super) fn pack64(px: &[u8]) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if let Ok(c) = <&[u8; 64]>::try_from(px) {
+        // SAFETY: SSE2 is part of the x86_64 baseline: every x86_64 processor has it.
+        return !unsafe { sse2::mask64(c, sse2::Compare::Zero) };
+    }
+    pack64_portable(px)
+}
+
+/// The pixels of up to 64 gray values at or below `t`, pixel i → bit i (a whole 64 with SSE2
+/// on x86_64).
+#[inline]
+pub(super) fn at_or_below64(px: &[u8], t: u8) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    if let Ok(c) = <&[u8; 64]>::try_from(px) {
+        // SAFETY: SSE2 is part of the x86_64 baseline: every x86_64 processor has it.
+        return unsafe { sse2::mask64(c, sse2::Compare::AtOrBelow(t)) };
+    }
+    px.iter().enumerate().fold(0u64, |w, (i, &g)| w | ((g <= t) as u64) << i)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod sse2 {
+    use std::arch::x86_64::{
+        __m128i, _mm_cmpeq_epi8, _mm_min_epu8, _mm_movemask_epi8, _mm_set_epi64x, _mm_set1_epi8,
+        _mm_setzero_si128,
+    };
+
+    /// Which bytes [`mask64`] sets the bit of.
+    #[derive(Clone, Copy)]
+    pub(super) enum Compare {
+        /// Bytes equal to 0.
+        Zero,
+        /// Bytes at or below the value.
+        AtOrBelow(u8),
+    }
+
+    /// Bit i set where byte i of `c` passes `cmp`, 16 bytes per compare and mask.
+    #[target_feature(enable = "sse2")]
+    pub(super) fn mask64(c: &[u8; 64], cmp: Compare) -> u64 {
+        let mut w = 0u64;
+        for (k, q) in c.as_chunks::<16>().0.iter().enumerate() {
+            let (a, b) = q.split_at(8);
+            let word = |h: &[u8]| i64::from_le_bytes(h.try_into().unwrap_or_default());
+            let v: __m128i = _mm_set_epi64x(word(b), word(a));
+            let hit = match cmp {
+                Compare::Zero => _mm_cmpeq_epi8(v, _mm_setzero_si128()),
+                Compare::AtOrBelow(t) => _mm_cmpeq_epi8(_mm_min_epu8(v, _mm_set1_epi8(t as i8)), v),
+            };
+            w |= (_mm_movemask_epi8(hit) as u16 as u64) << (16 * k);
+        }
+        w
+    }
+}
+
+/// [`pack64`] without SIMD: eight pixels at a time as one word.
+fn pack64_portable(px: &[u8]) -> u64 {
     let mut word = 0u64;
     let mut chunks = px.chunks_exact(8);
     let mut shift = 0;
@@ -157,6 +215,22 @@ fn unpack64(word: u64, px: &mut [u8]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn packing_matches_the_pixels() {
+        let mut rng = fastrand::Rng::with_seed(0x64);
+        for n in [0, 1, 7, 8, 9, 63, 64] {
+            for _ in 0..200 {
+                let px: Vec<u8> = (0..n).map(|_| if rng.bool() { 0 } else { rng.u8(..) }).collect();
+                let t = rng.u8(..);
+                let want = px.iter().enumerate().fold(0u64, |w, (i, &p)| w | ((p != 0) as u64) << i);
+                assert_eq!(pack64(&px), want, "{px:?}");
+                assert_eq!(pack64(&px), pack64_portable(&px), "{px:?}");
+                let want = px.iter().enumerate().fold(0u64, |w, (i, &p)| w | ((p <= t) as u64) << i);
+                assert_eq!(at_or_below64(&px, t), want, "{px:?} at or below {t}");
+            }
+        }
+    }
 
     #[test]
     fn pack_unpack_round_trip() {

@@ -369,7 +369,7 @@ pub fn prepare(
     let (mut times, mut t) = (crate::glyph::PrepareTimes::default(), std::time::Instant::now());
     let f = crate::glyph::clean::deskew(
         [x0, y0, x1, y1],
-        &mask,
+        || mask.clone(),
         binary,
         image_from_work,
         cfg,

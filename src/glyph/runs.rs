@@ -7,7 +7,7 @@
 //! and one per boundary, with no per-pixel branch.
 
 use super::Bitmap;
-use super::packed::pack64;
+use super::packed::{at_or_below64, pack64};
 
 /// The runs of one pixel value of a binary image, row by row, left to right.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -35,22 +35,45 @@ impl Runs {
 
     /// The runs of ink (`zero` false) or background (`zero` true) of `b`.
     fn of(b: &Bitmap, zero: bool) -> Self {
-        let (w, h) = (b.width, b.height);
+        let w = b.width;
+        Self::from_words(w, b.height, |y, x| {
+            let chunk = &b.data[y * w + x..y * w + (x + 64).min(w)];
+            let word = pack64(chunk);
+            if zero {
+                // Only the chunk's own pixels: the bits past a short last chunk stay clear.
+                let valid = if chunk.len() == 64 { !0 } else { (1u64 << chunk.len()) - 1 };
+                !word & valid
+            } else {
+                word
+            }
+        })
+    }
+
+    /// The runs of the pixels of a `width × height` gray image (`px`, row-major) at or below
+    /// `t` (ink of a threshold), without an image of them in between.
+    pub fn at_or_below(px: &[u8], width: usize, height: usize, t: u8) -> Self {
+        Self::from_words(width, height, |y, x| {
+            at_or_below64(&px[y * width + x..y * width + (x + 64).min(width)], t)
+        })
+    }
+
+    /// Number of pixels in the runs.
+    pub fn area(&self) -> usize {
+        self.all().iter().map(|r| (r[1] - r[0]) as usize).sum()
+    }
+
+    /// The runs of the set bits of `word(y, x)`: the up to 64 pixels of row y from column x (a
+    /// multiple of 64), pixel x + i as bit i, the bits past the row's end clear.
+    fn from_words(w: usize, h: usize, mut word_at: impl FnMut(usize, usize) -> u64) -> Self {
         // About four runs a row is typical for a glyph; a few reallocations otherwise.
         let mut bounds = Vec::with_capacity(8 * h);
         let mut row_start = Vec::with_capacity(h + 1);
         for y in 0..h {
             row_start.push((bounds.len() / 2) as u32);
-            let row = &b.data[y * w..(y + 1) * w];
             // The pixel left of the current word (outside the row: not in a run).
             let mut carry = 0u64;
-            for (j, chunk) in row.chunks(64).enumerate() {
-                let mut word = pack64(chunk);
-                if zero {
-                    // Only the chunk's own pixels: the bits past a short last chunk stay clear.
-                    let valid = if chunk.len() == 64 { !0 } else { (1u64 << chunk.len()) - 1 };
-                    word = !word & valid;
-                }
+            for j in 0..w.div_ceil(64) {
+                let word = word_at(y, 64 * j);
                 // A set bit at every pixel that differs from its left neighbour.
                 let mut edges = word ^ ((word << 1) | carry);
                 carry = word >> 63;
