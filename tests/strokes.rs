@@ -567,3 +567,14 @@ fn kai_font_glyphs_extract_in_the_reference_frame() {
     // A character the font lacks renders as nothing rather than as a blank glyph.
     assert!(font.render('\u{E000}', 256, 0.0).is_none());
 }
+
+#[test]
+fn golden_cai_dot_left_by_the_ring_cut_is_kept() {
+    // 採's 爫: the middle 点 thins to a tiny ring on a junction; cutting the ring left the
+    // junction with no branch, and the dot was lost (graph: ring_dot keeps it). 11 strokes.
+    assert_strokes_found('採', 11);
+    let rc = load_char(&fixtures(), '採').unwrap();
+    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
+        .unwrap();
+    assert!(ex.decisions.iter().any(|d| d.rule == "ring_dot"), "採: no ring_dot");
+}

@@ -739,11 +739,30 @@ impl SkeletonGraph {
                 match self.nodes[n].edges.len() {
                     2 => self.dissolve(n),
                     1 => self.nodes[n].kind = NodeKind::End,
+                    0 => self.keep_as_dot(n, log),
                     _ => {}
                 }
             }
         }
         changed
+    }
+
+    /// Keeps junction `n`, left with no edges once the rings through it were cut, as a lone
+    /// dot: a small blob of ink (爫's middle 点) thins to a tiny ring with a spur, and cutting
+    /// the ring must not erase the stroke. Its one pixel is the one nearest its centre (work px).
+    fn keep_as_dot(&mut self, n: usize, log: &mut Vec<Decision>) {
+        let c = self.nodes[n].centre;
+        let d2 = |p: &[i32; 2]| (p[0] as f64 - c[0]).powi(2) + (p[1] as f64 - c[1]).powi(2);
+        if let Some(&p) = self.nodes[n].pixels.iter().min_by(|a, b| d2(a).total_cmp(&d2(b))) {
+            self.nodes[n].pixels = vec![p];
+        }
+        self.nodes[n].kind = NodeKind::Isolated;
+        log.push(Decision::new(
+            Stage::Skeleton,
+            "ring_dot",
+            vec![format!("N{n}")],
+            lazy_text!("N{n} has no branch left once its small rings were cut: the ink there is a dot of its own, kept"),
+        ));
     }
 
     /// Splits edges at sharp corners (turn above [`CORNER_TURN_DEG`] over about half a stroke
@@ -1149,6 +1168,39 @@ mod speed_tests {
         assert_eq!(find_corner(&rounded_l(20, 30.0), 4, 4, 4), None);
         // Too short to keep the wider span clear of the ends: no rounded corner.
         assert_eq!(find_corner(&rounded_l(3, 6.0), 4, 4, 4), None);
+    }
+
+    #[test]
+    fn a_junction_left_bare_by_the_ring_cut_is_a_dot() {
+        // A blob (爫's middle 点) thinned to two tiny loops on one junction: both are cut, and
+        // the junction stays as a lone dot at the pixel nearest its centre.
+        let node = |kind, pixels: Vec<[i32; 2]>, centre, edges| Node {
+            kind,
+            pixels,
+            centre,
+            radius: 4.0,
+            edges,
+            alive: true,
+        };
+        let ring = |pixels| Edge { a: 0, b: 0, pixels, alive: true };
+        let mut g = SkeletonGraph {
+            nodes: vec![node(
+                NodeKind::Junction,
+                vec![[10, 10], [11, 10], [11, 11]],
+                [11.0, 10.6],
+                vec![0, 1],
+            )],
+            edges: vec![ring(vec![[10, 10], [10, 9], [11, 10]]), ring(vec![[11, 11], [12, 12], [11, 10]])],
+            median_radius: 4.0,
+            work_width: 32,
+            pen_radius: 4.0,
+            ..SkeletonGraph::default()
+        };
+        let mut log = Vec::new();
+        assert!(g.cut_rings(&mut log));
+        assert_eq!(g.nodes[0].kind, NodeKind::Isolated);
+        assert_eq!(g.nodes[0].pixels, vec![[11, 11]]);
+        assert!(log.iter().any(|d| d.rule == "ring_dot"));
     }
 
     #[test]
