@@ -578,3 +578,15 @@ fn golden_cai_dot_left_by_the_ring_cut_is_kept() {
         .unwrap();
     assert!(ex.decisions.iter().any(|d| d.rule == "ring_dot"), "採: no ring_dot");
 }
+
+#[test]
+fn golden_jing_frame_side_stops_above_the_pie() {
+    // 境's 竟: 日's left side runs straight down into the junction where its bottom leaves to the
+    // corner that closes the frame, and the pairing pairs it with 儿's 撇 under it; a frame's
+    // side ends at its bottom (connect::frame_foot_pie): two strokes, 14 in all.
+    assert_golden('境', 14);
+    let rc = load_char(&fixtures(), '境').unwrap();
+    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
+        .unwrap();
+    assert!(ex.decisions.iter().any(|d| d.rule == "no_join_frame_foot"), "境: no no_join_frame_foot");
+}

@@ -197,6 +197,88 @@ fn pie_halves(ca: [f64; 2], cb: [f64; 2], chord_deg: f64) -> bool {
         && PIE_CROSSING_CHORD_DEG.contains(&chord_deg)
 }
 
+/// Whether a piece whose chord runs `into` a junction (image px, y down) runs straight down
+/// (within about 20°), the piece paired with it leaves the junction `out` as a 撇 (down-left,
+/// at least about 27° off vertical) and the junction's third branch leaves it `side` flat to the
+/// right (within about 27°): a frame's left side, its bottom, and a 撇 under the frame (日 over
+/// 儿 in 境, 目 over 儿 in 見), when that bottom closes the frame (see [`runs_to_corner`]).
+pub(crate) fn side_foot_then_pie(into: [f64; 2], out: [f64; 2], side: [f64; 2]) -> bool {
+    let down = into[1] > 0.0 && into[0].abs() < 0.36 * into[1];
+    let pie = out[1] > 0.0 && -out[0] > 0.5 * out[1];
+    let flat_right = side[0] > 0.0 && side[1].abs() < 0.5 * side[0];
+    down && pie && flat_right
+}
+
+/// Most junctions [`runs_to_corner`] passes through.
+const FRAME_BOTTOM_MAX_HOPS: usize = 4;
+
+/// The end of a basic stroke at node `n` on graph edge `e`.
+fn end_on_edge(basics: &[BasicStroke], n: usize, e: usize) -> Option<EndRef> {
+    basics.iter().find_map(|b| {
+        [false, true]
+            .into_iter()
+            .find(|&l| end_node(b, l) == n && (if l { b.end_edge } else { b.start_edge }) == e)
+            .map(|l| EndRef { basic: b.id, last: l })
+    })
+}
+
+/// Whether the stroke leaving a node by basic-stroke end `r` runs on, through the junctions
+/// whose pairing continues it (at most [`FRAME_BOTTOM_MAX_HOPS`]), into a corner: a frame's
+/// bottom ends at the corner where its right side comes down (日), on a cycle of the skeleton,
+/// while the inner 横 of 月 ends on a side that runs on through it. `bridge` is
+/// [`SkeletonGraph::bridges`].
+fn runs_to_corner(g: &SkeletonGraph, basics: &[BasicStroke], r: EndRef, bridge: &[bool]) -> bool {
+    let mut cur = r;
+    for _ in 0..=FRAME_BOTTOM_MAX_HOPS {
+        let b = &basics[cur.basic];
+        let far = !cur.last;
+        let m = end_node(b, far);
+        match g.nodes[m].kind {
+            NodeKind::Corner => return g.on_cycle(m, bridge),
+            NodeKind::Junction => {
+                let partner = if far { b.end_partner } else { b.start_partner };
+                match partner.and_then(|e| end_on_edge(basics, m, e)) {
+                    Some(next) if next.basic != cur.basic => cur = next,
+                    _ => return false,
+                }
+            }
+            _ => return false,
+        }
+    }
+    false
+}
+
+/// At junction `n` with three live branches, on a cycle of the skeleton, the pieces `a` and `b`
+/// as (upper, lower) when the upper starts at a corner or junction and runs straight down into
+/// `n`, the lower leaves it as a 撇 and the third branch is a flat piece running right to the
+/// corner that closes a frame ([`side_foot_then_pie`], [`runs_to_corner`]).
+fn frame_foot_pie(
+    g: &SkeletonGraph,
+    basics: &[BasicStroke],
+    n: usize,
+    a: EndRef,
+    b: EndRef,
+    edge_at: &impl Fn(EndRef) -> usize,
+    bridge: &[bool],
+) -> Option<(EndRef, EndRef)> {
+    let live: Vec<usize> = g.nodes[n].edges.iter().copied().filter(|&e| g.edges[e].alive).collect();
+    if live.len() != 3 || !g.on_cycle(n, bridge) {
+        return None;
+    }
+    let third = live.iter().copied().find(|&e| e != edge_at(a) && e != edge_at(b))?;
+    let side = end_on_edge(basics, n, third)?;
+    let (ca, cb) = (chord_of(basics, a), chord_of(basics, b));
+    let (upper, lower, cu, cl) = if ca[1] > cb[1] { (a, b, ca, cb) } else { (b, a, cb, ca) };
+    let cs = chord_of(basics, side);
+    // A frame's side starts at its top corner or hangs from a stroke, not at a free end (a 撇
+    // that a 横撇 starts from, ⺈ in 鲦).
+    let side_start = !is_free_tip(g, &basics[upper.basic], !upper.last);
+    let found = side_start
+        && side_foot_then_pie(cu, [-cl[0], -cl[1]], [-cs[0], -cs[1]])
+        && runs_to_corner(g, basics, side, bridge);
+    found.then_some((upper, lower))
+}
+
 /// Whether the tracer's pairing kept a pair of branches at junction `n` apart by an entry knob
 /// or an entry bend (its decisions in `log`): a stroke ends there and another starts under it.
 fn kept_apart_by_entry(log: &[Decision], n: usize) -> bool {
@@ -447,6 +529,25 @@ pub fn connect(
                 );
                 continue;
             }
+        }
+        // A frame's left side paired at its foot with a 撇 under the frame: two strokes.
+        if g.nodes[n].kind == NodeKind::Junction
+            && turn < PAIR_MAX_DEG
+            && let Some((upper, lower)) = frame_foot_pie(g, basics, n, a, b, &edge_at, &bridge)
+        {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_frame_foot",
+                    vec![format!("B{}", upper.basic), format!("B{}", lower.basic)],
+                    lazy_text!(
+                        "B{} runs straight down into junction N{n}, where a flat piece leaves to the right and runs on to the corner that closes a frame, and B{} leaves it as a 撇 (turn {turn:.0}°): a frame's side ends at its bottom and the 撇 under it is a stroke of its own (日 over 儿), kept apart",
+                        upper.basic, lower.basic
+                    ),
+                )
+                .angle(turn),
+            );
+            continue;
         }
         let (la, lb) = (basics[a.basic].length, basics[b.basic].length);
         // A hook: much shorter than the basic strokes (the paper), or than the stroke it turns
@@ -1404,6 +1505,19 @@ mod tests {
         // Another junction's knob, or another rule at this one, does not count.
         assert!(!kept_apart_by_entry(&log, 4));
         assert!(!kept_apart_by_entry(&[trace("knob_on_shared_branch", "N42")], 42));
+    }
+
+    #[test]
+    fn a_frame_side_foot_then_a_pie() {
+        // 日 over 儿 (境): the side runs straight down, the 撇 leaves 39° off vertical, the
+        // bottom runs flat to the right.
+        assert!(side_foot_then_pie([2.0, 46.0], [-73.0, 59.0], [50.0, 1.0]));
+        // 門's left 竖 runs on straight down past its 日's bottom: no 撇.
+        assert!(!side_foot_then_pie([2.0, 46.0], [-5.0, 90.0], [50.0, 1.0]));
+        // A side leaning well off vertical, or a third branch that is no flat bottom.
+        assert!(!side_foot_then_pie([-30.0, 46.0], [-73.0, 59.0], [50.0, 1.0]));
+        assert!(!side_foot_then_pie([2.0, 46.0], [-73.0, 59.0], [30.0, 40.0]));
+        assert!(!side_foot_then_pie([2.0, 46.0], [-73.0, 59.0], [-50.0, 1.0]));
     }
 
     #[test]
