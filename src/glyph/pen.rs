@@ -1,6 +1,6 @@
 //! Pen width: a glyph written (or scanned) with a much thicker pen than the usual brush is
-//! eroded back towards the usual width, and thinned again, before the skeleton graph is built.
-//! Coordinates and lengths: work px.
+//! eroded back towards the usual width, one written with a thinner pen dilated back to it, and
+//! thinned again, before the skeleton graph is built. Coordinates and lengths: work px.
 //!
 //! A glyph thickened by d px keeps its centre lines, but Zhang–Suen thinning of the wider ink
 //! spreads junction clusters, cuts wide corners into diagonals and shortens overshoots against
@@ -36,6 +36,24 @@ pub const KEEP_RADIUS_PX: f64 = 1.5;
 /// count 0.574 without, 0.576 with; held-out 0.519 → 0.525).
 pub const EXTRA_EROSION_PX: f64 = 1.0;
 
+/// A glyph whose median line-end half width is at least this far (fraction of the work size;
+/// 1 px at 256 px) below the usual ([`USUAL_END_RADIUS_FRAC`]), and whose body is thin too
+/// ([`THIN_LOW_RADIUS_FRAC`]), was written with a thinner pen: its ink is dilated by the
+/// deficit (rounded) before thinning. Thin ink keeps its centre lines but its skeleton loses
+/// the brush's entry and hook shapes and its widths tell a 提 or a thick end less well;
+/// dilating it back gives about the opening of the glyph at the usual pen, so strokes that
+/// were apart stay apart. 2 px thinner per side the 801's median end radius is 1.5 px (3.5 px
+/// as drawn). Measured at −2 px (count_exact): 0.777 → 0.793 with this limit and the low-radius
+/// one, 0.784 with a 1.5 px limit alone; dilating 0.5 px more than the deficit scored 0.773.
+pub const THIN_END_DEFICIT_FRAC: f64 = 1.0 / 256.0;
+
+/// The skeleton's 10th-percentile half width (fraction of the work size; 2.25 px at 256 px) a
+/// thin pen must not exceed as well: a reference glyph with sharp brush tips (a low end radius)
+/// still has its strokes' bodies at the usual width, a thinned glyph has not. None of the 801
+/// reference glyphs as drawn has both (the end limit alone held for 107 of them, and dilating
+/// those cost count 0.845 → 0.826), 72 % of them 2 px thinner have.
+pub const THIN_LOW_RADIUS_FRAC: f64 = 2.25 / 256.0;
+
 /// Fewest skeleton line ends for a pen estimate: a frame (口) has too few to tell the pen (the
 /// graph's [`crate::strokes::graph::EXCESS_MIN_ENDS`]).
 pub const MIN_ENDS: usize = crate::strokes::graph::EXCESS_MIN_ENDS;
@@ -49,6 +67,17 @@ pub struct PenWidth {
     pub low_radius_px: f64,
     /// How far the ink was eroded before the final thinning (0: not eroded, the usual pen).
     pub eroded_px: f64,
+    /// How far the ink was dilated before the final thinning (0: not dilated; > 0 for a thin
+    /// pen, see [`THIN_END_DEFICIT_FRAC`]).
+    pub dilated_px: f64,
+}
+
+impl PenWidth {
+    /// How much wider (px, work px; negative: narrower) the ink was made on each side before
+    /// the final thinning: the dilation less the erosion.
+    pub fn grown_px(&self) -> f64 {
+        self.dilated_px - self.eroded_px
+    }
 }
 
 /// Measures the pen on `skeleton` (one-pixel skeleton, work px) with `distance` (half widths):
@@ -73,7 +102,7 @@ fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32]) -> Option<(PenW
     let end_radius_px = nth(&mut ends, ne / 2);
     let low_radius_px = nth(&mut all, na / 10);
     let low2 = nth(&mut all, na / 50);
-    Some((PenWidth { end_radius_px, low_radius_px, eroded_px: 0.0 }, low2))
+    Some((PenWidth { end_radius_px, low_radius_px, eroded_px: 0.0, dilated_px: 0.0 }, low2))
 }
 
 /// How many of the eight neighbours of pixel `i` (`y · width + x`) are ink; outside the image
@@ -111,6 +140,40 @@ pub fn erosion_px(pen: &PenWidth, low2: f64, work_px: f64) -> f64 {
     excess.min(low2 - KEEP_RADIUS_PX).floor().max(0.0)
 }
 
+/// The dilation (whole px) for a glyph measured as `pen` at work size `work_px`: 0 unless its
+/// median end radius is at least [`THIN_END_DEFICIT_FRAC`] below [`USUAL_END_RADIUS_FRAC`] and
+/// its low radius at most [`THIN_LOW_RADIUS_FRAC`]; then the end radius's deficit, rounded.
+pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
+    let deficit = USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px;
+    if deficit < THIN_END_DEFICIT_FRAC * work_px || pen.low_radius_px > THIN_LOW_RADIUS_FRAC * work_px {
+        return 0.0;
+    }
+    deficit.round()
+}
+
+/// `binary` with every background pixel within `e` px (chamfer, as [`erode`] measures) of
+/// the ink added. Pixels within `e` px of the image border are left as they are (the border's
+/// outside is no ink, and the work image's margin keeps the ink clear of it).
+pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
+    let mut paper = binary.clone();
+    for v in paper.data.iter_mut() {
+        *v = (*v == 0) as u8;
+    }
+    let d = distance_transform(&paper);
+    let mut out = binary.clone();
+    let (w, h) = (binary.width, binary.height);
+    let m = (e.ceil() as usize + 1).min(w / 2).min(h / 2);
+    for y in m..h - m {
+        let inner = y * w + m..y * w + w - m;
+        for (v, &di) in out.data[inner.clone()].iter_mut().zip(&d[inner]) {
+            if *v == 0 && (di as f64) <= e {
+                *v = 1;
+            }
+        }
+    }
+    out
+}
+
 /// `binary` less its pixels within `e` px of the background (by `distance`).
 pub fn erode(binary: &Bitmap, distance: &[f32], e: f64) -> Bitmap {
     let mut out = binary.clone();
@@ -123,8 +186,9 @@ pub fn erode(binary: &Bitmap, distance: &[f32], e: f64) -> Bitmap {
 }
 
 /// The glyph as thinned for the graph: `(binary, distance, skeleton)` unchanged for the usual
-/// pen, or for a thick one eroded by [`erosion_px`], with its distance map recomputed and
-/// thinned again; with the pen as measured before any erosion (`eroded_px` > 0 when eroded).
+/// pen, for a thick one eroded by [`erosion_px`], for a thin one dilated by [`dilation_px`],
+/// with its distance map recomputed and thinned again; with the pen as measured before
+/// (`eroded_px` or `dilated_px` > 0 when changed).
 pub fn normalise(
     binary: Bitmap,
     distance: Vec<f32>,
@@ -150,7 +214,15 @@ pub(super) fn normalise_at(
     };
     let e = erosion_px(&pen, low2, work_px);
     if e <= 0.0 {
-        return (binary, distance, skeleton, on, pen);
+        let grow = dilation_px(&pen, work_px);
+        if grow <= 0.0 {
+            return (binary, distance, skeleton, on, pen);
+        }
+        let b = dilate(&binary, grow);
+        let d = distance_transform(&b);
+        let (s, s_on) = thin_with_ink(&b);
+        pen.dilated_px = grow;
+        return (b, d, s, s_on, pen);
     }
     let b = erode(&binary, &distance, e);
     let d = distance_transform(&b);
@@ -239,14 +311,82 @@ mod tests {
     }
 
     #[test]
+    fn a_thin_pen_is_dilated_back_and_keeps_its_strokes_apart() {
+        // Bars 3 px wide, the first two 7 px apart (edge to edge): dilated back towards the
+        // usual pen they are as wide as the dilation makes them and still apart.
+        let mut b = Bitmap::new(256, 256);
+        for (cx, y0, y1) in [(60usize, 40usize, 216usize), (70, 40, 216), (196, 30, 226)] {
+            for y in y0..=y1 {
+                for x in cx - 1..=cx + 1 {
+                    b.set(x, y, true);
+                }
+            }
+        }
+        let (b2, d, s, pen) = prepared(b.clone());
+        assert!(pen.dilated_px >= 2.0 && pen.dilated_px <= 3.0 && pen.eroded_px == 0.0, "{pen:?}");
+        assert_eq!(pen.grown_px(), pen.dilated_px);
+        let mid: Vec<usize> = (0..256).filter(|&x| b2.get(x as i32, 128)).collect();
+        assert_eq!(mid.len(), 3 * (3 + 2 * pen.dilated_px as usize), "{mid:?}");
+        assert!(!b2.get(65, 128), "the two close bars stay apart");
+        assert!(b.data.iter().zip(&b2.data).all(|(&o, &n)| o == 0 || n != 0), "no ink lost");
+        let max_d = d.iter().copied().fold(0.0f32, f32::max);
+        assert!(max_d as f64 >= 1.0 + pen.dilated_px, "half width {max_d}");
+        let ends = (0..256 * 256)
+            .filter(|&i| s.data[i] != 0)
+            .filter(|&i| {
+                let (x, y) = ((i % 256) as i32, (i / 256) as i32);
+                super::super::thin::NEIGHBOURS.iter().filter(|(dx, dy)| s.get(x + dx, y + dy)).count() == 1
+            })
+            .count();
+        assert_eq!(ends, 6, "three bars, two ends each");
+    }
+
+    #[test]
+    fn only_a_pen_clearly_thinner_than_usual_is_dilated() {
+        let pen = |end| PenWidth { end_radius_px: end, low_radius_px: 2.0, eroded_px: 0.0, dilated_px: 0.0 };
+        // Sharp brush tips on strokes of the usual width: not a thin pen.
+        let tipped = PenWidth { low_radius_px: 3.5, ..pen(1.5) };
+        assert_eq!(dilation_px(&tipped, 256.0), 0.0);
+        assert_eq!(dilation_px(&pen(3.5), 256.0), 0.0);
+        assert_eq!(dilation_px(&pen(2.83), 256.0), 0.0);
+        assert_eq!(dilation_px(&pen(2.5), 256.0), 1.0);
+        assert_eq!(dilation_px(&pen(1.5), 256.0), 2.0);
+        assert_eq!(dilation_px(&pen(0.83), 256.0), 3.0);
+        // At 512 px the limits double.
+        assert_eq!(dilation_px(&PenWidth { low_radius_px: 4.0, ..pen(5.0) }, 512.0), 2.0);
+        assert_eq!(dilation_px(&pen(5.5), 256.0), 0.0);
+    }
+
+    #[test]
     fn the_erosion_never_takes_the_thinnest_part() {
-        let pen = PenWidth { end_radius_px: 9.0, low_radius_px: 6.0, eroded_px: 0.0 };
+        let pen = PenWidth { end_radius_px: 9.0, low_radius_px: 6.0, eroded_px: 0.0, dilated_px: 0.0 };
         // The thinnest 2 % of the skeleton is 3 px half wide: at most 1 px comes off.
         assert_eq!(erosion_px(&pen, 3.0, 256.0), 1.0);
         assert_eq!(erosion_px(&pen, 9.0, 256.0), 6.0);
         // A glyph with thin parts left (brush tips) is the usual pen with blunt ends.
         let tipped = PenWidth { low_radius_px: 3.0, ..pen };
         assert_eq!(erosion_px(&tipped, 3.0, 256.0), 0.0);
+    }
+
+    /// 永 drawn 2 px thinner per side is dilated back (decision `thin_pen`) and keeps its 5
+    /// strokes; its widths are reported for the thin ink (under the dilated ink's).
+    #[test]
+    fn yong_two_px_thinner_is_dilated_and_keeps_its_five_strokes() {
+        use crate::profile::ExtractionConfig;
+        use crate::strokes::degrade::change_weight;
+        use crate::strokes::reference::{load_char, render_char};
+        use crate::strokes::score::score_char;
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi");
+        let rc = load_char(&dir, '永').unwrap();
+        let img = image::DynamicImage::ImageLuma8(change_weight(&render_char(&rc, 256), -2));
+        let ex = crate::strokes::extract_image(&img, &ExtractionConfig::default()).unwrap();
+        let pen = ex.decisions.iter().find(|d| d.rule == "thin_pen").expect("a thin_pen decision");
+        assert!(pen.distance_px.is_some_and(|e| e >= 0.5), "{pen:?}");
+        let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+        let s = score_char(&pred, &rc.medians_px(256), 12.8);
+        assert_eq!((s.n_pred, s.matched), (5, 5), "{s:?}");
+        let w = ex.strokes.iter().flat_map(|s| s.width_px.iter()).fold(f64::INFINITY, |a, &b| a.min(b));
+        assert!(w >= 0.0, "narrowest width {w:.1} px");
     }
 
     /// 仔 drawn 3 px thicker per side: with the erosion its 5 strokes are found (without it the

@@ -198,7 +198,7 @@ pub fn extract_glyph(
     let strokes = connect::connect(&graph, &g.distance, &basics, cfg, &mut decisions);
     let strokes = order::order(strokes, &basics, cfg, &mut decisions);
     let mut strokes = refine::refine(strokes, &refine_input(g, &graph, &basics), &mut decisions);
-    restore_pen_width(2.0 * g.pen.eroded_px * g.upright_from_work.scale, &mut strokes, &mut basics);
+    restore_pen_width(-2.0 * g.pen.grown_px() * g.upright_from_work.scale, &mut strokes, &mut basics);
     to_input_frame(&g.image_from_upright, &mut strokes, &mut basics, &mut decisions);
     Ok(Extraction {
         image_width: g.image_width,
@@ -254,10 +254,28 @@ pub fn deskew_decision(g: &glyph::Glyph) -> Decision {
     Decision::new(Stage::Prepare, rule, Vec::new(), text).angle(d.skew.rotation_deg)
 }
 
-/// The decision that records a thick pen's erosion before thinning (none for the usual pen);
-/// its sentence gives work px, its `distance_px` the erosion in input image px.
+/// The decision that records a thick pen's erosion or a thin pen's dilation before thinning
+/// (none for the usual pen); its sentence gives work px, its `distance_px` the erosion or
+/// dilation in input image px.
 pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     let p = g.pen;
+    if p.dilated_px > 0.0 {
+        return Some(
+            Decision::new(
+                Stage::Prepare,
+                "thin_pen",
+                Vec::new(),
+                crate::lazy_text!(
+                    "the stroke ends are {:.1} px half wide (work px; a thin pen): the ink was dilated by {:.0} px \
+                     before thinning, so that corners, hooks and widths thin as with the usual pen (widths are \
+                     reported for the ink as written)",
+                    p.end_radius_px,
+                    p.dilated_px
+                ),
+            )
+            .distance(p.dilated_px * g.upright_from_work.scale),
+        );
+    }
     (p.eroded_px > 0.0).then(|| {
         Decision::new(
             Stage::Prepare,
@@ -276,17 +294,18 @@ pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     })
 }
 
-/// Adds `add_px` (input image px: twice the pen erosion) back to every stroke and basic-stroke
-/// width, which were measured on the eroded ink; nothing for 0.
+/// Adds `add_px` (input image px: twice the pen erosion, or minus twice the pen dilation) to
+/// every stroke and basic-stroke width, which were measured on the eroded or dilated ink, so
+/// that they are the ink's as written (never below 0); nothing for 0.
 pub fn restore_pen_width(add_px: f64, strokes: &mut [Stroke], basics: &mut [BasicStroke]) {
-    if add_px <= 0.0 {
+    if add_px == 0.0 {
         return;
     }
     for w in strokes.iter_mut().flat_map(|s| s.width_px.iter_mut()) {
-        *w += add_px;
+        *w = (*w + add_px).max(0.0);
     }
     for w in basics.iter_mut().flat_map(|b| b.width_px.iter_mut()) {
-        *w += add_px;
+        *w = (*w + add_px).max(0.0);
     }
 }
 
