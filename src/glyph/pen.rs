@@ -258,6 +258,17 @@ mod tests {
         b
     }
 
+    /// The skeleton's line ends (pixels with one 8-neighbour) in a 256 × 256 work image.
+    fn line_ends(s: &Bitmap) -> usize {
+        (0..256 * 256)
+            .filter(|&i| s.data[i] != 0)
+            .filter(|&i| {
+                let (x, y) = ((i % 256) as i32, (i / 256) as i32);
+                super::super::thin::NEIGHBOURS.iter().filter(|(dx, dy)| s.get(x + dx, y + dy)).count() == 1
+            })
+            .count()
+    }
+
     fn prepared(b: Bitmap) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
         let d = distance_transform(&b);
         let s = crate::glyph::thin(&b);
@@ -300,14 +311,7 @@ mod tests {
         assert!(mid.len() >= 3 * 3 && mid.len() <= 3 * 9, "{} px across", mid.len());
         let max_d = d.iter().copied().fold(0.0f32, f32::max);
         assert!(max_d < 9.0 - 4.0, "half width {max_d}");
-        let ends = (0..256 * 256)
-            .filter(|&i| s.data[i] != 0)
-            .filter(|&i| {
-                let (x, y) = ((i % 256) as i32, (i / 256) as i32);
-                super::super::thin::NEIGHBOURS.iter().filter(|(dx, dy)| s.get(x + dx, y + dy)).count() == 1
-            })
-            .count();
-        assert_eq!(ends, 6, "three bars, two ends each");
+        assert_eq!(line_ends(&s), 6, "three bars, two ends each");
     }
 
     #[test]
@@ -331,14 +335,7 @@ mod tests {
         assert!(b.data.iter().zip(&b2.data).all(|(&o, &n)| o == 0 || n != 0), "no ink lost");
         let max_d = d.iter().copied().fold(0.0f32, f32::max);
         assert!(max_d as f64 >= 1.0 + pen.dilated_px, "half width {max_d}");
-        let ends = (0..256 * 256)
-            .filter(|&i| s.data[i] != 0)
-            .filter(|&i| {
-                let (x, y) = ((i % 256) as i32, (i / 256) as i32);
-                super::super::thin::NEIGHBOURS.iter().filter(|(dx, dy)| s.get(x + dx, y + dy)).count() == 1
-            })
-            .count();
-        assert_eq!(ends, 6, "three bars, two ends each");
+        assert_eq!(line_ends(&s), 6, "three bars, two ends each");
     }
 
     #[test]

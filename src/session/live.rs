@@ -1044,6 +1044,21 @@ mod tests {
         Skill::from_strokes_px(&strokes, &[], [0.0, 0.0, 100.0, 100.0], p).expect("a skill")
     }
 
+    /// Feedback of an arm at `joints`, read just now.
+    fn fresh_feedback(kin: &Kinematics, joints: &JointsRad) -> ArmFeedback {
+        ArmFeedback {
+            joints_rad: *joints,
+            base_from_flange: kin.base_from_flange(joints),
+            age_s: 0.0,
+            fault: None,
+        }
+    }
+
+    /// The operator's commands of a tick: arm and start at the first.
+    fn start_commands(tick: usize) -> Vec<OperatorCommand> {
+        if tick == 0 { vec![OperatorCommand::Arm, OperatorCommand::Start] } else { vec![] }
+    }
+
     /// Runs a controller against an arm that queues the sent setpoints behind `queue` points and
     /// plays one per tick (a setpoint shows in the feedback `queue + 1` ticks after its own),
     /// perfect tracking; returns the ticks' (pen, trimmed, measured delay ms).
@@ -1062,13 +1077,7 @@ mod tests {
         let mut played = Vec::new();
         for tick in 0..4000 {
             let t = tick as f64 * period;
-            let fb = ArmFeedback {
-                joints_rad: joints,
-                base_from_flange: kin.base_from_flange(&joints),
-                age_s: 0.0,
-                fault: None,
-            };
-            let cmds = if tick == 0 { vec![OperatorCommand::Arm, OperatorCommand::Start] } else { vec![] };
+            let (fb, cmds) = (fresh_feedback(&kin, &joints), start_commands(tick));
             let o = ctrl.tick(t, &BoardEstimate::exact(nominal, t), Some(&fb), &cmds);
             out.push((o.pen, o.trimmed, o.arm_delay_ms));
             if let Some(q) = o.setpoint_rad {
@@ -1123,13 +1132,7 @@ mod tests {
         let (mut ticks, mut trims) = (0, 0);
         for tick in 0..4000 {
             let t = tick as f64 * period;
-            let fb = ArmFeedback {
-                joints_rad: joints,
-                base_from_flange: kin.base_from_flange(&joints),
-                age_s: 0.0,
-                fault: None,
-            };
-            let cmds = if tick == 0 { vec![OperatorCommand::Arm, OperatorCommand::Start] } else { vec![] };
+            let (fb, cmds) = (fresh_feedback(&kin, &joints), start_commands(tick));
             // Rehearsed with other inputs than the tick gets: nothing of it may carry over.
             rehearsed.rehearse(t, &BoardEstimate::exact(moved, t), None);
             let est = BoardEstimate::exact(nominal, t);
