@@ -124,7 +124,7 @@ pub(super) fn nonzero_byte_high_bits(v: u64) -> u64 {
 /// SSE2 byte compares and masks on x86_64).
 #[inline]
 pub(super) fn pack64(px: &[u8]) -> u64 {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     if let Ok(c) = <&[u8; 64]>::try_from(px) {
         // SAFETY: SSE2 is part of the x86_64 baseline: every x86_64 processor has it.
         return !unsafe { sse2::mask64(c, sse2::Compare::Zero) };
@@ -136,7 +136,7 @@ pub(super) fn pack64(px: &[u8]) -> u64 {
 /// on x86_64).
 #[inline]
 pub(super) fn at_or_below64(px: &[u8], t: u8) -> u64 {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     if let Ok(c) = <&[u8; 64]>::try_from(px) {
         // SAFETY: SSE2 is part of the x86_64 baseline: every x86_64 processor has it.
         return unsafe { sse2::mask64(c, sse2::Compare::AtOrBelow(t)) };
@@ -144,7 +144,7 @@ pub(super) fn at_or_below64(px: &[u8], t: u8) -> u64 {
     px.iter().enumerate().fold(0u64, |w, (i, &g)| w | ((g <= t) as u64) << i)
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod sse2 {
     use std::arch::x86_64::{
         __m128i, _mm_cmpeq_epi8, _mm_min_epu8, _mm_movemask_epi8, _mm_set_epi64x, _mm_set1_epi8,

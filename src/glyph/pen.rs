@@ -162,7 +162,7 @@ pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
     let d = distance_transform(&paper);
     let mut out = binary.clone();
     let (w, h) = (binary.width, binary.height);
-    let m = (e.ceil() as usize + 1).min(w / 2).min(h / 2);
+    let m = (e.ceil() as usize).saturating_add(1).min(w / 2).min(h / 2);
     for y in m..h - m {
         let inner = y * w + m..y * w + w - m;
         for (v, &di) in out.data[inner.clone()].iter_mut().zip(&d[inner]) {
@@ -382,8 +382,19 @@ mod tests {
         let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
         let s = score_char(&pred, &rc.medians_px(256), 12.8);
         assert_eq!((s.n_pred, s.matched), (5, 5), "{s:?}");
-        let w = ex.strokes.iter().flat_map(|s| s.width_px.iter()).fold(f64::INFINITY, |a, &b| a.min(b));
-        assert!(w >= 0.0, "narrowest width {w:.1} px");
+        // Widths are the ink's as written: narrower than the same glyph's at its usual weight.
+        let median_width = |ex: &crate::strokes::Extraction| {
+            let mut w: Vec<f64> = ex.strokes.iter().flat_map(|s| s.width_px.iter().copied()).collect();
+            w.sort_by(f64::total_cmp);
+            w[w.len() / 2]
+        };
+        let usual = image::DynamicImage::ImageLuma8(render_char(&rc, 256));
+        let usual = crate::strokes::extract_image(&usual, &ExtractionConfig::default()).unwrap();
+        let (thin_w, usual_w) = (median_width(&ex), median_width(&usual));
+        assert!(
+            thin_w < usual_w - 1.5,
+            "median width {thin_w:.1} px against {usual_w:.1} px at the usual weight"
+        );
     }
 
     /// 仔 drawn 3 px thicker per side: with the erosion its 5 strokes are found (without it the

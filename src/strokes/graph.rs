@@ -762,11 +762,15 @@ impl SkeletonGraph {
             self.nodes[n].pixels = vec![p];
         }
         self.nodes[n].kind = NodeKind::Isolated;
+        let [x, y] = self.nodes[n].pixels.first().copied().unwrap_or([c[0] as i32, c[1] as i32]);
         log.push(Decision::new(
             Stage::Skeleton,
             "ring_dot",
             vec![format!("N{n}")],
-            lazy_text!("N{n} has no branch left once its small rings were cut: the ink there is a dot of its own, kept"),
+            lazy_text!(
+                "N{n} at ({x}, {y}) work px has no branch left once its small rings were cut: the ink there \
+                 is a dot of its own, kept"
+            ),
         ));
     }
 

@@ -266,10 +266,11 @@ pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
                 "thin_pen",
                 Vec::new(),
                 crate::lazy_text!(
-                    "the stroke ends are {:.1} px half wide (work px; a thin pen): the ink was dilated by {:.0} px \
-                     before thinning, so that corners, hooks and widths thin as with the usual pen (widths are \
-                     reported for the ink as written)",
+                    "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px \
+                     (work px; a thin pen): the ink was dilated by {:.0} px before thinning, so that corners, \
+                     hooks and widths thin as with the usual pen (widths are reported for the ink as written)",
                     p.end_radius_px,
+                    p.low_radius_px,
                     p.dilated_px
                 ),
             )
