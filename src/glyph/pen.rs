@@ -213,21 +213,18 @@ pub(super) fn normalise_at(
         return (binary, distance, skeleton, on, PenWidth::default());
     };
     let e = erosion_px(&pen, low2, work_px);
-    if e <= 0.0 {
-        let grow = dilation_px(&pen, work_px);
-        if grow <= 0.0 {
-            return (binary, distance, skeleton, on, pen);
-        }
-        let b = dilate(&binary, grow);
-        let d = distance_transform(&b);
-        let (s, s_on) = thin_with_ink(&b);
+    let grow = if e > 0.0 { 0.0 } else { dilation_px(&pen, work_px) };
+    let b = if e > 0.0 {
+        pen.eroded_px = e;
+        erode(&binary, &distance, e)
+    } else if grow > 0.0 {
         pen.dilated_px = grow;
-        return (b, d, s, s_on, pen);
-    }
-    let b = erode(&binary, &distance, e);
+        dilate(&binary, grow)
+    } else {
+        return (binary, distance, skeleton, on, pen);
+    };
     let d = distance_transform(&b);
     let (s, s_on) = thin_with_ink(&b);
-    pen.eroded_px = e;
     (b, d, s, s_on, pen)
 }
 

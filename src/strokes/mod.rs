@@ -259,40 +259,28 @@ pub fn deskew_decision(g: &glyph::Glyph) -> Decision {
 /// dilation in input image px.
 pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     let p = g.pen;
-    if p.dilated_px > 0.0 {
-        return Some(
-            Decision::new(
-                Stage::Prepare,
-                "thin_pen",
-                Vec::new(),
-                crate::lazy_text!(
-                    "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px \
-                     (work px; a thin pen): the ink was dilated by {:.0} px before thinning, so that corners, \
-                     hooks and widths thin as with the usual pen (widths are reported for the ink as written)",
-                    p.end_radius_px,
-                    p.low_radius_px,
-                    p.dilated_px
-                ),
-            )
-            .distance(p.dilated_px * g.upright_from_work.scale),
-        );
-    }
-    (p.eroded_px > 0.0).then(|| {
+    let (rule, pen, done, by_px, kept) = if p.dilated_px > 0.0 {
+        ("thin_pen", "thin", "dilated", p.dilated_px, "corners, hooks and widths")
+    } else if p.eroded_px > 0.0 {
+        ("thick_pen", "thick", "eroded", p.eroded_px, "junctions, corners and overshoots")
+    } else {
+        return None;
+    };
+    Some(
         Decision::new(
             Stage::Prepare,
-            "thick_pen",
+            rule,
             Vec::new(),
             crate::lazy_text!(
                 "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px \
-                 (work px; a thick pen): the ink was eroded by {:.0} px before thinning, so that junctions, \
-                 corners and overshoots thin as with the usual pen (widths are reported for the ink as written)",
+                 (work px; a {pen} pen): the ink was {done} by {by_px:.0} px before thinning, so that {kept} \
+                 thin as with the usual pen (widths are reported for the ink as written)",
                 p.end_radius_px,
-                p.low_radius_px,
-                p.eroded_px
+                p.low_radius_px
             ),
         )
-        .distance(p.eroded_px * g.upright_from_work.scale)
-    })
+        .distance(by_px * g.upright_from_work.scale),
+    )
 }
 
 /// Adds `add_px` (input image px: twice the pen erosion, or minus twice the pen dilation) to
