@@ -1007,8 +1007,9 @@ pub async fn spawn_with_arm<A: Arm + 'static>(
 /// How long before a deadline the OS sleep ends: the rest is the rehearsal and a spin.
 const SPIN_BEFORE_DEADLINE: Duration = Duration::from_micros(1000);
 
-/// Time left before a deadline that a rehearsal needs (measured on the 2-core VM: median 27 µs,
-/// p99 60–120 µs, at most 350 µs); with less, the tick runs cold rather than late.
+/// Time left before a deadline that a rehearsal needs (measured on the 2-core VM: median 25–27 µs,
+/// p99 44–120 µs, at most 590 µs in six runs, once over this margin; it usually starts about
+/// [`SPIN_BEFORE_DEADLINE`] before); with less, the tick runs cold rather than late.
 const REHEARSAL_MARGIN: Duration = Duration::from_micros(500);
 
 /// The OS sleep to about [`SPIN_BEFORE_DEADLINE`] before `deadline` (none when that is near).
