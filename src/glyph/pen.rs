@@ -8,7 +8,7 @@
 //! places. Eroding by about d gives the thinning ink of the usual width again (where strokes
 //! touched, they stay joined: that part is lost with the ink).
 
-use super::{Bitmap, distance_transform, thin::thin_with_ink};
+use super::{Bitmap, distance_transform, runs::Runs, thin::thin_with_ink};
 
 /// Usual median half width at the skeleton's line ends, as a fraction of the work size: the
 /// graph's [`crate::strokes::graph::END_RADIUS_FRAC`] (3.5 px at 256 px). The erosion brings the
@@ -152,8 +152,11 @@ pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
 }
 
 /// `binary` with every background pixel within `e` px (chamfer, as [`erode`] measures) of
-/// the ink added. Pixels within `e` px of the image border are left as they are (the border's
-/// outside is no ink, and the work image's margin keeps the ink clear of it).
+/// the ink added, nearest first, except where it would join two 8-connected components: a
+/// pixel is added only when the ink around it (its 8 neighbours, those added before it
+/// included) is all of one component, so strokes that were apart, however close, keep a line
+/// of paper between them. Pixels within `e` px of the image border are left as they are (the
+/// border's outside is no ink, and the work image's margin keeps the ink clear of it).
 pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
     let mut paper = binary.clone();
     for v in paper.data.iter_mut() {
@@ -162,13 +165,46 @@ pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
     let d = distance_transform(&paper);
     let mut out = binary.clone();
     let (w, h) = (binary.width, binary.height);
-    let m = (e.ceil() as usize).saturating_add(1).min(w / 2).min(h / 2);
+    let m = (e.ceil() as usize).saturating_add(1);
+    if m.saturating_mul(2) >= w.min(h) {
+        return out;
+    }
+    let mut near: Vec<usize> = Vec::new();
     for y in m..h - m {
-        let inner = y * w + m..y * w + w - m;
-        for (v, &di) in out.data[inner.clone()].iter_mut().zip(&d[inner]) {
-            if *v == 0 && (di as f64) <= e {
-                *v = 1;
+        near.extend((y * w + m..y * w + w - m).filter(|&i| binary.data[i] == 0 && (d[i] as f64) <= e));
+    }
+    // Nearest first, ties in raster order, so a pixel's labelled neighbours are the ones it
+    // grows from; the chamfer distances within `e` take a handful of values.
+    let mut steps: Vec<f32> = near.iter().map(|&i| d[i]).collect();
+    steps.sort_unstable_by(f32::total_cmp);
+    steps.dedup();
+    let mut label = Runs::ink(binary).component_labels(true);
+    let offsets = [
+        -(w as isize) - 1,
+        -(w as isize),
+        -(w as isize) + 1,
+        -1,
+        1,
+        w as isize - 1,
+        w as isize,
+        w as isize + 1,
+    ];
+    let (d, near) = (&d, &near);
+    for i in steps.iter().flat_map(|&s| near.iter().copied().filter(move |&i| d[i] == s)) {
+        let mut only = 0u32;
+        for &o in &offsets {
+            let l = label[(i as isize + o) as usize];
+            if l != 0 && l != only {
+                if only != 0 {
+                    only = 0;
+                    break;
+                }
+                only = l;
             }
+        }
+        if only != 0 {
+            label[i] = only;
+            out.data[i] = 1;
         }
     }
     out
@@ -333,6 +369,40 @@ mod tests {
         let max_d = d.iter().copied().fold(0.0f32, f32::max);
         assert!(max_d as f64 >= 1.0 + pen.dilated_px, "half width {max_d}");
         assert_eq!(line_ends(&s), 6, "three bars, two ends each");
+    }
+
+    #[test]
+    fn the_dilation_never_joins_strokes_that_were_apart() {
+        // Bars 3 px wide, 3 px apart edge to edge, and an L whose arms come within 2 px of each
+        // other's ends: a 2 px dilation would close both gaps; it keeps them open instead.
+        let mut b = Bitmap::new(64, 64);
+        for y in 10..50 {
+            for x in [10usize, 11, 12, 16, 17, 18] {
+                b.set(x, y, true);
+            }
+        }
+        for i in 0..20 {
+            b.set(30, 10 + i, true);
+            b.set(33 + i, 32, true);
+        }
+        let ink = |b: &Bitmap| crate::glyph::runs::Runs::ink(b);
+        let before = ink(&b).component_labels(true);
+        let grown = dilate(&b, 2.0);
+        let after = ink(&grown).component_labels(true);
+        let count = |l: &[u32]| {
+            let mut v: Vec<u32> = l.iter().copied().filter(|&x| x != 0).collect();
+            v.sort_unstable();
+            v.dedup();
+            v.len()
+        };
+        assert_eq!(count(&before), 4);
+        assert_eq!(count(&after), 4, "components joined by the dilation");
+        // Each bar grows 2 px on its outer side; between them one column of paper stays.
+        let row: Vec<usize> = (0..64).filter(|&x| grown.get(x as i32, 45)).collect();
+        assert_eq!(row, [8, 9, 10, 11, 12, 13, 15, 16, 17, 18, 19, 20]);
+        // The L's arms grow (their 2 px rims are added) but stay apart.
+        assert!(grown.get(28, 20) && grown.get(40, 34), "the arms grow");
+        assert!(b.data.iter().zip(&grown.data).all(|(&o, &n)| o == 0 || n != 0), "no ink lost");
     }
 
     #[test]

@@ -196,6 +196,47 @@ impl Runs {
     /// column.
     pub(super) fn components_kept(&self, conn8: bool, keep: impl Fn(u32, bool) -> bool) -> Vec<bool> {
         let n = self.len();
+        let mut parent = self.linked(conn8);
+        let mut area = vec![0u32; n];
+        let mut border = vec![false; n];
+        let (w, last) = (self.width as u32, self.height.saturating_sub(1));
+        for y in 0..self.height {
+            let first = self.first_of_row(y);
+            let edge_row = y == 0 || y == last;
+            for (k, r) in self.row(y).iter().enumerate() {
+                let k = first + k;
+                // Afterwards parent[k] is the root of run k.
+                let root = find(&mut parent, k as u32);
+                parent[k] = root;
+                area[root as usize] += r[1] - r[0];
+                border[root as usize] |= edge_row || r[0] == 0 || r[1] == w;
+            }
+        }
+        parent.iter().map(|&r| keep(area[r as usize], border[r as usize])).collect()
+    }
+
+    /// A label per pixel (`y · width + x`): 0 off the runs, otherwise 1 + the index of the first
+    /// run of the pixel's connected component (runs touching as [`Self::components_kept`]
+    /// says), so two pixels have the same non-zero label exactly when they are connected.
+    pub(super) fn component_labels(&self, conn8: bool) -> Vec<u32> {
+        let mut parent = self.linked(conn8);
+        let w = self.width;
+        let mut label = vec![0u32; w * self.height];
+        for y in 0..self.height {
+            let first = self.first_of_row(y);
+            for (k, r) in self.row(y).iter().enumerate() {
+                let root = find(&mut parent, (first + k) as u32);
+                label[y * w + r[0] as usize..y * w + r[1] as usize].fill(root + 1);
+            }
+        }
+        label
+    }
+
+    /// The union-find forest (a parent per run) that links the runs of consecutive rows
+    /// touching edge to edge, and with `conn8` also corner to corner; a root is the smallest run
+    /// index of its component.
+    fn linked(&self, conn8: bool) -> Vec<u32> {
+        let n = self.len();
         let runs = self.all();
         let mut parent: Vec<u32> = (0..n as u32).collect();
         // Runs of consecutive rows touch when their spans overlap (4-connected) or overlap after
@@ -220,22 +261,7 @@ impl Runs {
                 }
             }
         }
-        let mut area = vec![0u32; n];
-        let mut border = vec![false; n];
-        let (w, last) = (self.width as u32, self.height.saturating_sub(1));
-        for y in 0..self.height {
-            let first = self.first_of_row(y);
-            let edge_row = y == 0 || y == last;
-            for (k, r) in self.row(y).iter().enumerate() {
-                let k = first + k;
-                // Afterwards parent[k] is the root of run k.
-                let root = find(&mut parent, k as u32);
-                parent[k] = root;
-                area[root as usize] += r[1] - r[0];
-                border[root as usize] |= edge_row || r[0] == 0 || r[1] == w;
-            }
-        }
-        parent.iter().map(|&r| keep(area[r as usize], border[r as usize])).collect()
+        parent
     }
 
     /// These ink runs less the 8-connected blobs smaller than `min_area` px² (as
