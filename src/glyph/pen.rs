@@ -155,44 +155,40 @@ pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
 /// the ink added, nearest first, except where it would join two 8-connected components: a
 /// pixel is added only when the ink around it (its 8 neighbours, those added before it
 /// included) is all of one component, so strokes that were apart, however close, keep a line
-/// of paper between them. Pixels within `e` px of the image border are left as they are (the
-/// border's outside is no ink, and the work image's margin keeps the ink clear of it).
+/// of paper between them. The image is padded with paper for the distances, so ink at the
+/// border grows as anywhere else (up to the border, not past it).
 pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
-    let mut paper = binary.clone();
+    let (w, h) = (binary.width, binary.height);
+    // Paper more than `e` px wide around the image: the distance transform's outside (no
+    // paper) is then farther than `e` from every pixel of the image.
+    let m = (e.max(0.0).ceil() as usize).saturating_add(1);
+    let pw = w + 2 * m;
+    let mut padded = Bitmap::new(pw, h + 2 * m);
+    for y in 0..h {
+        padded.data[(y + m) * pw + m..(y + m) * pw + m + w].copy_from_slice(&binary.data[y * w..(y + 1) * w]);
+    }
+    let mut paper = padded.clone();
     for v in paper.data.iter_mut() {
         *v = (*v == 0) as u8;
     }
     let d = distance_transform(&paper);
-    let mut out = binary.clone();
-    let (w, h) = (binary.width, binary.height);
-    let m = (e.ceil() as usize).saturating_add(1);
-    if m.saturating_mul(2) >= w.min(h) {
-        return out;
-    }
     let mut near: Vec<usize> = Vec::new();
-    for y in m..h - m {
-        near.extend((y * w + m..y * w + w - m).filter(|&i| binary.data[i] == 0 && (d[i] as f64) <= e));
+    for y in m..m + h {
+        near.extend((y * pw + m..y * pw + m + w).filter(|&i| padded.data[i] == 0 && (d[i] as f64) <= e));
     }
     // Nearest first, ties in raster order, so a pixel's labelled neighbours are the ones it
     // grows from; the chamfer distances within `e` take a handful of values.
     let mut steps: Vec<f32> = near.iter().map(|&i| d[i]).collect();
     steps.sort_unstable_by(f32::total_cmp);
     steps.dedup();
-    let mut label = Runs::ink(binary).component_labels(true);
-    let offsets = [
-        -(w as isize) - 1,
-        -(w as isize),
-        -(w as isize) + 1,
-        -1,
-        1,
-        w as isize - 1,
-        w as isize,
-        w as isize + 1,
-    ];
+    let mut label = Runs::ink(&padded).component_labels(true);
+    let row = pw as isize;
+    let offsets = [-row - 1, -row, -row + 1, -1, 1, row - 1, row, row + 1];
     let (d, near) = (&d, &near);
     for i in steps.iter().flat_map(|&s| near.iter().copied().filter(move |&i| d[i] == s)) {
         let mut only = 0u32;
         for &o in &offsets {
+            // In bounds: `i` is at least `m` >= 1 px inside the padded image.
             let l = label[(i as isize + o) as usize];
             if l != 0 && l != only {
                 if only != 0 {
@@ -204,8 +200,12 @@ pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
         }
         if only != 0 {
             label[i] = only;
-            out.data[i] = 1;
+            padded.data[i] = 1;
         }
+    }
+    let mut out = Bitmap::new(w, h);
+    for y in 0..h {
+        out.data[y * w..(y + 1) * w].copy_from_slice(&padded.data[(y + m) * pw + m..(y + m) * pw + m + w]);
     }
     out
 }
@@ -403,6 +403,22 @@ mod tests {
         // The L's arms grow (their 2 px rims are added) but stay apart.
         assert!(grown.get(28, 20) && grown.get(40, 34), "the arms grow");
         assert!(b.data.iter().zip(&grown.data).all(|(&o, &n)| o == 0 || n != 0), "no ink lost");
+    }
+
+    #[test]
+    fn the_dilation_reaches_the_border() {
+        // A bar 1 px from the left border and touching the bottom one grows to the border on
+        // both sides, with nothing added along the rest of the border.
+        let mut b = Bitmap::new(32, 32);
+        for y in 10..32 {
+            b.set(1, y, true);
+        }
+        let grown = dilate(&b, 2.0);
+        assert!(grown.get(0, 20) && grown.get(3, 20) && !grown.get(4, 20));
+        assert!(grown.get(0, 31) && grown.get(3, 31) && grown.get(1, 8) && !grown.get(1, 7));
+        assert!((0..32).all(|x| !grown.get(x, 0)) && (0..32).all(|y| !grown.get(31, y)));
+        assert_eq!(dilate(&Bitmap::new(0, 0), 2.0), Bitmap::new(0, 0));
+        assert_eq!(dilate(&b, 0.0), b);
     }
 
     #[test]
