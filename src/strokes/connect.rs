@@ -300,7 +300,7 @@ pub(crate) fn pie_then_back_left(into: [f64; 2], out: [f64; 2]) -> bool {
 }
 
 /// Smallest turn at which [`pie_then_down`] keeps two pieces apart, degrees.
-const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
+pub(crate) const PIE_THEN_DOWN_MIN_TURN_DEG: f64 = 35.0;
 
 /// Whether a piece running `into` a joint (image px, y down) is a 撇 (down-left, at least about
 /// 27° off vertical) and the next piece leaves it `out` straight down (within about 17° to the

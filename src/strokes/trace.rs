@@ -12,6 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::connect::{PIE_THEN_DOWN_MIN_TURN_DEG, pie_then_down};
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length, line_steps};
 use crate::glyph::Similarity;
@@ -303,6 +304,33 @@ pub struct EntryBend {
     pub bend_deg: f64,
 }
 
+/// Whether two branches leaving a junction `da` and `db` (directions, image px, y down), `dev`
+/// degrees off straight on, are a 撇 arriving from above (the upper branch leaves up to the
+/// right) and a 竖 leaving below, turning more than the connection's
+/// [`PIE_THEN_DOWN_MIN_TURN_DEG`] (and less than [`PAIR_MAX_DEG`], past which they are no pair
+/// anyway): a turn no compound stroke makes
+/// ([`crate::strokes::connect::pie_then_down`]), so the pairing does not make it either: the 撇
+/// runs on into the junction's other branches or ends there, and the 竖 starts (the 撇 on top
+/// of 白 in 喈).
+pub fn pie_then_down_pair(da: [f64; 2], db: [f64; 2], dev: f64) -> bool {
+    let (up, down) = if da[1] < 0.0 { (da, db) } else { (db, da) };
+    dev > PIE_THEN_DOWN_MIN_TURN_DEG && dev < PAIR_MAX_DEG && pie_then_down([-up[0], -up[1]], down)
+}
+
+/// A pair of branches [`junction_pairs`] kept apart by [`pie_then_down_pair`]: junction, the
+/// upper and the lower branch's edges and their deviation from straight on (degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PieThenDown {
+    /// Junction node.
+    pub node: usize,
+    /// Edge of the branch above (the 撇).
+    pub upper: usize,
+    /// Edge of the branch below (the 竖).
+    pub lower: usize,
+    /// Deviation from straight on, degrees.
+    pub dev_deg: f64,
+}
+
 /// A pair of branches that [`junction_pairs`] paired by their outer lines
 /// ([`OUTER_PAIR_BRANCHES`]) and the near lines alone would not have: junction, the two edges
 /// and their deviations from straight on near the junction and further out (degrees).
@@ -443,6 +471,8 @@ pub struct Pairing {
     pub outers: Vec<OuterPair>,
     /// Branches left unpaired as the foot of a turning stroke.
     pub feet: Vec<CornerFoot>,
+    /// Pairs kept apart as a 撇 arriving and a 竖 leaving ([`pie_then_down_pair`]).
+    pub pie_downs: Vec<PieThenDown>,
 }
 
 /// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, those it made
@@ -454,6 +484,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut bends = Vec::new();
     let mut outers = Vec::new();
     let mut feet = Vec::new();
+    let mut pie_downs = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -520,6 +551,9 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                     (None, Some(bend_deg)) => {
                         bends.push(EntryBend { node: n, upper, lower, dev_deg: d, bend_deg })
                     }
+                    (None, None) if pie_then_down_pair(da, db, d) => {
+                        pie_downs.push(PieThenDown { node: n, upper, lower, dev_deg: d })
+                    }
                     (None, None) => {
                         dev[i][j] = d;
                         dev[j][i] = d;
@@ -561,7 +595,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    Pairing { pairs: out, knobs, shared, bends, outers, feet }
+    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs }
 }
 
 /// The foot of a turning stroke among the three branches `br` of junction `n` (`rays`: their
@@ -765,8 +799,9 @@ pub struct BasicStroke {
 /// of turning strokes ([`CornerFoot`]), which are left out.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let Pairing { pairs, knobs, shared, bends, outers, feet } = pairing(g, dist);
+    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs } = pairing(g, dist);
     log_knobs(g, &knobs, t, log);
+    log_pie_downs(g, &pie_downs, t, log);
     log_shared_knobs(g, &shared, t, log);
     log_bends(g, &bends, t, log);
     log_outer_pairs(g, &outers, t, log);
@@ -959,6 +994,25 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
                 },
             )
             .angle(b.bend_deg),
+        );
+    }
+}
+
+/// Records every pair kept apart as a 撇 arriving and a 竖 leaving.
+fn log_pie_downs(g: &SkeletonGraph, pie_downs: &[PieThenDown], t: &Similarity, log: &mut Vec<Decision>) {
+    for p in pie_downs {
+        let (node, dev) = (p.node, p.dev_deg);
+        log.push(
+            junction_decision(
+                g,
+                p.node,
+                t,
+                "pie_then_down_pair",
+                lazy_text!(
+                    "junction N{node}: the branch above arrives as a 撇 and the one below leaves straight down, {dev:.0}° off straight: no stroke turns from a 撇 into a 竖, so they are not paired"
+                ),
+            )
+            .angle(p.dev_deg),
         );
     }
 }
@@ -1406,6 +1460,31 @@ mod tests {
         far_only[0][2] = PAIR_MAX_DEG + 5.0;
         far_only[2][0] = PAIR_MAX_DEG + 5.0;
         assert_eq!(straightest_pairs(&far_only, &rank)[0], Some(1));
+    }
+
+    #[test]
+    fn a_pie_arriving_does_not_pair_with_a_shu_leaving() {
+        // 喈's 白: the 撇 on top arrives from up to the right at the frame's top-left corner and
+        // the side leaves straight down, 39° off straight on (the pair logged there; traced as
+        // one, the 撇 ran on down the side).
+        let (up, down) = (at(50.0), at(-91.0));
+        let dev = angle_between(up, [-down[0], -down[1]]);
+        assert!((dev - 39.0).abs() < 0.5, "{dev}");
+        assert!(pie_then_down_pair(up, down, dev));
+        // Either order of the branches.
+        assert!(pie_then_down_pair(down, up, dev));
+        // Past the pairing's limit they are no pair anyway: nothing to keep apart.
+        let (up5, down5) = (at(30.0), at(-95.0));
+        assert!(!pie_then_down_pair(up5, down5, angle_between(up5, [-down5[0], -down5[1]])));
+        // A 竖 arriving from straight above (within the connection's limit: one stroke).
+        let (up2, down2) = (at(70.0), at(-92.0));
+        assert!(!pie_then_down_pair(up2, down2, angle_between(up2, [-down2[0], -down2[1]])));
+        // A 撇 running on down to the left (撇 through a crossing), or a 竖 turning into a 撇
+        // below (竖撇): no 撇 then 竖.
+        let (up3, down3) = (at(50.0), at(-120.0));
+        assert!(!pie_then_down_pair(up3, down3, angle_between(up3, [-down3[0], -down3[1]])));
+        let (up4, down4) = (at(90.0), at(-125.0));
+        assert!(!pie_then_down_pair(up4, down4, angle_between(up4, [-down4[0], -down4[1]])));
     }
 
     #[test]
