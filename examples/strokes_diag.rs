@@ -1,6 +1,7 @@
 //! Stroke-extraction failure classes over a reference set (a development aid, not a benchmark):
 //! `cargo run --release --example strokes_diag -- DATA_DIR [chars] [--list CLASS] [--pairs 'order h<h']
-//! [--weight-px N]` (`--weight-px`: strokes N px thicker on each side, < 0 thinner, as in the bench)
+//! [--weight-px N] [--size S]` (`--weight-px`: strokes N px thicker on each side, < 0 thinner, as in the
+//! bench; `--size`: render size, px, 256 by default, τ = 0.05·S and the 5 px tolerances scaled with it)
 //! (`--pairs` prints each inversion of that class: the two reference strokes' ends, image px).
 //! Matches predicted to reference strokes as the scorer does and classifies every miss: a
 //! reference stroke cut into pieces (`split`), a predicted stroke spanning several reference
@@ -17,9 +18,6 @@ use scribe::strokes::degrade::change_weight;
 use scribe::strokes::reference::{list_chars, load_char, render_char};
 use scribe::strokes::score::resample_n;
 use scribe::strokes::{dist, extract_image, polyline_length};
-
-const S: u32 = 256;
-const TAU: f64 = 12.8;
 
 fn mean_d(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
     a.iter().zip(b).map(|(p, q)| dist(*p, *q)).sum::<f64>() / a.len() as f64
@@ -42,10 +40,11 @@ fn near(p: [f64; 2], g: &[[f64; 2]]) -> f64 {
     g.windows(2).map(|w| seg_d(p, w[0], w[1])).fold(f64::INFINITY, f64::min)
 }
 
-/// Shape of a stroke: dot, h, v, pie (撇), na (捺), ti (提), or turning shapes by the turn count.
-fn shape(g: &[[f64; 2]]) -> String {
+/// Shape of a stroke: dot, h, v, pie (撇), na (捺), ti (提), or turning shapes by the turn count;
+/// `px_per_256`: the render size over 256 (a dot is shorter than 22 px of a 256 px render).
+fn shape(g: &[[f64; 2]], px_per_256: f64) -> String {
     let len = polyline_length(g);
-    if len < 22.0 {
+    if len < 22.0 * px_per_256 {
         return "dot".into();
     }
     let r = resample_n(g, 16);
@@ -95,9 +94,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut list: Option<String> = None;
     let mut pairs_of: Option<String> = None;
     let mut weight_px = 0i32;
+    let mut size = 256u32;
     let mut i = 2;
     while i < args.len() {
-        if args[i] == "--weight-px" {
+        if args[i] == "--size" {
+            size = args.get(i + 1).and_then(|v| v.parse().ok()).ok_or("--size needs a whole number of px")?;
+            i += 2;
+        } else if args[i] == "--weight-px" {
             weight_px =
                 args.get(i + 1).and_then(|v| v.parse().ok()).ok_or("--weight-px needs a whole number")?;
             i += 2;
@@ -113,14 +116,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let cfg = ExtractionConfig::default();
+    let (s, tau) = (size, 0.05 * size as f64);
+    // The 5 px tolerances below are of a 256 px render.
+    let tol = 5.0 * size as f64 / 256.0;
     let mut classes: BTreeMap<String, Vec<char>> = BTreeMap::new();
     let mut add = |k: String, ch: char| {
         classes.entry(k).or_default().push(ch);
     };
     for &ch in &chars {
         let rc = load_char(data, ch)?;
-        let img = DynamicImage::ImageLuma8(change_weight(&render_char(&rc, S), weight_px));
-        let gt = rc.medians_px(S);
+        let img = DynamicImage::ImageLuma8(change_weight(&render_char(&rc, s), weight_px));
+        let gt = rc.medians_px(s);
         let pred: Vec<Vec<[f64; 2]>> = match extract_image(&img, &cfg) {
             Ok(ex) => ex.strokes.into_iter().map(|s| s.points_px).collect(),
             Err(_) => Vec::new(),
@@ -129,7 +135,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let rg: Vec<_> = gt.iter().map(|g| resample_n(g, 32)).collect();
         let (np, ng) = (rp.len(), rg.len());
         let n = np.max(ng);
-        let mut m = Matrix::new(n, n, (TAU * 100.0) as i64 + 1);
+        let mut m = Matrix::new(n, n, (tau * 100.0) as i64 + 1);
         for i in 0..np {
             for j in 0..ng {
                 m[(i, j)] = (cost(&rp[i], &rg[j]).0 * 100.0).round() as i64;
@@ -139,14 +145,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut g_of_p = vec![None; np];
         let mut p_of_g = vec![None; ng];
         for (i, &j) in assign.iter().enumerate() {
-            if i < np && j < ng && cost(&rp[i], &rg[j]).0 <= TAU {
+            if i < np && j < ng && cost(&rp[i], &rg[j]).0 <= tau {
                 g_of_p[i] = Some(j);
                 p_of_g[j] = Some(i);
             }
         }
         let diff = np as i64 - ng as i64;
         add(format!("count {diff:+}"), ch);
-        let shapes: Vec<String> = gt.iter().map(|g| shape(g)).collect();
+        let shapes: Vec<String> = gt.iter().map(|g| shape(g, size as f64 / 256.0)).collect();
         // Unmatched reference strokes: split into pieces?
         for j in 0..ng {
             if p_of_g[j].is_some() {
@@ -154,13 +160,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             let pieces: Vec<usize> = (0..np)
                 .filter(|&i| {
-                    let close = rp[i].iter().filter(|&&q| near(q, &gt[j]) < 5.0).count();
+                    let close = rp[i].iter().filter(|&&q| near(q, &gt[j]) < tol).count();
                     close as f64 >= 0.75 * 32.0
                 })
                 .collect();
             let covers = (0..np).any(|i| {
                 g_of_p[i].is_none() && {
-                    let close = rg[j].iter().filter(|&&q| near(q, &pred[i]) < 5.0).count();
+                    let close = rg[j].iter().filter(|&&q| near(q, &pred[i]) < tol).count();
                     close as f64 >= 0.8 * 32.0
                 }
             });
@@ -186,7 +192,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .map(|j| (j, near(q, &gt[j])))
                     .min_by(|a, b| a.1.total_cmp(&b.1))
                     .unwrap_or((0, 99.0));
-                if d < 5.0 {
+                if d < tol {
                     *hits.entry(jb).or_default() += 1;
                 }
             }

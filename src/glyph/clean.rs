@@ -7,6 +7,7 @@ use super::distance::distance_of_runs;
 use super::packed::pack64;
 use super::runs::Runs;
 use super::skew::{correction_deg, estimate_skew};
+use super::smooth::{SmoothField, smooths};
 use super::{Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, lap};
 use crate::profile::ExtractionConfig;
 
@@ -61,10 +62,24 @@ pub(super) fn crop_scale(
     }
     times.input_specks_s += lap(t);
     let (image_from_work, ww, wh) = work_frame([x0, y0, x1, y1], cfg);
-    let binary = scale_runs_to_work(&runs, &image_from_work, ww, wh);
+    // A glyph scaled up a lot is sampled with its outline smoothed (`smooth`).
+    let smooth = smooths(&image_from_work).then(|| SmoothField::new(&runs, [x0, y0, x1, y1]));
+    let binary = match &smooth {
+        Some(f) => f.sample(&image_from_work, ww, wh),
+        None => scale_runs_to_work(&runs, &image_from_work, ww, wh),
+    };
     times.scale_s += lap(t);
     // The mask (after the specks) only if the deskew resamples it.
-    let f = deskew([x0, y0, x1, y1], || runs.to_bitmap(), binary, image_from_work, cfg, times, t);
+    let f = deskew(
+        [x0, y0, x1, y1],
+        || runs.to_bitmap(),
+        binary,
+        image_from_work,
+        smooth.as_ref(),
+        cfg,
+        times,
+        t,
+    );
     // From here on the ink runs, found once, serve every step: the specks and pinholes, the
     // distance transform and the packing for the thinning.
     let ink =
@@ -113,13 +128,16 @@ pub(super) struct Framed {
 
 /// Estimates the skew of the upright crop `binary` (work frame `image_from_work`) and, when
 /// [`correction_deg`] says so (and `extraction.deskew` is on), resamples the ink mask in a work
-/// frame turned by the correction, so that the work image shows the glyph upright. Adds the time
-/// of each step to `times`.
+/// frame turned by the correction, so that the work image shows the glyph upright (from the
+/// smoothed field `smooth` when the crop was sampled from it). Adds the time of each step to
+/// `times`.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn deskew(
     ink_box: [usize; 4],
     mask: impl FnOnce() -> Bitmap,
     binary: Bitmap,
     image_from_work: Similarity,
+    smooth: Option<&SmoothField>,
     cfg: &ExtractionConfig,
     times: &mut PrepareTimes,
     t: &mut Instant,
@@ -139,7 +157,10 @@ pub(super) fn deskew(
     let mask = mask();
     let ((upright_from_work, image_from_upright), rw, rh) = rotated_work_frame(&mask, ink_box, turn, cfg);
     let image_from_work = image_from_upright.after(&upright_from_work);
-    let binary = sample_rotated(&mask, ink_box, &image_from_work, rw, rh);
+    let binary = match smooth {
+        Some(f) => f.sample(&image_from_work, rw, rh),
+        None => sample_rotated(&mask, ink_box, &image_from_work, rw, rh),
+    };
     deskew.corrected_deg = turn;
     times.scale_s += lap(t);
     Framed { binary, image_from_work, upright_from_work, image_from_upright, deskew }

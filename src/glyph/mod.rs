@@ -12,6 +12,7 @@ mod packed;
 pub mod pen;
 mod runs;
 pub mod skew;
+pub mod smooth;
 pub mod thin;
 
 pub use binarize::{adaptive_mask, otsu_threshold};

@@ -364,7 +364,14 @@ pub fn prepare(
         return Err(GlyphError::NoInk);
     }
     let (image_from_work, ww, wh) = crate::glyph::clean::work_frame([x0, y0, x1, y1], cfg);
-    let binary = scale::scale_to_work(&mask, &image_from_work, ww, wh);
+    // The smoothing of a glyph scaled up a lot is one shared step (its tests are in `smooth.rs`).
+    let ink_box = [x0, y0, x1, y1];
+    let smooth = crate::glyph::smooth::smooths(&image_from_work)
+        .then(|| crate::glyph::smooth::SmoothField::new(&crate::glyph::runs::Runs::ink(&mask), ink_box));
+    let binary = match &smooth {
+        Some(f) => f.sample(&image_from_work, ww, wh),
+        None => scale::scale_to_work(&mask, &image_from_work, ww, wh),
+    };
     // The deskew is one shared step (its own tests are in `tests.rs`).
     let (mut times, mut t) = (crate::glyph::PrepareTimes::default(), std::time::Instant::now());
     let f = crate::glyph::clean::deskew(
@@ -372,6 +379,7 @@ pub fn prepare(
         || mask.clone(),
         binary,
         image_from_work,
+        smooth.as_ref(),
         cfg,
         &mut times,
         &mut t,

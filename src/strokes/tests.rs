@@ -373,3 +373,20 @@ fn a_rotated_glyph_gives_the_upright_strokes_in_its_own_frame() {
     }
     assert!(on as f64 > 0.98 * all as f64, "{on}/{all} points on ink");
 }
+
+#[test]
+fn a_small_glyph_is_smoothed_and_says_so() {
+    // A 十 whose ink box is 104 px is scaled up 2.5× to the work size: smoothed, one
+    // decision; drawn four times larger, it is not.
+    let cfg = ExtractionConfig::default();
+    let small = draw(128, 128, &[(14.0, 64.0, 114.0, 64.0, 2.5), (64.0, 14.0, 64.0, 114.0, 2.5)]);
+    let ex = extract_image(&small, &cfg).expect("small 十");
+    let d: Vec<_> = ex.decisions.iter().filter(|d| d.rule == "smooth_small").collect();
+    assert_eq!(d.len(), 1, "{:?}", ex.decisions.iter().map(|d| &d.rule).collect::<Vec<_>>());
+    assert_eq!(d[0].stage, Stage::Prepare);
+    assert!(d[0].text.to_string().contains("ink box 104 px"), "{}", d[0].text);
+    assert_eq!(ex.strokes.len(), 2);
+    let large = draw(512, 512, &[(56.0, 256.0, 456.0, 256.0, 10.0), (256.0, 56.0, 256.0, 456.0, 10.0)]);
+    let ex = extract_image(&large, &cfg).expect("large 十");
+    assert!(ex.decisions.iter().all(|d| d.rule != "smooth_small"));
+}
