@@ -98,7 +98,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut i = 2;
     while i < args.len() {
         if args[i] == "--size" {
-            size = args.get(i + 1).and_then(|v| v.parse().ok()).ok_or("--size needs a whole number of px")?;
+            size = args
+                .get(i + 1)
+                .and_then(|v| v.parse().ok())
+                .filter(|&s| s >= 8)
+                .ok_or("--size needs a whole number of px, at least 8")?;
             i += 2;
         } else if args[i] == "--weight-px" {
             weight_px =
@@ -191,7 +195,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let (jb, d) = (0..ng)
                     .map(|j| (j, near(q, &gt[j])))
                     .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .unwrap_or((0, 99.0));
+                    .unwrap_or((0, f64::INFINITY));
                 if d < tol {
                     *hits.entry(jb).or_default() += 1;
                 }

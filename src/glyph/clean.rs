@@ -7,7 +7,7 @@ use super::distance::distance_of_runs;
 use super::packed::pack64;
 use super::runs::Runs;
 use super::skew::{correction_deg, estimate_skew};
-use super::smooth::{SmoothField, smooths};
+use super::smooth::{SmoothField, smooth_field};
 use super::{Bitmap, Deskew, Glyph, GlyphError, PrepareTimes, Similarity, lap};
 use crate::profile::ExtractionConfig;
 
@@ -63,7 +63,8 @@ pub(super) fn crop_scale(
     times.input_specks_s += lap(t);
     let (image_from_work, ww, wh) = work_frame([x0, y0, x1, y1], cfg);
     // A glyph scaled up a lot is sampled with its outline smoothed (`smooth`).
-    let smooth = smooths(&image_from_work).then(|| SmoothField::new(&runs, [x0, y0, x1, y1]));
+    let smooth = smooth_field(&runs, [x0, y0, x1, y1], &image_from_work);
+    let smoothed_scale = smooth.as_ref().map(|_| image_from_work.scale);
     let binary = match &smooth {
         Some(f) => f.sample(&image_from_work, ww, wh),
         None => scale_runs_to_work(&runs, &image_from_work, ww, wh),
@@ -109,6 +110,7 @@ pub(super) fn crop_scale(
         image_from_upright: f.image_from_upright,
         deskew: f.deskew,
         pen,
+        smoothed_scale,
     })
 }
 

@@ -274,6 +274,9 @@ pub struct Glyph {
     /// The pen measurement; `pen.eroded_px > 0`: a thick pen's ink was eroded by that much
     /// before thinning, and `binary`, `skeleton` and `distance` are of the eroded ink.
     pub pen: pen::PenWidth,
+    /// When the small glyph's outline was smoothed before thinning ([`smooth`]): the crop's
+    /// scale, input px per work px (before any deskew); None otherwise.
+    pub smoothed_scale: Option<f64>,
 }
 
 /// Luma of any image; 16-bit and float images are reduced to 8 bits.

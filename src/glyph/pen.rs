@@ -155,13 +155,16 @@ pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
 /// the ink added, nearest first, except where it would join two 8-connected components: a
 /// pixel is added only when the ink around it (its 8 neighbours, those added before it
 /// included) is all of one component, so strokes that were apart, however close, keep a line
-/// of paper between them. The image is padded with paper for the distances, so ink at the
+/// of paper between them (a pixel reached only past such a line stays paper too). Ties are
+/// taken in raster order, so a gap narrower than twice `e` is filled from its upper or left
+/// side first (a 4 px gap at `e` = 2: 2 px from the left stroke, 1 from the right). The image is padded with paper for the distances, so ink at the
 /// border grows as anywhere else (up to the border, not past it).
 pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
     let (w, h) = (binary.width, binary.height);
     // Paper more than `e` px wide around the image: the distance transform's outside (no
     // paper) is then farther than `e` from every pixel of the image.
-    let m = (e.max(0.0).ceil() as usize).saturating_add(1);
+    // (No distance in the image exceeds w + h: a larger `e` adds nothing more.)
+    let m = (e.max(0.0).min((w + h) as f64).ceil() as usize) + 1;
     let pw = w + 2 * m;
     let mut padded = Bitmap::new(pw, h + 2 * m);
     for y in 0..h {
@@ -176,16 +179,13 @@ pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
     for y in m..m + h {
         near.extend((y * pw + m..y * pw + m + w).filter(|&i| padded.data[i] == 0 && (d[i] as f64) <= e));
     }
-    // Nearest first, ties in raster order, so a pixel's labelled neighbours are the ones it
-    // grows from; the chamfer distances within `e` take a handful of values.
-    let mut steps: Vec<f32> = near.iter().map(|&i| d[i]).collect();
-    steps.sort_unstable_by(f32::total_cmp);
-    steps.dedup();
+    // Nearest first, ties in raster order (a stable sort), so a pixel's labelled neighbours are
+    // the ones it grows from.
+    near.sort_by(|&i, &j| d[i].total_cmp(&d[j]));
     let mut label = Runs::ink(&padded).component_labels(true);
     let row = pw as isize;
     let offsets = [-row - 1, -row, -row + 1, -1, 1, row - 1, row, row + 1];
-    let (d, near) = (&d, &near);
-    for i in steps.iter().flat_map(|&s| near.iter().copied().filter(move |&i| d[i] == s)) {
+    for i in near {
         let mut only = 0u32;
         for &o in &offsets {
             // In bounds: `i` is at least `m` >= 1 px inside the padded image.

@@ -366,8 +366,11 @@ pub fn prepare(
     let (image_from_work, ww, wh) = crate::glyph::clean::work_frame([x0, y0, x1, y1], cfg);
     // The smoothing of a glyph scaled up a lot is one shared step (its tests are in `smooth.rs`).
     let ink_box = [x0, y0, x1, y1];
-    let smooth = crate::glyph::smooth::smooths(&image_from_work)
-        .then(|| crate::glyph::smooth::SmoothField::new(&crate::glyph::runs::Runs::ink(&mask), ink_box));
+    // (So the equivalence tests check the smoothing's sampler against itself, not against an
+    // independent one.)
+    let smooth =
+        crate::glyph::smooth::smooth_field(&crate::glyph::runs::Runs::ink(&mask), ink_box, &image_from_work);
+    let smoothed_scale = smooth.as_ref().map(|_| image_from_work.scale);
     let binary = match &smooth {
         Some(f) => f.sample(&image_from_work, ww, wh),
         None => scale::scale_to_work(&mask, &image_from_work, ww, wh),
@@ -408,5 +411,6 @@ pub fn prepare(
         image_from_upright: f.image_from_upright,
         deskew: f.deskew,
         pen,
+        smoothed_scale,
     })
 }

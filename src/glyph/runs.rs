@@ -363,6 +363,31 @@ mod tests {
     }
 
     #[test]
+    fn component_labels_join_what_touches() {
+        // Two runs touching corner to corner, and a U whose arms join only at its bottom.
+        let mut b = Bitmap::new(12, 6);
+        b.set(0, 0, true);
+        b.set(1, 1, true);
+        for y in 0..5 {
+            b.set(5, y, true);
+            b.set(9, y, true);
+        }
+        for x in 5..10 {
+            b.set(x, 5, true);
+        }
+        let l8 = Runs::ink(&b).component_labels(true);
+        let l4 = Runs::ink(&b).component_labels(false);
+        let at = |l: &[u32], x: usize, y: usize| l[y * 12 + x];
+        assert_eq!(at(&l8, 0, 0), at(&l8, 1, 1));
+        assert_ne!(at(&l4, 0, 0), at(&l4, 1, 1));
+        assert_eq!(at(&l8, 5, 0), at(&l8, 9, 0), "the U's arms join at its bottom");
+        assert_eq!(at(&l4, 5, 0), at(&l4, 9, 0));
+        assert_ne!(at(&l8, 0, 0), at(&l8, 5, 0));
+        assert_eq!(at(&l8, 3, 0), 0, "paper");
+        assert!(l8.iter().zip(&b.data).all(|(&l, &v)| (l != 0) == (v != 0)));
+    }
+
+    #[test]
     fn non_binary_ink_values_are_ink() {
         let b = Bitmap { width: 5, height: 1, data: vec![0, 7, 255, 0, 1] };
         assert_eq!(Runs::ink(&b).row(0), &[[1, 3], [4, 5]]);

@@ -2,25 +2,57 @@
 //! the work size (a 128 px image scaled up about 2.4×) shows every pixel step of its outline as
 //! a step of several work px after the bilinear upscale, and each step thins to a skeleton spur
 //! or kink. Such a glyph is sampled from its mask blurred by a small Gaussian (the outline
-//! smoothed over [`SMOOTH_SIGMA_PX`] input px), and a work pixel is ink only where both the
-//! smoothed and the plain bilinear upscale say so: the steps' corners are cut off, but no ink is
-//! added, so the narrow gaps between strokes (one input px) stay open.
+//! smoothed over [`SMOOTH_SIGMA_PX`] input px), and a work pixel is ink only where the bilinear
+//! interpolation of both the mask and its blur is at least one half: the steps' corners are cut
+//! off, but no ink is added (up to the f32 rounding of a value at exactly one half, against the
+//! f64 and 16.16 fixed-point interpolation of the unsmoothed samplers), so the narrow gaps
+//! between strokes (one input px) stay open. A hairline glyph is not smoothed
+//! ([`SMOOTH_MIN_RUN_PX`]): the blur would take its strokes away.
 
 use super::runs::Runs;
 use super::{Bitmap, Similarity};
 
 /// A glyph is smoothed when its upscale puts fewer than this many input px on one work px
-/// (`image_from_work.scale`), i.e. it is scaled up by more than 2×: a 128 px image always is
-/// (its ink box is at most 128 px for the 256 work px side), a 256 px one (ink box about 210 px,
-/// scale about 0.82; 口's about 150 px, scale 0.59) is not.
+/// (`image_from_work.scale`), i.e. it is scaled up by more than 2×: at the default 256 px work
+/// size, a glyph whose ink box (crop margin included) is under 128 px, so every reference glyph
+/// rendered at 128 px (ink box about 105 px); at 256 px one is not (ink box about 210 px, scale
+/// about 0.82; 口's about 150 px, scale 0.59).
 pub const SMOOTH_MAX_SCALE: f64 = 0.5;
+
+/// Shortest median horizontal ink run (input px) of a glyph that is smoothed: a glyph written
+/// with a 1–2 px pen is not, as the blur of σ [`SMOOTH_SIGMA_PX`] peaks under one half on a
+/// 1 px diagonal (about 0.41) and a 1 px dot (about 0.28), which would vanish. The reference
+/// glyphs rendered at 128 px have strokes about 3.5 input px wide.
+pub const SMOOTH_MIN_RUN_PX: u32 = 3;
 
 /// Standard deviation of the Gaussian that smooths a small glyph's outline, input px.
 pub const SMOOTH_SIGMA_PX: f64 = 0.7;
 
-/// Whether a glyph cropped to work size by `image_from_work` is smoothed ([`SMOOTH_MAX_SCALE`]).
+/// Whether a glyph cropped to work size by `image_from_work` is scaled up enough to be smoothed
+/// ([`SMOOTH_MAX_SCALE`]).
 pub fn smooths(image_from_work: &Similarity) -> bool {
     image_from_work.scale < SMOOTH_MAX_SCALE
+}
+
+/// Whether the ink `runs` (input px) are wide enough to be smoothed: their median length is at
+/// least [`SMOOTH_MIN_RUN_PX`] (false without runs).
+pub fn wide_enough(runs: &Runs) -> bool {
+    let mut len: Vec<u32> = runs.all().iter().map(|r| r[1] - r[0]).collect();
+    if len.is_empty() {
+        return false;
+    }
+    let k = len.len() / 2;
+    *len.select_nth_unstable(k).1 >= SMOOTH_MIN_RUN_PX
+}
+
+/// The smoothing field of a glyph with ink `runs` in `ink_box` (input px) cropped to work size
+/// by `image_from_work`, when it is smoothed ([`smooths`] and [`wide_enough`]).
+pub(super) fn smooth_field(
+    runs: &Runs,
+    ink_box: [usize; 4],
+    image_from_work: &Similarity,
+) -> Option<SmoothField> {
+    (smooths(image_from_work) && wide_enough(runs)).then(|| SmoothField::new(runs, ink_box))
 }
 
 /// The mask of the ink box (with a margin of background) and its blur, input px.
@@ -246,6 +278,33 @@ mod tests {
         // 256 px image (ink box about 210 px on 256 work px; 口's 150 px), 512 px, 128 px.
         assert!(!smooths(&t(0.82)) && !smooths(&t(0.59)) && !smooths(&t(1.7)));
         assert!(smooths(&t(0.41)));
+        // Exactly 2× (a 128 px ink box on 256 work px) is not more than 2×.
+        assert!(!smooths(&t(0.5)) && smooths(&t(0.499)));
+    }
+
+    #[test]
+    fn a_hairline_glyph_is_not_smoothed() {
+        // A 1 px diagonal and a 1 px vertical: the blur would take both away.
+        let hair = mask(40, 40, |x, y| x == y || (x == 30 && y > 5));
+        let t = Similarity { scale: 0.4, tx: -2.0, ty: -2.0, angle_rad: 0.0 };
+        assert!(!wide_enough(&Runs::ink(&hair)));
+        assert!(smooth_field(&Runs::ink(&hair), ink_box(&hair), &t).is_none());
+        // What the blur would have done to it: the diagonal gone.
+        let (smooth, plain) = both(&hair, 0.4);
+        let diagonal = |b: &Bitmap| {
+            (0..b.height).filter(|&y| b.data[y * b.width..y * b.width + 60].contains(&1)).count()
+        };
+        assert!(
+            diagonal(&plain) > 40 && diagonal(&smooth) < diagonal(&plain) / 2,
+            "{} {}",
+            diagonal(&plain),
+            diagonal(&smooth)
+        );
+        // Strokes 4 px wide are smoothed.
+        let wide = mask(40, 30, |x, y| (5..9).contains(&(x as i32 - y as i32 / 2)));
+        assert!(wide_enough(&Runs::ink(&wide)));
+        assert!(smooth_field(&Runs::ink(&wide), ink_box(&wide), &t).is_some());
+        assert!(!wide_enough(&Runs::ink(&Bitmap::new(4, 4))));
     }
 
     #[test]

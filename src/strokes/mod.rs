@@ -256,22 +256,20 @@ pub fn deskew_decision(g: &glyph::Glyph) -> Decision {
 }
 
 /// The decision that records the smoothing of a small glyph's outline before thinning (none for
-/// a glyph not scaled up by more than 1/[`glyph::smooth::SMOOTH_MAX_SCALE`]); its `distance_px`
+/// a glyph that was not smoothed, [`glyph::Glyph::smoothed_scale`] None); its `distance_px`
 /// is the smoothing's standard deviation, input image px.
 pub fn smooth_decision(g: &glyph::Glyph) -> Option<Decision> {
-    if !glyph::smooth::smooths(&g.upright_from_work) {
-        return None;
-    }
+    let scale = g.smoothed_scale?;
     let [x0, y0, x1, y1] = g.ink_bbox_px;
     let side = (x1 - x0).max(y1 - y0);
-    let (up, sigma) = (1.0 / g.upright_from_work.scale, glyph::smooth::SMOOTH_SIGMA_PX);
+    let (up, sigma) = (1.0 / scale, glyph::smooth::SMOOTH_SIGMA_PX);
     Some(
         Decision::new(
             Stage::Prepare,
             "smooth_small",
             Vec::new(),
             crate::lazy_text!(
-                "the glyph is small (ink box {side} px, scaled up {up:.1}× to the work size): its outline was smoothed over {sigma:.1} px before thinning, ink only taken off, so that the pixel steps do not thin to spurs and kinks and the gaps between strokes stay open"
+                "the glyph is small (ink box {side} px, scaled up {up:.1}× to the work size): its outline was smoothed over σ {sigma:.1} input px before thinning, ink only taken off, so that the pixel steps do not thin to spurs and kinks and the gaps between strokes stay open"
             ),
         )
         .distance(sigma),

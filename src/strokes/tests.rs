@@ -380,6 +380,12 @@ fn a_small_glyph_is_smoothed_and_says_so() {
     // decision; drawn four times larger, it is not.
     let cfg = ExtractionConfig::default();
     let small = draw(128, 128, &[(14.0, 64.0, 114.0, 64.0, 2.5), (64.0, 14.0, 64.0, 114.0, 2.5)]);
+    let g = crate::glyph::prepare(&small, &cfg).expect("small 十");
+    assert!(
+        g.smoothed_scale.is_some_and(|s| s < crate::glyph::smooth::SMOOTH_MAX_SCALE),
+        "{:?}",
+        g.smoothed_scale
+    );
     let ex = extract_image(&small, &cfg).expect("small 十");
     let d: Vec<_> = ex.decisions.iter().filter(|d| d.rule == "smooth_small").collect();
     assert_eq!(d.len(), 1, "{:?}", ex.decisions.iter().map(|d| &d.rule).collect::<Vec<_>>());
@@ -387,6 +393,7 @@ fn a_small_glyph_is_smoothed_and_says_so() {
     assert!(d[0].text.to_string().contains("ink box 104 px"), "{}", d[0].text);
     assert_eq!(ex.strokes.len(), 2);
     let large = draw(512, 512, &[(56.0, 256.0, 456.0, 256.0, 10.0), (256.0, 56.0, 256.0, 456.0, 10.0)]);
+    assert_eq!(crate::glyph::prepare(&large, &cfg).expect("large 十").smoothed_scale, None);
     let ex = extract_image(&large, &cfg).expect("large 十");
     assert!(ex.decisions.iter().all(|d| d.rule != "smooth_small"));
 }

@@ -304,14 +304,17 @@ pub struct EntryBend {
     pub bend_deg: f64,
 }
 
-/// Whether two branches leaving a junction `da` and `db` (directions, image px, y down), `dev`
+/// Whether two branches leaving a junction `da` and `db` (near directions, work px in the
+/// upright frame, y down; [`branch_ray`]), `dev`
 /// degrees off straight on, are a 撇 arriving from above (the upper branch leaves up to the
 /// right) and a 竖 leaving below, turning more than the connection's
 /// [`PIE_THEN_DOWN_MIN_TURN_DEG`] (and less than [`PAIR_MAX_DEG`], past which they are no pair
 /// anyway): a turn no compound stroke makes
 /// ([`crate::strokes::connect::pie_then_down`]), so the pairing does not make it either: the 撇
 /// runs on into the junction's other branches or ends there, and the 竖 starts (the 撇 on top
-/// of 白 in 喈).
+/// of 白 in 喈). Read on the near lines alone (a pair this rule refuses is not ranked by its
+/// outer lines either); the connection reads the pieces' own directions and may still join
+/// them as a 折 when those turn less.
 pub fn pie_then_down_pair(da: [f64; 2], db: [f64; 2], dev: f64) -> bool {
     let (up, down) = if da[1] < 0.0 { (da, db) } else { (db, da) };
     dev > PIE_THEN_DOWN_MIN_TURN_DEG && dev < PAIR_MAX_DEG && pie_then_down([-up[0], -up[1]], down)
@@ -1009,7 +1012,7 @@ fn log_pie_downs(g: &SkeletonGraph, pie_downs: &[PieThenDown], t: &Similarity, l
                 t,
                 "pie_then_down_pair",
                 lazy_text!(
-                    "junction N{node}: the branch above arrives as a 撇 and the one below leaves straight down, {dev:.0}° off straight: no stroke turns from a 撇 into a 竖, so they are not paired"
+                    "junction N{node}: the branch above arrives as a 撇 and the one below leaves downwards as a 竖, {dev:.0}° off straight: no stroke turns from a 撇 into a 竖, so they are not paired"
                 ),
             )
             .angle(p.dev_deg),
@@ -1473,6 +1476,9 @@ mod tests {
         assert!(pie_then_down_pair(up, down, dev));
         // Either order of the branches.
         assert!(pie_then_down_pair(down, up, dev));
+        // A 撇 into a 竖 nearly straight on (under the connection's 35°): left to the pairing.
+        assert!(!pie_then_down_pair(at(60.0), at(-100.0), 20.0));
+        assert!(pie_then_down_pair(at(60.0), at(-100.0), PIE_THEN_DOWN_MIN_TURN_DEG + 1.0));
         // Past the pairing's limit they are no pair anyway: nothing to keep apart.
         let (up5, down5) = (at(30.0), at(-95.0));
         assert!(!pie_then_down_pair(up5, down5, angle_between(up5, [-down5[0], -down5[1]])));
