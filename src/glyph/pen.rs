@@ -157,8 +157,9 @@ pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
 /// included) is all of one component, so strokes that were apart, however close, keep a line
 /// of paper between them (a pixel reached only past such a line stays paper too). Ties are
 /// taken in raster order, so a gap narrower than twice `e` is filled from its upper or left
-/// side first (a 4 px gap at `e` = 2: 2 px from the left stroke, 1 from the right). The image is padded with paper for the distances, so ink at the
-/// border grows as anywhere else (up to the border, not past it).
+/// side first (a 4 px gap at `e` = 2: 2 px from the left stroke, 1 from the right). The image
+/// is padded with paper for the distances, so ink at the border grows as anywhere else (up to
+/// the border, not past it).
 pub fn dilate(binary: &Bitmap, e: f64) -> Bitmap {
     let (w, h) = (binary.width, binary.height);
     // Paper more than `e` px wide around the image: the distance transform's outside (no

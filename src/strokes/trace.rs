@@ -305,11 +305,10 @@ pub struct EntryBend {
 }
 
 /// Whether two branches leaving a junction `da` and `db` (near directions, work px in the
-/// upright frame, y down; [`branch_ray`]), `dev`
-/// degrees off straight on, are a 撇 arriving from above (the upper branch leaves up to the
-/// right) and a 竖 leaving below, turning more than the connection's
-/// [`PIE_THEN_DOWN_MIN_TURN_DEG`] (and less than [`PAIR_MAX_DEG`], past which they are no pair
-/// anyway): a turn no compound stroke makes
+/// upright frame, y down; [`branch_ray`]), `dev` degrees off straight on, are a 撇 arriving
+/// from above (the upper branch leaves up to the right) and a 竖 leaving below, turning more
+/// than the connection's [`PIE_THEN_DOWN_MIN_TURN_DEG`] (and less than [`PAIR_MAX_DEG`], past
+/// which they are no pair anyway): a turn no compound stroke makes
 /// ([`crate::strokes::connect::pie_then_down`]), so the pairing does not make it either: the 撇
 /// runs on into the junction's other branches or ends there, and the 竖 starts (the 撇 on top
 /// of 白 in 喈). Read on the near lines alone (a pair this rule refuses is not ranked by its
