@@ -7,19 +7,27 @@ use image::{DynamicImage, GrayImage, Luma};
 use scribe::profile::ExtractionConfig;
 use scribe::strokes::degrade::change_weight;
 use scribe::strokes::edit::{Edit, EditList};
-use scribe::strokes::reference::{demo_glyph, load_char, render_char};
+use scribe::strokes::reference::{RefChar, demo_glyph, load_char, render_char};
 use scribe::strokes::score::score_char;
-use scribe::strokes::{BasicRef, ExtractError, extract_file, extract_image};
+use scribe::strokes::{BasicRef, ExtractError, Extraction, extract_file, extract_image};
 
 fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi")
 }
 
+/// A fixture character and its extraction, rendered at 256 px with every stroke `weight_px` px
+/// thicker on each side (0: as drawn).
+fn extracted(ch: char, weight_px: i32) -> (RefChar, Extraction) {
+    let rc = load_char(&fixtures(), ch).unwrap();
+    let img = render_char(&rc, 256);
+    let img = if weight_px == 0 { img } else { change_weight(&img, weight_px) };
+    let ex = extract_image(&DynamicImage::ImageLuma8(img), &ExtractionConfig::default()).unwrap();
+    (rc, ex)
+}
+
 /// Extracts a fixture character rendered at 256 px and scores it against its medians.
 fn golden(ch: char) -> (usize, scribe::strokes::score::CharScore) {
-    let rc = load_char(&fixtures(), ch).unwrap();
-    let img = DynamicImage::ImageLuma8(render_char(&rc, 256));
-    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    let (rc, ex) = extracted(ch, 0);
     let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
     let s = score_char(&pred, &rc.medians_px(256), 12.8);
     (rc.medians.len(), s)
@@ -68,9 +76,7 @@ fn gua_thick_ti_through_a_split_crossing_is_one_stroke() {
     // 挂 with every stroke 1 px thicker: thinning splits the crossing of 扌's 提 and 竖 into two
     // junctions along the 竖, too far apart to merge; the 提's halves, unpaired at one each and
     // in line, are traced as one stroke through both (trace::split_crossings).
-    let rc = load_char(&fixtures(), '挂').unwrap();
-    let img = DynamicImage::ImageLuma8(change_weight(&render_char(&rc, 256), 1));
-    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    let (rc, ex) = extracted('挂', 1);
     assert!(ex.decisions.iter().any(|d| d.rule == "split_crossing"), "no split crossing in 挂 at +1 px");
     let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
     let s = score_char(&pred, &rc.medians_px(256), 12.8);
@@ -216,9 +222,7 @@ fn golden_tong_pie_over_the_kou_corner_is_one_stroke() {
     // branch ends at the next junction before its far line, so the knob is not taken
     // (trace::knob_branch_reaches, decision knob_on_shared_branch).
     assert_golden('硐', 11);
-    let rc = load_char(&fixtures(), '硐').unwrap();
-    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
-        .unwrap();
+    let (_, ex) = extracted('硐', 0);
     assert!(
         ex.decisions.iter().any(|d| d.rule == "knob_on_shared_branch"),
         "硐: no knob_on_shared_branch decision"
@@ -231,9 +235,7 @@ fn golden_wan_shu_wan_gou_hook_by_the_chords() {
     // joint but about 139° as whole pieces, and is longer than the paper's hook length; read
     // from the chords it turns back (connect::turns_back) and is joined as the hook.
     assert_strokes_found('碗', 13);
-    let rc = load_char(&fixtures(), '碗').unwrap();
-    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
-        .unwrap();
+    let (_, ex) = extracted('碗', 0);
     assert!(
         ex.decisions.iter().any(|d| d.rule == "hook_back_by_the_chords"),
         "碗: no hook_back_by_the_chords"
@@ -246,9 +248,7 @@ fn golden_lian_pie_through_the_merged_crossing() {
     // crossing offset and the pairing gives neither a partner; the upper half already leans
     // left and the pair bends left as a 撇 does (connect::pie_halves): one stroke, 14 in all.
     assert_strokes_found('奩', 14);
-    let rc = load_char(&fixtures(), '奩').unwrap();
-    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
-        .unwrap();
+    let (_, ex) = extracted('奩', 0);
     assert!(ex.decisions.iter().any(|d| d.rule == "pie_through_crossing"), "奩: no pie_through_crossing");
 }
 
@@ -260,9 +260,7 @@ fn golden_ju_pie_stops_at_the_shi_corner() {
     // All ten strokes found and matched (order 43 of 45 pairs, not asserted).
     assert_strokes_found('倨', 10);
     // The basic stroke that stopped there says why: aligned with D, not with the corner.
-    let rc = load_char(&fixtures(), '倨').unwrap();
-    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
-        .unwrap();
+    let (_, ex) = extracted('倨', 0);
     let corner_stops: Vec<(f64, f64)> = ex
         .basic_strokes
         .iter()
@@ -573,9 +571,7 @@ fn golden_cai_dot_left_by_the_ring_cut_is_kept() {
     // 採's 爫: the middle 点 thins to a tiny ring on a junction; cutting the ring left the
     // junction with no branch, and the dot was lost (graph: ring_dot keeps it). 11 strokes.
     assert_strokes_found('採', 11);
-    let rc = load_char(&fixtures(), '採').unwrap();
-    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
-        .unwrap();
+    let (_, ex) = extracted('採', 0);
     assert!(ex.decisions.iter().any(|d| d.rule == "ring_dot"), "採: no ring_dot");
 }
 
@@ -585,8 +581,6 @@ fn golden_jing_frame_side_stops_above_the_pie() {
     // corner that closes the frame, and the pairing pairs it with 儿's 撇 under it; a frame's
     // side ends at its bottom (connect::frame_foot_pie): two strokes, 14 in all.
     assert_golden('境', 14);
-    let rc = load_char(&fixtures(), '境').unwrap();
-    let ex = extract_image(&DynamicImage::ImageLuma8(render_char(&rc, 256)), &ExtractionConfig::default())
-        .unwrap();
+    let (_, ex) = extracted('境', 0);
     assert!(ex.decisions.iter().any(|d| d.rule == "no_join_frame_foot"), "境: no no_join_frame_foot");
 }

@@ -449,31 +449,46 @@ mod tests {
         assert_eq!(erosion_px(&tipped, 3.0, 256.0), 0.0);
     }
 
+    /// The fixture `ch` drawn `weight_px` px thicker per side (negative: thinner) at 256 px and
+    /// extracted: asserts a `rule` decision changing the ink by at least `min_px` (input px)
+    /// and all five strokes found and matched; returns the reference and the extraction.
+    fn five_strokes_at(
+        ch: char,
+        weight_px: i32,
+        rule: &str,
+        min_px: f64,
+    ) -> (crate::strokes::reference::RefChar, crate::strokes::Extraction) {
+        use crate::strokes::reference::{load_char, render_char};
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi");
+        let rc = load_char(&dir, ch).unwrap();
+        let img = crate::strokes::degrade::change_weight(&render_char(&rc, 256), weight_px);
+        let ex = crate::strokes::extract_image(
+            &image::DynamicImage::ImageLuma8(img),
+            &crate::profile::ExtractionConfig::default(),
+        )
+        .unwrap();
+        let pen = ex.decisions.iter().find(|d| d.rule == rule).unwrap_or_else(|| panic!("{ch}: no {rule}"));
+        assert!(pen.distance_px.is_some_and(|e| e >= min_px), "{pen:?}");
+        let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+        let s = crate::strokes::score::score_char(&pred, &rc.medians_px(256), 12.8);
+        assert_eq!((s.n_pred, s.matched), (5, 5), "{ch}: {s:?}");
+        (rc, ex)
+    }
+
     /// 永 drawn 2 px thinner per side is dilated back (decision `thin_pen`) and keeps its 5
     /// strokes; its widths are reported for the thin ink (under the dilated ink's).
     #[test]
     fn yong_two_px_thinner_is_dilated_and_keeps_its_five_strokes() {
-        use crate::profile::ExtractionConfig;
-        use crate::strokes::degrade::change_weight;
-        use crate::strokes::reference::{load_char, render_char};
-        use crate::strokes::score::score_char;
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi");
-        let rc = load_char(&dir, '永').unwrap();
-        let img = image::DynamicImage::ImageLuma8(change_weight(&render_char(&rc, 256), -2));
-        let ex = crate::strokes::extract_image(&img, &ExtractionConfig::default()).unwrap();
-        let pen = ex.decisions.iter().find(|d| d.rule == "thin_pen").expect("a thin_pen decision");
-        assert!(pen.distance_px.is_some_and(|e| e >= 0.5), "{pen:?}");
-        let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
-        let s = score_char(&pred, &rc.medians_px(256), 12.8);
-        assert_eq!((s.n_pred, s.matched), (5, 5), "{s:?}");
+        let (rc, ex) = five_strokes_at('永', -2, "thin_pen", 0.5);
         // Widths are the ink's as written: narrower than the same glyph's at its usual weight.
         let median_width = |ex: &crate::strokes::Extraction| {
             let mut w: Vec<f64> = ex.strokes.iter().flat_map(|s| s.width_px.iter().copied()).collect();
             w.sort_by(f64::total_cmp);
             w[w.len() / 2]
         };
-        let usual = image::DynamicImage::ImageLuma8(render_char(&rc, 256));
-        let usual = crate::strokes::extract_image(&usual, &ExtractionConfig::default()).unwrap();
+        let usual = image::DynamicImage::ImageLuma8(crate::strokes::reference::render_char(&rc, 256));
+        let usual =
+            crate::strokes::extract_image(&usual, &crate::profile::ExtractionConfig::default()).unwrap();
         let (thin_w, usual_w) = (median_width(&ex), median_width(&usual));
         assert!(
             thin_w < usual_w - 1.5,
@@ -485,19 +500,7 @@ mod tests {
     /// 子's 横撇 and 竖钩 run together through the wide corner: 4 strokes, 3 matched).
     #[test]
     fn zai_three_px_thicker_keeps_its_five_strokes() {
-        use crate::profile::ExtractionConfig;
-        use crate::strokes::degrade::change_weight;
-        use crate::strokes::reference::{load_char, render_char};
-        use crate::strokes::score::score_char;
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi");
-        let rc = load_char(&dir, '仔').unwrap();
-        let img = image::DynamicImage::ImageLuma8(change_weight(&render_char(&rc, 256), 3));
-        let ex = crate::strokes::extract_image(&img, &ExtractionConfig::default()).unwrap();
-        let pen = ex.decisions.iter().find(|d| d.rule == "thick_pen").expect("a thick_pen decision");
-        assert!(pen.distance_px.is_some_and(|e| e >= 3.0), "{pen:?}");
-        let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
-        let s = score_char(&pred, &rc.medians_px(256), 12.8);
-        assert_eq!((s.n_pred, s.matched), (5, 5), "{s:?}");
+        let (_, ex) = five_strokes_at('仔', 3, "thick_pen", 3.0);
         // Widths are of the ink as written: at least the 3 px added on each side.
         let w = ex.strokes.iter().flat_map(|s| s.width_px.iter()).fold(f64::INFINITY, |a, &b| a.min(b));
         assert!(w >= 6.0, "narrowest width {w:.1} px");

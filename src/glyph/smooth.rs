@@ -119,19 +119,25 @@ impl SmoothField {
                     continue;
                 }
                 let (ax, ay) = ((sx - fx as f64) as f32, (sy - fy as f64) as f32);
-                let at = |v: &[f32]| {
-                    let top = (1.0 - ax) * v[k] + ax * v[k + 1];
-                    let bottom = (1.0 - ax) * v[k + pw] + ax * v[k + pw + 1];
-                    (1.0 - ay) * top + ay * bottom
-                };
-                *o = (at(m) >= 0.5 && at(&self.blurred) >= 0.5) as u8;
+                *o = self.ink_at(k, ax, ay) as u8;
             }
         }
         out
     }
-}
 
-impl SmoothField {
+    /// Whether the bilinear interpolation at weights `ax`, `ay` (0–1) between buffer pixel `k`
+    /// and its right, lower and lower-right neighbours is at least one half in both the mask
+    /// and its blur (`k` is not in the buffers' last row or column).
+    fn ink_at(&self, k: usize, ax: f32, ay: f32) -> bool {
+        let pw = self.size[0];
+        let at = |v: &[f32]| {
+            let top = (1.0 - ax) * v[k] + ax * v[k + 1];
+            let bottom = (1.0 - ax) * v[k + pw] + ax * v[k + pw + 1];
+            (1.0 - ay) * top + ay * bottom
+        };
+        at(&self.mask) >= 0.5 && at(&self.blurred) >= 0.5
+    }
+
     /// [`Self::sample`] for an unrotated `image_from_work`: the source column of each work column
     /// and the source row of each work row found once, and only the work columns whose four
     /// source pixels can hold ink visited (from each source row's first to last ink pixel).
@@ -175,13 +181,7 @@ impl SmoothField {
                 if fx < 0 || fx as usize >= pw - 1 {
                     continue;
                 }
-                let k = fy * pw + fx as usize;
-                let at = |v: &[f32]| {
-                    let top = (1.0 - ax) * v[k] + ax * v[k + 1];
-                    let bottom = (1.0 - ax) * v[k + pw] + ax * v[k + pw + 1];
-                    (1.0 - ay) * top + ay * bottom
-                };
-                *o = (at(m) >= 0.5 && at(&self.blurred) >= 0.5) as u8;
+                *o = self.ink_at(fy * pw + fx as usize, ax, ay) as u8;
             }
         }
         out
