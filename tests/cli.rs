@@ -147,6 +147,22 @@ fn bench_strokes_scores_the_fixtures_and_honours_exclude_and_font() {
     let (code, _, stderr) = run(&["--chars", "十", "--dump", dump.to_str().unwrap()]);
     assert_eq!(code, Some(0), "{stderr}");
     assert!(image::open(dump.join("5341.png")).is_ok(), "{stderr}");
+    // --jitter-deg turns each glyph by its own seeded angle: the same seed gives the same output,
+    // another seed other output; out of range is an input error.
+    let digest = |extra: &[&str]| {
+        let (code, stdout, stderr) = run(extra);
+        assert_eq!(code, Some(0), "{stderr}");
+        let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        assert_eq!(v["chars"].as_u64(), Some(n));
+        v["output_digest"].as_str().unwrap().to_string()
+    };
+    let jittered = digest(&["--jitter-deg", "2"]);
+    assert_eq!(jittered, digest(&["--jitter-deg", "2"]));
+    assert_ne!(jittered, all["output_digest"].as_str().unwrap());
+    assert_ne!(jittered, digest(&["--jitter-deg", "2", "--jitter-seed", "7"]));
+    let (code, _, stderr) = run(&["--jitter-deg", "90"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("--jitter-deg"), "{stderr}");
 }
 
 #[test]

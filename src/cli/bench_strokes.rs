@@ -58,6 +58,15 @@ pub struct Args {
     /// Robustness: rotate each glyph (and its reference medians) by this many degrees.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub rotate_deg: f64,
+    /// Robustness: also rotate each glyph by its own angle drawn uniformly from ±this many
+    /// degrees (seeded by the character and `--jitter-seed`), on top of `--rotate-deg`: the same
+    /// glyphs on a slightly different pixel grid, which shows how much a figure owes to the exact
+    /// raster it was developed on.
+    #[arg(long, default_value_t = 0.0)]
+    pub jitter_deg: f64,
+    /// Seed of `--jitter-deg` (another seed, another draw of angles).
+    #[arg(long, default_value_t = 0)]
+    pub jitter_seed: u64,
     /// Robustness: strokes this many px thicker on each side (negative: thinner).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub weight_px: i32,
@@ -79,17 +88,29 @@ pub struct Args {
     pub exclude: Option<PathBuf>,
 }
 
+/// The rotation of character `ch`, degrees clockwise on screen: `--rotate-deg` plus, with
+/// `--jitter-deg`, the character's own seeded draw from ±`jitter_deg`.
+fn rotation_deg(args: &Args, ch: char) -> f64 {
+    if args.jitter_deg == 0.0 {
+        return args.rotate_deg;
+    }
+    let mut rng =
+        fastrand::Rng::with_seed((ch as u64) ^ args.jitter_seed.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    args.rotate_deg + args.jitter_deg * (2.0 * rng.f64() - 1.0)
+}
+
 /// The reference character rendered at `args.size` with the robustness options applied
-/// (rotation, stroke weight, scan-like noise), black ink on white unless `--noise`.
-/// From `font` when given (`None` when it lacks the character).
+/// (rotation by `rotate_deg`, stroke weight, scan-like noise), black ink on white unless
+/// `--noise`. From `font` when given (`None` when it lacks the character).
 fn degraded(
     rc: &crate::strokes::reference::RefChar,
     font: Option<&GlyphFont>,
     args: &Args,
+    rotate_deg: f64,
 ) -> Option<image::GrayImage> {
     let img = match font {
-        Some(f) => f.render(rc.ch, args.size, args.rotate_deg)?,
-        None => render_char_rotated(rc, args.size, args.rotate_deg),
+        Some(f) => f.render(rc.ch, args.size, rotate_deg)?,
+        None => render_char_rotated(rc, args.size, rotate_deg),
     };
     let img = if args.weight_px != 0 { change_weight(&img, args.weight_px) } else { img };
     Some(if args.noise > 0.0 { scan_like(&img, args.noise, rc.ch as u64) } else { img })
@@ -178,6 +199,9 @@ fn degradation_text(args: &Args, font: Option<&GlyphFont>) -> String {
     if args.rotate_deg != 0.0 {
         parts.push(format!("rotated {}°", args.rotate_deg));
     }
+    if args.jitter_deg != 0.0 {
+        parts.push(format!("each rotated by a seeded ±{}° (seed {})", args.jitter_deg, args.jitter_seed));
+    }
     if args.weight_px != 0 {
         parts.push(format!("stroke weight {:+} px", args.weight_px));
     }
@@ -194,6 +218,9 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
             "--rotate-deg must be within ±180, got {}",
             args.rotate_deg
         )));
+    }
+    if !(args.jitter_deg.is_finite() && (0.0..=45.0).contains(&args.jitter_deg)) {
+        return Err(CommandError::input(format!("--jitter-deg must be in [0, 45], got {}", args.jitter_deg)));
     }
     if !(args.noise.is_finite() && (0.0..=255.0).contains(&args.noise)) {
         return Err(CommandError::input(format!(
@@ -240,7 +267,8 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
     let mut err = std::io::stderr();
     for (i, &ch) in chars.iter().enumerate() {
         let rc = load_char(&args.data, ch).map_err(CommandError::input)?;
-        let Some(img) = degraded(&rc, font.as_ref(), args) else {
+        let rotate_deg = rotation_deg(args, ch);
+        let Some(img) = degraded(&rc, font.as_ref(), args, rotate_deg) else {
             not_in_font += 1;
             if i + 1 == total {
                 let _ = write!(err, "\r[{}] {}/{} chars", "#".repeat(30), total, total);
@@ -249,7 +277,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         };
         let img = DynamicImage::ImageLuma8(img);
         let gt: Vec<Vec<[f64; 2]>> =
-            rc.medians_px(args.size).iter().map(|m| rotate_px(m, args.size, args.rotate_deg)).collect();
+            rc.medians_px(args.size).iter().map(|m| rotate_px(m, args.size, rotate_deg)).collect();
         let (t0, c0) = (Instant::now(), thread_cpu_s());
         let res = crate::strokes::extract_image(&img, cfg);
         extract_s += t0.elapsed().as_secs_f64();
@@ -336,7 +364,7 @@ pub fn run(args: &Args, ctx: &Context) -> CommandResult {
         let mut doc = serde_json::json!({
             "size": args.size, "tau_px": tau, "chars": scores.len(), "failures": failures,
             "not_in_font": not_in_font, "font": font.as_ref().map(|f| f.name()),
-            "rotate_deg": args.rotate_deg, "weight_px": args.weight_px, "noise": args.noise,
+            "rotate_deg": args.rotate_deg, "jitter_deg": args.jitter_deg, "jitter_seed": args.jitter_seed, "weight_px": args.weight_px, "noise": args.noise,
             "glyphs_per_s": glyphs_per_s, "glyphs_per_cpu_s": glyphs_per_cpu_s, "output_digest": digest,
             "all": s_all, "tuning_split": s_tune, "held_out": s_held,
             "buckets": buckets.iter().map(|(n, s)| serde_json::json!({"strokes": n, "summary": s})).collect::<Vec<_>>(),
