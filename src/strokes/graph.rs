@@ -117,6 +117,9 @@ pub struct SkeletonGraph {
     /// are; equal to `median_radius` for the usual or a thicker pen, work px. The corner split's
     /// spans are measured on it: a thinner pen moves no corner and no brush entry.
     pub pen_radius: f64,
+    /// Line ends made by cutting the skeleton at a neck where two strokes touch
+    /// ([`super::neck::cut_necks`]): the stroke ends there against the other, not at an ink tip.
+    pub neck_ends: Vec<usize>,
 }
 
 fn at(d: &[f32], w: usize, p: [i32; 2]) -> f64 {
@@ -194,6 +197,7 @@ impl SkeletonGraph {
         g.excess_radius = g.end_excess(end_r, cfg, log);
         let usual = END_RADIUS_FRAC * cfg.work_size_px as f64;
         g.pen_radius = g.median_radius + end_r.map_or(0.0, |r| (usual - r).max(0.0));
+        super::neck::cut_necks(&mut g, dist, log);
         for _ in 0..4 {
             let a = g.prune_spurs(dist, skel.width, cfg, log);
             let b = g.merge_junctions(cfg, log);
@@ -397,7 +401,30 @@ impl SkeletonGraph {
         id
     }
 
-    fn remove_edge(&mut self, e: usize) {
+    /// Cuts edge `e`'s chain at pixel `k` (not its first or last two): `e` keeps the pixels
+    /// before `k` and ends in a new line end there, a new edge from a second new line end takes
+    /// the pixels after it. Returns the new edge's id.
+    pub(super) fn cut_edge(&mut self, e: usize, k: usize, dist: &[f32]) -> usize {
+        let w = self.work_width;
+        let after: Vec<[i32; 2]> = self.edges[e].pixels.split_off(k + 1);
+        self.edges[e].pixels.truncate(k);
+        let b = self.edges[e].b;
+        // `e` now ends at the first new end; the old `b` node takes the new edge instead.
+        let first_end = self.nodes.len();
+        let before_end = self.edges[e].pixels[k - 1];
+        self.nodes.push(make_node(NodeKind::End, vec![before_end], dist, w));
+        self.nodes[first_end].edges.push(e);
+        if let Some(pos) = self.nodes[b].edges.iter().position(|&x| x == e) {
+            self.nodes[b].edges.remove(pos);
+        }
+        self.edges[e].b = first_end;
+        let second_end = self.nodes.len();
+        self.nodes.push(make_node(NodeKind::End, vec![after[0]], dist, w));
+        self.add_edge(second_end, b, after)
+    }
+
+    /// Removes edge `e` from the graph (marked dead, dropped from its nodes' lists).
+    pub(super) fn remove_edge(&mut self, e: usize) {
         self.edges[e].alive = false;
         let (a, b) = (self.edges[e].a, self.edges[e].b);
         self.nodes[a].edges.retain(|&x| x != e);

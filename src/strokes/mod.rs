@@ -15,6 +15,7 @@ pub mod degrade;
 pub mod edit;
 pub mod font;
 pub mod graph;
+pub mod neck;
 pub mod order;
 pub mod reference;
 pub mod refine;

@@ -120,6 +120,7 @@ impl RefineInput<'_> {
         let reach = 2.0 * node.radius.max(1.0);
         let spur = self.graph.spur_sites.iter().any(|s| dist(*s, node.centre) < reach);
         match node.kind {
+            NodeKind::End if self.graph.neck_ends.contains(&n) => EndKind::Keep,
             NodeKind::End => EndKind::Free,
             _ if spur => EndKind::Free,
             NodeKind::Junction => EndKind::Junction,

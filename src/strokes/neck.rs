@@ -1,0 +1,330 @@
+//! Necks on the skeleton: where two strokes that were apart come to touch (a thicker pen, a
+//! blotted scan), their ink joins through a neck narrower than the strokes on both sides, so the
+//! half width along the skeleton chain that crosses the touch dips well below the half width on
+//! both sides. A natural junction has the opposite profile (the half width grows into it).
+//! Coordinates: work px.
+
+use super::decision::{Decision, Stage};
+use super::graph::{NodeKind, SkeletonGraph};
+use crate::lazy_text;
+
+/// A local minimum of the half width along one skeleton edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Neck {
+    /// The edge it lies on.
+    pub edge: usize,
+    /// Index of its pixel in the edge's chain.
+    pub at: usize,
+    /// Half width at the neck, work px.
+    pub radius: f64,
+    /// Largest half width within the window before it (towards the edge's `a` node), work px.
+    pub before: f64,
+    /// Largest half width within the window after it (towards `b`), work px.
+    pub after: f64,
+    /// Chain length from the neck to the nearer junction at either end of the edge (infinite
+    /// with none), work px.
+    pub to_junction: f64,
+}
+
+impl Neck {
+    /// Neck half width over the smaller of the two sides' largest half widths.
+    pub fn ratio(&self) -> f64 {
+        self.radius / self.before.min(self.after).max(1e-9)
+    }
+}
+
+/// Half width at every pixel of edge `e`'s chain; a junction end takes its node's radius (the
+/// largest of its cluster), work px.
+pub fn edge_profile(g: &SkeletonGraph, dist: &[f32], e: usize) -> Vec<f64> {
+    let ed = &g.edges[e];
+    let w = g.work_width;
+    let mut r: Vec<f64> = ed.pixels.iter().map(|p| dist[p[1] as usize * w + p[0] as usize] as f64).collect();
+    let n = r.len();
+    if n > 0 && g.nodes[ed.a].kind == NodeKind::Junction {
+        r[0] = r[0].max(g.nodes[ed.a].radius);
+    }
+    if n > 0 && g.nodes[ed.b].kind == NodeKind::Junction {
+        r[n - 1] = r[n - 1].max(g.nodes[ed.b].radius);
+    }
+    r
+}
+
+/// Every local minimum of the half width on edge `e` whose ratio to both sides' largest half
+/// width within `window` chain pixels is under `max_ratio` (the lowest pixel of each run of
+/// such pixels).
+pub fn edge_necks(g: &SkeletonGraph, dist: &[f32], e: usize, window: usize, max_ratio: f64) -> Vec<Neck> {
+    let r = edge_profile(g, dist, e);
+    let n = r.len();
+    let mut out: Vec<Neck> = Vec::new();
+    let mut run: Option<Neck> = None;
+    let steps = step_lengths(&g.edges[e].pixels);
+    let total: f64 = steps.iter().sum();
+    let (ja, jb) =
+        (g.nodes[g.edges[e].a].kind == NodeKind::Junction, g.nodes[g.edges[e].b].kind == NodeKind::Junction);
+    let mut from_a = 0.0;
+    for k in 0..n {
+        if k > 0 {
+            from_a += steps[k - 1];
+        }
+        let candidate = if k == 0 || k + 1 == n {
+            None
+        } else {
+            let before = r[k.saturating_sub(window)..k].iter().copied().fold(0.0, f64::max);
+            let after = r[k + 1..(k + 1 + window).min(n)].iter().copied().fold(0.0, f64::max);
+            let to_junction = match (ja, jb) {
+                (true, true) => from_a.min(total - from_a),
+                (true, false) => from_a,
+                (false, true) => total - from_a,
+                (false, false) => f64::INFINITY,
+            };
+            let neck = Neck { edge: e, at: k, radius: r[k], before, after, to_junction };
+            (neck.ratio() < max_ratio).then_some(neck)
+        };
+        match (candidate, run) {
+            (Some(c), Some(b)) => {
+                if c.ratio() < b.ratio() {
+                    run = Some(c);
+                }
+            }
+            (Some(c), None) => run = Some(c),
+            (None, Some(b)) => {
+                out.push(b);
+                run = None;
+            }
+            (None, None) => {}
+        }
+    }
+    out.extend(run);
+    out
+}
+
+/// Length of each step of an 8-connected chain (1 or √2), px.
+fn step_lengths(p: &[[i32; 2]]) -> Vec<f64> {
+    p.windows(2)
+        .map(|w| if w[0][0] != w[1][0] && w[0][1] != w[1][1] { std::f64::consts::SQRT_2 } else { 1.0 })
+        .collect()
+}
+
+/// Every neck of the graph's live edges (see [`edge_necks`]).
+pub fn necks(g: &SkeletonGraph, dist: &[f32], window: usize, max_ratio: f64) -> Vec<Neck> {
+    (0..g.edges.len())
+        .filter(|&e| g.edges[e].alive)
+        .flat_map(|e| edge_necks(g, dist, e, window, max_ratio))
+        .collect()
+}
+
+/// A neck is cut when its half width is under this fraction of the smaller of the largest half
+/// widths on its two sides (within [`NECK_WINDOW_RADII`]). Chosen from the distributions on
+/// the raw skeletons of the 801 (`--weight-px` 0, 1, 2): of the minima with both sides at least
+/// [`NECK_MIN_SIDE_RADII`] median radii wide, the clean glyphs have 16 under 0.3 (6 under 0.25,
+/// then about 10 more per 0.05), the +1 px glyphs 62 at the sites where two strokes' ink gap
+/// closed and the +2 px glyphs 169.
+pub const NECK_MAX_RATIO: f64 = 0.3;
+
+/// Both sides of a neck must reach at least this many median half widths: a dip between two
+/// thin parts is a tapering tail or a thinning artefact, not two strokes' bodies.
+pub const NECK_MIN_SIDE_RADII: f64 = 0.7;
+
+/// The window on each side of a neck, in median half widths (chain pixels): about one and a half
+/// stroke widths, past the touching stroke's edge to its centre line.
+pub const NECK_WINDOW_RADII: f64 = 3.0;
+
+/// A neck closer than this to a junction along its chain (work px) is the junction's own pixel
+/// step, not ink between two strokes.
+pub const NECK_MIN_TO_JUNCTION_PX: f64 = 1.5;
+
+/// Which side of neck `n` is the stub on the touched stroke: `Some(true)` for the `a` side,
+/// `Some(false)` for `b`, when a junction lies within `window` chain pixels on that side (the
+/// nearer one if both do); None when neither does (two strokes touching end to end).
+pub fn stub_side(g: &SkeletonGraph, n: &Neck, window: usize) -> Option<bool> {
+    let ed = &g.edges[n.edge];
+    let to_a = n.at;
+    let to_b = ed.pixels.len() - 1 - n.at;
+    let ja = g.nodes[ed.a].kind == NodeKind::Junction && to_a <= window;
+    let jb = g.nodes[ed.b].kind == NodeKind::Junction && to_b <= window;
+    match (ja, jb) {
+        (true, true) => Some(to_a <= to_b),
+        (true, false) => Some(true),
+        (false, true) => Some(false),
+        (false, false) => None,
+    }
+}
+
+/// Whether `n` is a neck two touching strokes make (see [`NECK_MAX_RATIO`]).
+pub fn is_touch_neck(n: &Neck, median_radius: f64) -> bool {
+    n.ratio() < NECK_MAX_RATIO
+        && n.before.min(n.after) >= NECK_MIN_SIDE_RADII * median_radius
+        && n.to_junction > NECK_MIN_TO_JUNCTION_PX
+}
+
+/// Cuts the skeleton at every neck of two touching strokes ([`is_touch_neck`]) into two line
+/// ends, so that the stub left on the touched stroke is pruned as a spur and neither stroke is
+/// traced into the other; logs a `neck_cut` decision for each. Returns how many were cut.
+pub fn cut_necks(g: &mut SkeletonGraph, dist: &[f32], log: &mut Vec<Decision>) -> usize {
+    let window = (NECK_WINDOW_RADII * g.median_radius).ceil() as usize;
+    let mut cuts: Vec<Neck> = necks(g, dist, window, NECK_MAX_RATIO)
+        .into_iter()
+        .filter(|n| is_touch_neck(n, g.median_radius))
+        .collect();
+    // Per edge from its far end back, so that each earlier index still names its pixel.
+    cuts.sort_by(|x, y| (x.edge, y.at).cmp(&(y.edge, x.at)));
+    let mut done = 0;
+    let mut limit: Option<(usize, usize)> = None;
+    for n in cuts {
+        let len = match limit {
+            Some((e, l)) if e == n.edge => l,
+            _ => g.edges[n.edge].pixels.len(),
+        };
+        if n.at < 2 || n.at + 3 > len {
+            continue;
+        }
+        let stub_on_a = stub_side(g, &n, window);
+        let new_edge = g.cut_edge(n.edge, n.at, dist);
+        limit = Some((n.edge, n.at));
+        done += 1;
+        let (r, before, after, q) = (n.radius, n.before, n.after, n.ratio());
+        let (a, b) = (g.edges[n.edge].b, g.edges[new_edge].a);
+        // The touched stroke's side of the neck, up to its centre line, is no stroke's own.
+        match stub_on_a {
+            Some(true) => {
+                g.remove_edge(n.edge);
+                g.nodes[a].alive = false;
+                limit = Some((n.edge, 0));
+            }
+            Some(false) => {
+                g.remove_edge(new_edge);
+                g.nodes[b].alive = false;
+            }
+            None => {}
+        }
+        g.neck_ends.extend([a, b].into_iter().filter(|&m| g.nodes[m].alive));
+        log.push(
+            Decision::new(
+                Stage::Skeleton,
+                "neck_cut",
+                vec![format!("N{a}"), format!("N{b}")],
+                lazy_text!(
+                    "the ink narrows to {r:.1} px half width between {before:.1} and {after:.1} px on either side ({q:.2} of the narrower side, under {NECK_MAX_RATIO}): two strokes touch there; the skeleton is cut into two line ends N{a} and N{b}"
+                ),
+            )
+            .distance(r),
+        );
+    }
+    done
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::glyph::Bitmap;
+    use crate::profile::ExtractionConfig;
+
+    /// A brush stroke: a segment from `a` to `b` whose half width runs from `ra` to `rb`, px.
+    type Piece = ([f64; 2], [f64; 2], f64, f64);
+
+    /// The union of the pieces' discs, each `extra` px wider, 256 × 256 px.
+    fn glyph(pieces: &[Piece], extra: f64) -> Bitmap {
+        let mut b = Bitmap::new(256, 256);
+        for y in 0..256 {
+            for x in 0..256 {
+                let p = [x as f64, y as f64];
+                let on = pieces.iter().any(|&(a, c, ra, rc)| {
+                    (0..=200).any(|k| {
+                        let t = k as f64 / 200.0;
+                        let q = [a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])];
+                        (p[0] - q[0]).hypot(p[1] - q[1]) <= ra + t * (rc - ra) + extra
+                    })
+                });
+                if on {
+                    b.set(x, y, true);
+                }
+            }
+        }
+        b
+    }
+
+    fn graph_of(pieces: &[Piece], extra: f64) -> (SkeletonGraph, Vec<Decision>) {
+        let b = glyph(pieces, extra);
+        let dist = crate::glyph::distance_transform(&b);
+        let skel = crate::glyph::thin(&b);
+        let mut log = Vec::new();
+        let g = SkeletonGraph::build(&skel, &dist, &ExtractionConfig::default(), &mut log);
+        (g, log)
+    }
+
+    /// (alive junctions, alive line ends).
+    fn shape(g: &SkeletonGraph) -> (usize, usize) {
+        let alive = |k: NodeKind| g.nodes.iter().filter(|n| n.alive && n.kind == k).count();
+        (alive(NodeKind::Junction), alive(NodeKind::End))
+    }
+
+    /// A 横 and, above it, a 竖 whose tapered foot stops `gap` px short of it.
+    fn shu_over_heng(gap: f64) -> Vec<Piece> {
+        let foot = 150.0 - 5.0 - 2.0 - gap;
+        vec![
+            ([40.0, 150.0], [128.0, 150.0], 3.0, 5.0),
+            ([128.0, 150.0], [216.0, 150.0], 5.0, 3.0),
+            ([128.0, 50.0], [128.0, foot - 8.0], 4.0, 6.0),
+            ([128.0, foot - 8.0], [128.0, foot], 6.0, 2.0),
+        ]
+    }
+
+    #[test]
+    fn strokes_that_touch_through_a_neck_are_cut_apart() {
+        // Apart as drawn: two strokes, four line ends, no junction.
+        let (g, log) = graph_of(&shu_over_heng(4.0), 0.0);
+        assert_eq!(shape(&g), (0, 4));
+        assert!(!log.iter().any(|d| d.rule == "neck_cut"));
+        // 2 px thicker, the 竖's foot touches the 横 through a neck: cut, the stub on the 横
+        // dropped, so the 横 runs straight through and the 竖 ends above it.
+        let (g, log) = graph_of(&shu_over_heng(4.0), 2.0);
+        let cut = log.iter().find(|d| d.rule == "neck_cut").expect("a neck cut");
+        assert!(cut.text.contains("two strokes touch there"), "{}", cut.text);
+        assert_eq!(shape(&g), (0, 4), "{:?}", log.iter().map(|d| &d.text).collect::<Vec<_>>());
+        assert_eq!(g.neck_ends.len(), 1);
+    }
+
+    #[test]
+    fn a_stroke_ending_on_another_keeps_its_junction() {
+        // The 竖 runs into the 横 (its foot on the 横's centre line): the half width grows into
+        // the junction, no neck, at every width.
+        for extra in [0.0, 1.0, 2.0, 3.0] {
+            let (g, log) = graph_of(&shu_over_heng(-9.0), extra);
+            assert!(!log.iter().any(|d| d.rule == "neck_cut"), "+{extra} px");
+            assert_eq!(shape(&g).0, 1, "+{extra} px: {:?}", log.iter().map(|d| &d.text).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn a_neck_is_a_minimum_below_both_sides() {
+        // A profile 6 6 6 1.5 6 6 6 on a chain between two line ends: one neck at index 3.
+        let mut g = SkeletonGraph { work_width: 16, ..Default::default() };
+        let mut dist = vec![0.0f32; 16 * 16];
+        let pixels: Vec<[i32; 2]> = (2..9).map(|x| [x, 5]).collect();
+        for (k, p) in pixels.iter().enumerate() {
+            dist[p[1] as usize * 16 + p[0] as usize] = if k == 3 { 1.5 } else { 6.0 };
+        }
+        g.nodes.push(super::super::graph::Node {
+            kind: NodeKind::End,
+            pixels: vec![pixels[0]],
+            centre: [2.0, 5.0],
+            radius: 6.0,
+            edges: vec![0],
+            alive: true,
+        });
+        g.nodes.push(super::super::graph::Node {
+            kind: NodeKind::End,
+            pixels: vec![pixels[6]],
+            centre: [8.0, 5.0],
+            radius: 6.0,
+            edges: vec![0],
+            alive: true,
+        });
+        g.edges.push(super::super::graph::Edge { a: 0, b: 1, pixels, alive: true });
+        let found = edge_necks(&g, &dist, 0, 3, 0.85);
+        assert_eq!(found.len(), 1);
+        assert_eq!(found[0].at, 3);
+        assert!((found[0].ratio() - 0.25).abs() < 1e-9);
+        assert!(found[0].to_junction.is_infinite());
+    }
+}
