@@ -53,6 +53,9 @@ pub fn edge_profile(g: &SkeletonGraph, dist: &[f32], e: usize) -> Vec<f64> {
 /// width within `window` chain pixels is under `max_ratio` (the lowest pixel of each run of
 /// such pixels).
 pub fn edge_necks(g: &SkeletonGraph, dist: &[f32], e: usize, window: usize, max_ratio: f64) -> Vec<Neck> {
+    // No pixel can be a neck unless one inside the chain is under `max_ratio` of the chain's
+    // widest (most chains: a look at each pixel, no profile built).
+    let Some(widest) = may_have_neck(g, dist, e, max_ratio) else { return Vec::new() };
     let r = edge_profile(g, dist, e);
     let n = r.len();
     let mut out: Vec<Neck> = Vec::new();
@@ -66,7 +69,7 @@ pub fn edge_necks(g: &SkeletonGraph, dist: &[f32], e: usize, window: usize, max_
         if k > 0 {
             from_a += steps[k - 1];
         }
-        let candidate = if k == 0 || k + 1 == n {
+        let candidate = if k == 0 || k + 1 == n || r[k] >= max_ratio * widest {
             None
         } else {
             let before = r[k.saturating_sub(window)..k].iter().copied().fold(0.0, f64::max);
@@ -96,6 +99,31 @@ pub fn edge_necks(g: &SkeletonGraph, dist: &[f32], e: usize, window: usize, max_
     }
     out.extend(run);
     out
+}
+
+/// The largest half width on edge `e` (junction ends at their node's radius, as
+/// [`edge_profile`]) when some pixel inside the chain is under `max_ratio` of it, else None,
+/// work px.
+fn may_have_neck(g: &SkeletonGraph, dist: &[f32], e: usize, max_ratio: f64) -> Option<f64> {
+    let ed = &g.edges[e];
+    let n = ed.pixels.len();
+    if n < 3 {
+        return None;
+    }
+    let w = g.work_width;
+    let at = |p: [i32; 2]| dist[p[1] as usize * w + p[0] as usize] as f64;
+    let end = |node: usize, p: [i32; 2]| {
+        let v = at(p);
+        if g.nodes[node].kind == NodeKind::Junction { v.max(g.nodes[node].radius) } else { v }
+    };
+    let (mut widest, mut narrowest) =
+        (end(ed.a, ed.pixels[0]).max(end(ed.b, ed.pixels[n - 1])), f64::INFINITY);
+    for &p in &ed.pixels[1..n - 1] {
+        let v = at(p);
+        widest = widest.max(v);
+        narrowest = narrowest.min(v);
+    }
+    (narrowest < max_ratio * widest).then_some(widest)
 }
 
 /// Length of each step of an 8-connected chain (1 or √2), px.
