@@ -3,7 +3,9 @@
 //! spurs are pruned (and their junctions dissolved, re-merging the two remaining branches),
 //! junctions closer than about a stroke width are merged (an X-crossing that thinning split into
 //! two T-junctions becomes one), small rings from holes are cut, and edges are split at sharp
-//! corners so every edge is a nearly straight or smoothly curved piece. Coordinates: work px.
+//! corners so every edge is a nearly straight or smoothly curved piece. Before that, the raw
+//! skeleton is cut where two strokes touch through a neck ([`super::neck::cut_necks`]).
+//! Coordinates: work px.
 //!
 //! The spur, junction and ring limits are measured on the *core* width: the half widths less
 //! the glyph's [`SkeletonGraph::excess_radius`], how much blunter its stroke ends are than a brush

@@ -2,7 +2,8 @@
 //! blotted scan), their ink joins through a neck narrower than the strokes on both sides, so the
 //! half width along the skeleton chain that crosses the touch dips well below the half width on
 //! both sides. A natural junction has the opposite profile (the half width grows into it).
-//! Coordinates: work px.
+//! [`cut_necks`] cuts the raw skeleton graph there, before its clean-up, so that each stroke is
+//! traced on its own. Coordinates: work px.
 
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph};
@@ -143,10 +144,14 @@ pub fn necks(g: &SkeletonGraph, dist: &[f32], window: usize, max_ratio: f64) -> 
 
 /// A neck is cut when its half width is under this fraction of the smaller of the largest half
 /// widths on its two sides (within [`NECK_WINDOW_RADII`]). Chosen from the distributions on
-/// the raw skeletons of the 801 (`--weight-px` 0, 1, 2): of the minima with both sides at least
-/// [`NECK_MIN_SIDE_RADII`] median radii wide, the clean glyphs have 16 under 0.3 (6 under 0.25,
-/// then about 10 more per 0.05), the +1 px glyphs 62 at the sites where two strokes' ink gap
-/// closed and the +2 px glyphs 169.
+/// the raw skeletons of the 801 (`--weight-px` 0, 1, 2), before the rule was run: of the minima
+/// with both sides at least [`NECK_MIN_SIDE_RADII`] median radii wide, the clean glyphs have 16
+/// under 0.3 (6 under 0.25, then about 10 more per 0.05), the +1 px glyphs 62 at the sites where
+/// two strokes' ink gap closed and the +2 px glyphs 169. Labelled afterwards by the reference
+/// strokes' masks (a minimum within w + 2.5 px of two strokes lies between them, else inside
+/// one): under 0.3, 21 / 87 / 176 between and 1 / 2 / 13 inside at 0 / +1 / +2 px; from 0.3 to
+/// 0.35 already 16 / 18 / 41 between against 5 / 2 / 14 inside, and about as many of each from
+/// 0.4 on (a Kai stroke thins in its middle).
 pub const NECK_MAX_RATIO: f64 = 0.3;
 
 /// Both sides of a neck must reach at least this many median half widths: a dip between two
