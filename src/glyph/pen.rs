@@ -1,5 +1,5 @@
-//! Pen width: a glyph written (or scanned) with a much thicker pen than the usual brush is
-//! eroded back towards the usual width, one written with a thinner pen dilated back to it, and
+//! Pen width: a glyph written (or scanned) with a thicker pen than the usual brush is eroded
+//! back towards the usual width, one written with a thinner pen dilated back to it, and
 //! thinned again, before the skeleton graph is built. Coordinates and lengths: work px.
 //!
 //! A glyph thickened by d px keeps its centre lines, but Zhang–Suen thinning of the wider ink
@@ -11,9 +11,21 @@
 use super::{Bitmap, distance_transform, runs::Runs, thin::thin_with_ink};
 
 /// Usual median half width at the skeleton's line ends, as a fraction of the work size: the
-/// graph's [`crate::strokes::graph::END_RADIUS_FRAC`] (3.5 px at 256 px). The erosion brings the
-/// ends back to it.
+/// graph's [`crate::strokes::graph::END_RADIUS_FRAC`] (3.5 px at 256 px). The dilation of a thin
+/// pen brings the ends back to it, and so does the erosion of a thick one whose body is about
+/// the usual width ([`THICK_EXCESS_FRAC`]).
 pub const USUAL_END_RADIUS_FRAC: f64 = crate::strokes::graph::END_RADIUS_FRAC;
+
+/// The usual pen's mean half width (px at 256 px work size) for a skeleton of `L` px (at 256 px)
+/// with `n` line ends: `c0 + c1 · ln L + c2 · ln n`, the mean half width being the mean of the
+/// median line-end half width and the skeleton's 10th, 25th and 50th percentile half widths
+/// ([`PenWidth::mean_radius_px`]). A glyph with more and longer strokes is written with a
+/// thinner brush: least squares over the 640 glyphs of the 801's tuning split as drawn (every
+/// 5th held out). What is left varies little from glyph to glyph (standard deviation 0.42 px on
+/// the 801, 0.41 px on 8773 other characters, 0.43 px on the UKai font), and grows by the pen's
+/// added width, per side: by 1.04, 2.03 and 2.99 px (medians) for the 801 drawn 1, 2 and 3 px
+/// thicker.
+pub const USUAL_MEAN_RADIUS_COEF: [f64; 3] = [14.06, -0.994, -0.864];
 
 /// Median line-end half width (fraction of the work size; 5.5 px at 256 px) from which a glyph
 /// counts as written with a thick pen. Reached by 5 % of the 801 reference glyphs as drawn and
@@ -26,15 +38,21 @@ pub const THICK_END_RADIUS_FRAC: f64 = 5.5 / 256.0;
 /// the glyphs as drawn and 99 % of the glyphs 3 px thicker.
 pub const THICK_LOW_RADIUS_FRAC: f64 = 5.5 / 256.0;
 
+/// A thick pen's glyph ([`THICK_END_RADIUS_FRAC`], [`THICK_LOW_RADIUS_FRAC`]) whose mean half
+/// width exceeds the usual one for its skeleton ([`USUAL_MEAN_RADIUS_COEF`]) by at least this
+/// much (fraction of the work size; 1.25 px at 256 px: three standard deviations of that excess
+/// on the glyphs as drawn) is eroded by that excess, rounded; under it (blunt ends, no thin
+/// part, but a body about as wide as usual for its skeleton) by the end radius's excess over
+/// [`USUAL_END_RADIUS_FRAC`], floored. The excess reaches it for 5 of the 801 glyphs as drawn
+/// (22 of the 8773 other characters), 30 % of them drawn 1 px thicker, 94 % 2 px thicker and
+/// 99 % 3 px thicker. Measured (count_exact, against the end radius's excess plus 1 px for every
+/// thick pen): +2 px 0.717 → 0.742, +3 px 0.629 → 0.637, +1 px 0.777 → 0.778.
+pub const THICK_EXCESS_FRAC: f64 = 1.25 / 256.0;
+
 /// Half width (px) the thinnest part of the skeleton keeps after the erosion (its 2nd-percentile
 /// radius less the erosion), so that the erosion does not take strokes apart (the thinnest 2 %
 /// of the skeleton may still lose pixels).
 pub const KEEP_RADIUS_PX: f64 = 1.5;
-
-/// The erosion goes this many px past the excess end radius: a thickened glyph's inner corners
-/// are filled, and one more px reopens some of the narrowest closed gaps (measured at +3 px:
-/// count 0.574 without, 0.576 with; held-out 0.519 → 0.525).
-pub const EXTRA_EROSION_PX: f64 = 1.0;
 
 /// A glyph whose median line-end half width is at least this far (fraction of the work size;
 /// 1 px at 256 px) below the usual ([`USUAL_END_RADIUS_FRAC`]), and whose body is thin too
@@ -65,6 +83,12 @@ pub struct PenWidth {
     pub end_radius_px: f64,
     /// 10th-percentile half width over the skeleton.
     pub low_radius_px: f64,
+    /// Mean of the median line-end half width and the skeleton's 10th, 25th and 50th percentile
+    /// half widths.
+    pub mean_radius_px: f64,
+    /// The usual pen's mean half width for a skeleton of this length and number of line ends
+    /// ([`usual_mean_radius_px`]).
+    pub usual_radius_px: f64,
     /// How far the ink was eroded before the final thinning (0: not eroded, the usual pen).
     pub eroded_px: f64,
     /// How far the ink was dilated before the final thinning (0: not dilated; > 0 for a thin
@@ -73,6 +97,12 @@ pub struct PenWidth {
 }
 
 impl PenWidth {
+    /// How much wider than the usual pen (px, work px; negative: thinner) the ink is on each
+    /// side: the mean half width less the usual one for this skeleton.
+    pub fn excess_px(&self) -> f64 {
+        self.mean_radius_px - self.usual_radius_px
+    }
+
     /// How much wider (px, work px; negative: narrower) the ink was made on each side before
     /// the final thinning: the dilation less the erosion.
     pub fn grown_px(&self) -> f64 {
@@ -80,14 +110,15 @@ impl PenWidth {
     }
 }
 
-/// Measures the pen on `skeleton` (one-pixel skeleton, work px) with `distance` (half widths):
-/// None when the skeleton has fewer than [`MIN_ENDS`] line ends.
-pub fn measure(skeleton: &Bitmap, distance: &[f32]) -> Option<(PenWidth, f64)> {
-    measure_at(skeleton, &skeleton.ink_indices(), distance)
+/// Measures the pen on `skeleton` (one-pixel skeleton, work px, at work size `work_px`) with
+/// `distance` (half widths): the pen and the skeleton's 2nd-percentile half width; None when
+/// the skeleton has fewer than [`MIN_ENDS`] line ends.
+pub fn measure(skeleton: &Bitmap, distance: &[f32], work_px: f64) -> Option<(PenWidth, f64)> {
+    measure_at(skeleton, &skeleton.ink_indices(), distance, work_px)
 }
 
 /// [`measure`] given the skeleton's [`Bitmap::ink_indices`] `on`.
-fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32]) -> Option<(PenWidth, f64)> {
+fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32], work_px: f64) -> Option<(PenWidth, f64)> {
     let mut ends: Vec<f64> = Vec::new();
     for &i in on {
         if neighbour_count(skeleton, i) == 1 {
@@ -102,7 +133,25 @@ fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32]) -> Option<(PenW
     let end_radius_px = nth(&mut ends, ne / 2);
     let low_radius_px = nth(&mut all, na / 10);
     let low2 = nth(&mut all, na / 50);
-    Some((PenWidth { end_radius_px, low_radius_px, eroded_px: 0.0, dilated_px: 0.0 }, low2))
+    let (p25, p50) = (nth(&mut all, na / 4), nth(&mut all, na / 2));
+    let pen = PenWidth {
+        end_radius_px,
+        low_radius_px,
+        mean_radius_px: (end_radius_px + low_radius_px + p25 + p50) / 4.0,
+        usual_radius_px: usual_mean_radius_px(na, ne, work_px),
+        eroded_px: 0.0,
+        dilated_px: 0.0,
+    };
+    Some((pen, low2))
+}
+
+/// The usual pen's mean half width ([`PenWidth::mean_radius_px`], work px) for a skeleton of
+/// `length` px with `ends` line ends at work size `work_px` ([`USUAL_MEAN_RADIUS_COEF`], scaled
+/// from 256 px).
+pub fn usual_mean_radius_px(length: usize, ends: usize, work_px: f64) -> f64 {
+    let k = work_px / 256.0;
+    let [c0, c1, c2] = USUAL_MEAN_RADIUS_COEF;
+    k * (c0 + c1 * (length.max(1) as f64 / k).ln() + c2 * (ends.max(1) as f64).ln())
 }
 
 /// How many of the eight neighbours of pixel `i` (`y · width + x`) are ink; outside the image
@@ -127,17 +176,22 @@ fn nth(v: &mut [f64], k: usize) -> f64 {
 
 /// The erosion (whole px) for a glyph measured as `pen` (`low2`: its skeleton's 2nd-percentile
 /// half width) at work size `work_px`: 0 unless both [`THICK_END_RADIUS_FRAC`] and
-/// [`THICK_LOW_RADIUS_FRAC`] are reached; then the end radius's excess over
-/// [`USUAL_END_RADIUS_FRAC`] plus [`EXTRA_EROSION_PX`], at most what leaves the thinnest part
-/// [`KEEP_RADIUS_PX`].
+/// [`THICK_LOW_RADIUS_FRAC`] are reached; then its excess width ([`PenWidth::excess_px`])
+/// rounded when that reaches [`THICK_EXCESS_FRAC`], else the end radius's excess over
+/// [`USUAL_END_RADIUS_FRAC`] floored; at most what leaves the thinnest part [`KEEP_RADIUS_PX`].
 pub fn erosion_px(pen: &PenWidth, low2: f64, work_px: f64) -> f64 {
     if pen.end_radius_px < THICK_END_RADIUS_FRAC * work_px
         || pen.low_radius_px < THICK_LOW_RADIUS_FRAC * work_px
     {
         return 0.0;
     }
-    let excess = pen.end_radius_px - USUAL_END_RADIUS_FRAC * work_px + EXTRA_EROSION_PX;
-    excess.min(low2 - KEEP_RADIUS_PX).floor().max(0.0)
+    let excess = pen.excess_px();
+    let e = if excess >= THICK_EXCESS_FRAC * work_px {
+        excess.round()
+    } else {
+        (pen.end_radius_px - USUAL_END_RADIUS_FRAC * work_px).floor()
+    };
+    e.min((low2 - KEEP_RADIUS_PX).floor()).max(0.0)
 }
 
 /// The dilation (whole px) for a glyph measured as `pen` at work size `work_px`: 0 unless its
@@ -246,7 +300,7 @@ pub(super) fn normalise_at(
     on: Vec<usize>,
     work_px: f64,
 ) -> (Bitmap, Vec<f32>, Bitmap, Vec<usize>, PenWidth) {
-    let Some((mut pen, low2)) = measure_at(&skeleton, &on, &distance) else {
+    let Some((mut pen, low2)) = measure_at(&skeleton, &on, &distance, work_px) else {
         return (binary, distance, skeleton, on, PenWidth::default());
     };
     let e = erosion_px(&pen, low2, work_px);
@@ -337,15 +391,30 @@ mod tests {
 
     #[test]
     fn a_thick_pen_is_eroded_back_and_keeps_every_stroke() {
+        // Bars 4 px wider on each side read 4 px more excess width; those 3 px over the usual
+        // width for such a skeleton are eroded by 3 px, back to about the usual width.
+        let (_, _, _, usual) = prepared(bars(5));
+        assert_eq!(usual.eroded_px, 0.0, "{usual:?}");
         let (b, d, s, pen) = prepared(bars(9));
-        assert!(pen.end_radius_px >= 5.5, "{pen:?}");
-        assert!(pen.eroded_px >= 5.0, "{pen:?}");
-        // The erosion leaves the bars about the usual width, all three still there.
-        let mid: Vec<usize> = (0..256).filter(|&x| b.get(x as i32, 128)).collect();
-        assert!(mid.len() >= 3 * 3 && mid.len() <= 3 * 9, "{} px across", mid.len());
+        assert!((pen.excess_px() - usual.excess_px() - 4.0).abs() <= 0.5, "{pen:?} {usual:?}");
+        assert_eq!(pen.eroded_px, pen.excess_px().round(), "{pen:?}");
+        assert!(pen.eroded_px >= 2.0, "{pen:?}");
+        // The erosion leaves the bars 9 - eroded px half wide, all three still there.
+        let across = (0..256i32).filter(|&x| b.get(x, 128)).count();
+        let half = 9 - pen.eroded_px as usize;
+        assert!(across.abs_diff(3 * (2 * half + 1)) <= 3 * 2, "{across} px across");
         let max_d = d.iter().copied().fold(0.0f32, f32::max);
-        assert!(max_d < 9.0 - 4.0, "half width {max_d}");
+        assert!(max_d as f64 <= half as f64 + 0.5, "half width {max_d}");
         assert_eq!(line_ends(&s), 6, "three bars, two ends each");
+    }
+
+    #[test]
+    fn the_usual_pen_is_thinner_for_more_and_longer_strokes_and_scales_with_the_work_size() {
+        let r = usual_mean_radius_px(1200, 18, 256.0);
+        assert!((4.0..5.0).contains(&r), "{r}");
+        assert!(usual_mean_radius_px(1800, 18, 256.0) < r && usual_mean_radius_px(1200, 30, 256.0) < r);
+        assert!((usual_mean_radius_px(2400, 18, 512.0) - 2.0 * r).abs() < 1e-9);
+        assert!(usual_mean_radius_px(0, 0, 256.0).is_finite());
     }
 
     #[test]
@@ -424,7 +493,7 @@ mod tests {
 
     #[test]
     fn only_a_pen_clearly_thinner_than_usual_is_dilated() {
-        let pen = |end| PenWidth { end_radius_px: end, low_radius_px: 2.0, eroded_px: 0.0, dilated_px: 0.0 };
+        let pen = |end| PenWidth { end_radius_px: end, low_radius_px: 2.0, ..PenWidth::default() };
         // Sharp brush tips on strokes of the usual width: not a thin pen.
         let tipped = PenWidth { low_radius_px: 3.5, ..pen(1.5) };
         assert_eq!(dilation_px(&tipped, 256.0), 0.0);
@@ -440,7 +509,13 @@ mod tests {
 
     #[test]
     fn the_erosion_never_takes_the_thinnest_part() {
-        let pen = PenWidth { end_radius_px: 9.0, low_radius_px: 6.0, eroded_px: 0.0, dilated_px: 0.0 };
+        let pen = PenWidth {
+            end_radius_px: 9.0,
+            low_radius_px: 6.0,
+            mean_radius_px: 9.0,
+            usual_radius_px: 3.0,
+            ..PenWidth::default()
+        };
         // The thinnest 2 % of the skeleton is 3 px half wide: at most 1 px comes off.
         assert_eq!(erosion_px(&pen, 3.0, 256.0), 1.0);
         assert_eq!(erosion_px(&pen, 9.0, 256.0), 6.0);
@@ -449,10 +524,37 @@ mod tests {
         assert_eq!(erosion_px(&tipped, 3.0, 256.0), 0.0);
     }
 
+    #[test]
+    fn a_thick_pen_is_eroded_by_its_excess_over_the_usual_width_rounded() {
+        // Blunt ends and no thin part (6 px half wide at 256 px), the mean half width `excess`
+        // px over the usual one for the skeleton.
+        let pen = |end: f64, excess: f64| PenWidth {
+            end_radius_px: end,
+            low_radius_px: end,
+            mean_radius_px: 4.5 + excess,
+            usual_radius_px: 4.5,
+            ..PenWidth::default()
+        };
+        assert_eq!(erosion_px(&pen(6.0, 1.3), 9.0, 256.0), 1.0);
+        assert_eq!(erosion_px(&pen(6.0, 1.6), 9.0, 256.0), 2.0);
+        assert_eq!(erosion_px(&pen(6.0, 2.4), 9.0, 256.0), 2.0);
+        assert_eq!(erosion_px(&pen(8.0, 3.1), 9.0, 256.0), 3.0);
+        // No clear excess over the usual width: the end radius's excess over 3.5 px, floored.
+        assert_eq!(erosion_px(&pen(6.0, 1.0), 9.0, 256.0), 2.0);
+        assert_eq!(erosion_px(&pen(5.6, 0.0), 9.0, 256.0), 2.0);
+        // Ends or thinnest parts under 5.5 px: the usual pen.
+        assert_eq!(erosion_px(&pen(5.4, 3.0), 9.0, 256.0), 0.0);
+        assert_eq!(erosion_px(&PenWidth { low_radius_px: 5.4, ..pen(6.0, 3.0) }, 9.0, 256.0), 0.0);
+        // At 512 px every limit doubles (11 px ends, a clear excess from 2.5 px).
+        assert_eq!(erosion_px(&pen(6.0, 3.0), 18.0, 512.0), 0.0);
+        assert_eq!(erosion_px(&pen(12.0, 2.6), 18.0, 512.0), 3.0);
+        assert_eq!(erosion_px(&pen(12.0, 2.4), 18.0, 512.0), 5.0);
+    }
+
     /// The fixture `ch` drawn `weight_px` px thicker per side (negative: thinner) at 256 px and
     /// extracted: asserts a `rule` decision changing the ink by at least `min_px` (input px)
-    /// and all five strokes found and matched; returns the reference and the extraction.
-    fn five_strokes_at(
+    /// and all its strokes found and matched; returns the reference and the extraction.
+    fn all_strokes_at(
         ch: char,
         weight_px: i32,
         rule: &str,
@@ -471,7 +573,7 @@ mod tests {
         assert!(pen.distance_px.is_some_and(|e| e >= min_px), "{pen:?}");
         let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
         let s = crate::strokes::score::score_char(&pred, &rc.medians_px(256), 12.8);
-        assert_eq!((s.n_pred, s.matched), (5, 5), "{ch}: {s:?}");
+        assert_eq!((s.n_pred, s.matched), (s.n_gt, s.n_gt), "{ch}: {s:?}");
         (rc, ex)
     }
 
@@ -479,7 +581,7 @@ mod tests {
     /// strokes; its widths are reported for the thin ink (under the dilated ink's).
     #[test]
     fn yong_two_px_thinner_is_dilated_and_keeps_its_five_strokes() {
-        let (rc, ex) = five_strokes_at('永', -2, "thin_pen", 0.5);
+        let (rc, ex) = all_strokes_at('永', -2, "thin_pen", 0.5);
         // Widths are the ink's as written: narrower than the same glyph's at its usual weight.
         let median_width = |ex: &crate::strokes::Extraction| {
             let mut w: Vec<f64> = ex.strokes.iter().flat_map(|s| s.width_px.iter().copied()).collect();
@@ -496,13 +598,15 @@ mod tests {
         );
     }
 
-    /// 仔 drawn 3 px thicker per side: with the erosion its 5 strokes are found (without it the
-    /// 子's 横撇 and 竖钩 run together through the wide corner: 4 strokes, 3 matched).
+    /// 的 drawn 2 px thicker per side is eroded by its 2 px excess, not more (decision
+    /// `thick_pen`), and its 8 strokes are found (not eroded: 7 strokes, 6 matched).
     #[test]
-    fn zai_three_px_thicker_keeps_its_five_strokes() {
-        let (_, ex) = five_strokes_at('仔', 3, "thick_pen", 3.0);
-        // Widths are of the ink as written: at least the 3 px added on each side.
+    fn de_two_px_thicker_is_eroded_by_two_px_and_keeps_its_eight_strokes() {
+        let (_, ex) = all_strokes_at('的', 2, "thick_pen", 1.5);
+        let pen = ex.decisions.iter().find(|d| d.rule == "thick_pen").and_then(|d| d.distance_px);
+        assert!(pen.is_some_and(|e| e <= 2.5), "eroded by {pen:?} input px");
+        // Widths are of the ink as written: at least the 2 px added on each side.
         let w = ex.strokes.iter().flat_map(|s| s.width_px.iter()).fold(f64::INFINITY, |a, &b| a.min(b));
-        assert!(w >= 6.0, "narrowest width {w:.1} px");
+        assert!(w >= 4.0, "narrowest width {w:.1} px");
     }
 }

@@ -281,27 +281,47 @@ pub fn smooth_decision(g: &glyph::Glyph) -> Option<Decision> {
 /// dilation in input image px.
 pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     let p = g.pen;
-    let (rule, pen, done, by_px, kept) = if p.dilated_px > 0.0 {
-        ("thin_pen", "thin", "dilated", p.dilated_px, "corners, hooks and widths")
-    } else if p.eroded_px > 0.0 {
-        ("thick_pen", "thick", "eroded", p.eroded_px, "junctions, corners and overshoots")
-    } else {
+    let scale = g.upright_from_work.scale;
+    if p.dilated_px > 0.0 {
+        let by_px = p.dilated_px;
+        return Some(
+            Decision::new(
+                Stage::Prepare,
+                "thin_pen",
+                Vec::new(),
+                crate::lazy_text!(
+                    "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px \
+                     (work px; a thin pen): the ink was dilated by {by_px:.0} px before thinning, so that \
+                     corners, hooks and widths thin as with the usual pen (widths are reported for the ink \
+                     as written)",
+                    p.end_radius_px,
+                    p.low_radius_px
+                ),
+            )
+            .distance(by_px * scale),
+        );
+    }
+    if p.eroded_px <= 0.0 {
         return None;
-    };
+    }
+    let by_px = p.eroded_px;
     Some(
         Decision::new(
             Stage::Prepare,
-            rule,
+            "thick_pen",
             Vec::new(),
             crate::lazy_text!(
-                "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px \
-                 (work px; a {pen} pen): the ink was {done} by {by_px:.0} px before thinning, so that {kept} \
-                 thin as with the usual pen (widths are reported for the ink as written)",
+                "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px, \
+                 and the ink is {:.1} px wider on each side than the usual pen's for a skeleton this long \
+                 with this many line ends (work px; a thick pen): the ink was eroded by {by_px:.0} px \
+                 before thinning, so that junctions, corners and overshoots thin as with the usual pen \
+                 (widths are reported for the ink as written)",
                 p.end_radius_px,
-                p.low_radius_px
+                p.low_radius_px,
+                p.excess_px()
             ),
         )
-        .distance(by_px * g.upright_from_work.scale),
+        .distance(by_px * scale),
     )
 }
 
