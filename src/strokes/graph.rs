@@ -1295,15 +1295,15 @@ mod speed_tests {
 }
 
 #[cfg(test)]
-mod width_tests {
+pub(super) mod width_tests {
     use super::*;
 
     /// A brush stroke: a segment from `a` to `b` whose half width runs from `ra` to `rb`, px.
-    type Piece = ([f64; 2], [f64; 2], f64, f64);
+    pub(in crate::strokes) type Piece = ([f64; 2], [f64; 2], f64, f64);
 
     /// The glyph of `pieces` (union of their discs) made `extra` px thicker on each side, as
     /// `scribe bench strokes --weight-px` does: every disc grows by `extra`. 256 × 256 px.
-    fn glyph(pieces: &[Piece], extra: f64) -> Bitmap {
+    pub(in crate::strokes) fn glyph(pieces: &[Piece], extra: f64) -> Bitmap {
         let mut b = Bitmap::new(256, 256);
         for y in 0..256 {
             for x in 0..256 {
@@ -1325,7 +1325,8 @@ mod width_tests {
         b
     }
 
-    fn graph_of(pieces: &[Piece], extra: f64) -> (SkeletonGraph, Vec<Decision>) {
+    /// The skeleton graph of [`glyph`]`(pieces, extra)` with the default configuration, and its log.
+    pub(in crate::strokes) fn graph_of(pieces: &[Piece], extra: f64) -> (SkeletonGraph, Vec<Decision>) {
         let b = glyph(pieces, extra);
         let dist = crate::glyph::distance_transform(&b);
         let skel = crate::glyph::thin(&b);

@@ -249,41 +249,7 @@ pub fn cut_necks(g: &mut SkeletonGraph, dist: &[f32], log: &mut Vec<Decision>) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::glyph::Bitmap;
-    use crate::profile::ExtractionConfig;
-
-    /// A brush stroke: a segment from `a` to `b` whose half width runs from `ra` to `rb`, px.
-    type Piece = ([f64; 2], [f64; 2], f64, f64);
-
-    /// The union of the pieces' discs, each `extra` px wider, 256 × 256 px.
-    fn glyph(pieces: &[Piece], extra: f64) -> Bitmap {
-        let mut b = Bitmap::new(256, 256);
-        for y in 0..256 {
-            for x in 0..256 {
-                let p = [x as f64, y as f64];
-                let on = pieces.iter().any(|&(a, c, ra, rc)| {
-                    (0..=200).any(|k| {
-                        let t = k as f64 / 200.0;
-                        let q = [a[0] + t * (c[0] - a[0]), a[1] + t * (c[1] - a[1])];
-                        (p[0] - q[0]).hypot(p[1] - q[1]) <= ra + t * (rc - ra) + extra
-                    })
-                });
-                if on {
-                    b.set(x, y, true);
-                }
-            }
-        }
-        b
-    }
-
-    fn graph_of(pieces: &[Piece], extra: f64) -> (SkeletonGraph, Vec<Decision>) {
-        let b = glyph(pieces, extra);
-        let dist = crate::glyph::distance_transform(&b);
-        let skel = crate::glyph::thin(&b);
-        let mut log = Vec::new();
-        let g = SkeletonGraph::build(&skel, &dist, &ExtractionConfig::default(), &mut log);
-        (g, log)
-    }
+    use crate::strokes::graph::width_tests::{Piece, graph_of};
 
     /// (alive junctions, alive line ends).
     fn shape(g: &SkeletonGraph) -> (usize, usize) {
