@@ -1182,6 +1182,10 @@ pub fn stroke_piece_direction(a: [f64; 2], b: [f64; 2], wa: f64, wb: f64) -> (bo
     piece_direction(a, b, wa, wb)
 }
 
+/// The points and widths of basic stroke `b`, reversed if `reversed` (the pieces' own order in
+/// a stroke). The hot paths ([`piece_rule`], `orient`) read them in place; this copy is the
+/// reference their tests compare with.
+#[cfg(test)]
 fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
     let mut p = b.points_px.clone();
     let mut w = b.width_px.clone();
@@ -1196,14 +1200,21 @@ fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
 /// reversed if `reversed`, measured in work px (its points and widths are input image px, and
 /// the rules' lengths are work px); None for a piece of fewer than two points.
 fn piece_rule(b: &BasicStroke, reversed: bool, for_stroke: bool) -> Option<(bool, PieceRule)> {
-    let (p, w) = piece_points(b, reversed);
+    // The ends and end widths of `piece_points(b, reversed)`, read without copying them.
+    let p = &b.points_px;
     let (&first, &last) = (p.first()?, p.last()?);
+    let (first, last) = if reversed { (last, first) } else { (first, last) };
     if p.len() < 2 {
         return None;
     }
     let k = 1.0 / px_scale(b);
     let (a, z) = ([first[0] * k, first[1] * k], [last[0] * k, last[1] * k]);
-    let (wa, wz) = (mean_width(&w, true) * k, mean_width(&w, false) * k);
+    let w = &b.width_px;
+    let (wa, wz) = if reversed {
+        (mean_width_reversed(w, true) * k, mean_width_reversed(w, false) * k)
+    } else {
+        (mean_width(w, true) * k, mean_width(w, false) * k)
+    };
     Some(if for_stroke { stroke_piece_direction(a, z, wa, wz) } else { piece_direction(a, z, wa, wz) })
 }
 
@@ -1215,6 +1226,17 @@ fn mean_width(w: &[f64], head: bool) -> f64 {
     let k = (n / 4).max(1);
     let s: &[f64] = if head { &w[..k] } else { &w[n - k..] };
     s.iter().sum::<f64>() / s.len() as f64
+}
+
+/// [`mean_width`] of `w` reversed, summed in the reversed order (the same value to the bit).
+fn mean_width_reversed(w: &[f64], head: bool) -> f64 {
+    let n = w.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let k = (n / 4).max(1);
+    let s: &[f64] = if head { &w[n - k..] } else { &w[..k] };
+    s.iter().rev().sum::<f64>() / s.len() as f64
 }
 
 /// Chooses the writing direction of a chain and builds the stroke.
@@ -1321,8 +1343,15 @@ fn orient(
     let mut pts: Vec<[f64; 2]> = Vec::new();
     let mut wid: Vec<f64> = Vec::new();
     for r in &chain {
-        let (p, w) = piece_points(&basics[r.basic], r.reversed);
-        for (q, v) in p.into_iter().zip(w) {
+        // `piece_points(b, r.reversed)`, read in place.
+        let b = &basics[r.basic];
+        let (np, nw) = (b.points_px.len(), b.width_px.len());
+        for i in 0..np.min(nw) {
+            let (q, v) = if r.reversed {
+                (b.points_px[np - 1 - i], b.width_px[nw - 1 - i])
+            } else {
+                (b.points_px[i], b.width_px[i])
+            };
             if pts.last().is_some_and(|&l| dist(l, q) < 1e-9) {
                 continue;
             }
@@ -1364,6 +1393,64 @@ fn orient(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `piece_rule` as it was: on the reversed copy of the piece.
+    fn piece_rule_on_copy(b: &BasicStroke, reversed: bool, for_stroke: bool) -> Option<(bool, PieceRule)> {
+        let (p, w) = piece_points(b, reversed);
+        let (&first, &last) = (p.first()?, p.last()?);
+        if p.len() < 2 {
+            return None;
+        }
+        let k = 1.0 / px_scale(b);
+        let (a, z) = ([first[0] * k, first[1] * k], [last[0] * k, last[1] * k]);
+        let (wa, wz) = (mean_width(&w, true) * k, mean_width(&w, false) * k);
+        Some(if for_stroke { stroke_piece_direction(a, z, wa, wz) } else { piece_direction(a, z, wa, wz) })
+    }
+
+    #[test]
+    fn reversed_mean_widths_and_piece_rules_match_the_reversed_copy() {
+        let mut rng = fastrand::Rng::with_seed(3);
+        for n in 0..60 {
+            let w: Vec<f64> = (0..n).map(|_| 0.5 + 9.0 * rng.f64()).collect();
+            let r: Vec<f64> = w.iter().rev().copied().collect();
+            for head in [true, false] {
+                assert_eq!(mean_width_reversed(&w, head).to_bits(), mean_width(&r, head).to_bits());
+            }
+        }
+        // Pieces of random shapes and widths (a dot of one pixel too), every way round.
+        for k in 0..400 {
+            let n = 1 + k % 30;
+            let (mut x, mut y) = (rng.i32(0..200), rng.i32(0..200));
+            let mut pixels = Vec::new();
+            for _ in 0..n {
+                pixels.push([x, y]);
+                x += rng.i32(-1..=1);
+                y += rng.i32(-1..=1);
+            }
+            let scale = 0.5 + rng.f64();
+            let b = BasicStroke {
+                id: 0,
+                points_px: pixels.iter().map(|p| [p[0] as f64 * scale, p[1] as f64 * scale]).collect(),
+                width_px: (0..n).map(|_| (1.0 + 12.0 * rng.f64()) * scale).collect(),
+                d_history: vec![[0, 0]; n],
+                start_node: 0,
+                end_node: 1,
+                stop: crate::strokes::trace::StopReason::EndPoint,
+                start_edge: 0,
+                end_edge: 0,
+                start_partner: None,
+                end_partner: None,
+                length: crate::strokes::graph::chain_length(&pixels),
+                pixels,
+            };
+            for (reversed, for_stroke) in [(false, false), (true, false), (false, true), (true, true)] {
+                assert_eq!(
+                    piece_rule(&b, reversed, for_stroke),
+                    piece_rule_on_copy(&b, reversed, for_stroke)
+                );
+            }
+        }
+    }
 
     #[test]
     fn no_hook_rises_straight_up_off_a_flat_piece() {

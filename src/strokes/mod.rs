@@ -360,14 +360,16 @@ pub fn resample_step(p: &[[f64; 2]], vals: &[f64], step: f64) -> (Vec<[f64; 2]>,
     if p.len() < 2 {
         return (p.to_vec(), vals.to_vec());
     }
-    let len = polyline_length(p);
-    let n = ((len / step).round() as usize).max(1);
+    // The cumulative lengths; the last is the polyline's length (the same sums in the same
+    // order as `polyline_length`).
     let mut cum = Vec::with_capacity(p.len());
     cum.push(0.0);
+    let mut len = 0.0;
     for w in p.windows(2) {
-        let l = cum.last().copied().unwrap_or(0.0) + dist(w[0], w[1]);
-        cum.push(l);
+        len += dist(w[0], w[1]);
+        cum.push(len);
     }
+    let n = ((len / step).round() as usize).max(1);
     crate::polyline::resample_arc(p, vals, &cum, n)
 }
 

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::connect::{PIE_THEN_DOWN_MIN_TURN_DEG, pie_then_down};
 use super::decision::{Decision, Stage};
-use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length, line_steps};
+use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length};
 use crate::glyph::Similarity;
 use crate::lazy_text;
 
@@ -86,17 +86,52 @@ pub fn branch_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
     branch_ray(g, e, n).1
 }
 
+/// The pixels of edge `e` read from node `n` (as [`SkeletonGraph::oriented`] gives them), without
+/// copying them: the branch measures read each pixel once or look up a few.
+#[derive(Clone, Copy)]
+struct Branch<'a> {
+    px: &'a [[i32; 2]],
+    /// Whether the edge starts at the node (read forwards).
+    fwd: bool,
+}
+
+impl<'a> Branch<'a> {
+    fn of(g: &'a SkeletonGraph, e: usize, n: usize) -> Self {
+        let ed = &g.edges[e];
+        Branch { px: &ed.pixels, fwd: ed.a == n }
+    }
+
+    fn len(&self) -> usize {
+        self.px.len()
+    }
+
+    /// The `k`-th pixel from the node.
+    fn at(&self, k: usize) -> [i32; 2] {
+        if self.fwd { self.px[k] } else { self.px[self.px.len() - 1 - k] }
+    }
+
+    /// The pixel farthest from the node (the first one for a single pixel; panics on none, as
+    /// indexing the oriented copy did).
+    fn last(&self) -> [i32; 2] {
+        self.at(self.px.len().saturating_sub(1))
+    }
+
+    fn iter(self) -> impl Iterator<Item = [i32; 2]> + Clone + 'a {
+        (0..self.px.len()).map(move |k| self.at(k))
+    }
+}
+
 /// Where branch `e` leaves junction `n` (its first pixel outside the junction, work px) and its
 /// direction there (see [`branch_dir`]).
 pub fn branch_ray(g: &SkeletonGraph, e: usize, n: usize) -> ([f64; 2], [f64; 2]) {
-    let p = g.oriented(e, n);
+    let p = Branch::of(g, e, n);
     let c = g.nodes[n].centre;
     let r0 = g.nodes[n].radius.max(1.0);
     let span = (2.0 * g.median_radius).max(4.0);
     let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
-    let last = *p.last().unwrap_or(&p[0]);
-    let a = p.iter().copied().find(|&q| d(q) >= r0).unwrap_or(last);
-    let b = p.iter().copied().find(|&q| d(q) >= r0 + span).unwrap_or(last);
+    let last = p.last();
+    let a = p.iter().find(|&q| d(q) >= r0).unwrap_or(last);
+    let b = p.iter().find(|&q| d(q) >= r0 + span).unwrap_or(last);
     let v = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
     let dir = if v[0] == 0.0 && v[1] == 0.0 { [last[0] as f64 - c[0], last[1] as f64 - c[1]] } else { v };
     ([a[0] as f64, a[1] as f64], dir)
@@ -149,7 +184,7 @@ pub fn branch_near_width(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) ->
     let span = (2.0 * g.median_radius).max(4.0);
     let w = g.work_width;
     let (mut sum, mut k) = (0.0, 0usize);
-    for q in g.oriented(e, n) {
+    for q in Branch::of(g, e, n).iter() {
         let d = ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
         if d >= r0 && d < r0 + span {
             let i = q[1] as usize * w + q[0] as usize;
@@ -220,15 +255,21 @@ fn far_dir(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Option<[
         0.0
     };
     let d = |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
-    let pts: Vec<[i32; 2]> = g
-        .oriented(e, n)
-        .into_iter()
-        .filter(|&q| d(q, c) >= from && d(q, c) < to && d(q, other.centre) >= guard)
-        .collect();
-    if pts.len() < 3 {
+    // The first and last of the pixels in the window, and how many there are.
+    let (mut first, mut last, mut count) = ([0, 0], [0, 0], 0usize);
+    for q in Branch::of(g, e, n).iter() {
+        if d(q, c) >= from && d(q, c) < to && d(q, other.centre) >= guard {
+            if count == 0 {
+                first = q;
+            }
+            last = q;
+            count += 1;
+        }
+    }
+    if count < 3 {
         return None;
     }
-    let (a, b) = (pts[0], pts[pts.len() - 1]);
+    let (a, b) = (first, last);
     Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
 }
 
@@ -893,15 +934,16 @@ impl SkeletonGraph {
 /// Direction of edge `e` leaving node `n`: from the node centre to the edge pixel about a stroke
 /// width away (work px).
 fn leave_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
-    let p = g.oriented(e, n);
+    let p = Branch::of(g, e, n);
     let reach = (2.0 * g.median_radius).max(4.0);
     let c = g.nodes[n].centre;
     let mut acc = 0.0;
-    let mut target = *p.last().unwrap_or(&p[0]);
-    for w in p.windows(2) {
-        acc += if w[0][0] != w[1][0] && w[0][1] != w[1][1] { std::f64::consts::SQRT_2 } else { 1.0 };
+    let mut target = p.last();
+    for k in 1..p.len() {
+        let (a, b) = (p.at(k - 1), p.at(k));
+        acc += if a[0] != b[0] && a[1] != b[1] { std::f64::consts::SQRT_2 } else { 1.0 };
         if acc >= reach {
-            target = w[1];
+            target = b;
             break;
         }
     }
@@ -1115,6 +1157,18 @@ fn log_pairs(g: &SkeletonGraph, pairs: &[Vec<BranchPair>], t: &Similarity, log: 
     }
 }
 
+/// Appends [`super::graph::line_steps`]`(a, b)` to `out` (the same pixels, without a vector of its own).
+fn push_line_steps(out: &mut Vec<[i32; 2]>, a: [i32; 2], b: [i32; 2]) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let n = dx.abs().max(dy.abs());
+    out.extend((1..=n).map(|k| {
+        [
+            a[0] + (dx as f64 * k as f64 / n as f64).round() as i32,
+            a[1] + (dy as f64 * k as f64 / n as f64).round() as i32,
+        ]
+    }));
+}
+
 #[allow(clippy::too_many_arguments)]
 fn trace_one(
     g: &SkeletonGraph,
@@ -1137,10 +1191,12 @@ fn trace_one(
     let mut crossings = 0;
     // The first junction and the crossed stroke's edge of a split crossing just passed.
     let mut via: Option<(usize, usize)> = None;
+    // The pixels to step through next (one buffer for every edge of the trace).
+    let mut steps: Vec<[i32; 2]> = Vec::new();
     let stop = loop {
         consumed[edge] = true;
-        let p = g.oriented(edge, node);
-        let mut steps: Vec<[i32; 2]> = Vec::new();
+        let p = Branch::of(g, edge, node);
+        steps.clear();
         if let Some(&last) = pixels.last() {
             // Through the node: last pixel → node centre → first pixel of the branch.
             let c = g.nodes[node].centre;
@@ -1149,29 +1205,29 @@ fn trace_one(
                 // A split crossing: through the first junction's centre, along the crossed
                 // stroke's edge (not consumed: it stays that stroke's) to the second one's.
                 let c0 = g.nodes[first].centre;
-                steps.extend(line_steps(last, [c0[0].round() as i32, c0[1].round() as i32]));
-                for q in g.oriented(e, first) {
+                push_line_steps(&mut steps, last, [c0[0].round() as i32, c0[1].round() as i32]);
+                for q in Branch::of(g, e, first).iter() {
                     let from = *steps.last().unwrap_or(&last);
-                    steps.extend(line_steps(from, q));
+                    push_line_steps(&mut steps, from, q);
                 }
                 let from = *steps.last().unwrap_or(&last);
-                steps.extend(line_steps(from, ci));
+                push_line_steps(&mut steps, from, ci);
                 let from = *steps.last().unwrap_or(&last);
-                steps.extend(line_steps(from, p[0]));
+                push_line_steps(&mut steps, from, p.at(0));
             } else if g.nodes[node].kind == NodeKind::Junction {
-                steps.extend(line_steps(last, ci));
+                push_line_steps(&mut steps, last, ci);
                 let from = *steps.last().unwrap_or(&last);
-                steps.extend(line_steps(from, p[0]));
+                push_line_steps(&mut steps, from, p.at(0));
             } else {
-                steps.extend(line_steps(last, p[0]));
+                push_line_steps(&mut steps, last, p.at(0));
             }
-            steps.extend(p.iter().skip(1).copied());
+            steps.extend(p.iter().skip(1));
         } else {
-            pixels.push(p[0]);
+            pixels.push(p.at(0));
             hist.push([0, 0]);
-            steps.extend(p.iter().skip(1).copied());
+            steps.extend(p.iter().skip(1));
         }
-        for q in steps {
+        for &q in &steps {
             let Some(&last) = pixels.last() else { break };
             if q == last {
                 continue;
@@ -1375,6 +1431,36 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_branch_reads_the_oriented_pixels_in_place() {
+        use crate::strokes::graph::Edge;
+        let mut g = SkeletonGraph::default();
+        let chain = vec![[0, 0], [1, 1], [2, 1], [3, 2], [3, 3]];
+        g.edges.push(Edge { a: 0, b: 1, pixels: chain, alive: true });
+        g.edges.push(Edge { a: 2, b: 2, pixels: vec![[5, 5], [6, 5], [5, 5]], alive: true });
+        g.edges.push(Edge { a: 3, b: 4, pixels: vec![[7, 7]], alive: true });
+        for (e, n) in [(0, 0), (0, 1), (1, 2), (2, 3), (2, 4)] {
+            let (b, want) = (Branch::of(&g, e, n), g.oriented(e, n));
+            assert_eq!(b.iter().collect::<Vec<_>>(), want);
+            assert_eq!(b.len(), want.len());
+            assert_eq!(b.last(), want[want.len() - 1]);
+            assert!((0..want.len()).all(|k| b.at(k) == want[k]));
+        }
+    }
+
+    #[test]
+    fn pushed_line_steps_are_the_line_steps() {
+        let mut rng = fastrand::Rng::with_seed(7);
+        let mut out = vec![[9, 9]];
+        for _ in 0..2000 {
+            let a = [rng.i32(-20..20), rng.i32(-20..20)];
+            let b = [rng.i32(-20..20), rng.i32(-20..20)];
+            out.truncate(1);
+            push_line_steps(&mut out, a, b);
+            assert_eq!(out[1..], super::super::graph::line_steps(a, b)[..]);
+        }
+    }
 
     /// A direction leaving a junction at `deg` (image angle: counter-clockwise from the right,
     /// y down in the vector).
