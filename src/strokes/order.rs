@@ -56,22 +56,42 @@ fn width(s: &Stroke) -> f64 {
     if s.width_px.is_empty() { 1.0 } else { s.width_px.iter().sum::<f64>() / s.width_px.len() as f64 }
 }
 
-/// Every third point of a stroke with its index: the polyline [`crossing`] tests.
+/// Every third point of a stroke with its index: the polyline [`crossing_in`] tests.
 fn crossing_samples(s: &Stroke) -> Vec<(usize, [f64; 2])> {
     s.points_px.iter().copied().enumerate().step_by(3).collect()
 }
 
-/// Margin of the box test in [`crossing`], image px: segments whose boxes are farther apart
+/// Margin of the box test in [`crossing_in`], image px: segments whose boxes are farther apart
 /// than this cannot pass [`seg_intersect`] (only four points collinear to within rounding
 /// could, where its answer is rounding noise).
 const CROSSING_BOX_MARGIN_PX: f64 = 1e-6;
 
-/// Where the sampled strokes `pa` and `pb` ([`crossing_samples`]) cross (segment
-/// intersection), with the index along each: the first crossing segment of `pa`, then of `pb`.
+/// [`crossing_in`], the boxes computed here (the tests' entry).
+#[cfg(test)]
 fn crossing(pa: &[(usize, [f64; 2])], pb: &[(usize, [f64; 2])]) -> Option<(usize, usize)> {
+    crossing_in(pa, sample_box(pa), pb, sample_box(pb))
+}
+
+/// The box of sampled points ([`crossing_samples`]), `[x0, y0, x1, y1]` image px.
+fn sample_box(p: &[(usize, [f64; 2])]) -> [f64; 4] {
+    p.iter().fold(NO_BOX, |b, &(_, q)| union(b, [q[0], q[1], q[0], q[1]]))
+}
+
+/// Where the sampled strokes `pa` and `pb` ([`crossing_samples`]) cross (segment
+/// intersection), with the index along each: the first crossing segment of `pa`, then of `pb`;
+/// `ba` and `bb` are their boxes ([`sample_box`], computed once per stroke).
+fn crossing_in(
+    pa: &[(usize, [f64; 2])],
+    ba: [f64; 4],
+    pb: &[(usize, [f64; 2])],
+    bb: [f64; 4],
+) -> Option<(usize, usize)> {
     let m = CROSSING_BOX_MARGIN_PX;
-    // The box of all of `pb`: a segment of `pa` apart from it crosses none of `pb`.
-    let bb = pb.iter().fold(NO_BOX, |b, &(_, q)| union(b, [q[0], q[1], q[0], q[1]]));
+    // `bb` is the box of all of `pb`: a segment of `pa` apart from it crosses none of `pb`; and
+    // when all of `pa` is apart from it, so is every segment (the same test on the whole box).
+    if bb[2] < ba[0] - m || bb[0] > ba[2] + m || bb[3] < ba[1] - m || bb[1] > ba[3] + m {
+        return None;
+    }
     for wa in pa.windows(2) {
         let (p1, p2) = (wa[0].1, wa[1].1);
         let (x0, x1) = (p1[0].min(p2[0]) - m, p1[0].max(p2[0]) + m);
@@ -97,7 +117,7 @@ fn crossing(pa: &[(usize, [f64; 2])], pb: &[(usize, [f64; 2])]) -> Option<(usize
     None
 }
 
-/// [`crossing`] without the box test, for the equivalence test.
+/// [`crossing_in`] without the box test, for the equivalence test.
 #[cfg(test)]
 fn crossing_plain(pa: &[(usize, [f64; 2])], pb: &[(usize, [f64; 2])]) -> Option<(usize, usize)> {
     for wa in pa.windows(2) {
@@ -183,7 +203,12 @@ fn crossing_exception(h: &Stroke, c: &Stroke, ic: usize, c_level_crossings: usiz
 
 /// For each stroke, how many level strokes ([`is_level`] where they cross) cross it; counted
 /// for downward 钩 strokes only (the others are never asked), 0 elsewhere.
-fn level_crossings(strokes: &[Stroke], samples: &[Vec<(usize, [f64; 2])>], widths: &[f64]) -> Vec<usize> {
+fn level_crossings(
+    strokes: &[Stroke],
+    samples: &[Vec<(usize, [f64; 2])>],
+    sboxes: &[[f64; 4]],
+    widths: &[f64],
+) -> Vec<usize> {
     let mut out = vec![0; strokes.len()];
     for (k, c) in strokes.iter().enumerate() {
         if !c.kind.contains('钩') || c.points_px.len() < 2 || !is_down(c) {
@@ -193,7 +218,7 @@ fn level_crossings(strokes: &[Stroke], samples: &[Vec<(usize, [f64; 2])>], width
             if j == k || h.points_px.len() < 2 {
                 continue;
             }
-            if let Some((ih, _)) = crossing(&samples[j], &samples[k]) {
+            if let Some((ih, _)) = crossing_in(&samples[j], sboxes[j], &samples[k], sboxes[k]) {
                 let reach = (1.5 * 0.5 * (widths[j] + widths[k])).max(8.0) as usize;
                 if is_level(local_dir(h, ih, reach)) {
                     out[k] += 1;
@@ -365,9 +390,9 @@ fn cut(
     (parts.len() > 1).then_some(parts)
 }
 
-/// `roof[i][j]`: stroke `i` is a 撇 or 竖撇 (ending below and left of its start) that starts where the flat horizontal `j` starts, within
+/// `roof[i][j]` (`widths`: each stroke's [`width`]): stroke `i` is a 撇 or 竖撇 (ending below and left of its start) that starts where the flat horizontal `j` starts, within
 /// [`PIE_NA_START_WIDTHS`] stroke widths: the left side and roof of an enclosure (广, 疒, 厂).
-fn roofs(strokes: &[Stroke]) -> Vec<Vec<bool>> {
+fn roofs(strokes: &[Stroke], widths: &[f64]) -> Vec<Vec<bool>> {
     let n = strokes.len();
     let mut r = vec![vec![false; n]; n];
     for i in 0..n {
@@ -386,7 +411,7 @@ fn roofs(strokes: &[Stroke]) -> Vec<Vec<bool>> {
                 continue;
             }
             let d = [pj[pj.len() - 1][0] - pj[0][0], pj[pj.len() - 1][1] - pj[0][1]];
-            let w = 0.5 * (width(&strokes[i]) + width(&strokes[j]));
+            let w = 0.5 * (widths[i] + widths[j]);
             r[i][j] =
                 is_flat(d) && d[0] > 0.0 && dist(strokes[i].points_px[0], pj[0]) < PIE_NA_START_WIDTHS * w;
         }
@@ -575,10 +600,10 @@ fn slants_right_under(s: &Stroke, c: [f64; 2], h: f64) -> bool {
 /// of it too) that does not cross it; the 撇 crossing it and the dot come after it.
 fn slant_hook_after_its_left(
     strokes: &[Stroke],
-    samples: &[Vec<(usize, [f64; 2])>],
+    (samples, sboxes): (&[Vec<(usize, [f64; 2])>], &[[f64; 4]]),
+    boxes: &[[f64; 4]],
     before: &mut [Vec<(usize, &'static str)>],
 ) {
-    let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
     let all = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
     let h = all[3] - all[1];
     for k in 0..strokes.len() {
@@ -594,7 +619,7 @@ fn slant_hook_after_its_left(
         if !slants {
             continue;
         }
-        let crosses = |j: usize| crossing(&samples[k], &samples[j]);
+        let crosses = |j: usize| crossing_in(&samples[k], sboxes[k], &samples[j], sboxes[j]);
         let ge = (0..strokes.len()).any(|j| {
             j != k
                 && crosses(j)
@@ -795,9 +820,11 @@ pub fn order(
     // Computed once for the rules and the components.
     let samples: Vec<Vec<(usize, [f64; 2])>> =
         if cfg.order_rules { strokes.iter().map(crossing_samples).collect() } else { Vec::new() };
+    let sboxes: Vec<[f64; 4]> = samples.iter().map(|p| sample_box(p)).collect();
     let widths: Vec<f64> = strokes.iter().map(width).collect();
+    let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
     let level_crossed =
-        if cfg.order_rules { level_crossings(&strokes, &samples, &widths) } else { vec![0; n] };
+        if cfg.order_rules { level_crossings(&strokes, &samples, &sboxes, &widths) } else { vec![0; n] };
     if cfg.order_rules {
         for i in 0..n {
             for j in 0..n {
@@ -823,7 +850,7 @@ pub fn order(
                         _ => {}
                     }
                 }
-                if let Some((ia, ib)) = crossing(&samples[i], &samples[j]) {
+                if let Some((ia, ib)) = crossing_in(&samples[i], sboxes[i], &samples[j], sboxes[j]) {
                     let reach = (1.5 * w).max(8.0) as usize;
                     let da = local_dir(a, ia, reach);
                     let db = local_dir(b, ib, reach);
@@ -866,7 +893,7 @@ pub fn order(
                 if j == k || strokes[j].points_px.len() < 2 {
                     continue;
                 }
-                let b = bbox(&strokes[j]);
+                let b = boxes[j];
                 let q = &strokes[j].points_px;
                 let cy = 0.5 * (b[1] + b[3]);
                 if b[0] >= corner[0] - w && b[2] <= e[0] + w && cy > a[1] && b[3] < corner[1] - 0.5 * w {
@@ -876,7 +903,7 @@ pub fn order(
                 }
             }
         }
-        slant_hook_after_its_left(&strokes, &samples, &mut before);
+        slant_hook_after_its_left(&strokes, (&samples, &sboxes), &boxes, &mut before);
     }
     let keys: Vec<f64> = strokes.iter().map(key).collect();
     // Components first (each stroke's group rank), then the rules and the key within a group.
@@ -884,7 +911,6 @@ pub fn order(
     // Strokes written last within their group.
     let mut last = vec![false; n];
     if cfg.order_rules && n > 1 {
-        let boxes: Vec<[f64; 4]> = strokes.iter().map(bbox).collect();
         let ext = boxes.iter().fold(NO_BOX, |a, &b| union(a, b));
         let size = (ext[2] - ext[0]).max(ext[3] - ext[1]).max(1.0);
         let mut groups = Vec::new();
@@ -905,7 +931,7 @@ pub fn order(
                 touch[j][i] = t;
             }
         }
-        let geo = Geometry { boxes, ends, roof: roofs(&strokes), touch };
+        let geo = Geometry { boxes, ends, roof: roofs(&strokes, &widths), touch };
         components((0..n).collect(), &geo, COMPONENT_OVERLAP * size, log, &mut groups);
         for (g, ids) in groups.iter().enumerate() {
             for &i in ids {
