@@ -273,6 +273,79 @@ fn far_dir(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Option<[
     Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
 }
 
+/// What [`pairing`] measures of branch `e` of junction `n`, in one pass over its pixels: its
+/// [`branch_ray`], [`branch_near_width`], [`branch_far_dir`] and (with `outer`)
+/// [`branch_outer_dir`], each the same to the bit as the function's own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BranchMeasures {
+    ray: ([f64; 2], [f64; 2]),
+    near_width: Option<f64>,
+    far: Option<[f64; 2]>,
+    outer: Option<[f64; 2]>,
+}
+
+fn branch_measures(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize, outer: bool) -> BranchMeasures {
+    let c = g.nodes[n].centre;
+    let r0 = g.nodes[n].radius.max(1.0);
+    let span = (2.0 * g.median_radius).max(4.0);
+    let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
+    let other = &g.nodes[g.other(e, n)];
+    let guard = if outer && matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
+        other.radius.max(1.0) + span
+    } else {
+        0.0
+    };
+    let w = g.work_width;
+    let d = |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let p = Branch::of(g, e, n);
+    let (mut ra, mut rb): (Option<[i32; 2]>, Option<[i32; 2]>) = (None, None);
+    let (mut sum, mut k) = (0.0, 0usize);
+    // First and last pixel and count of the far window, without and with the guard.
+    let mut far: ([i32; 2], [i32; 2], usize) = ([0, 0], [0, 0], 0);
+    let mut out: ([i32; 2], [i32; 2], usize) = ([0, 0], [0, 0], 0);
+    let take = |win: &mut ([i32; 2], [i32; 2], usize), q: [i32; 2]| {
+        if win.2 == 0 {
+            win.0 = q;
+        }
+        win.1 = q;
+        win.2 += 1;
+    };
+    for q in p.iter() {
+        let dq = d(q, c);
+        if ra.is_none() && dq >= r0 {
+            ra = Some(q);
+        }
+        if rb.is_none() && dq >= r0 + span {
+            rb = Some(q);
+        }
+        if dq >= r0 && dq < r0 + span {
+            let i = q[1] as usize * w + q[0] as usize;
+            sum += dist.get(i).copied().unwrap_or(0.0) as f64;
+            k += 1;
+        }
+        if dq >= from && dq < to {
+            // The plain far line has no guard (a distance is never below 0).
+            take(&mut far, q);
+            if outer && (guard == 0.0 || d(q, other.centre) >= guard) {
+                take(&mut out, q);
+            }
+        }
+    }
+    let last = p.last();
+    let (a, b) = (ra.unwrap_or(last), rb.unwrap_or(last));
+    let v = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
+    let dir = if v[0] == 0.0 && v[1] == 0.0 { [last[0] as f64 - c[0], last[1] as f64 - c[1]] } else { v };
+    let line = |win: ([i32; 2], [i32; 2], usize)| {
+        (win.2 >= 3).then(|| [(win.1[0] - win.0[0]) as f64, (win.1[1] - win.0[1]) as f64])
+    };
+    BranchMeasures {
+        ray: ([a[0] as f64, a[1] as f64], dir),
+        near_width: (k > 0).then(|| sum / k as f64),
+        far: line(far),
+        outer: if outer { line(out) } else { None },
+    }
+}
+
 /// At a junction of this many branches (two strokes crossing, or one crossing and two meeting
 /// it) a pair's deviation from straight on is ranked by the straighter of its near lines
 /// ([`branch_ray`]) and its outer lines ([`branch_outer_dir`]): the junction's blob bends the
@@ -538,18 +611,16 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
             .copied()
             .filter(|&e| g.edges[e].alive && g.edges[e].a != g.edges[e].b)
             .collect();
-        let rays: Vec<([f64; 2], [f64; 2])> = br.iter().map(|&e| branch_ray(g, e, n)).collect();
-        let widths: Vec<Option<f64>> = br.iter().map(|&e| branch_near_width(g, dist, e, n)).collect();
-        let long: Vec<bool> =
-            br.iter().map(|&e| chain_length(&g.edges[e].pixels) >= ENTRY_MIN_BRANCH_PX).collect();
         let k = br.len();
-        // The far lines: the entry bend's (4-branch junctions) and the entry knob's reach.
-        let far: Vec<Option<[f64; 2]>> = br.iter().map(|&e| branch_far_dir(g, e, n)).collect();
-        let outer: Vec<Option<[f64; 2]>> = if k == OUTER_PAIR_BRANCHES {
-            br.iter().map(|&e| branch_outer_dir(g, e, n)).collect()
-        } else {
-            vec![None; k]
-        };
+        // The near rays and widths, the far lines (the entry bend's, at 4-branch junctions, and
+        // the entry knob's reach) and the outer lines, in one pass over each branch.
+        let m: Vec<BranchMeasures> =
+            br.iter().map(|&e| branch_measures(g, dist, e, n, k == OUTER_PAIR_BRANCHES)).collect();
+        let rays: Vec<([f64; 2], [f64; 2])> = m.iter().map(|b| b.ray).collect();
+        let widths: Vec<Option<f64>> = m.iter().map(|b| b.near_width).collect();
+        let long: Vec<bool> = br.iter().map(|&e| long_branch(&g.edges[e].pixels)).collect();
+        let far: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.far).collect();
+        let outer: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.outer).collect();
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
         let mut dev = vec![vec![f64::INFINITY; k]; k];
         // The deviation the pairs are ranked by (the near one, or the outer one if straighter).
@@ -639,6 +710,20 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
     Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs }
+}
+
+/// Whether a branch's pixel chain is at least [`ENTRY_MIN_BRANCH_PX`] long ([`chain_length`]),
+/// its length summed only when its pixel count leaves it open: every step is 1 or √2 px (and a
+/// float sum of such steps is never below their count, nor above 1.5 times it).
+fn long_branch(px: &[[i32; 2]]) -> bool {
+    let steps = px.len().saturating_sub(1) as f64;
+    if steps >= ENTRY_MIN_BRANCH_PX {
+        return true;
+    }
+    if 1.5 * steps < ENTRY_MIN_BRANCH_PX {
+        return false;
+    }
+    chain_length(px) >= ENTRY_MIN_BRANCH_PX
 }
 
 /// The foot of a turning stroke among the three branches `br` of junction `n` (`rays`: their
@@ -1447,6 +1532,54 @@ mod tests {
             assert_eq!(b.last(), want[want.len() - 1]);
             assert!((0..want.len()).all(|k| b.at(k) == want[k]));
         }
+    }
+
+    /// Skeleton graphs of random strokes (work px) with their distance maps.
+    fn random_graphs(count: usize) -> Vec<(SkeletonGraph, Vec<f32>)> {
+        let cfg = crate::profile::ExtractionConfig::default();
+        let mut rng = fastrand::Rng::with_seed(11);
+        (0..count)
+            .filter_map(|_| {
+                let segs: Vec<(f64, f64, f64, f64, f64)> = (0..rng.usize(3..9))
+                    .map(|_| {
+                        let mut c = || 15.0 + 170.0 * rng.f64();
+                        (c(), c(), c(), c(), 3.0 + 6.0 * rng.f64())
+                    })
+                    .collect();
+                let img = image::DynamicImage::ImageLuma8(crate::strokes::tests::draw_gray(200, 200, &segs));
+                let g = crate::glyph::prepare(&img, &cfg).ok()?;
+                let graph = SkeletonGraph::build(&g.skeleton, &g.distance, &cfg, &mut Vec::new());
+                Some((graph, g.distance))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn one_pass_branch_measures_match_the_separate_ones() {
+        let mut junctions = 0;
+        for (g, dist) in random_graphs(40) {
+            for (n, node) in g.nodes.iter().enumerate() {
+                if !node.alive || node.kind != NodeKind::Junction {
+                    continue;
+                }
+                junctions += 1;
+                for &e in node.edges.iter().filter(|&&e| g.edges[e].alive && g.edges[e].a != g.edges[e].b) {
+                    for outer in [false, true] {
+                        let want = BranchMeasures {
+                            ray: branch_ray(&g, e, n),
+                            near_width: branch_near_width(&g, &dist, e, n),
+                            far: branch_far_dir(&g, e, n),
+                            outer: if outer { branch_outer_dir(&g, e, n) } else { None },
+                        };
+                        assert_eq!(branch_measures(&g, &dist, e, n, outer), want);
+                    }
+                }
+            }
+            for ed in &g.edges {
+                assert_eq!(long_branch(&ed.pixels), chain_length(&ed.pixels) >= ENTRY_MIN_BRANCH_PX);
+            }
+        }
+        assert!(junctions > 50, "the test must see junctions ({junctions})");
     }
 
     #[test]
