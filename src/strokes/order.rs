@@ -295,15 +295,30 @@ fn turns_down(s: &Stroke) -> bool {
     if chord <= 0.0 {
         return false;
     }
-    let off = |q: [f64; 2]| ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])).abs() / chord;
-    let Some(&c) = p.iter().max_by(|x, y| off(**x).total_cmp(&off(**y))) else {
+    let Some((c, off_c)) = farthest_from_chord(p, a, b, chord) else {
         return false;
     };
-    if off(c) < TURN_CORNER_OFFSET * chord {
+    if off_c < TURN_CORNER_OFFSET * chord {
         return false;
     }
     let (d1, d2) = ([c[0] - a[0], c[1] - a[1]], [b[0] - c[0], b[1] - c[1]]);
     is_flat(d1) && d1[0] > 0.0 && d2[1] > 0.0 && d2[0].abs() < 0.6 * d2[1]
+}
+
+/// The point of `p` farthest from the chord `a`–`b` (of length `chord`, above 0) and its
+/// distance from it, image px: the last of the farthest, as `max_by` on the distances picks,
+/// each distance computed once.
+fn farthest_from_chord(p: &[[f64; 2]], a: [f64; 2], b: [f64; 2], chord: f64) -> Option<([f64; 2], f64)> {
+    let off = |q: [f64; 2]| ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])).abs() / chord;
+    let (&first, rest) = p.split_first()?;
+    let mut best = (first, off(first));
+    for &q in rest {
+        let o = off(q);
+        if best.1.total_cmp(&o) != std::cmp::Ordering::Greater {
+            best = (q, o);
+        }
+    }
+    Some(best)
 }
 
 /// The empty box (the identity of [`union`]).
@@ -526,9 +541,8 @@ fn l_corner(s: &Stroke) -> Option<[f64; 2]> {
     if chord <= 0.0 {
         return None;
     }
-    let off = |q: [f64; 2]| ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])).abs() / chord;
-    let &c = p.iter().max_by(|x, y| off(**x).total_cmp(&off(**y)))?;
-    if off(c) < TURN_CORNER_OFFSET * chord {
+    let (c, off_c) = farthest_from_chord(p, a, b, chord)?;
+    if off_c < TURN_CORNER_OFFSET * chord {
         return None;
     }
     let (d1, d2) = ([c[0] - a[0], c[1] - a[1]], [b[0] - c[0], b[1] - c[1]]);
@@ -1020,6 +1034,28 @@ pub fn order(
 #[cfg(test)]
 mod crossing_tests {
     use super::*;
+
+    #[test]
+    fn the_farthest_point_is_the_one_max_by_picks() {
+        let mut rng = fastrand::Rng::with_seed(17);
+        for k in 0..5000 {
+            // On a half-pixel grid, so that ties are common.
+            let mut g = || (2.0 * 40.0 * rng.f64()).round() / 2.0;
+            let p: Vec<[f64; 2]> = (0..k % 25).map(|_| [g(), g()]).collect();
+            let (a, b) = ([g(), g()], [g(), g()]);
+            let chord = dist(a, b);
+            if chord <= 0.0 {
+                continue;
+            }
+            let off =
+                |q: [f64; 2]| ((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])).abs() / chord;
+            let want = p.iter().max_by(|x, y| off(**x).total_cmp(&off(**y))).map(|&c| (c, off(c)));
+            assert_eq!(
+                farthest_from_chord(&p, a, b, chord).map(|(c, o)| (c, o.to_bits())),
+                want.map(|(c, o)| (c, o.to_bits()))
+            );
+        }
+    }
 
     /// The box test never changes the answer: random walks (some collinear, axis-aligned, on
     /// a half-pixel grid or anywhere) against the plain all-pairs test.

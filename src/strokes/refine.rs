@@ -24,7 +24,7 @@
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph};
 use super::trace::BasicStroke;
-use super::{Stroke, dist, polyline_length};
+use super::{Stroke, dist};
 use crate::glyph::{Bitmap, Similarity};
 use crate::lazy_text;
 
@@ -329,8 +329,22 @@ fn extend(s: &mut Stroke, last: bool, t: [f64; 2], len: f64, input: &RefineInput
 
 /// Cuts `len` image px of arc length off an end (interpolating the new end point and width);
 /// nothing when the stroke is shorter than twice that plus 2 px.
+/// Whether `polyline_length(p) < limit`, summing only until the answer is known: the partial
+/// sums (the same additions in the same order) never decrease, so once one reaches `limit` the
+/// whole length does too.
+fn shorter_than(p: &[[f64; 2]], limit: f64) -> bool {
+    let mut acc = 0.0;
+    for w in p.windows(2) {
+        acc += dist(w[0], w[1]);
+        if acc >= limit {
+            return false;
+        }
+    }
+    acc < limit
+}
+
 fn trim(s: &mut Stroke, last: bool, len: f64) -> bool {
-    if polyline_length(&s.points_px) < 2.0 * len + 2.0 || s.width_px.len() != s.points_px.len() {
+    if shorter_than(&s.points_px, 2.0 * len + 2.0) || s.width_px.len() != s.points_px.len() {
         return false;
     }
     if last {

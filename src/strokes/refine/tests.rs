@@ -129,3 +129,21 @@ fn a_pie_is_told_by_its_start_direction_outside_the_junction() {
     assert!(!starts_down_left(&kinked, 0.0, 3.0));
     assert!(starts_down_left(&kinked, 4.0, 5.0));
 }
+
+#[test]
+fn the_early_length_test_agrees_with_the_whole_length() {
+    let mut rng = fastrand::Rng::with_seed(13);
+    for k in 0..3000 {
+        let mut p = vec![[rng.f64() * 50.0, rng.f64() * 50.0]];
+        for _ in 0..k % 40 {
+            let l = p[p.len() - 1];
+            // Some repeated points (zero steps) too.
+            let step = if rng.u8(..5) == 0 { 0.0 } else { 2.0 * rng.f64() };
+            p.push([l[0] + step * (rng.f64() - 0.5), l[1] + step * (rng.f64() - 0.5)]);
+        }
+        let whole = crate::strokes::polyline_length(&p);
+        for limit in [whole, whole * 0.999, whole * 1.001, 2.0 + 7.0 * rng.f64(), 0.0, -1.0] {
+            assert_eq!(shorter_than(&p, limit), whole < limit, "{p:?} {limit}");
+        }
+    }
+}
