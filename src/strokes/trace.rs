@@ -53,6 +53,13 @@ pub const fn neighbour_index(dx: i32, dy: i32) -> usize {
     }
 }
 
+/// Table I's update of D for a step (dx, dy) (y down): `table_i(neighbour_index(dx, dy))`
+/// without the two lookups. A unit step changes v by dy and h by dx; any other step (none, or
+/// longer than one pixel) changes nothing.
+pub const fn step_update(dx: i32, dy: i32) -> (i32, i32) {
+    if dx.unsigned_abs() <= 1 && dy.unsigned_abs() <= 1 { (dy, dx) } else { (0, 0) }
+}
+
 /// Fig. 6 as we read it: the neighbours P_x to search for direction vector D, most aligned first,
 /// only those strictly less than 90° from D (never backwards). D = (0, 0) searches all eight.
 pub fn search_order(d: (i32, i32)) -> Vec<usize> {
@@ -1317,8 +1324,7 @@ fn trace_one(
             if q == last {
                 continue;
             }
-            let x = neighbour_index(q[0] - last[0], q[1] - last[1]);
-            let (dv, dh) = table_i(x);
+            let (dv, dh) = step_update(q[0] - last[0], q[1] - last[1]);
             d = (d.0 + dv, d.1 + dh);
             pixels.push(q);
             hist.push([d.0, d.1]);
@@ -1580,6 +1586,16 @@ mod tests {
             }
         }
         assert!(junctions > 50, "the test must see junctions ({junctions})");
+    }
+
+    #[test]
+    fn the_step_update_is_table_i_of_the_neighbour() {
+        for dx in -3..=3 {
+            for dy in -3..=3 {
+                assert_eq!(step_update(dx, dy), table_i(neighbour_index(dx, dy)), "({dx}, {dy})");
+            }
+        }
+        assert_eq!(step_update(i32::MIN, 0), (0, 0));
     }
 
     #[test]
