@@ -614,7 +614,8 @@ fn slants_right_under(s: &Stroke, c: [f64; 2], h: f64) -> bool {
 /// of it too) that does not cross it; the 撇 crossing it and the dot come after it.
 fn slant_hook_after_its_left(
     strokes: &[Stroke],
-    (samples, sboxes): (&[Vec<(usize, [f64; 2])>], &[[f64; 4]]),
+    samples: &[Vec<(usize, [f64; 2])>],
+    sboxes: &[[f64; 4]],
     boxes: &[[f64; 4]],
     before: &mut [Vec<(usize, &'static str)>],
 ) {
@@ -917,7 +918,7 @@ pub fn order(
                 }
             }
         }
-        slant_hook_after_its_left(&strokes, (&samples, &sboxes), &boxes, &mut before);
+        slant_hook_after_its_left(&strokes, &samples, &sboxes, &boxes, &mut before);
     }
     let keys: Vec<f64> = strokes.iter().map(key).collect();
     // Components first (each stroke's group rank), then the rules and the key within a group.
