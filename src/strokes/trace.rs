@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::connect::{PIE_THEN_DOWN_MIN_TURN_DEG, pie_then_down};
 use super::decision::{Decision, Stage};
-use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length, line_steps};
+use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length};
 use crate::glyph::Similarity;
 use crate::lazy_text;
 
@@ -53,6 +53,13 @@ pub const fn neighbour_index(dx: i32, dy: i32) -> usize {
     }
 }
 
+/// Table I's update of D for a step (dx, dy) (y down): `table_i(neighbour_index(dx, dy))`
+/// without the two lookups. A unit step changes v by dy and h by dx; any other step (none, or
+/// longer than one pixel) changes nothing.
+pub const fn step_update(dx: i32, dy: i32) -> (i32, i32) {
+    if dx.unsigned_abs() <= 1 && dy.unsigned_abs() <= 1 { (dy, dx) } else { (0, 0) }
+}
+
 /// Fig. 6 as we read it: the neighbours P_x to search for direction vector D, most aligned first,
 /// only those strictly less than 90° from D (never backwards). D = (0, 0) searches all eight.
 pub fn search_order(d: (i32, i32)) -> Vec<usize> {
@@ -86,17 +93,52 @@ pub fn branch_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
     branch_ray(g, e, n).1
 }
 
+/// The pixels of edge `e` read from node `n` (as [`SkeletonGraph::oriented`] gives them), without
+/// copying them: the branch measures read each pixel once or look up a few.
+#[derive(Clone, Copy)]
+struct Branch<'a> {
+    px: &'a [[i32; 2]],
+    /// Whether the edge starts at the node (read forwards).
+    fwd: bool,
+}
+
+impl<'a> Branch<'a> {
+    fn of(g: &'a SkeletonGraph, e: usize, n: usize) -> Self {
+        let ed = &g.edges[e];
+        Branch { px: &ed.pixels, fwd: ed.a == n }
+    }
+
+    fn len(&self) -> usize {
+        self.px.len()
+    }
+
+    /// The `k`-th pixel from the node.
+    fn at(&self, k: usize) -> [i32; 2] {
+        if self.fwd { self.px[k] } else { self.px[self.px.len() - 1 - k] }
+    }
+
+    /// The pixel farthest from the node (the first one for a single pixel; panics on none, as
+    /// indexing the oriented copy did).
+    fn last(&self) -> [i32; 2] {
+        self.at(self.px.len().saturating_sub(1))
+    }
+
+    fn iter(self) -> impl Iterator<Item = [i32; 2]> + Clone + 'a {
+        (0..self.px.len()).map(move |k| self.at(k))
+    }
+}
+
 /// Where branch `e` leaves junction `n` (its first pixel outside the junction, work px) and its
 /// direction there (see [`branch_dir`]).
 pub fn branch_ray(g: &SkeletonGraph, e: usize, n: usize) -> ([f64; 2], [f64; 2]) {
-    let p = g.oriented(e, n);
+    let p = Branch::of(g, e, n);
     let c = g.nodes[n].centre;
     let r0 = g.nodes[n].radius.max(1.0);
     let span = (2.0 * g.median_radius).max(4.0);
     let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
-    let last = *p.last().unwrap_or(&p[0]);
-    let a = p.iter().copied().find(|&q| d(q) >= r0).unwrap_or(last);
-    let b = p.iter().copied().find(|&q| d(q) >= r0 + span).unwrap_or(last);
+    let last = p.last();
+    let a = p.iter().find(|&q| d(q) >= r0).unwrap_or(last);
+    let b = p.iter().find(|&q| d(q) >= r0 + span).unwrap_or(last);
     let v = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
     let dir = if v[0] == 0.0 && v[1] == 0.0 { [last[0] as f64 - c[0], last[1] as f64 - c[1]] } else { v };
     ([a[0] as f64, a[1] as f64], dir)
@@ -149,7 +191,7 @@ pub fn branch_near_width(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) ->
     let span = (2.0 * g.median_radius).max(4.0);
     let w = g.work_width;
     let (mut sum, mut k) = (0.0, 0usize);
-    for q in g.oriented(e, n) {
+    for q in Branch::of(g, e, n).iter() {
         let d = ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
         if d >= r0 && d < r0 + span {
             let i = q[1] as usize * w + q[0] as usize;
@@ -220,16 +262,95 @@ fn far_dir(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Option<[
         0.0
     };
     let d = |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
-    let pts: Vec<[i32; 2]> = g
-        .oriented(e, n)
-        .into_iter()
-        .filter(|&q| d(q, c) >= from && d(q, c) < to && d(q, other.centre) >= guard)
-        .collect();
-    if pts.len() < 3 {
+    // The first and last of the pixels in the window, and how many there are.
+    let (mut first, mut last, mut count) = ([0, 0], [0, 0], 0usize);
+    for q in Branch::of(g, e, n).iter() {
+        if d(q, c) >= from && d(q, c) < to && d(q, other.centre) >= guard {
+            if count == 0 {
+                first = q;
+            }
+            last = q;
+            count += 1;
+        }
+    }
+    if count < 3 {
         return None;
     }
-    let (a, b) = (pts[0], pts[pts.len() - 1]);
+    let (a, b) = (first, last);
     Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
+}
+
+/// What [`pairing`] measures of branch `e` of junction `n`, in one pass over its pixels: its
+/// [`branch_ray`], [`branch_near_width`], [`branch_far_dir`] and (with `outer`)
+/// [`branch_outer_dir`], each the same to the bit as the function's own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BranchMeasures {
+    ray: ([f64; 2], [f64; 2]),
+    near_width: Option<f64>,
+    far: Option<[f64; 2]>,
+    outer: Option<[f64; 2]>,
+}
+
+fn branch_measures(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize, outer: bool) -> BranchMeasures {
+    let c = g.nodes[n].centre;
+    let r0 = g.nodes[n].radius.max(1.0);
+    let span = (2.0 * g.median_radius).max(4.0);
+    let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
+    let other = &g.nodes[g.other(e, n)];
+    let guard = if outer && matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
+        other.radius.max(1.0) + span
+    } else {
+        0.0
+    };
+    let w = g.work_width;
+    let d = |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let p = Branch::of(g, e, n);
+    let (mut ra, mut rb): (Option<[i32; 2]>, Option<[i32; 2]>) = (None, None);
+    let (mut sum, mut k) = (0.0, 0usize);
+    // First and last pixel and count of the far window, without and with the guard.
+    let mut far: ([i32; 2], [i32; 2], usize) = ([0, 0], [0, 0], 0);
+    let mut out: ([i32; 2], [i32; 2], usize) = ([0, 0], [0, 0], 0);
+    let take = |win: &mut ([i32; 2], [i32; 2], usize), q: [i32; 2]| {
+        if win.2 == 0 {
+            win.0 = q;
+        }
+        win.1 = q;
+        win.2 += 1;
+    };
+    for q in p.iter() {
+        let dq = d(q, c);
+        if ra.is_none() && dq >= r0 {
+            ra = Some(q);
+        }
+        if rb.is_none() && dq >= r0 + span {
+            rb = Some(q);
+        }
+        if dq >= r0 && dq < r0 + span {
+            let i = q[1] as usize * w + q[0] as usize;
+            sum += dist.get(i).copied().unwrap_or(0.0) as f64;
+            k += 1;
+        }
+        if dq >= from && dq < to {
+            // The plain far line has no guard (a distance is never below 0).
+            take(&mut far, q);
+            if outer && (guard == 0.0 || d(q, other.centre) >= guard) {
+                take(&mut out, q);
+            }
+        }
+    }
+    let last = p.last();
+    let (a, b) = (ra.unwrap_or(last), rb.unwrap_or(last));
+    let v = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
+    let dir = if v[0] == 0.0 && v[1] == 0.0 { [last[0] as f64 - c[0], last[1] as f64 - c[1]] } else { v };
+    let line = |win: ([i32; 2], [i32; 2], usize)| {
+        (win.2 >= 3).then(|| [(win.1[0] - win.0[0]) as f64, (win.1[1] - win.0[1]) as f64])
+    };
+    BranchMeasures {
+        ray: ([a[0] as f64, a[1] as f64], dir),
+        near_width: (k > 0).then(|| sum / k as f64),
+        far: line(far),
+        outer: if outer { line(out) } else { None },
+    }
 }
 
 /// At a junction of this many branches (two strokes crossing, or one crossing and two meeting
@@ -497,18 +618,16 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
             .copied()
             .filter(|&e| g.edges[e].alive && g.edges[e].a != g.edges[e].b)
             .collect();
-        let rays: Vec<([f64; 2], [f64; 2])> = br.iter().map(|&e| branch_ray(g, e, n)).collect();
-        let widths: Vec<Option<f64>> = br.iter().map(|&e| branch_near_width(g, dist, e, n)).collect();
-        let long: Vec<bool> =
-            br.iter().map(|&e| chain_length(&g.edges[e].pixels) >= ENTRY_MIN_BRANCH_PX).collect();
         let k = br.len();
-        // The far lines: the entry bend's (4-branch junctions) and the entry knob's reach.
-        let far: Vec<Option<[f64; 2]>> = br.iter().map(|&e| branch_far_dir(g, e, n)).collect();
-        let outer: Vec<Option<[f64; 2]>> = if k == OUTER_PAIR_BRANCHES {
-            br.iter().map(|&e| branch_outer_dir(g, e, n)).collect()
-        } else {
-            vec![None; k]
-        };
+        // The near rays and widths, the far lines (the entry bend's, at 4-branch junctions, and
+        // the entry knob's reach) and the outer lines, in one pass over each branch.
+        let m: Vec<BranchMeasures> =
+            br.iter().map(|&e| branch_measures(g, dist, e, n, k == OUTER_PAIR_BRANCHES)).collect();
+        let rays: Vec<([f64; 2], [f64; 2])> = m.iter().map(|b| b.ray).collect();
+        let widths: Vec<Option<f64>> = m.iter().map(|b| b.near_width).collect();
+        let long: Vec<bool> = br.iter().map(|&e| long_branch(&g.edges[e].pixels)).collect();
+        let far: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.far).collect();
+        let outer: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.outer).collect();
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
         let mut dev = vec![vec![f64::INFINITY; k]; k];
         // The deviation the pairs are ranked by (the near one, or the outer one if straighter).
@@ -598,6 +717,20 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
     Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs }
+}
+
+/// Whether a branch's pixel chain is at least [`ENTRY_MIN_BRANCH_PX`] long ([`chain_length`]),
+/// its length summed only when its pixel count leaves it open: every step is 1 or √2 px (and a
+/// float sum of such steps is never below their count, nor above 1.5 times it).
+fn long_branch(px: &[[i32; 2]]) -> bool {
+    let steps = px.len().saturating_sub(1) as f64;
+    if steps >= ENTRY_MIN_BRANCH_PX {
+        return true;
+    }
+    if 1.5 * steps < ENTRY_MIN_BRANCH_PX {
+        return false;
+    }
+    chain_length(px) >= ENTRY_MIN_BRANCH_PX
 }
 
 /// The foot of a turning stroke among the three branches `br` of junction `n` (`rays`: their
@@ -893,15 +1026,16 @@ impl SkeletonGraph {
 /// Direction of edge `e` leaving node `n`: from the node centre to the edge pixel about a stroke
 /// width away (work px).
 fn leave_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
-    let p = g.oriented(e, n);
+    let p = Branch::of(g, e, n);
     let reach = (2.0 * g.median_radius).max(4.0);
     let c = g.nodes[n].centre;
     let mut acc = 0.0;
-    let mut target = *p.last().unwrap_or(&p[0]);
-    for w in p.windows(2) {
-        acc += if w[0][0] != w[1][0] && w[0][1] != w[1][1] { std::f64::consts::SQRT_2 } else { 1.0 };
+    let mut target = p.last();
+    for k in 1..p.len() {
+        let (a, b) = (p.at(k - 1), p.at(k));
+        acc += if a[0] != b[0] && a[1] != b[1] { std::f64::consts::SQRT_2 } else { 1.0 };
         if acc >= reach {
-            target = w[1];
+            target = b;
             break;
         }
     }
@@ -1115,6 +1249,18 @@ fn log_pairs(g: &SkeletonGraph, pairs: &[Vec<BranchPair>], t: &Similarity, log: 
     }
 }
 
+/// Appends [`super::graph::line_steps`]`(a, b)` to `out` (the same pixels, without a vector of its own).
+fn push_line_steps(out: &mut Vec<[i32; 2]>, a: [i32; 2], b: [i32; 2]) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let n = dx.abs().max(dy.abs());
+    out.extend((1..=n).map(|k| {
+        [
+            a[0] + (dx as f64 * k as f64 / n as f64).round() as i32,
+            a[1] + (dy as f64 * k as f64 / n as f64).round() as i32,
+        ]
+    }));
+}
+
 #[allow(clippy::too_many_arguments)]
 fn trace_one(
     g: &SkeletonGraph,
@@ -1137,10 +1283,12 @@ fn trace_one(
     let mut crossings = 0;
     // The first junction and the crossed stroke's edge of a split crossing just passed.
     let mut via: Option<(usize, usize)> = None;
+    // The pixels to step through next (one buffer for every edge of the trace).
+    let mut steps: Vec<[i32; 2]> = Vec::new();
     let stop = loop {
         consumed[edge] = true;
-        let p = g.oriented(edge, node);
-        let mut steps: Vec<[i32; 2]> = Vec::new();
+        let p = Branch::of(g, edge, node);
+        steps.clear();
         if let Some(&last) = pixels.last() {
             // Through the node: last pixel → node centre → first pixel of the branch.
             let c = g.nodes[node].centre;
@@ -1149,35 +1297,34 @@ fn trace_one(
                 // A split crossing: through the first junction's centre, along the crossed
                 // stroke's edge (not consumed: it stays that stroke's) to the second one's.
                 let c0 = g.nodes[first].centre;
-                steps.extend(line_steps(last, [c0[0].round() as i32, c0[1].round() as i32]));
-                for q in g.oriented(e, first) {
+                push_line_steps(&mut steps, last, [c0[0].round() as i32, c0[1].round() as i32]);
+                for q in Branch::of(g, e, first).iter() {
                     let from = *steps.last().unwrap_or(&last);
-                    steps.extend(line_steps(from, q));
+                    push_line_steps(&mut steps, from, q);
                 }
                 let from = *steps.last().unwrap_or(&last);
-                steps.extend(line_steps(from, ci));
+                push_line_steps(&mut steps, from, ci);
                 let from = *steps.last().unwrap_or(&last);
-                steps.extend(line_steps(from, p[0]));
+                push_line_steps(&mut steps, from, p.at(0));
             } else if g.nodes[node].kind == NodeKind::Junction {
-                steps.extend(line_steps(last, ci));
+                push_line_steps(&mut steps, last, ci);
                 let from = *steps.last().unwrap_or(&last);
-                steps.extend(line_steps(from, p[0]));
+                push_line_steps(&mut steps, from, p.at(0));
             } else {
-                steps.extend(line_steps(last, p[0]));
+                push_line_steps(&mut steps, last, p.at(0));
             }
-            steps.extend(p.iter().skip(1).copied());
+            steps.extend(p.iter().skip(1));
         } else {
-            pixels.push(p[0]);
+            pixels.push(p.at(0));
             hist.push([0, 0]);
-            steps.extend(p.iter().skip(1).copied());
+            steps.extend(p.iter().skip(1));
         }
-        for q in steps {
+        for &q in &steps {
             let Some(&last) = pixels.last() else { break };
             if q == last {
                 continue;
             }
-            let x = neighbour_index(q[0] - last[0], q[1] - last[1]);
-            let (dv, dh) = table_i(x);
+            let (dv, dh) = step_update(q[0] - last[0], q[1] - last[1]);
             d = (d.0 + dv, d.1 + dh);
             pixels.push(q);
             hist.push([d.0, d.1]);
@@ -1375,6 +1522,94 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_branch_reads_the_oriented_pixels_in_place() {
+        use crate::strokes::graph::Edge;
+        let mut g = SkeletonGraph::default();
+        let chain = vec![[0, 0], [1, 1], [2, 1], [3, 2], [3, 3]];
+        g.edges.push(Edge { a: 0, b: 1, pixels: chain, alive: true });
+        g.edges.push(Edge { a: 2, b: 2, pixels: vec![[5, 5], [6, 5], [5, 5]], alive: true });
+        g.edges.push(Edge { a: 3, b: 4, pixels: vec![[7, 7]], alive: true });
+        for (e, n) in [(0, 0), (0, 1), (1, 2), (2, 3), (2, 4)] {
+            let (b, want) = (Branch::of(&g, e, n), g.oriented(e, n));
+            assert_eq!(b.iter().collect::<Vec<_>>(), want);
+            assert_eq!(b.len(), want.len());
+            assert_eq!(b.last(), want[want.len() - 1]);
+            assert!((0..want.len()).all(|k| b.at(k) == want[k]));
+        }
+    }
+
+    /// Skeleton graphs of random strokes (work px) with their distance maps.
+    fn random_graphs(count: usize) -> Vec<(SkeletonGraph, Vec<f32>)> {
+        let cfg = crate::profile::ExtractionConfig::default();
+        let mut rng = fastrand::Rng::with_seed(11);
+        (0..count)
+            .filter_map(|_| {
+                let segs: Vec<(f64, f64, f64, f64, f64)> = (0..rng.usize(3..9))
+                    .map(|_| {
+                        let mut c = || 15.0 + 170.0 * rng.f64();
+                        (c(), c(), c(), c(), 3.0 + 6.0 * rng.f64())
+                    })
+                    .collect();
+                let img = image::DynamicImage::ImageLuma8(crate::strokes::tests::draw_gray(200, 200, &segs));
+                let g = crate::glyph::prepare(&img, &cfg).ok()?;
+                let graph = SkeletonGraph::build(&g.skeleton, &g.distance, &cfg, &mut Vec::new());
+                Some((graph, g.distance))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn one_pass_branch_measures_match_the_separate_ones() {
+        let mut junctions = 0;
+        for (g, dist) in random_graphs(40) {
+            for (n, node) in g.nodes.iter().enumerate() {
+                if !node.alive || node.kind != NodeKind::Junction {
+                    continue;
+                }
+                junctions += 1;
+                for &e in node.edges.iter().filter(|&&e| g.edges[e].alive && g.edges[e].a != g.edges[e].b) {
+                    for outer in [false, true] {
+                        let want = BranchMeasures {
+                            ray: branch_ray(&g, e, n),
+                            near_width: branch_near_width(&g, &dist, e, n),
+                            far: branch_far_dir(&g, e, n),
+                            outer: if outer { branch_outer_dir(&g, e, n) } else { None },
+                        };
+                        assert_eq!(branch_measures(&g, &dist, e, n, outer), want);
+                    }
+                }
+            }
+            for ed in &g.edges {
+                assert_eq!(long_branch(&ed.pixels), chain_length(&ed.pixels) >= ENTRY_MIN_BRANCH_PX);
+            }
+        }
+        assert!(junctions > 50, "the test must see junctions ({junctions})");
+    }
+
+    #[test]
+    fn the_step_update_is_table_i_of_the_neighbour() {
+        for dx in -3..=3 {
+            for dy in -3..=3 {
+                assert_eq!(step_update(dx, dy), table_i(neighbour_index(dx, dy)), "({dx}, {dy})");
+            }
+        }
+        assert_eq!(step_update(i32::MIN, 0), (0, 0));
+    }
+
+    #[test]
+    fn pushed_line_steps_are_the_line_steps() {
+        let mut rng = fastrand::Rng::with_seed(7);
+        let mut out = vec![[9, 9]];
+        for _ in 0..2000 {
+            let a = [rng.i32(-20..20), rng.i32(-20..20)];
+            let b = [rng.i32(-20..20), rng.i32(-20..20)];
+            out.truncate(1);
+            push_line_steps(&mut out, a, b);
+            assert_eq!(out[1..], super::super::graph::line_steps(a, b)[..]);
+        }
+    }
 
     /// A direction leaving a junction at `deg` (image angle: counter-clockwise from the right,
     /// y down in the vector).
