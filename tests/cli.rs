@@ -154,15 +154,18 @@ fn bench_strokes_scores_the_fixtures_and_honours_exclude_and_font() {
         assert_eq!(code, Some(0), "{stderr}");
         let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
         assert_eq!(v["chars"].as_u64(), Some(n));
+        assert_eq!(v["jitter_deg"].as_f64(), Some(2.0));
         v["output_digest"].as_str().unwrap().to_string()
     };
     let jittered = digest(&["--jitter-deg", "2"]);
     assert_eq!(jittered, digest(&["--jitter-deg", "2"]));
     assert_ne!(jittered, all["output_digest"].as_str().unwrap());
     assert_ne!(jittered, digest(&["--jitter-deg", "2", "--jitter-seed", "7"]));
-    let (code, _, stderr) = run(&["--jitter-deg", "90"]);
-    assert_eq!(code, Some(2), "{stderr}");
-    assert!(stderr.contains("--jitter-deg"), "{stderr}");
+    for bad in ["90", "-1"] {
+        let (code, _, stderr) = run(&["--jitter-deg", bad]);
+        assert_eq!(code, Some(2), "{stderr}");
+        assert!(stderr.contains("--jitter-deg must be in [0, 45]"), "{stderr}");
+    }
 }
 
 #[test]

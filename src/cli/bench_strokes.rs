@@ -61,10 +61,11 @@ pub struct Args {
     /// Robustness: also rotate each glyph by its own angle drawn uniformly from ±this many
     /// degrees (seeded by the character and `--jitter-seed`), on top of `--rotate-deg`: the same
     /// glyphs on a slightly different pixel grid, which shows how much a figure owes to the exact
-    /// raster it was developed on.
-    #[arg(long, default_value_t = 0.0)]
+    /// raster it was developed on. The angles come from `fastrand`'s generator (the version
+    /// pinned in Cargo.lock); added to `--rotate-deg`, they may pass ±180°, which is harmless.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub jitter_deg: f64,
-    /// Seed of `--jitter-deg` (another seed, another draw of angles).
+    /// Seed of `--jitter-deg` (another seed, another draw of angles; no effect without it).
     #[arg(long, default_value_t = 0)]
     pub jitter_seed: u64,
     /// Robustness: strokes this many px thicker on each side (negative: thinner).

@@ -91,6 +91,9 @@ pub struct PenWidth {
     pub usual_radius_px: f64,
     /// How far the ink was eroded before the final thinning (0: not eroded, the usual pen).
     pub eroded_px: f64,
+    /// Whether that erosion was the excess width ([`PenWidth::excess_px`] at least
+    /// [`THICK_EXCESS_FRAC`]) rather than the end radius's excess over the usual one.
+    pub eroded_by_excess: bool,
     /// How far the ink was dilated before the final thinning (0: not dilated; > 0 for a thin
     /// pen, see [`THIN_END_DEFICIT_FRAC`]).
     pub dilated_px: f64,
@@ -140,15 +143,21 @@ fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32], work_px: f64) -
         mean_radius_px: (end_radius_px + low_radius_px + p25 + p50) / 4.0,
         usual_radius_px: usual_mean_radius_px(na, ne, work_px),
         eroded_px: 0.0,
+        eroded_by_excess: false,
         dilated_px: 0.0,
     };
     Some((pen, low2))
 }
 
 /// The usual pen's mean half width ([`PenWidth::mean_radius_px`], work px) for a skeleton of
-/// `length` px with `ends` line ends at work size `work_px` ([`USUAL_MEAN_RADIUS_COEF`], scaled
-/// from 256 px).
+/// `length` pixels with `ends` line ends at work size `work_px` ([`USUAL_MEAN_RADIUS_COEF`],
+/// scaled from 256 px; 0 for a work size that is not a positive number). Fitted on the 801's
+/// glyphs; far outside their skeleton sizes it is extrapolated, and only the erosion's end and
+/// low-radius limits and its cap at the thinnest part bound what follows from it.
 pub fn usual_mean_radius_px(length: usize, ends: usize, work_px: f64) -> f64 {
+    if !(work_px.is_finite() && work_px > 0.0) {
+        return 0.0;
+    }
     let k = work_px / 256.0;
     let [c0, c1, c2] = USUAL_MEAN_RADIUS_COEF;
     k * (c0 + c1 * (length.max(1) as f64 / k).ln() + c2 * (ends.max(1) as f64).ln())
@@ -179,7 +188,15 @@ fn nth(v: &mut [f64], k: usize) -> f64 {
 /// [`THICK_LOW_RADIUS_FRAC`] are reached; then its excess width ([`PenWidth::excess_px`])
 /// rounded when that reaches [`THICK_EXCESS_FRAC`], else the end radius's excess over
 /// [`USUAL_END_RADIUS_FRAC`] floored; at most what leaves the thinnest part [`KEEP_RADIUS_PX`].
+///
+/// Measured, and kept so: the two branches are not monotone (an excess of 1.25–1.5 px erodes
+/// by 1 px where the end radius alone could give 2); taking the larger of the two cost +1 px
+/// count 0.790 → 0.787, +2 px 0.755 → 0.750 and 512 px 0.828 → 0.825 on session 14's build.
+/// 0 for a work size that is not a positive number.
 pub fn erosion_px(pen: &PenWidth, low2: f64, work_px: f64) -> f64 {
+    if !(work_px.is_finite() && work_px > 0.0) {
+        return 0.0;
+    }
     if pen.end_radius_px < THICK_END_RADIUS_FRAC * work_px
         || pen.low_radius_px < THICK_LOW_RADIUS_FRAC * work_px
     {
@@ -307,6 +324,7 @@ pub(super) fn normalise_at(
     let grow = if e > 0.0 { 0.0 } else { dilation_px(&pen, work_px) };
     let b = if e > 0.0 {
         pen.eroded_px = e;
+        pen.eroded_by_excess = pen.excess_px() >= THICK_EXCESS_FRAC * work_px;
         erode(&binary, &distance, e)
     } else if grow > 0.0 {
         pen.dilated_px = grow;
@@ -391,14 +409,14 @@ mod tests {
 
     #[test]
     fn a_thick_pen_is_eroded_back_and_keeps_every_stroke() {
-        // Bars 4 px wider on each side read 4 px more excess width; those 3 px over the usual
-        // width for such a skeleton are eroded by 3 px, back to about the usual width.
+        // Bars 4 px wider on each side read 4 px more excess width; what is over the usual width
+        // for such a skeleton (about 3 px) is eroded, rounded, back to about the usual width.
         let (_, _, _, usual) = prepared(bars(5));
         assert_eq!(usual.eroded_px, 0.0, "{usual:?}");
         let (b, d, s, pen) = prepared(bars(9));
         assert!((pen.excess_px() - usual.excess_px() - 4.0).abs() <= 0.5, "{pen:?} {usual:?}");
         assert_eq!(pen.eroded_px, pen.excess_px().round(), "{pen:?}");
-        assert!(pen.eroded_px >= 2.0, "{pen:?}");
+        assert!(pen.eroded_px >= 2.0 && pen.eroded_by_excess, "{pen:?}");
         // The erosion leaves the bars 9 - eroded px half wide, all three still there.
         let across = (0..256i32).filter(|&x| b.get(x, 128)).count();
         let half = 9 - pen.eroded_px as usize;
@@ -406,6 +424,17 @@ mod tests {
         let max_d = d.iter().copied().fold(0.0f32, f32::max);
         assert!(max_d as f64 <= half as f64 + 0.5, "half width {max_d}");
         assert_eq!(line_ends(&s), 6, "three bars, two ends each");
+    }
+
+    #[test]
+    fn no_work_size_means_no_usual_width_and_no_erosion() {
+        let thick =
+            PenWidth { end_radius_px: 9.0, low_radius_px: 9.0, mean_radius_px: 9.0, ..PenWidth::default() };
+        for w in [0.0, -256.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(usual_mean_radius_px(1200, 18, w), 0.0, "{w}");
+            assert_eq!(erosion_px(&thick, 9.0, w), 0.0, "{w}");
+        }
+        assert!(erosion_px(&thick, 9.0, 256.0) > 0.0);
     }
 
     #[test]

@@ -151,7 +151,8 @@ pub struct Decision {
     pub subjects: Vec<String>,
     /// Where it happened, input image px (x right, y down), if at a point.
     pub at_px: Option<[f64; 2]>,
-    /// A distance that mattered, image px.
+    /// A distance that mattered: image px for the later stages; the skeleton stage's rules
+    /// (spurs, junction merges, necks) give theirs in work px, as their sentences do.
     pub distance_px: Option<f64>,
     /// An angle that mattered, degrees.
     pub angle_deg: Option<f64>,

@@ -403,10 +403,15 @@ impl SkeletonGraph {
         id
     }
 
-    /// Cuts edge `e`'s chain at pixel `k` (not its first or last two): `e` keeps the pixels
-    /// before `k` and ends in a new line end there, a new edge from a second new line end takes
-    /// the pixels after it. Returns the new edge's id.
-    pub(super) fn cut_edge(&mut self, e: usize, k: usize, dist: &[f32]) -> usize {
+    /// Cuts edge `e`'s chain at pixel `k`: `e` keeps the pixels before `k` and ends in a new
+    /// line end there, a new edge from a second new line end takes the pixels after it, so both
+    /// keep at least two pixels. Returns the new edge's id; None (nothing changed) when `e` is
+    /// not a live edge or `k` is among its first two or last two pixels.
+    pub(super) fn cut_edge(&mut self, e: usize, k: usize, dist: &[f32]) -> Option<usize> {
+        let ok = self.edges.get(e).is_some_and(|ed| ed.alive && k >= 2 && k + 3 <= ed.pixels.len());
+        if !ok {
+            return None;
+        }
         let w = self.work_width;
         let after: Vec<[i32; 2]> = self.edges[e].pixels.split_off(k + 1);
         self.edges[e].pixels.truncate(k);
@@ -422,7 +427,7 @@ impl SkeletonGraph {
         self.edges[e].b = first_end;
         let second_end = self.nodes.len();
         self.nodes.push(make_node(NodeKind::End, vec![after[0]], dist, w));
-        self.add_edge(second_end, b, after)
+        Some(self.add_edge(second_end, b, after))
     }
 
     /// Removes edge `e` from the graph (marked dead, dropped from its nodes' lists).

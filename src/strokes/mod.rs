@@ -306,24 +306,25 @@ pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
         return None;
     }
     let by_px = p.eroded_px;
-    Some(
-        Decision::new(
-            Stage::Prepare,
-            "thick_pen",
-            Vec::new(),
-            crate::lazy_text!(
-                "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px, \
-                 and the ink is {:.1} px wider on each side than the usual pen's for a skeleton this long \
-                 with this many line ends (work px; a thick pen): the ink was eroded by {by_px:.0} px \
-                 before thinning, so that junctions, corners and overshoots thin as with the usual pen \
-                 (widths are reported for the ink as written)",
-                p.end_radius_px,
-                p.low_radius_px,
-                p.excess_px()
-            ),
+    let (end, low, excess) = (p.end_radius_px, p.low_radius_px, p.excess_px());
+    let text = if p.eroded_by_excess {
+        crate::lazy_text!(
+            "the stroke ends are {end:.1} px half wide and the thinnest tenth of the skeleton {low:.1} px, \
+             and the ink is {excess:.1} px wider on each side than the usual pen's for a skeleton this long \
+             with this many line ends (work px; a thick pen): the ink was eroded by {by_px:.0} px \
+             before thinning, so that junctions, corners and overshoots thin as with the usual pen \
+             (widths are reported for the ink as written)"
         )
-        .distance(by_px * scale),
-    )
+    } else {
+        crate::lazy_text!(
+            "the stroke ends are {end:.1} px half wide and the thinnest tenth of the skeleton {low:.1} px \
+             (work px; a thick pen at its ends, its body {excess:.1} px from the usual pen's for a skeleton \
+             this long): the ink was eroded by {by_px:.0} px, the ends' excess over the usual 3.5 px per \
+             256 px of work size, before thinning, so that junctions, corners and overshoots thin as with \
+             the usual pen (widths are reported for the ink as written)"
+        )
+    };
+    Some(Decision::new(Stage::Prepare, "thick_pen", Vec::new(), text).distance(by_px * scale))
 }
 
 /// Adds `add_px` (input image px: twice the pen erosion, or minus twice the pen dilation) to

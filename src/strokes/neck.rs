@@ -3,7 +3,9 @@
 //! half width along the skeleton chain that crosses the touch dips well below the half width on
 //! both sides. A natural junction has the opposite profile (the half width grows into it).
 //! [`cut_necks`] cuts the raw skeleton graph there, before its clean-up, so that each stroke is
-//! traced on its own. Coordinates: work px.
+//! traced on its own. Its new line ends ([`SkeletonGraph::neck_ends`]) are kept where they are
+//! by the end refinement (not extended as ink tips); the graph's later steps (spur pruning, the
+//! corner split's serif zone) treat them as any other line end. Coordinates: work px.
 
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph};
@@ -52,7 +54,7 @@ pub fn edge_profile(g: &SkeletonGraph, dist: &[f32], e: usize) -> Vec<f64> {
 
 /// Every local minimum of the half width on edge `e` whose ratio to both sides' largest half
 /// width within `window` chain pixels is under `max_ratio` (the lowest pixel of each run of
-/// such pixels).
+/// such pixels: the one of lowest ratio).
 pub fn edge_necks(g: &SkeletonGraph, dist: &[f32], e: usize, window: usize, max_ratio: f64) -> Vec<Neck> {
     // No pixel can be a neck unless one inside the chain is under `max_ratio` of the chain's
     // widest (most chains: a look at each pixel, no profile built).
@@ -146,33 +148,38 @@ pub fn necks(g: &SkeletonGraph, dist: &[f32], window: usize, max_ratio: f64) -> 
 /// widths on its two sides (within [`NECK_WINDOW_RADII`]). Chosen from the distributions on
 /// the raw skeletons of the 801 (`--weight-px` 0, 1, 2), before the rule was run: of the minima
 /// with both sides at least [`NECK_MIN_SIDE_RADII`] median radii wide, the clean glyphs have 16
-/// under 0.3 (6 under 0.25, then about 10 more per 0.05), the +1 px glyphs 62 at the sites where
-/// two strokes' ink gap closed and the +2 px glyphs 169. Labelled afterwards by the reference
-/// strokes' masks (a minimum within w + 2.5 px of two strokes lies between them, else inside
-/// one): under 0.3, 21 / 87 / 176 between and 1 / 2 / 13 inside at 0 / +1 / +2 px; from 0.3 to
-/// 0.35 already 16 / 18 / 41 between against 5 / 2 / 14 inside, and about as many of each from
-/// 0.4 on (a Kai stroke thins in its middle).
+/// under 0.3 (6 under 0.25, 10 from 0.25 to 0.3), the +1 px glyphs 62 at the sites where two
+/// strokes' ink gap closed and the +2 px glyphs 169. A second dump (the same side condition and
+/// [`NECK_MIN_TO_JUNCTION_PX`]), labelled afterwards by the reference strokes' masks (a minimum
+/// within w + 2.5 px of two strokes lies between them, else inside one), counts more clean
+/// minima than the first (22 under 0.3; the two dumps' populations differ and were not
+/// reconciled): under 0.3, 21 / 87 / 176 between and 1 / 2 / 13 inside at 0 / +1 / +2 px; from
+/// 0.3 to 0.35 already 16 / 18 / 41 between against 5 / 2 / 14 inside, and about as many of each
+/// from 0.4 on (a Kai stroke thins in its middle).
 pub const NECK_MAX_RATIO: f64 = 0.3;
 
 /// Both sides of a neck must reach at least this many median half widths: a dip between two
 /// thin parts is a tapering tail or a thinning artefact, not two strokes' bodies.
 pub const NECK_MIN_SIDE_RADII: f64 = 0.7;
 
-/// The window on each side of a neck, in median half widths (chain pixels): about one and a half
-/// stroke widths, past the touching stroke's edge to its centre line.
+/// The window on each side of a neck, in median half widths, counted in chain pixels (up to √2
+/// longer in work px along a diagonal): about one and a half stroke widths, past the touching
+/// stroke's edge to its centre line.
 pub const NECK_WINDOW_RADII: f64 = 3.0;
 
-/// A neck closer than this to a junction along its chain (work px) is the junction's own pixel
-/// step, not ink between two strokes.
+/// A neck closer than this to a junction along its chain (work px, not scaled with the work size
+/// or the pen: a pixel step or two of the junction itself) is the junction's own step, not ink
+/// between two strokes.
 pub const NECK_MIN_TO_JUNCTION_PX: f64 = 1.5;
 
 /// Which side of neck `n` is the stub on the touched stroke: `Some(true)` for the `a` side,
 /// `Some(false)` for `b`, when a junction lies within `window` chain pixels on that side (the
-/// nearer one if both do); None when neither does (two strokes touching end to end).
+/// nearer one if both do); None when neither does (two strokes touching end to end), or when `n`
+/// does not lie inside one of `g`'s edges.
 pub fn stub_side(g: &SkeletonGraph, n: &Neck, window: usize) -> Option<bool> {
-    let ed = &g.edges[n.edge];
+    let ed = g.edges.get(n.edge)?;
     let to_a = n.at;
-    let to_b = ed.pixels.len() - 1 - n.at;
+    let to_b = ed.pixels.len().checked_sub(1 + n.at)?;
     let ja = g.nodes[ed.a].kind == NodeKind::Junction && to_a <= window;
     let jb = g.nodes[ed.b].kind == NodeKind::Junction && to_b <= window;
     match (ja, jb) {
@@ -191,57 +198,70 @@ pub fn is_touch_neck(n: &Neck, median_radius: f64) -> bool {
 }
 
 /// Cuts the skeleton at every neck of two touching strokes ([`is_touch_neck`]) into two line
-/// ends, so that the stub left on the touched stroke is pruned as a spur and neither stroke is
-/// traced into the other; logs a `neck_cut` decision for each. Returns how many were cut.
+/// ends, so that neither stroke is traced into the other. The stub on the touched stroke (the
+/// side with a junction within the window of chain pixels, the nearer if both have one) is
+/// removed with its new end; with no junction near (two strokes touching end to end) both new
+/// ends stay. Logs a `neck_cut` decision for each cut; returns how many were made.
 pub fn cut_necks(g: &mut SkeletonGraph, dist: &[f32], log: &mut Vec<Decision>) -> usize {
     let window = (NECK_WINDOW_RADII * g.median_radius).ceil() as usize;
     let mut cuts: Vec<Neck> = necks(g, dist, window, NECK_MAX_RATIO)
         .into_iter()
         .filter(|n| is_touch_neck(n, g.median_radius))
         .collect();
-    // Per edge from its far end back, so that each earlier index still names its pixel.
+    // Per edge from its far end back: a cut keeps the chain's pixels before it in place, so
+    // each later (nearer) neck's index still names its pixel.
     cuts.sort_by(|x, y| (x.edge, y.at).cmp(&(y.edge, x.at)));
     let mut done = 0;
-    let mut limit: Option<(usize, usize)> = None;
     for n in cuts {
-        let len = match limit {
-            Some((e, l)) if e == n.edge => l,
-            _ => g.edges[n.edge].pixels.len(),
-        };
-        if n.at < 2 || n.at + 3 > len {
-            continue;
-        }
+        let (old_a, old_b) = (g.edges[n.edge].a, g.edges[n.edge].b);
         let stub_on_a = stub_side(g, &n, window);
-        let new_edge = g.cut_edge(n.edge, n.at, dist);
-        limit = Some((n.edge, n.at));
+        let Some(new_edge) = g.cut_edge(n.edge, n.at, dist) else { continue };
         done += 1;
-        let (r, before, after, q) = (n.radius, n.before, n.after, n.ratio());
         let (a, b) = (g.edges[n.edge].b, g.edges[new_edge].a);
         // The touched stroke's side of the neck, up to its centre line, is no stroke's own.
-        match stub_on_a {
+        let (end, stub_to) = match stub_on_a {
             Some(true) => {
                 g.remove_edge(n.edge);
                 g.nodes[a].alive = false;
-                limit = Some((n.edge, 0));
+                (b, Some(old_a))
             }
             Some(false) => {
                 g.remove_edge(new_edge);
                 g.nodes[b].alive = false;
+                (a, Some(old_b))
             }
-            None => {}
-        }
-        g.neck_ends.extend([a, b].into_iter().filter(|&m| g.nodes[m].alive));
-        log.push(
-            Decision::new(
-                Stage::Skeleton,
-                "neck_cut",
-                vec![format!("N{a}"), format!("N{b}")],
-                lazy_text!(
-                    "the ink narrows to {r:.1} px half width between {before:.1} and {after:.1} px on either side ({q:.2} of the narrower side, under {NECK_MAX_RATIO}): two strokes touch there; the skeleton is cut into two line ends N{a} and N{b}"
-                ),
+            None => (a, None),
+        };
+        let (r, before, after, q) = (n.radius, n.before, n.after, n.ratio());
+        let narrows = move || {
+            format!(
+                "the ink narrows to {r:.1} px half width between {before:.1} and {after:.1} px on either side ({q:.2} of the narrower side, under {NECK_MAX_RATIO}): two strokes touch there"
             )
-            .distance(r),
-        );
+        };
+        let decision = match stub_to {
+            Some(j) => {
+                g.neck_ends.push(end);
+                Decision::new(
+                    Stage::Skeleton,
+                    "neck_cut",
+                    vec![format!("N{end}"), format!("N{j}")],
+                    lazy_text!(
+                        "{}; the skeleton is cut there: N{end} is a line end, and the stub from the cut to junction N{j} on the touched stroke is dropped",
+                        narrows()
+                    ),
+                )
+            }
+            None => {
+                g.neck_ends.extend([a, b]);
+                Decision::new(
+                    Stage::Skeleton,
+                    "neck_cut",
+                    vec![format!("N{a}"), format!("N{b}")],
+                    lazy_text!("{}; the skeleton is cut into two line ends N{a} and N{b}", narrows()),
+                )
+            }
+        };
+        log.push(decision.distance(r));
     }
     done
 }
@@ -266,6 +286,26 @@ mod tests {
             ([128.0, 50.0], [128.0, foot - 8.0], 4.0, 6.0),
             ([128.0, foot - 8.0], [128.0, foot], 6.0, 2.0),
         ]
+    }
+
+    #[test]
+    fn an_edge_is_cut_only_inside_it_and_keeps_two_pixels_each_side() {
+        let (mut g, _) = graph_of(&shu_over_heng(4.0), 0.0);
+        let dist = vec![4.0f32; g.work_width * 256];
+        let e = (0..g.edges.len()).find(|&e| g.edges[e].alive).expect("an edge");
+        let len = g.edges[e].pixels.len();
+        for k in [0, 1, len - 2, len - 1, len, len + 5] {
+            assert_eq!(g.cut_edge(e, k, &dist), None, "k = {k} of {len}");
+        }
+        assert_eq!(g.cut_edge(g.edges.len() + 3, 4, &dist), None);
+        let new = g.cut_edge(e, 2, &dist).expect("cut");
+        assert_eq!((g.edges[e].pixels.len(), g.edges[new].pixels.len()), (2, len - 3));
+        for ed in g.edges.iter().filter(|ed| ed.alive) {
+            assert!(ed.pixels.len() >= 2);
+            assert!(g.nodes[ed.a].alive && g.nodes[ed.b].alive);
+        }
+        let stale = Neck { edge: e, at: 99, radius: 1.0, before: 5.0, after: 5.0, to_junction: 9.0 };
+        assert_eq!(stub_side(&g, &stale, 8), None);
     }
 
     #[test]
