@@ -343,22 +343,16 @@ mod tests {
         for (k, p) in pixels.iter().enumerate() {
             dist[p[1] as usize * 16 + p[0] as usize] = if k == 3 { 1.5 } else { 6.0 };
         }
-        g.nodes.push(super::super::graph::Node {
-            kind: NodeKind::End,
-            pixels: vec![pixels[0]],
-            centre: [2.0, 5.0],
-            radius: 6.0,
-            edges: vec![0],
-            alive: true,
-        });
-        g.nodes.push(super::super::graph::Node {
-            kind: NodeKind::End,
-            pixels: vec![pixels[6]],
-            centre: [8.0, 5.0],
-            radius: 6.0,
-            edges: vec![0],
-            alive: true,
-        });
+        for p in [pixels[0], pixels[6]] {
+            g.nodes.push(super::super::graph::Node {
+                kind: NodeKind::End,
+                pixels: vec![p],
+                centre: [p[0] as f64, p[1] as f64],
+                radius: 6.0,
+                edges: vec![0],
+                alive: true,
+            });
+        }
         g.edges.push(super::super::graph::Edge { a: 0, b: 1, pixels, alive: true });
         let found = edge_necks(&g, &dist, 0, 3, 0.85);
         assert_eq!(found.len(), 1);
