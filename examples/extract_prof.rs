@@ -6,8 +6,8 @@
 //! passes and the fastest pass (the least disturbed on a shared host). With `--stroke-stages`,
 //! times the stroke stages (graph, trace, connect, order, refine) alone: each glyph is prepared
 //! once, each stage runs REPEATS times on the same input and its fastest run counts (a run
-//! disturbed by another process on a shared host does not), printed as ms per glyph summed over
-//! the glyphs; the repeats see warm caches, so the figures suit comparing two builds, not the
+//! disturbed by another process on a shared host does not), printed as the mean, over the glyphs
+//! that give strokes, of each glyph's fastest run, ms; the repeats see warm caches, so the figures suit comparing two builds, not the
 //! benchmark's throughput.
 //! `cargo run --release --example extract_prof -- DATA_DIR [REPEATS] [--distance | --stroke-stages]`
 
@@ -24,18 +24,36 @@ use scribe::strokes::reference::{list_chars, load_char, render_char};
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() {
+    const USAGE: &str = "usage: extract_prof DATA_DIR [REPEATS] [--distance | --stroke-stages]";
+    let usage = |why: &str| -> ! {
+        eprintln!("extract_prof: {why}\n{USAGE}");
+        std::process::exit(2);
+    };
     let mut args: Vec<String> = std::env::args().collect();
     let distance_only = args.iter().any(|a| a == "--distance");
     let stroke_stages = args.iter().any(|a| a == "--stroke-stages");
+    if distance_only && stroke_stages {
+        usage("--distance and --stroke-stages exclude each other");
+    }
     args.retain(|a| a != "--distance" && a != "--stroke-stages");
-    let Some(dir) = args.get(1) else {
-        eprintln!("usage: extract_prof DATA_DIR [REPEATS] [--distance]");
-        std::process::exit(2);
+    if let Some(bad) = args.iter().skip(1).find(|a| a.starts_with("--")) {
+        usage(&format!("unknown option {bad}"));
+    }
+    let Some(dir) = args.get(1) else { usage("no DATA_DIR") };
+    let repeats: usize = match args.get(2) {
+        None => 5,
+        Some(s) => match s.parse() {
+            Ok(n) if n > 0 => n,
+            _ => usage(&format!("REPEATS must be a positive whole number, got {s}")),
+        },
     };
-    let repeats: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
     let dir = Path::new(dir);
     let cfg = ExtractionConfig::default();
-    let chars = list_chars(dir).unwrap_or_default();
+    let chars = match list_chars(dir) {
+        Ok(c) if !c.is_empty() => c,
+        Ok(_) => usage(&format!("no characters in {}", dir.display())),
+        Err(e) => usage(&e.to_string()),
+    };
     let imgs: Vec<DynamicImage> = chars
         .iter()
         .filter_map(|&c| load_char(dir, c).ok())
@@ -138,7 +156,7 @@ fn time_stroke_stages(imgs: &[DynamicImage], cfg: &ExtractionConfig, repeats: us
         let (tr, _) = fastest(
             repeats,
             || (strokes.clone(), log.clone()),
-            |(s, mut log)| refine::refine(s, &input, &mut log),
+            |(s, mut log)| (refine::refine(s, &input, &mut log), log),
         );
         for (acc, t) in sum.iter_mut().zip([tg, tt, tc, to, tr]) {
             *acc += t;

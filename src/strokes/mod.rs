@@ -3,7 +3,7 @@
 //!
 //! Pipeline of [`extract_image`]: [`crate::glyph::prepare`] (binary, skeleton, distance at work
 //! size) → [`graph::SkeletonGraph`] (junction clusters merged, spurs pruned, small rings cut,
-//! corners split) → [`trace::trace`] (basic strokes, D = (v, h) by Table I) →
+//! corners split) → [`trace::trace`] (basic strokes, D = (v, h) by Table I, computed as the step) →
 //! [`connect::connect`] (折, hooks, dots; writing direction) → [`order::order`] (writing order)
 //! → [`refine::refine`] (stroke ends moved to where a writer's centre line ends).
 //! Every decision is recorded in [`Decision`]s. Output points are in the INPUT image's pixel

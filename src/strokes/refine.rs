@@ -328,8 +328,6 @@ fn extend(s: &mut Stroke, last: bool, t: [f64; 2], len: f64, input: &RefineInput
     true
 }
 
-/// Cuts `len` image px of arc length off an end (interpolating the new end point and width);
-/// nothing when the stroke is shorter than twice that plus 2 px.
 /// Whether `polyline_length(p) < limit`, summing only until the answer is known: the partial
 /// sums (the same additions in the same order) never decrease, so once one reaches `limit` the
 /// whole length does too.
@@ -344,6 +342,8 @@ fn shorter_than(p: &[[f64; 2]], limit: f64) -> bool {
     acc < limit
 }
 
+/// Cuts `len` image px of arc length off an end (interpolating the new end point and width);
+/// nothing when the stroke is shorter than twice that plus 2 px.
 fn trim(s: &mut Stroke, last: bool, len: f64) -> bool {
     if shorter_than(&s.points_px, 2.0 * len + 2.0) || s.width_px.len() != s.points_px.len() {
         return false;

@@ -397,3 +397,24 @@ fn a_small_glyph_is_smoothed_and_says_so() {
     let ex = extract_image(&large, &cfg).expect("large 十");
     assert!(ex.decisions.iter().all(|d| d.rule != "smooth_small"));
 }
+
+#[test]
+fn resample_step_measures_the_length_as_polyline_length_does() {
+    // Its cumulative sum is the same additions in the same order: the point count it picks is
+    // the one `polyline_length` gives, bit for bit, on random polylines (steps chosen near a
+    // rounding boundary as well as anywhere).
+    let mut rng = fastrand::Rng::with_seed(14);
+    for _ in 0..500 {
+        let n = rng.usize(2..40);
+        let p: Vec<[f64; 2]> = (0..n).map(|_| [rng.f64() * 200.0, rng.f64() * 200.0]).collect();
+        let vals: Vec<f64> = (0..n).map(|_| rng.f64() * 9.0).collect();
+        let len = polyline_length(&p);
+        for step in [0.5 + rng.f64() * 5.0, len / (rng.usize(1..30) as f64 + 0.5)] {
+            let (q, w) = resample_step(&p, &vals, step);
+            let want = ((len / step).round() as usize).max(1) + 1;
+            assert_eq!((q.len(), w.len()), (want, want), "len {len} step {step}");
+            // The ends are interpolated at arc 0 and at the length: kept to within rounding.
+            assert!(dist(q[0], p[0]) < 1e-9 && dist(q[want - 1], p[n - 1]) < 1e-9);
+        }
+    }
+}

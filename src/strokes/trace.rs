@@ -1,6 +1,8 @@
 //! Basic-stroke tracing, paper §III-A. From an unvisited end point (top-left first) the tracer
 //! walks the skeleton pixel by pixel, updating the direction vector D = (v, h) by Table I for
-//! every step (v > 0 down, h > 0 right). Where the skeleton branches it searches the neighbouring
+//! every step (v > 0 down, h > 0 right; Table I adds the unit step to D, so the update is
+//! computed as D += (dy, dx) by [`step_update`], tested equal to [`table_i`] of the neighbour
+//! for all eight). Where the skeleton branches it searches the neighbouring
 //! branches in the order of their alignment with D (Fig. 6: aligned first, never backwards) and
 //! takes the best one within [`ALIGN_MAX_DEG`] (at a corner also of the direction just before
 //! it, [`arrival_dir`]), consuming its pixels; so a trace crosses an
@@ -38,7 +40,8 @@ pub const fn table_i(x: usize) -> (i32, i32) {
     }
 }
 
-/// Which neighbour P_x (1..8) a unit step (dx, dy) reaches (y down); 0 if not a unit step.
+/// Which neighbour P_x (1..8) a unit step (dx, dy) reaches (y down); 0 if not a unit step. The
+/// reference [`step_update`] is tested against (`table_i(neighbour_index(dx, dy))`).
 pub const fn neighbour_index(dx: i32, dy: i32) -> usize {
     match (dx, dy) {
         (0, -1) => 1,
@@ -291,6 +294,7 @@ struct BranchMeasures {
     outer: Option<[f64; 2]>,
 }
 
+/// The measures of branch `e` leaving node `n` in one pass (see [`BranchMeasures`]).
 fn branch_measures(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize, outer: bool) -> BranchMeasures {
     let c = g.nodes[n].centre;
     let r0 = g.nodes[n].radius.max(1.0);
@@ -331,7 +335,8 @@ fn branch_measures(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize, outer: b
             k += 1;
         }
         if dq >= from && dq < to {
-            // The plain far line has no guard (a distance is never below 0).
+            // The plain far line has no guard (a distance is never below 0 nor NaN: node centres are
+            // finite).
             take(&mut far, q);
             if outer && (guard == 0.0 || d(q, other.centre) >= guard) {
                 take(&mut out, q);
