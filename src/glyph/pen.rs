@@ -202,13 +202,18 @@ pub fn erosion_px(pen: &PenWidth, low2: f64, work_px: f64) -> f64 {
     {
         return 0.0;
     }
-    let excess = pen.excess_px();
-    let e = if excess >= THICK_EXCESS_FRAC * work_px {
-        excess.round()
+    let e = if erodes_by_excess(pen, work_px) {
+        pen.excess_px().round()
     } else {
         (pen.end_radius_px - USUAL_END_RADIUS_FRAC * work_px).floor()
     };
     e.min((low2 - KEEP_RADIUS_PX).floor()).max(0.0)
+}
+
+/// Whether a thick pen's erosion ([`erosion_px`]) is its excess width: that excess reaches
+/// [`THICK_EXCESS_FRAC`] of the work size `work_px`.
+fn erodes_by_excess(pen: &PenWidth, work_px: f64) -> bool {
+    pen.excess_px() >= THICK_EXCESS_FRAC * work_px
 }
 
 /// The dilation (whole px) for a glyph measured as `pen` at work size `work_px`: 0 unless its
@@ -324,7 +329,7 @@ pub(super) fn normalise_at(
     let grow = if e > 0.0 { 0.0 } else { dilation_px(&pen, work_px) };
     let b = if e > 0.0 {
         pen.eroded_px = e;
-        pen.eroded_by_excess = pen.excess_px() >= THICK_EXCESS_FRAC * work_px;
+        pen.eroded_by_excess = erodes_by_excess(&pen, work_px);
         erode(&binary, &distance, e)
     } else if grow > 0.0 {
         pen.dilated_px = grow;

@@ -124,15 +124,20 @@ pub struct SkeletonGraph {
     pub neck_ends: Vec<usize>,
 }
 
-fn at(d: &[f32], w: usize, p: [i32; 2]) -> f64 {
+/// The half width `d` holds at pixel `p` of a `w` px wide work image, work px.
+pub(super) fn at(d: &[f32], w: usize, p: [i32; 2]) -> f64 {
     d[p[1] as usize * w + p[0] as usize] as f64
+}
+
+/// Length of one step of an 8-connected chain, from `a` to its neighbour `b`: √2 diagonally,
+/// else 1, px.
+pub fn step_length(a: [i32; 2], b: [i32; 2]) -> f64 {
+    if a[0] != b[0] && a[1] != b[1] { std::f64::consts::SQRT_2 } else { 1.0 }
 }
 
 /// Pixel chain length (sum of steps), px.
 pub fn chain_length(p: &[[i32; 2]]) -> f64 {
-    p.windows(2)
-        .map(|w| if w[0][0] != w[1][0] && w[0][1] != w[1][1] { std::f64::consts::SQRT_2 } else { 1.0 })
-        .sum()
+    p.windows(2).map(|w| step_length(w[0], w[1])).sum()
 }
 
 /// 8-connected steps from `a` to `b` (excluding `a`, including `b`).

@@ -282,49 +282,45 @@ pub fn smooth_decision(g: &glyph::Glyph) -> Option<Decision> {
 /// dilation in input image px.
 pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     let p = g.pen;
-    let scale = g.upright_from_work.scale;
-    if p.dilated_px > 0.0 {
-        let by_px = p.dilated_px;
-        return Some(
-            Decision::new(
-                Stage::Prepare,
-                "thin_pen",
-                Vec::new(),
-                crate::lazy_text!(
-                    "the stroke ends are {:.1} px half wide and the thinnest tenth of the skeleton {:.1} px \
-                     (work px; a thin pen): the ink was dilated by {by_px:.0} px before thinning, so that \
-                     corners, hooks and widths thin as with the usual pen (widths are reported for the ink \
-                     as written)",
-                    p.end_radius_px,
-                    p.low_radius_px
-                ),
-            )
-            .distance(by_px * scale),
-        );
-    }
-    if p.eroded_px <= 0.0 {
+    let (rule, done, by_px, kept) = if p.dilated_px > 0.0 {
+        ("thin_pen", "dilated", p.dilated_px, "corners, hooks and widths")
+    } else if p.eroded_px > 0.0 {
+        ("thick_pen", "eroded", p.eroded_px, "junctions, corners and overshoots")
+    } else {
         return None;
-    }
-    let by_px = p.eroded_px;
-    let (end, low, excess) = (p.end_radius_px, p.low_radius_px, p.excess_px());
-    let text = if p.eroded_by_excess {
-        crate::lazy_text!(
-            "the stroke ends are {end:.1} px half wide and the thinnest tenth of the skeleton {low:.1} px, \
-             and the ink is {excess:.1} px wider on each side than the usual pen's for a skeleton this long \
-             with this many line ends (work px; a thick pen): the ink was eroded by {by_px:.0} px \
-             before thinning, so that junctions, corners and overshoots thin as with the usual pen \
-             (widths are reported for the ink as written)"
+    };
+    let (end, low, excess, thin, by_excess) =
+        (p.end_radius_px, p.low_radius_px, p.excess_px(), p.dilated_px > 0.0, p.eroded_by_excess);
+    // A thick pen's erosion is its excess width, or else its ends' excess (then said so).
+    let how = if thin || by_excess {
+        ""
+    } else {
+        ", the ends' excess over the usual 3.5 px per 256 px of work size,"
+    };
+    let text = crate::lazy_text!(
+        "the stroke ends are {end:.1} px half wide and the thinnest tenth of the skeleton {low:.1} px{}: \
+         the ink was {done} by {by_px:.0} px{how} before thinning, so that {kept} thin as with the usual pen \
+         (widths are reported for the ink as written)",
+        pen_kind(thin, by_excess, excess)
+    );
+    Some(Decision::new(Stage::Prepare, rule, Vec::new(), text).distance(by_px * g.upright_from_work.scale))
+}
+
+/// The clause of [`pen_decision`]'s sentence that names the pen: thin, thick by `excess_px`
+/// (work px) over the usual width for its skeleton, or thick at its ends only.
+fn pen_kind(thin: bool, by_excess: bool, excess_px: f64) -> String {
+    if thin {
+        " (work px; a thin pen)".into()
+    } else if by_excess {
+        format!(
+            ", and the ink is {excess_px:.1} px wider on each side than the usual pen's for a skeleton this long \
+             with this many line ends (work px; a thick pen)"
         )
     } else {
-        crate::lazy_text!(
-            "the stroke ends are {end:.1} px half wide and the thinnest tenth of the skeleton {low:.1} px \
-             (work px; a thick pen at its ends, its body {excess:.1} px from the usual pen's for a skeleton \
-             this long): the ink was eroded by {by_px:.0} px, the ends' excess over the usual 3.5 px per \
-             256 px of work size, before thinning, so that junctions, corners and overshoots thin as with \
-             the usual pen (widths are reported for the ink as written)"
+        format!(
+            " (work px; a thick pen at its ends, its body {excess_px:.1} px from the usual pen's for a skeleton this long)"
         )
-    };
-    Some(Decision::new(Stage::Prepare, "thick_pen", Vec::new(), text).distance(by_px * scale))
+    }
 }
 
 /// Adds `add_px` (input image px: twice the pen erosion, or minus twice the pen dilation) to

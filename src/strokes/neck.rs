@@ -8,7 +8,7 @@
 //! corner split's serif zone) treat them as any other line end. Coordinates: work px.
 
 use super::decision::{Decision, Stage};
-use super::graph::{NodeKind, SkeletonGraph};
+use super::graph::{NodeKind, SkeletonGraph, at, step_length};
 use crate::lazy_text;
 
 /// A local minimum of the half width along one skeleton edge.
@@ -41,7 +41,7 @@ impl Neck {
 pub fn edge_profile(g: &SkeletonGraph, dist: &[f32], e: usize) -> Vec<f64> {
     let ed = &g.edges[e];
     let w = g.work_width;
-    let mut r: Vec<f64> = ed.pixels.iter().map(|p| dist[p[1] as usize * w + p[0] as usize] as f64).collect();
+    let mut r: Vec<f64> = ed.pixels.iter().map(|&p| at(dist, w, p)).collect();
     let n = r.len();
     if n > 0 && g.nodes[ed.a].kind == NodeKind::Junction {
         r[0] = r[0].max(g.nodes[ed.a].radius);
@@ -114,26 +114,23 @@ fn may_have_neck(g: &SkeletonGraph, dist: &[f32], e: usize, max_ratio: f64) -> O
         return None;
     }
     let w = g.work_width;
-    let at = |p: [i32; 2]| dist[p[1] as usize * w + p[0] as usize] as f64;
     let end = |node: usize, p: [i32; 2]| {
-        let v = at(p);
+        let v = at(dist, w, p);
         if g.nodes[node].kind == NodeKind::Junction { v.max(g.nodes[node].radius) } else { v }
     };
     let (mut widest, mut narrowest) =
         (end(ed.a, ed.pixels[0]).max(end(ed.b, ed.pixels[n - 1])), f64::INFINITY);
     for &p in &ed.pixels[1..n - 1] {
-        let v = at(p);
+        let v = at(dist, w, p);
         widest = widest.max(v);
         narrowest = narrowest.min(v);
     }
     (narrowest < max_ratio * widest).then_some(widest)
 }
 
-/// Length of each step of an 8-connected chain (1 or √2), px.
+/// Length of each step of an 8-connected chain ([`step_length`]), px.
 fn step_lengths(p: &[[i32; 2]]) -> Vec<f64> {
-    p.windows(2)
-        .map(|w| if w[0][0] != w[1][0] && w[0][1] != w[1][1] { std::f64::consts::SQRT_2 } else { 1.0 })
-        .collect()
+    p.windows(2).map(|w| step_length(w[0], w[1])).collect()
 }
 
 /// Every neck of the graph's live edges (see [`edge_necks`]).

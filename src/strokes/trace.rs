@@ -1038,7 +1038,7 @@ fn leave_dir(g: &SkeletonGraph, e: usize, n: usize) -> [f64; 2] {
     let mut target = p.last();
     for k in 1..p.len() {
         let (a, b) = (p.at(k - 1), p.at(k));
-        acc += if a[0] != b[0] && a[1] != b[1] { std::f64::consts::SQRT_2 } else { 1.0 };
+        acc += super::graph::step_length(a, b);
         if acc >= reach {
             target = b;
             break;
