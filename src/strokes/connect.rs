@@ -1196,6 +1196,31 @@ fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
     (p, w)
 }
 
+/// The points and widths (input image px) of the pieces of `chain` joined in order, each piece
+/// read reversed where its reference says so (`piece_points`, read in place), a point that
+/// repeats the previous one (a shared joint pixel) kept once.
+fn chain_points(basics: &[BasicStroke], chain: &[BasicRef]) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let mut pts: Vec<[f64; 2]> = Vec::new();
+    let mut wid: Vec<f64> = Vec::new();
+    for r in chain {
+        let b = &basics[r.basic];
+        let (np, nw) = (b.points_px.len(), b.width_px.len());
+        for i in 0..np.min(nw) {
+            let (q, v) = if r.reversed {
+                (b.points_px[np - 1 - i], b.width_px[nw - 1 - i])
+            } else {
+                (b.points_px[i], b.width_px[i])
+            };
+            if pts.last().is_some_and(|&l| dist(l, q) < 1e-9) {
+                continue;
+            }
+            pts.push(q);
+            wid.push(v);
+        }
+    }
+    (pts, wid)
+}
+
 /// [`piece_direction`] (or, `for_stroke`, [`stroke_piece_direction`]) of basic stroke `b` run
 /// reversed if `reversed`, measured in work px (its points and widths are input image px, and
 /// the rules' lengths are work px); None for a piece of fewer than two points.
@@ -1340,25 +1365,7 @@ fn orient(
         }
         turns.reverse();
     }
-    let mut pts: Vec<[f64; 2]> = Vec::new();
-    let mut wid: Vec<f64> = Vec::new();
-    for r in &chain {
-        // `piece_points(b, r.reversed)`, read in place.
-        let b = &basics[r.basic];
-        let (np, nw) = (b.points_px.len(), b.width_px.len());
-        for i in 0..np.min(nw) {
-            let (q, v) = if r.reversed {
-                (b.points_px[np - 1 - i], b.width_px[nw - 1 - i])
-            } else {
-                (b.points_px[i], b.width_px[i])
-            };
-            if pts.last().is_some_and(|&l| dist(l, q) < 1e-9) {
-                continue;
-            }
-            pts.push(q);
-            wid.push(v);
-        }
-    }
+    let (pts, wid) = chain_points(basics, &chain);
     let (points_px, width_px) = if pts.len() >= 2 { resample_step(&pts, &wid, 1.0) } else { (pts, wid) };
     let len: f64 = chain.iter().map(|r| basics[r.basic].length).sum();
     let kind = if chain.len() == 1 {
@@ -1407,6 +1414,82 @@ mod tests {
         Some(if for_stroke { stroke_piece_direction(a, z, wa, wz) } else { piece_direction(a, z, wa, wz) })
     }
 
+    /// A basic stroke of `n` pixels (a random 8-connected walk from `start`, work px) with
+    /// random widths, its points and widths in input image px at `scale` image px per work px.
+    fn random_piece(rng: &mut fastrand::Rng, n: usize, start: [i32; 2], scale: f64) -> BasicStroke {
+        let [mut x, mut y] = start;
+        let mut pixels = Vec::new();
+        for _ in 0..n {
+            pixels.push([x, y]);
+            x += rng.i32(-1..=1);
+            y += rng.i32(-1..=1);
+        }
+        BasicStroke {
+            id: 0,
+            points_px: pixels.iter().map(|p| [p[0] as f64 * scale, p[1] as f64 * scale]).collect(),
+            width_px: (0..n).map(|_| (1.0 + 12.0 * rng.f64()) * scale).collect(),
+            d_history: vec![[0, 0]; n],
+            start_node: 0,
+            end_node: 1,
+            stop: crate::strokes::trace::StopReason::EndPoint,
+            start_edge: 0,
+            end_edge: 0,
+            start_partner: None,
+            end_partner: None,
+            length: crate::strokes::graph::chain_length(&pixels),
+            pixels,
+        }
+    }
+
+    #[test]
+    fn chain_points_read_in_place_match_the_reversed_copies() {
+        let mut rng = fastrand::Rng::with_seed(5);
+        let mut joints = 0;
+        for _ in 0..300 {
+            // Pieces that meet end to end (the joint pixel shared, as the tracer leaves them),
+            // of random lengths (one-pixel dots too) and random reading directions.
+            let scale = 0.5 + rng.f64();
+            let mut basics: Vec<BasicStroke> = Vec::new();
+            let mut chain: Vec<BasicRef> = Vec::new();
+            let mut at = [rng.i32(0..200), rng.i32(0..200)];
+            for i in 0..rng.usize(1..5) {
+                let n = rng.usize(1..25);
+                let mut b = random_piece(&mut rng, n, at, scale);
+                at = b.pixels[b.pixels.len() - 1];
+                let reversed = rng.bool();
+                if reversed {
+                    // Stored the other way round, so that the chain reads it backwards.
+                    b.points_px.reverse();
+                    b.width_px.reverse();
+                }
+                if rng.u8(0..8) == 0 {
+                    b.width_px.pop(); // a width list one short: both read up to the shorter
+                }
+                basics.push(b);
+                chain.push(BasicRef { basic: i, reversed });
+                joints += i.min(1);
+            }
+            let (mut want_p, mut want_w): (Vec<[f64; 2]>, Vec<f64>) = (Vec::new(), Vec::new());
+            for r in &chain {
+                let (p, w) = piece_points(&basics[r.basic], r.reversed);
+                for (q, v) in p.into_iter().zip(w) {
+                    if want_p.last().is_some_and(|&l| dist(l, q) < 1e-9) {
+                        continue;
+                    }
+                    want_p.push(q);
+                    want_w.push(v);
+                }
+            }
+            let (got_p, got_w) = chain_points(&basics, &chain);
+            assert_eq!(got_p, want_p);
+            assert_eq!(
+                got_w.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                want_w.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
+        }
+        assert!(joints > 200, "the test must see joints ({joints})");
+    }
+
     #[test]
     fn reversed_mean_widths_and_piece_rules_match_the_reversed_copy() {
         let mut rng = fastrand::Rng::with_seed(3);
@@ -1419,30 +1502,8 @@ mod tests {
         }
         // Pieces of random shapes and widths (a dot of one pixel too), every way round.
         for k in 0..400 {
-            let n = 1 + k % 30;
-            let (mut x, mut y) = (rng.i32(0..200), rng.i32(0..200));
-            let mut pixels = Vec::new();
-            for _ in 0..n {
-                pixels.push([x, y]);
-                x += rng.i32(-1..=1);
-                y += rng.i32(-1..=1);
-            }
-            let scale = 0.5 + rng.f64();
-            let b = BasicStroke {
-                id: 0,
-                points_px: pixels.iter().map(|p| [p[0] as f64 * scale, p[1] as f64 * scale]).collect(),
-                width_px: (0..n).map(|_| (1.0 + 12.0 * rng.f64()) * scale).collect(),
-                d_history: vec![[0, 0]; n],
-                start_node: 0,
-                end_node: 1,
-                stop: crate::strokes::trace::StopReason::EndPoint,
-                start_edge: 0,
-                end_edge: 0,
-                start_partner: None,
-                end_partner: None,
-                length: crate::strokes::graph::chain_length(&pixels),
-                pixels,
-            };
+            let (start, scale) = ([rng.i32(0..200), rng.i32(0..200)], 0.5 + rng.f64());
+            let b = random_piece(&mut rng, 1 + k % 30, start, scale);
             for (reversed, for_stroke) in [(false, false), (true, false), (false, true), (true, true)] {
                 assert_eq!(
                     piece_rule(&b, reversed, for_stroke),

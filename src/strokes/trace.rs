@@ -1593,6 +1593,54 @@ mod tests {
         assert!(junctions > 50, "the test must see junctions ({junctions})");
     }
 
+    /// `far_dir` as it was before its single pass: the window's pixels collected, then the line
+    /// from the first to the last of them.
+    fn far_dir_collected(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Option<[f64; 2]> {
+        let c = g.nodes[n].centre;
+        let r0 = g.nodes[n].radius.max(1.0);
+        let span = (2.0 * g.median_radius).max(4.0);
+        let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
+        let other = &g.nodes[g.other(e, n)];
+        let guard = if guard_other && matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
+            other.radius.max(1.0) + span
+        } else {
+            0.0
+        };
+        let d =
+            |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+        let window: Vec<[i32; 2]> = g
+            .oriented(e, n)
+            .into_iter()
+            .filter(|&q| d(q, c) >= from && d(q, c) < to && d(q, other.centre) >= guard)
+            .collect();
+        if window.len() < 3 {
+            return None;
+        }
+        let (a, b) = (window[0], window[window.len() - 1]);
+        Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
+    }
+
+    #[test]
+    fn the_far_line_in_one_pass_matches_the_collected_window() {
+        let (mut branches, mut lines) = (0, 0);
+        for (g, _) in random_graphs(40) {
+            for (n, node) in g.nodes.iter().enumerate() {
+                if !node.alive || node.kind != NodeKind::Junction {
+                    continue;
+                }
+                for &e in node.edges.iter().filter(|&&e| g.edges[e].alive && g.edges[e].a != g.edges[e].b) {
+                    for guard in [false, true] {
+                        let want = far_dir_collected(&g, e, n, guard);
+                        assert_eq!(far_dir(&g, e, n, guard), want);
+                        branches += 1;
+                        lines += usize::from(want.is_some());
+                    }
+                }
+            }
+        }
+        assert!(lines > 50 && lines < branches, "both outcomes must be seen ({lines} of {branches})");
+    }
+
     #[test]
     fn the_step_update_is_table_i_of_the_neighbour() {
         for dx in -3..=3 {
