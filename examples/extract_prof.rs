@@ -116,7 +116,6 @@ fn fastest<I, O>(repeats: usize, make: impl Fn() -> I, f: impl Fn(I) -> O) -> (f
 
 /// `--stroke-stages`: the fastest of `repeats` runs of each stroke stage per glyph, summed.
 fn time_stroke_stages(imgs: &[DynamicImage], cfg: &ExtractionConfig, repeats: usize) {
-    use scribe::strokes::graph::SkeletonGraph;
     use scribe::strokes::{connect, order, refine, refine_input, trace};
     let mut sum = [0.0f64; 5];
     let mut n = 0usize;
@@ -129,8 +128,7 @@ fn time_stroke_stages(imgs: &[DynamicImage], cfg: &ExtractionConfig, repeats: us
             repeats,
             || log0.clone(),
             |mut log| {
-                let gr =
-                    SkeletonGraph::build_with_ink(&g.skeleton, &g.skeleton_ink, &g.distance, cfg, &mut log);
+                let gr = scribe::strokes::build_graph(&g, cfg, &mut log);
                 (gr, log)
             },
         );

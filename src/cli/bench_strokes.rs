@@ -23,7 +23,6 @@ use crate::glyph::{self, PrepareTimes, lap};
 use crate::profile::ExtractionConfig;
 use crate::strokes::degrade::{change_weight, scan_like};
 use crate::strokes::font::GlyphFont;
-use crate::strokes::graph::SkeletonGraph;
 use crate::strokes::reference::{list_chars, load_char, render_char_rotated, rotate_px};
 use crate::strokes::score::{CharScore, Summary, score_char, summarize};
 use crate::strokes::{connect, order, refine, trace};
@@ -154,7 +153,7 @@ impl StageTimes {
         };
         let mut t = Instant::now();
         let mut log = vec![crate::strokes::deskew_decision(&g)];
-        let graph = SkeletonGraph::build_with_ink(&g.skeleton, &g.skeleton_ink, &g.distance, cfg, &mut log);
+        let graph = crate::strokes::build_graph(&g, cfg, &mut log);
         self.graph_s += lap(&mut t);
         let mut basics = trace::trace(&graph, &g.distance, &g.upright_from_work, &mut log);
         self.trace_s += lap(&mut t);

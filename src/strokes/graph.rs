@@ -122,6 +122,11 @@ pub struct SkeletonGraph {
     /// Line ends made by cutting the skeleton at a neck where two strokes touch
     /// ([`super::neck::cut_necks`]): the stroke ends there against the other, not at an ink tip.
     pub neck_ends: Vec<usize>,
+    /// Whether the glyph's ink is wider than the usual pen for its skeleton by at least
+    /// [`super::trace::TAPER_MIN_EXCESS_FRAC`] of the work size (set by
+    /// [`super::build_graph`]; false by default): only then is a branch that narrows into a
+    /// junction taken for a stroke's end touching another (`taper_touch`).
+    pub thick_ink: bool,
 }
 
 /// The half width `d` holds at pixel `p` of a `w` px wide work image, work px.

@@ -189,8 +189,7 @@ pub fn extract_glyph(
     let mut decisions = vec![deskew_decision(g)];
     decisions.extend(smooth_decision(g));
     decisions.extend(pen_decision(g));
-    let graph =
-        graph::SkeletonGraph::build_with_ink(&g.skeleton, &g.skeleton_ink, &g.distance, cfg, &mut decisions);
+    let graph = build_graph(g, cfg, &mut decisions);
     // Tracing, connection and order run in the upright frame (their direction classes are
     // absolute); the points go back to the input image's frame at the end.
     let mut basics = trace::trace(&graph, &g.distance, &g.upright_from_work, &mut decisions);
@@ -213,6 +212,20 @@ pub fn extract_glyph(
         binary: images.then(|| g.binary.to_gray()),
         skeleton: images.then(|| g.skeleton.to_gray()),
     })
+}
+
+/// The skeleton graph of a prepared glyph ([`graph::SkeletonGraph::build_with_ink`]), told
+/// whether the glyph's ink is thicker than the usual pen's ([`graph::SkeletonGraph::thick_ink`]:
+/// its [`glyph::pen::PenWidth::excess_px`] at least [`trace::TAPER_MIN_EXCESS_FRAC`] of the work
+/// size).
+pub fn build_graph(
+    g: &glyph::Glyph,
+    cfg: &ExtractionConfig,
+    log: &mut Vec<Decision>,
+) -> graph::SkeletonGraph {
+    let mut graph = graph::SkeletonGraph::build_with_ink(&g.skeleton, &g.skeleton_ink, &g.distance, cfg, log);
+    graph.thick_ink = g.pen.excess_px() >= trace::TAPER_MIN_EXCESS_FRAC * cfg.work_size_px as f64;
+    graph
 }
 
 /// What [`refine::refine`] needs from a prepared glyph and its traced graph (strokes in the

@@ -205,6 +205,61 @@ pub fn branch_near_width(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) ->
     (k > 0).then(|| sum / k as f64)
 }
 
+/// A branch whose half width where it leaves a junction is under this fraction of its widest
+/// further out is a stroke's end touching the junction's stroke, not a stroke running on through
+/// it (a thicker pen joins a tapering or rounded end to the stroke beside it: 豕's 撇 tips, 洼's
+/// lower 竖 under the 横 it touches): such a branch pairs with no other (`taper_touch`).
+/// Chosen from the pairings of the 801 at 0, +1 and +2 px, labelled by the reference stroke
+/// under each branch, before the rule was run: the smaller ratio of a pair's two branches is
+/// under 0.55 for 22 / 7 / 5 of about 5400 pairs of one stroke (0.4 / 0.13 / 0.09 %) and for 3 /
+/// 12 / 22 of the 12 / 62 / 138 pairs of two strokes at a gap the thicker pen closed.
+pub const TAPER_MAX_RATIO: f64 = 0.55;
+
+/// The rule reads a glyph only when its ink is at least this much (fraction of the work size:
+/// 0.5 px per 256 px) wider on each side than the usual pen for its skeleton
+/// ([`crate::glyph::pen::PenWidth::excess_px`]): with the usual pen a branch narrowing into a
+/// junction is as the font drew it (馬's foot, 酉's corner), and the rule cost the clean 801 as
+/// many characters as it won. Set before the rule was run on it, where the clean and the +1 px
+/// excesses cross (the 801: mean 0.00, sd 0.42 px as drawn, 1.04 / 0.46 px at +1 px): 11 % of
+/// the clean glyphs (10 % of the 8773 unseen) are over it, 11 % of the +1 px glyphs and 1 % of
+/// the +2 px ones under it.
+pub const TAPER_MIN_EXCESS_FRAC: f64 = 0.5 / 256.0;
+
+/// Where [`branch_taper`] reads the widths further out: at these multiples of the span (a
+/// stroke width, two median half widths, at least 4 px) beyond the junction's radius.
+const TAPER_FAR_SPANS: [f64; 4] = [0.5, 1.0, 1.5, 2.0];
+
+/// The half width of branch `e` where it leaves junction `n` (its first pixel at the node's
+/// radius from the centre) over the largest of the half widths further out
+/// ([`TAPER_FAR_SPANS`]; each read at the first pixel that far from the centre, and only where
+/// that distance is at least one median half width short of the branch's chain length, so that
+/// the next node's blob is not read); None with fewer than two such reads. `dist`: half widths
+/// of the work image.
+pub fn branch_taper(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) -> Option<f64> {
+    let p = Branch::of(g, e, n);
+    if p.len() == 0 {
+        return None;
+    }
+    let c = g.nodes[n].centre;
+    let r0 = g.nodes[n].radius.max(1.0);
+    let span = (2.0 * g.median_radius).max(4.0);
+    let len = chain_length(p.px);
+    let w = g.work_width;
+    let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let last = p.last();
+    let pick = |rr: f64| p.iter().find(|&q| d(q) >= rr).unwrap_or(last);
+    let at = |q: [i32; 2]| dist.get(q[1] as usize * w + q[0] as usize).copied().unwrap_or(0.0) as f64;
+    let (mut widest, mut reads) = (0.0f64, 0usize);
+    for f in TAPER_FAR_SPANS {
+        let rr = r0 + f * span;
+        if rr < len - g.median_radius {
+            widest = widest.max(at(pick(rr)));
+            reads += 1;
+        }
+    }
+    (reads >= 2 && widest > 0.0).then(|| at(pick(r0)) / widest)
+}
+
 /// How much wider (work px) the lower of two branches is than the upper one, if they are a
 /// stroke ending at a junction and another starting there with an entry knob: `da` is the
 /// first branch's direction leaving the junction (work px, y down), `wa`, `wb` the two near
@@ -459,6 +514,21 @@ pub struct PieThenDown {
     pub dev_deg: f64,
 }
 
+/// A pair of branches [`junction_pairs`] kept apart as a stroke's end touching
+/// ([`TAPER_MAX_RATIO`]): junction, the two edges (the tapering one first), its width ratio and
+/// the pair's deviation from straight on (degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaperTouch {
+    /// Junction node.
+    pub node: usize,
+    /// The tapering branch's edge and the other's.
+    pub edges: [usize; 2],
+    /// The tapering branch's [`branch_taper`] ratio.
+    pub ratio: f64,
+    /// Deviation from straight on, degrees.
+    pub dev_deg: f64,
+}
+
 /// A pair of branches that [`junction_pairs`] paired by their outer lines
 /// ([`OUTER_PAIR_BRANCHES`]) and the near lines alone would not have: junction, the two edges
 /// and their deviations from straight on near the junction and further out (degrees).
@@ -601,6 +671,8 @@ pub struct Pairing {
     pub feet: Vec<CornerFoot>,
     /// Pairs kept apart as a 撇 arriving and a 竖 leaving ([`pie_then_down_pair`]).
     pub pie_downs: Vec<PieThenDown>,
+    /// Pairs kept apart as a stroke's end touching ([`TAPER_MAX_RATIO`]).
+    pub tapers: Vec<TaperTouch>,
 }
 
 /// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, those it made
@@ -613,6 +685,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut outers = Vec::new();
     let mut feet = Vec::new();
     let mut pie_downs = Vec::new();
+    let mut tapers = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -634,10 +707,18 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         let far: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.far).collect();
         let outer: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.outer).collect();
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
+        let taper: Vec<Option<f64>> = br
+            .iter()
+            .map(|&e| {
+                if g.thick_ink { branch_taper(g, dist, e, n).filter(|&r| r < TAPER_MAX_RATIO) } else { None }
+            })
+            .collect();
         let mut dev = vec![vec![f64::INFINITY; k]; k];
         // The deviation the pairs are ranked by (the near one, or the outer one if straighter).
         let mut rank = vec![vec![f64::INFINITY; k]; k];
         let mut outer_dev = vec![vec![f64::INFINITY; k]; k];
+        // Pairs with a tapering branch (branch indices into `br`, not edges, until kept).
+        let mut held: Vec<TaperTouch> = Vec::new();
         // Each unordered pair once (i < j); its deviation is stored both ways.
         for i in 0..k {
             for j in i + 1..k {
@@ -691,6 +772,11 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                         outer_dev[j][i] = o;
                         rank[i][j] = d.min(o);
                         rank[j][i] = d.min(o);
+                        if let Some((t, o, ratio)) = tapered_pair(&taper, i, j)
+                            && d < PAIR_MAX_DEG
+                        {
+                            held.push(TaperTouch { node: n, edges: [t, o], ratio, dev_deg: d });
+                        }
                     }
                 }
             }
@@ -704,6 +790,10 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                 row[t] = f64::INFINITY;
             }
             feet.push(f);
+        }
+        if !held.is_empty() {
+            (dev, rank) = without_tapered(&dev, &rank, &held);
+            tapers.extend(held.iter().map(|h| TaperTouch { edges: [br[h.edges[0]], br[h.edges[1]]], ..*h }));
         }
         let mate = straightest_pairs(&dev, &rank);
         if k == OUTER_PAIR_BRANCHES {
@@ -721,7 +811,36 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs }
+    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs, tapers }
+}
+
+/// The deviations `dev` and ranks `rank` of a junction's pairs with the `held` pairs (a tapering
+/// branch and another, by branch index) made impossible.
+fn without_tapered(
+    dev: &[Vec<f64>],
+    rank: &[Vec<f64>],
+    held: &[TaperTouch],
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let (mut dev_t, mut rank_t) = (dev.to_vec(), rank.to_vec());
+    for h in held {
+        let [a, b] = h.edges;
+        for m in [&mut dev_t, &mut rank_t] {
+            m[a][b] = f64::INFINITY;
+            m[b][a] = f64::INFINITY;
+        }
+    }
+    (dev_t, rank_t)
+}
+
+/// The tapering branch of pair `i`, `j` (the narrower one if both taper), the other and its
+/// ratio; None if neither tapers (`taper`: each branch's ratio under [`TAPER_MAX_RATIO`]).
+fn tapered_pair(taper: &[Option<f64>], i: usize, j: usize) -> Option<(usize, usize, f64)> {
+    match (taper[i], taper[j]) {
+        (Some(a), Some(b)) if b < a => Some((j, i, b)),
+        (Some(a), _) => Some((i, j, a)),
+        (None, Some(b)) => Some((j, i, b)),
+        (None, None) => None,
+    }
 }
 
 /// Whether a branch's pixel chain is at least [`ENTRY_MIN_BRANCH_PX`] long ([`chain_length`]),
@@ -939,8 +1058,9 @@ pub struct BasicStroke {
 /// of turning strokes ([`CornerFoot`]), which are left out.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs } = pairing(g, dist);
+    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs, tapers } = pairing(g, dist);
     log_knobs(g, &knobs, t, log);
+    log_tapers(g, &tapers, t, log);
     log_pie_downs(g, &pie_downs, t, log);
     log_shared_knobs(g, &shared, t, log);
     log_bends(g, &bends, t, log);
@@ -1151,6 +1271,25 @@ fn log_pie_downs(g: &SkeletonGraph, pie_downs: &[PieThenDown], t: &Similarity, l
                 "pie_then_down_pair",
                 lazy_text!(
                     "junction N{node}: the branch above arrives as a 撇 and the one below leaves downwards as a 竖, {dev:.0}° off straight: no stroke turns from a 撇 into a 竖, so they are not paired"
+                ),
+            )
+            .angle(p.dev_deg),
+        );
+    }
+}
+
+/// Records every pair of branches kept apart as a stroke's end touching.
+fn log_tapers(g: &SkeletonGraph, tapers: &[TaperTouch], t: &Similarity, log: &mut Vec<Decision>) {
+    for p in tapers {
+        let (node, dev, pct, e) = (p.node, p.dev_deg, 100.0 * p.ratio, p.edges[0]);
+        log.push(
+            junction_decision(
+                g,
+                p.node,
+                t,
+                "taper_touch",
+                lazy_text!(
+                    "junction N{node}: branch E{e} is only {pct:.0} % as wide where it leaves the junction as further out, a stroke's end that touches the stroke there rather than one running through: not paired with the branch {dev:.0}° off straight"
                 ),
             )
             .angle(p.dev_deg),
@@ -1702,6 +1841,77 @@ mod tests {
         far_only[0][2] = PAIR_MAX_DEG + 5.0;
         far_only[2][0] = PAIR_MAX_DEG + 5.0;
         assert_eq!(straightest_pairs(&far_only, &rank)[0], Some(1));
+    }
+
+    /// A junction at (50, 50) with four straight 40 px branches (right, left, up, down; half
+    /// width 6 px, the junction's radius 6 px), the lower one only `foot` px half wide up to
+    /// 8 px from the centre: a 竖 whose end touches the 横 from below when `foot` is small.
+    fn cross_with_foot(foot: f32, thick_ink: bool) -> (SkeletonGraph, Vec<f32>) {
+        let w = 100usize;
+        let mut g = SkeletonGraph { work_width: w, median_radius: 6.0, thick_ink, ..Default::default() };
+        let mut dist = vec![0.0f32; w * w];
+        dist[50 * w + 50] = 6.0;
+        g.nodes.push(crate::strokes::graph::Node {
+            kind: NodeKind::Junction,
+            pixels: vec![[50, 50]],
+            centre: [50.0, 50.0],
+            radius: 6.0,
+            edges: vec![0, 1, 2, 3],
+            alive: true,
+        });
+        for (e, (dx, dy)) in [(1, 0), (-1, 0), (0, -1), (0, 1)].into_iter().enumerate() {
+            let pixels: Vec<[i32; 2]> = (1..=40).map(|k| [50 + dx * k, 50 + dy * k]).collect();
+            for (k, p) in pixels.iter().enumerate() {
+                dist[p[1] as usize * w + p[0] as usize] = if dy == 1 && k < 8 { foot } else { 6.0 };
+            }
+            let end = *pixels.last().unwrap_or(&[50, 50]);
+            g.nodes.push(crate::strokes::graph::Node {
+                kind: NodeKind::End,
+                pixels: vec![end],
+                centre: [end[0] as f64, end[1] as f64],
+                radius: 6.0,
+                edges: vec![e],
+                alive: true,
+            });
+            g.edges.push(crate::strokes::graph::Edge { a: 0, b: e + 1, pixels, alive: true });
+        }
+        (g, dist)
+    }
+
+    fn mate_of(p: &Pairing, e: usize) -> Option<usize> {
+        p.pairs[0].iter().find(|b| b.0 == e).and_then(|b| b.1.map(|m| m.0))
+    }
+
+    #[test]
+    fn a_branch_narrowing_into_a_junction_of_thick_ink_pairs_with_none() {
+        // The lower branch is 2.5 of 6 px half wide where it leaves the junction: a stroke's end
+        // touching the 横, not a 竖 crossing it.
+        let (g, dist) = cross_with_foot(2.5, true);
+        let ratio = branch_taper(&g, &dist, 3, 0).unwrap_or(f64::NAN);
+        assert!((ratio - 2.5 / 6.0).abs() < 1e-9, "{ratio}");
+        assert_eq!(branch_taper(&g, &dist, 2, 0), Some(1.0));
+        let p = pairing(&g, &dist);
+        assert_eq!(mate_of(&p, 0), Some(1), "the 横 still runs through");
+        assert_eq!(mate_of(&p, 2), None);
+        assert_eq!(mate_of(&p, 3), None);
+        assert_eq!(p.tapers.len(), 1);
+        assert_eq!(p.tapers[0].edges, [3, 2]);
+        // The same ink with the usual pen, or a foot as wide as the rest (0.6 > 0.55), pairs.
+        for (foot, thick) in [(2.5, false), (3.6, true)] {
+            let (g, dist) = cross_with_foot(foot, thick);
+            let p = pairing(&g, &dist);
+            assert_eq!(mate_of(&p, 2), Some(3), "foot {foot} thick {thick}");
+            assert!(p.tapers.is_empty());
+        }
+    }
+
+    #[test]
+    fn a_taper_needs_two_widths_read_before_the_far_node() {
+        // A 14 px branch (6 px radius, 12 px span) leaves no read one median radius before its
+        // end: no ratio.
+        let (mut g, dist) = cross_with_foot(2.5, true);
+        g.edges[3].pixels.truncate(14);
+        assert_eq!(branch_taper(&g, &dist, 3, 0), None);
     }
 
     #[test]
