@@ -216,14 +216,16 @@ pub fn branch_near_width(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) ->
 pub const TAPER_MAX_RATIO: f64 = 0.55;
 
 /// The rule reads a glyph only when its ink is at least this much (fraction of the work size:
-/// 0.5 px per 256 px) wider on each side than the usual pen for its skeleton
+/// 0.75 px per 256 px) wider on each side than the usual pen for its skeleton
 /// ([`crate::glyph::pen::PenWidth::excess_px`]): with the usual pen a branch narrowing into a
-/// junction is as the font drew it (馬's foot, 酉's corner), and the rule cost the clean 801 as
-/// many characters as it won. Set before the rule was run on it, where the clean and the +1 px
-/// excesses cross (the 801: mean 0.00, sd 0.42 px as drawn, 1.04 / 0.46 px at +1 px): 11 % of
-/// the clean glyphs (10 % of the 8773 unseen) are over it, 11 % of the +1 px glyphs and 1 % of
-/// the +2 px ones under it.
-pub const TAPER_MIN_EXCESS_FRAC: f64 = 0.5 / 256.0;
+/// junction is as the font drew it (馬's foot, 酉's corner; without the gate the clean 801 lost
+/// 15 characters and won 13). The excess is 0.00 ± 0.42 px on the 801 as drawn (95th
+/// percentile 0.74 px; 0.66 px on the 8773 unseen) and 1.04 ± 0.46 px at +1 px: 4.7 % of the
+/// clean glyphs (3.2 % of the unseen) are over 0.75 px, 25 % of the +1 px glyphs and 1 % of the
+/// +2 px ones under it. A first gate at 0.5 px, where the two distributions cross, set before
+/// the rule was run, still cost 1–3 characters on every clean row (the 801, ±1°, 128 and 512
+/// px, −8°, noise, UKai); 0.75 px, the clean 95th percentile, was then measured once.
+pub const TAPER_MIN_EXCESS_FRAC: f64 = 0.75 / 256.0;
 
 /// Where [`branch_taper`] reads the widths further out: at these multiples of the span (a
 /// stroke width, two median half widths, at least 4 px) beyond the junction's radius.
