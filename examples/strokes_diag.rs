@@ -1,7 +1,9 @@
 //! Stroke-extraction failure classes over a reference set (a development aid, not a benchmark):
 //! `cargo run --release --example strokes_diag -- DATA_DIR [chars] [--list CLASS] [--pairs 'order h<h']
-//! [--weight-px N] [--size S]` (`--weight-px`: strokes N px thicker on each side, < 0 thinner, as in the
-//! bench; `--size`: render size, px, 256 by default, τ = 0.05·S and the 5 px tolerances scaled with it)
+//! [--weight-px N] [--size S] [--jitter-deg A [--jitter-seed K]]` (`--weight-px`: strokes N px thicker on
+//! each side, < 0 thinner, as in the bench; `--size`: render size, px, 256 by default, τ = 0.05·S and the
+//! 5 px tolerances scaled with it; `--jitter-deg`: each glyph and its medians turned by the bench's
+//! seeded angle within ±A degrees, the same angle `scribe bench strokes --jitter-deg A` draws)
 //! (`--pairs` prints each inversion of that class: the two reference strokes' ends, image px).
 //! Matches predicted to reference strokes as the scorer does and classifies every miss: a
 //! reference stroke cut into pieces (`split`), a predicted stroke spanning several reference
@@ -15,7 +17,9 @@ use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use scribe::profile::ExtractionConfig;
 use scribe::strokes::degrade::change_weight;
-use scribe::strokes::reference::{list_chars, load_char, render_char};
+use scribe::strokes::reference::{
+    jitter_rotation_deg, list_chars, load_char, render_char_rotated, rotate_px,
+};
 use scribe::strokes::score::resample_n;
 use scribe::strokes::{dist, extract_image, polyline_length};
 
@@ -95,6 +99,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut pairs_of: Option<String> = None;
     let mut weight_px = 0i32;
     let mut size = 256u32;
+    let (mut jitter_deg, mut jitter_seed) = (0.0f64, 0u64);
     let mut i = 2;
     while i < args.len() {
         if args[i] == "--size" {
@@ -107,6 +112,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         } else if args[i] == "--weight-px" {
             weight_px =
                 args.get(i + 1).and_then(|v| v.parse().ok()).ok_or("--weight-px needs a whole number")?;
+            i += 2;
+        } else if args[i] == "--jitter-deg" {
+            jitter_deg = args
+                .get(i + 1)
+                .and_then(|v| v.parse().ok())
+                .filter(|a: &f64| (0.0..=45.0).contains(a))
+                .ok_or("--jitter-deg needs degrees in [0, 45]")?;
+            i += 2;
+        } else if args[i] == "--jitter-seed" {
+            jitter_seed =
+                args.get(i + 1).and_then(|v| v.parse().ok()).ok_or("--jitter-seed needs a whole number")?;
             i += 2;
         } else if args[i] == "--pairs" {
             pairs_of = args.get(i + 1).cloned();
@@ -129,8 +145,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     for &ch in &chars {
         let rc = load_char(data, ch)?;
-        let img = DynamicImage::ImageLuma8(change_weight(&render_char(&rc, s), weight_px));
-        let gt = rc.medians_px(s);
+        let deg = jitter_rotation_deg(ch, jitter_deg, jitter_seed);
+        let img = DynamicImage::ImageLuma8(change_weight(&render_char_rotated(&rc, s, deg), weight_px));
+        let gt: Vec<Vec<[f64; 2]>> = rc.medians_px(s).iter().map(|m| rotate_px(m, s, deg)).collect();
         let pred: Vec<Vec<[f64; 2]>> = match extract_image(&img, &cfg) {
             Ok(ex) => ex.strokes.into_iter().map(|s| s.points_px).collect(),
             Err(_) => Vec::new(),

@@ -24,7 +24,7 @@ use crate::profile::ExtractionConfig;
 use crate::strokes::degrade::{change_weight, scan_like};
 use crate::strokes::font::GlyphFont;
 use crate::strokes::graph::SkeletonGraph;
-use crate::strokes::reference::{list_chars, load_char, render_char_rotated, rotate_px};
+use crate::strokes::reference::{jitter_rotation_deg, list_chars, load_char, render_char_rotated, rotate_px};
 use crate::strokes::score::{CharScore, Summary, score_char, summarize};
 use crate::strokes::{connect, order, refine, trace};
 
@@ -95,9 +95,7 @@ fn rotation_deg(args: &Args, ch: char) -> f64 {
     if args.jitter_deg == 0.0 {
         return args.rotate_deg;
     }
-    let mut rng =
-        fastrand::Rng::with_seed((ch as u64) ^ args.jitter_seed.wrapping_mul(0x9e37_79b9_7f4a_7c15));
-    args.rotate_deg + args.jitter_deg * (2.0 * rng.f64() - 1.0)
+    args.rotate_deg + jitter_rotation_deg(ch, args.jitter_deg, args.jitter_seed)
 }
 
 /// The reference character rendered at `args.size` with the robustness options applied

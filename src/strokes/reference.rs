@@ -250,6 +250,18 @@ pub fn rotate_px(points: &[[f64; 2]], size: u32, rotate_deg: f64) -> Vec<[f64; 2
         .collect()
 }
 
+/// The seeded rotation of character `ch` within ±`jitter_deg` degrees (clockwise on screen), the
+/// robustness jitter of `scribe bench strokes --jitter-deg`: drawn uniformly by `fastrand`'s
+/// generator (the version pinned in Cargo.lock) seeded by the character and `seed`, so every run
+/// (and the `strokes_diag` example) turns each glyph by the same angle; 0 when `jitter_deg` is 0.
+pub fn jitter_rotation_deg(ch: char, jitter_deg: f64, seed: u64) -> f64 {
+    if jitter_deg == 0.0 {
+        return 0.0;
+    }
+    let mut rng = fastrand::Rng::with_seed((ch as u64) ^ seed.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    jitter_deg * (2.0 * rng.f64() - 1.0)
+}
+
 /// The embedded demo character 中 (U+4E2D).
 pub fn demo_char() -> RefChar {
     // The embedded asset is known-good; an empty character is the fallback should it ever not be.
@@ -285,5 +297,20 @@ mod tests {
         assert_eq!(list_chars(dir.path()).unwrap(), vec!['中']);
         assert_eq!(load_char(dir.path(), '中').unwrap().medians.len(), 4);
         assert!(matches!(load_char(dir.path(), '永'), Err(RefError::Io { .. })));
+    }
+
+    #[test]
+    fn the_jitter_is_seeded_per_character_and_stays_within_its_bound() {
+        assert_eq!(jitter_rotation_deg('中', 0.0, 3), 0.0);
+        let set: Vec<char> = "中十永我九有士又友人大小山水火木日月口田".chars().collect();
+        let draw = |seed: u64| set.iter().map(|&c| jitter_rotation_deg(c, 1.0, seed)).collect::<Vec<f64>>();
+        let (a, b) = (draw(0), draw(1));
+        // The same draw every time, another with another seed, and never past ±1°.
+        assert_eq!(a, draw(0));
+        assert_ne!(a, b);
+        assert!(a.iter().chain(&b).all(|d| d.abs() <= 1.0));
+        // Both signs occur, and the angles scale with the bound.
+        assert!(a.iter().any(|&d| d > 0.0) && a.iter().any(|&d| d < 0.0));
+        assert!((jitter_rotation_deg('永', 2.0, 5) - 2.0 * jitter_rotation_deg('永', 1.0, 5)).abs() < 1e-12);
     }
 }
