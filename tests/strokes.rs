@@ -84,6 +84,19 @@ fn gua_thick_ti_through_a_split_crossing_is_one_stroke() {
 }
 
 #[test]
+fn zhu_thick_a_stroke_end_touching_flat_is_kept_apart_only_on_thick_ink() {
+    // 逐 with every stroke 1 px thicker: the glyph measures as thick ink (strokes::build_graph
+    // sets the gate), a branch narrowing into a junction the thicker pen made is paired
+    // with no other (trace::TAPER_MAX_RATIO), and the count is right (ten strokes; two of them
+    // are still not matched within τ); as drawn, the gate is off and the rule never fires.
+    let (_, ex) = extracted('逐', 0);
+    assert!(!ex.decisions.iter().any(|d| d.rule == "taper_touch"), "逐 as drawn");
+    let (rc, ex) = extracted('逐', 1);
+    assert!(ex.decisions.iter().any(|d| d.rule == "taper_touch"), "逐 at +1 px: no taper_touch");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (10, 10), "逐 at +1 px");
+}
+
+#[test]
 fn golden_gua_ti_thick_below_the_crossing_is_one_stroke() {
     // 掛: 扌's 提 is much thicker at its start below the 竖钩 than at its tip above, and the
     // pairing leaves its halves unpaired (an entry knob); in line, rising right to two free

@@ -280,12 +280,13 @@ fn frame_foot_pie(
 }
 
 /// Whether the tracer's pairing kept a pair of branches at junction `n` apart by an entry knob
-/// or an entry bend (its decisions in `log`): a stroke ends there and another starts under it.
-fn kept_apart_by_entry(log: &[Decision], n: usize) -> bool {
+/// or an entry bend, or as a stroke's end touching there (`taper_touch`; its decisions in
+/// `log`): a stroke ends there and another starts under it, or runs past it.
+fn kept_apart_at(log: &[Decision], n: usize) -> bool {
     let node = format!("N{n}");
     log.iter().any(|d| {
         d.stage == Stage::Trace
-            && matches!(d.rule.as_str(), "entry_knob" | "entry_bend")
+            && matches!(d.rule.as_str(), "entry_knob" | "entry_bend" | "taper_touch")
             && d.subjects.first() == Some(&node)
     })
 }
@@ -495,7 +496,7 @@ pub fn connect(
                 && partner_at(b).is_none()
                 && turn < TI_CROSSING_MAX_TURN_DEG
                 && g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() == 4
-                && !kept_apart_by_entry(log, n)
+                && !kept_apart_at(log, n)
                 && {
                     let (ca, cb) = (chord_of(basics, a), chord_of(basics, b));
                     pie_halves(ca, cb, angle_between(ca, [-cb[0], -cb[1]]))
@@ -1647,12 +1648,14 @@ mod tests {
             Decision::new(Stage::Trace, rule, vec![n.to_string()], lazy_text!("junction {node}"))
         };
         // 辫 at +1 px: the pairing kept the two pieces apart at N42 by the lower one's entry knob.
-        let log = vec![trace("entry_knob", "N42"), trace("entry_bend", "N7")];
-        assert!(kept_apart_by_entry(&log, 42));
-        assert!(kept_apart_by_entry(&log, 7));
+        let log = vec![trace("entry_knob", "N42"), trace("entry_bend", "N7"), trace("taper_touch", "N9")];
+        assert!(kept_apart_at(&log, 42));
+        assert!(kept_apart_at(&log, 7));
+        // A stroke's end touching there (thick ink): not one 撇 through it either.
+        assert!(kept_apart_at(&log, 9));
         // Another junction's knob, or another rule at this one, does not count.
-        assert!(!kept_apart_by_entry(&log, 4));
-        assert!(!kept_apart_by_entry(&[trace("knob_on_shared_branch", "N42")], 42));
+        assert!(!kept_apart_at(&log, 4));
+        assert!(!kept_apart_at(&[trace("knob_on_shared_branch", "N42")], 42));
     }
 
     #[test]

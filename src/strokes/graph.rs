@@ -182,7 +182,8 @@ thread_local! {
 
 impl SkeletonGraph {
     /// Builds and cleans the graph of `skel`, using `dist` (half widths) for the scale of every
-    /// clean-up rule; records each clean-up in `log`.
+    /// clean-up rule; records each clean-up in `log`. Leaves [`Self::thick_ink`] false (the
+    /// usual pen): [`super::build_graph`] builds a prepared glyph's graph with it measured.
     pub fn build(skel: &Bitmap, dist: &[f32], cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> Self {
         Self::build_with_ink(skel, &skel.ink_indices(), dist, cfg, log)
     }

@@ -234,9 +234,10 @@ const TAPER_FAR_SPANS: [f64; 4] = [0.5, 1.0, 1.5, 2.0];
 /// The half width of branch `e` where it leaves junction `n` (its first pixel at the node's
 /// radius from the centre) over the largest of the half widths further out
 /// ([`TAPER_FAR_SPANS`]; each read at the first pixel that far from the centre, and only where
-/// that distance is at least one median half width short of the branch's chain length, so that
-/// the next node's blob is not read); None with fewer than two such reads. `dist`: half widths
-/// of the work image.
+/// that distance is at least one median half width short of the branch's chain length and some
+/// pixel reaches it, so that the read stays off the branch's far end); None with fewer than two
+/// such reads, or if no pixel reaches the junction's radius. `dist`: half widths of the work
+/// image.
 pub fn branch_taper(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) -> Option<f64> {
     let p = Branch::of(g, e, n);
     if p.len() == 0 {
@@ -248,18 +249,22 @@ pub fn branch_taper(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) -> Opti
     let len = chain_length(p.px);
     let w = g.work_width;
     let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
-    let last = p.last();
-    let pick = |rr: f64| p.iter().find(|&q| d(q) >= rr).unwrap_or(last);
+    let pick = |rr: f64| p.iter().find(|&q| d(q) >= rr);
     let at = |q: [i32; 2]| dist.get(q[1] as usize * w + q[0] as usize).copied().unwrap_or(0.0) as f64;
     let (mut widest, mut reads) = (0.0f64, 0usize);
     for f in TAPER_FAR_SPANS {
         let rr = r0 + f * span;
-        if rr < len - g.median_radius {
-            widest = widest.max(at(pick(rr)));
+        // A curved branch may never get that far from the centre: no read then (its last
+        // pixel would be the next node's blob).
+        if rr < len - g.median_radius
+            && let Some(q) = pick(rr)
+        {
+            widest = widest.max(at(q));
             reads += 1;
         }
     }
-    (reads >= 2 && widest > 0.0).then(|| at(pick(r0)) / widest)
+    let leave = pick(r0)?;
+    (reads >= 2 && widest > 0.0).then(|| at(leave) / widest)
 }
 
 /// How much wider (work px) the lower of two branches is than the upper one, if they are a
@@ -650,7 +655,8 @@ pub struct CornerFoot {
 /// 撇 runs on through 月's corner, and 月's left side and top start there). Two branches whose
 /// lines pass more than [`PAIR_MAX_OFFSET_RADII`] apart are never paired, nor a steep pair
 /// whose lower branch starts with an entry knob ([`entry_knob`]; `dist`: half widths of the
-/// work image). Non-junction nodes have an empty list.
+/// work image), nor, on thick ink ([`SkeletonGraph::thick_ink`]), a branch narrowing into the
+/// junction with any other ([`TAPER_MAX_RATIO`]). Non-junction nodes have an empty list.
 pub fn junction_pairs(g: &SkeletonGraph, dist: &[f32]) -> Vec<Vec<BranchPair>> {
     pairing(g, dist).pairs
 }
@@ -959,7 +965,11 @@ pub struct SplitCrossing {
 /// paired straight through at both ends, with exactly one unpaired branch at each end: those
 /// two branches when they deviate less than [`SPLIT_MAX_DEG`] from straight on and their lines
 /// pass within the pairing's offset limit ([`PAIR_MAX_OFFSET_RADII`]).
-pub fn split_crossings(g: &SkeletonGraph, pairs: &[Vec<BranchPair>]) -> Vec<SplitCrossing> {
+pub fn split_crossings(
+    g: &SkeletonGraph,
+    pairs: &[Vec<BranchPair>],
+    tapers: &[TaperTouch],
+) -> Vec<SplitCrossing> {
     let limit = SPLIT_CROSSING_WIDTHS * 2.0 * g.median_radius;
     let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
     let partner = |n: usize, e: usize| pairs.get(n)?.iter().find(|p| p.0 == e).map(|p| p.1.map(|m| m.0));
@@ -981,7 +991,10 @@ pub fn split_crossings(g: &SkeletonGraph, pairs: &[Vec<BranchPair>]) -> Vec<Spli
         }
         // One stroke ends at each: a junction with two strokes ending on it is another shape.
         let (&[ea], &[eb]) = (unpaired(a).as_slice(), unpaired(b).as_slice()) else { continue };
-        if ea == eb {
+        // A branch narrowing into its junction is a stroke's end touching there
+        // (`taper_touch`): it runs on into no other branch, across a split crossing neither.
+        let tapering = |n: usize, e: usize| tapers.iter().any(|t| t.node == n && t.edges[0] == e);
+        if ea == eb || tapering(a, ea) || tapering(b, eb) {
             continue;
         }
         let ((pa, da), (pb, db)) = (branch_ray(g, ea, a), branch_ray(g, eb, b));
@@ -1069,7 +1082,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
     log_outer_pairs(g, &outers, t, log);
     log_feet(g, &feet, t, log);
     log_pairs(g, &pairs, t, log);
-    let splits = split_crossings(g, &pairs);
+    let splits = split_crossings(g, &pairs, &tapers);
     let mut consumed = vec![false; g.edges.len()];
     // A turning stroke's foot is no stroke: its pixels are left out.
     for f in &feet {
@@ -1283,7 +1296,7 @@ fn log_pie_downs(g: &SkeletonGraph, pie_downs: &[PieThenDown], t: &Similarity, l
 /// Records every pair of branches kept apart as a stroke's end touching.
 fn log_tapers(g: &SkeletonGraph, tapers: &[TaperTouch], t: &Similarity, log: &mut Vec<Decision>) {
     for p in tapers {
-        let (node, dev, pct, e) = (p.node, p.dev_deg, 100.0 * p.ratio, p.edges[0]);
+        let (node, dev, pct, [e, o]) = (p.node, p.dev_deg, 100.0 * p.ratio, p.edges);
         log.push(
             junction_decision(
                 g,
@@ -1291,7 +1304,7 @@ fn log_tapers(g: &SkeletonGraph, tapers: &[TaperTouch], t: &Similarity, log: &mu
                 t,
                 "taper_touch",
                 lazy_text!(
-                    "junction N{node}: branch E{e} is only {pct:.0} % as wide where it leaves the junction as further out, a stroke's end that touches the stroke there rather than one running through: not paired with the branch {dev:.0}° off straight"
+                    "junction N{node}: branch E{e} is only {pct:.0} % as wide where it leaves the junction as further out, a stroke's end that touches the stroke there rather than one running through: not paired with E{o}, {dev:.0}° off straight"
                 ),
             )
             .angle(p.dev_deg),
@@ -1957,11 +1970,37 @@ mod tests {
 
     #[test]
     fn a_taper_needs_two_widths_read_before_the_far_node() {
-        // A 14 px branch (6 px radius, 12 px span) leaves no read one median radius before its
-        // end: no ratio.
+        // 6 px radius, 12 px span: the reads lie 12, 18, 24 and 30 px from the centre, each
+        // taken only one median radius (6 px) short of the branch's chain length. A branch of
+        // 20 pixels (19 px long) allows one read: no ratio; of 26 pixels (25 px), two.
         let (mut g, dist) = cross_with_foot(2.5, true);
-        g.edges[3].pixels.truncate(14);
+        g.edges[3].pixels.truncate(20);
         assert_eq!(branch_taper(&g, &dist, 3, 0), None);
+        let (mut g, dist) = cross_with_foot(2.5, true);
+        g.edges[3].pixels.truncate(26);
+        let ratio = branch_taper(&g, &dist, 3, 0).unwrap_or(f64::NAN);
+        assert!((ratio - 2.5 / 6.0).abs() < 1e-9, "{ratio}");
+    }
+
+    #[test]
+    fn a_curved_branch_reads_no_width_it_does_not_reach() {
+        // The lower branch runs 18 px down, 10 px right and 10 px back up (37 px long): its
+        // pixels never get 24 px from the centre (20.6 px at most), so only the reads at 12 and
+        // 18 px count; the far node's blob at its last pixel (12 px half wide) is not read.
+        let (mut g, mut dist) = cross_with_foot(2.5, true);
+        let w = g.work_width;
+        let mut pixels: Vec<[i32; 2]> = (1..=18).map(|k| [50, 50 + k]).collect();
+        pixels.extend((1..=10).map(|k| [50 + k, 68]));
+        pixels.extend((1..=10).map(|k| [60, 68 - k]));
+        for (k, q) in pixels.iter().enumerate() {
+            dist[q[1] as usize * w + q[0] as usize] = if k < 8 { 2.5 } else { 6.0 };
+        }
+        let end = pixels[pixels.len() - 1];
+        dist[end[1] as usize * w + end[0] as usize] = 12.0;
+        g.edges[3].pixels = pixels;
+        let d = |q: [i32; 2]| (((q[0] - 50).pow(2) + (q[1] - 50).pow(2)) as f64).sqrt();
+        assert!(g.edges[3].pixels.iter().all(|&q| d(q) < 24.0));
+        assert_eq!(branch_taper(&g, &dist, 3, 0), Some(2.5 / 6.0));
     }
 
     #[test]
