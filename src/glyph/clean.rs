@@ -83,12 +83,16 @@ pub(super) fn crop_scale(
     );
     // From here on the ink runs, found once, serve every step: the specks and pinholes, the
     // distance transform and the packing for the thinning.
-    let ink =
-        Runs::ink(&f.binary).without_specks(cfg.speck_area_px).with_pinholes_filled(cfg.pinhole_area_px);
+    let found = Runs::ink(&f.binary);
+    let found_runs = found.len();
+    let ink = found.without_specks(cfg.speck_area_px).with_pinholes_filled(cfg.pinhole_area_px);
     if ink.is_empty() {
         return Err(GlyphError::NoInk);
     }
-    let binary = ink.to_bitmap();
+    // Removing a speck drops its runs and filling a pinhole joins the two runs beside each of its
+    // rows, so the same number of runs means nothing changed (the usual case): the work image
+    // (0/1) is then already the runs' bitmap.
+    let binary = if ink.len() == found_runs { f.binary } else { ink.to_bitmap() };
     times.clean_s += lap(t);
     let distance = distance_of_runs(&ink);
     times.distance_s += lap(t);

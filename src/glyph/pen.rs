@@ -134,9 +134,7 @@ fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32], work_px: f64) -
     let mut all: Vec<f64> = on.iter().map(|&i| distance[i] as f64).collect();
     let (ne, na) = (ends.len(), all.len());
     let end_radius_px = nth(&mut ends, ne / 2);
-    let low_radius_px = nth(&mut all, na / 10);
-    let low2 = nth(&mut all, na / 50);
-    let (p25, p50) = (nth(&mut all, na / 4), nth(&mut all, na / 2));
+    let [p50, p25, low_radius_px, low2] = quantiles_down(&mut all);
     let pen = PenWidth {
         end_radius_px,
         low_radius_px,
@@ -176,6 +174,18 @@ fn neighbour_count(b: &Bitmap, i: usize) -> u32 {
     }
     let (x, y) = (x as i32, y as i32);
     super::thin::NEIGHBOURS.iter().map(|&(dx, dy)| b.get(x + dx, y + dy) as u32).sum()
+}
+
+/// The elements a full sort of `v` (not empty, length n) would put at n/2, n/4, n/10 and
+/// n/50, selected from the median down: each selection leaves the smaller values in front of
+/// its rank, so the next (lower) rank is selected among those alone.
+fn quantiles_down(v: &mut [f64]) -> [f64; 4] {
+    let n = v.len();
+    let p50 = nth(v, n / 2);
+    let p25 = nth(&mut v[..(n / 2).max(1)], n / 4);
+    let p10 = nth(&mut v[..(n / 4).max(1)], n / 10);
+    let p2 = nth(&mut v[..(n / 10).max(1)], n / 50);
+    [p50, p25, p10, p2]
 }
 
 /// The element a full sort would put at `k` (`v` is not empty).
@@ -345,6 +355,23 @@ pub(super) fn normalise_at(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The quantiles selected from the median down are those of a full sort, also with many
+    /// equal values (the half widths are a few chamfer steps) and at small lengths.
+    #[test]
+    fn quantiles_down_match_a_full_sort() {
+        let mut rng = fastrand::Rng::with_seed(0x9e4);
+        for case in 0..3000 {
+            let n = if case < 200 { case % 60 + 1 } else { rng.usize(1..3000) };
+            let levels = rng.u32(1..40);
+            let v: Vec<f64> = (0..n).map(|_| (rng.u32(0..levels) as f32 / 3.0 - 0.5) as f64).collect();
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            let want = [n / 2, n / 4, n / 10, n / 50].map(|k| sorted[k]);
+            let got = quantiles_down(&mut v.clone());
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "case {case}, n {n}");
+        }
+    }
 
     /// Three separate vertical bars of half width `r` (px) with rounded ends, 256 × 256.
     fn bars(r: i32) -> Bitmap {

@@ -394,6 +394,34 @@ mod tests {
         assert_eq!(Runs::background(&b).row(0), &[[0, 1], [3, 4]]);
     }
 
+    /// `clean::crop_scale` keeps the work image when the clean-up leaves the run count alone:
+    /// that count changes whenever the speck removal or the pinhole filling changes anything.
+    #[test]
+    fn specks_and_pinholes_change_the_run_count_when_they_change_the_runs() {
+        let mut rng = fastrand::Rng::with_seed(0x5c07);
+        let (mut changed, mut same) = (0, 0);
+        for case in 0..600 {
+            let b = if case % 2 == 0 {
+                crate::glyph::equivalence_tests::random_shape(&mut rng)
+            } else {
+                random_bitmap(&mut rng)
+            };
+            let ink = Runs::ink(&b);
+            for (specks, pinholes) in [(1, 1), (3, 3), (12, 8), (40, 40), (500, 2), (2, 500)] {
+                let clean = ink.clone().without_specks(specks).with_pinholes_filled(pinholes);
+                let unchanged = clean == ink;
+                assert_eq!(clean.len() == ink.len(), unchanged, "case {case}, {specks} / {pinholes}");
+                if unchanged {
+                    assert_eq!(clean.to_bitmap(), b, "case {case}");
+                    same += 1;
+                } else {
+                    changed += 1;
+                }
+            }
+        }
+        assert!(changed > 100 && same > 100, "both outcomes tested: {changed} changed, {same} same");
+    }
+
     #[test]
     fn specks_and_pinholes_on_runs_match_the_pixel_versions() {
         let mut rng = fastrand::Rng::with_seed(0x5be5);
