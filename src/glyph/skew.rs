@@ -71,7 +71,7 @@ pub fn estimate_skew(b: &Bitmap) -> SkewEstimate {
     if h.len() + v.len() < 16 {
         return out;
     }
-    let mut hist = Vec::new();
+    let mut hist = Scratch::default();
     let (bh, bv) = (bbox(&h), bbox(&v));
     // Energies of both at rotation ρ, each divided by its mean over the coarse range.
     let steps = (MAX_SKEW_DEG / COARSE_STEP_DEG).round() as i32;
@@ -183,9 +183,18 @@ fn edge_points(b: &Bitmap) -> (Vec<[f32; 2]>, Vec<[f32; 2]>) {
     (horiz, vert)
 }
 
+/// The reused buffers of [`energy`].
+#[derive(Default)]
+struct Scratch {
+    /// The two half histograms.
+    hist: Vec<u32>,
+    /// The bin of each point.
+    bins: Vec<u32>,
+}
+
 /// Profile energy Σ count² of the points binned by `a − b·tan θ` (1 px bins); `bbox` =
 /// `[a_min, a_max, b_min, b_max]` of the points.
-fn energy(points: &[[f32; 2]], bbox: [f32; 4], deg: f64, hist: &mut Vec<u32>) -> f64 {
+fn energy(points: &[[f32; 2]], bbox: [f32; 4], deg: f64, scratch: &mut Scratch) -> f64 {
     if points.is_empty() {
         return 0.0;
     }
@@ -194,24 +203,30 @@ fn energy(points: &[[f32; 2]], bbox: [f32; 4], deg: f64, hist: &mut Vec<u32>) ->
     let lo = bbox[0] - b0.max(b1);
     let hi = bbox[1] - b0.min(b1);
     let n = (hi - lo) as usize + 2;
+    // The bins first, in a loop of their own that vectorises. `max(0.0)` then `as i32` gives
+    // what `as usize` gives (0 below 0 and for NaN, the truncation above) for every bin below
+    // 2³¹, far above `n`; larger values stay out of range either way.
+    let off = 0.5 - lo;
+    let bins = &mut scratch.bins;
+    bins.clear();
+    bins.extend(points.iter().map(|p| (p[0] - p[1] * t + off).max(0.0) as i32 as u32));
     // Two half histograms, filled by alternate points (consecutive points mostly share a bin:
     // one histogram would wait for each increment before the next), added bin by bin.
+    let hist = &mut scratch.hist;
     hist.clear();
     hist.resize(2 * n, 0);
     let (even, odd) = hist.split_at_mut(n);
-    let off = 0.5 - lo;
-    let bin = |p: &[f32; 2]| (p[0] - p[1] * t + off) as usize;
-    let mut pairs = points.chunks_exact(2);
+    let mut pairs = bins.chunks_exact(2);
     for pq in &mut pairs {
-        if let Some(c) = even.get_mut(bin(&pq[0])) {
+        if let Some(c) = even.get_mut(pq[0] as usize) {
             *c += 1;
         }
-        if let Some(c) = odd.get_mut(bin(&pq[1])) {
+        if let Some(c) = odd.get_mut(pq[1] as usize) {
             *c += 1;
         }
     }
-    for p in pairs.remainder() {
-        if let Some(c) = even.get_mut(bin(p)) {
+    for &b in pairs.remainder() {
+        if let Some(c) = even.get_mut(b as usize) {
             *c += 1;
         }
     }
@@ -266,7 +281,7 @@ mod tests {
     #[test]
     fn energy_matches_the_single_histogram_sum() {
         let mut rng = fastrand::Rng::with_seed(0x5e3);
-        let mut hist = Vec::new();
+        let mut hist = Scratch::default();
         for _ in 0..500 {
             let n = rng.usize(0..400);
             // Clustered points, many in the same bin.
@@ -291,6 +306,36 @@ mod tests {
                 h.iter().map(|&c| (c * c) as f64).sum::<f64>()
             };
             assert_eq!(energy(&points, b, deg, &mut hist).to_bits(), slow.to_bits(), "{n} points at {deg}");
+        }
+    }
+
+    /// The bins computed apart (`max(0.0) as i32`) are those of `as usize` on the same f32
+    /// expression, also for points outside the box (bins below 0 and past the end, NaN-free).
+    #[test]
+    fn energy_bins_match_the_usize_cast() {
+        let mut rng = fastrand::Rng::with_seed(0x5e3);
+        let mut scratch = Scratch::default();
+        for case in 0..2000 {
+            let n = rng.usize(1..300);
+            let points: Vec<[f32; 2]> =
+                (0..n).map(|_| [rng.f32() * 400.0 - 100.0, rng.f32() * 400.0 - 100.0]).collect();
+            // A box that need not hold the points.
+            let (a, b) = (rng.f32() * 200.0, rng.f32() * 200.0);
+            let bb = [a.min(b), a.max(b), rng.f32() * 100.0 - 50.0, rng.f32() * 100.0 + 50.0];
+            let deg = rng.f64() * 40.0 - 20.0;
+            let t = deg.to_radians().tan() as f32;
+            let (b0, b1) = (bb[2] * t, bb[3] * t);
+            let (lo, hi) = (bb[0] - b0.max(b1), bb[1] - b0.min(b1));
+            let m = (hi - lo) as usize + 2;
+            let off = 0.5 - lo;
+            let mut h = vec![0u64; m];
+            for p in &points {
+                if let Some(c) = h.get_mut((p[0] - p[1] * t + off) as usize) {
+                    *c += 1;
+                }
+            }
+            let want = h.iter().map(|&c| c * c).sum::<u64>() as f64;
+            assert_eq!(energy(&points, bb, deg, &mut scratch).to_bits(), want.to_bits(), "case {case}");
         }
     }
 
