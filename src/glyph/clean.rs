@@ -387,7 +387,9 @@ fn scale_runs_to_work(runs: &Runs, image_from_work: &Similarity, ww: usize, wh: 
     let cols = |a: i32, b: i32| first_ge[(a + 1) as usize]..first_ge[(b + 1) as usize];
     // `pair_row(r, out)`: for padded source row r, at every work column, the two source pixels
     // (floor column and next) as bits 0 and 1, from the row's ink runs: bit 0 where the floor
-    // column is in a run x0..x1, bit 1 where it is in x0 - 1..x1 - 1.
+    // column is in a run x0..x1, bit 1 where it is in x0 - 1..x1 - 1. The column before a run
+    // is background (runs are apart), so along a run the floor column x0 - 1 gives 2 (only the
+    // next pixel ink), x0..x1 - 1 give 3 and x1 - 1 gives 1: three fills per run.
     let pair_row = |r: usize, out: &mut [u8]| {
         out.fill(0);
         if r == 0 {
@@ -395,12 +397,9 @@ fn scale_runs_to_work(runs: &Runs, image_from_work: &Similarity, ww: usize, wh: 
         }
         for run in runs.row(r - 1) {
             let (x0, x1) = (run[0] as i32, run[1] as i32);
-            for p in &mut out[cols(x0, x1)] {
-                *p |= 1;
-            }
-            for p in &mut out[cols(x0 - 1, x1 - 1)] {
-                *p |= 2;
-            }
+            out[cols(x0 - 1, x0)].fill(2);
+            out[cols(x0, x1 - 1)].fill(3);
+            out[cols(x1 - 1, x1)].fill(1);
         }
     };
     // The last two pair rows computed (consecutive work rows mostly read the same two), and
