@@ -4,7 +4,7 @@
 //! x axis towards +y, i.e. clockwise on screen; a 横 rising to the right has a negative angle.
 
 use super::Bitmap;
-use super::components::find_ne;
+use super::components::{find_ne, rfind_ne};
 
 /// The search range of [`estimate_skew`], ± degrees.
 pub const MAX_SKEW_DEG: f64 = 12.0;
@@ -151,13 +151,16 @@ fn edge_points(b: &Bitmap) -> (Vec<[f32; 2]>, Vec<[f32; 2]>) {
     let zero = vec![0u8; w];
     for y in 0..hh {
         let row = &b.data[y * w..(y + 1) * w];
-        if find_ne(row, 0, 0) >= w {
+        let first = find_ne(row, 0, 0);
+        if first >= w {
             continue;
         }
         let up = if y > 0 { &b.data[(y - 1) * w..y * w] } else { &zero[..] };
         let down = if y + 1 < hh { &b.data[(y + 1) * w..(y + 2) * w] } else { &zero[..] };
-        let mut x = 0;
-        while x < w {
+        // Only the columns from the row's first ink pixel to its last can vote.
+        let end = rfind_ne(row, 0) + 1;
+        let mut x = first.div_ceil(dec) * dec;
+        while x < end {
             if row[x] & (up[x] ^ down[x]) != 0 {
                 horiz.push([y as f32, x as f32]);
             }
@@ -165,7 +168,7 @@ fn edge_points(b: &Bitmap) -> (Vec<[f32; 2]>, Vec<[f32; 2]>) {
         }
         if y % dec == 0 {
             // Run ends: the first and last pixel of every run of ink in the row.
-            let mut x = 0;
+            let mut x = first;
             loop {
                 x = find_ne(row, x, 0);
                 if x >= w {
@@ -336,6 +339,36 @@ mod tests {
             }
             let want = h.iter().map(|&c| c * c).sum::<u64>() as f64;
             assert_eq!(energy(&points, bb, deg, &mut scratch).to_bits(), want.to_bits(), "case {case}");
+        }
+    }
+
+    /// The edge points scanned from each row's ink span are those of a scan of every pixel.
+    #[test]
+    fn edge_points_match_a_pixel_scan() {
+        let mut rng = fastrand::Rng::with_seed(0xed6e);
+        for case in 0..300 {
+            let b = crate::glyph::equivalence_tests::random_shape(&mut rng);
+            let (w, hh) = (b.width, b.height);
+            let px = |x: usize, y: i64| y >= 0 && (y as usize) < hh && b.data[y as usize * w + x] != 0;
+            let (mut horiz, mut vert) = (Vec::new(), Vec::new());
+            for y in 0..hh {
+                let yi = y as i64;
+                for x in (0..w).step_by(DECIMATION) {
+                    if px(x, yi) && px(x, yi - 1) != px(x, yi + 1) {
+                        horiz.push([y as f32, x as f32]);
+                    }
+                }
+                if y % DECIMATION == 0 {
+                    for x in 0..w {
+                        let start = px(x, yi) && (x == 0 || !px(x - 1, yi));
+                        let end = px(x, yi) && (x + 1 == w || !px(x + 1, yi));
+                        if start || (end && !start) {
+                            vert.push([x as f32, -(y as f32)]);
+                        }
+                    }
+                }
+            }
+            assert_eq!(edge_points(&b), (horiz, vert), "case {case}");
         }
     }
 
