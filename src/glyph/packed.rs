@@ -79,7 +79,9 @@ impl Packed {
         out
     }
 
-    /// Unpacks to a 0/1 bitmap.
+    /// Unpacks to a 0/1 bitmap (the tests' view; the thinning sets its skeleton's pixels one
+    /// by one instead).
+    #[cfg(test)]
     pub fn to_bitmap(&self) -> Bitmap {
         let (w, h) = (self.width, self.height);
         let mut out = Bitmap::new(w, h);
@@ -94,6 +96,7 @@ impl Packed {
 }
 
 /// Spreads the 8 low bits of `b` over 8 bytes, bit i → byte i (0 or 1).
+#[cfg(test)]
 const fn spread8(b: u8) -> u64 {
     let mut v = 0u64;
     let mut i = 0;
@@ -104,6 +107,7 @@ const fn spread8(b: u8) -> u64 {
     v
 }
 
+#[cfg(test)]
 const SPREAD: [u64; 256] = {
     let mut t = [0u64; 256];
     let mut i = 0;
@@ -200,6 +204,7 @@ fn pack64_portable(px: &[u8]) -> u64 {
 }
 
 /// One word to up to 64 pixels (0/1 bytes), bit i → pixel i.
+#[cfg(test)]
 fn unpack64(word: u64, px: &mut [u8]) {
     let mut chunks = px.chunks_exact_mut(8);
     let mut shift = 0;

@@ -362,7 +362,7 @@ mod tests {
                     for x in 0..w {
                         let start = px(x, yi) && (x == 0 || !px(x - 1, yi));
                         let end = px(x, yi) && (x + 1 == w || !px(x + 1, yi));
-                        if start || (end && !start) {
+                        if start || end {
                             vert.push([x as f32, -(y as f32)]);
                         }
                     }

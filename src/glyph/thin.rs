@@ -187,7 +187,14 @@ pub(super) fn thin_runs_with_ink(ink: &Runs) -> (Bitmap, Vec<usize>) {
 fn thin_packed_with_ink(mut img: Packed) -> (Bitmap, Vec<usize>) {
     thin_packed(&mut img, has_avx2());
     remove_staircase_corners(&mut img);
-    (img.to_bitmap(), img.ink_indices())
+    // The skeleton is a thin set: its pixels set one by one on a cleared image cost less than
+    // unpacking every word.
+    let on = img.ink_indices();
+    let mut skeleton = Bitmap::new(img.width, img.height);
+    for &i in &on {
+        skeleton.data[i] = 1;
+    }
+    (skeleton, on)
 }
 
 /// [`thin`] without AVX2 whatever the processor, for the equivalence test.
