@@ -138,7 +138,7 @@ pub fn branch_ray(g: &SkeletonGraph, e: usize, n: usize) -> ([f64; 2], [f64; 2])
     let c = g.nodes[n].centre;
     let r0 = g.nodes[n].radius.max(1.0);
     let span = (2.0 * g.median_radius).max(4.0);
-    let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let d = |q: [i32; 2]| px_distance(q, c);
     let last = p.last();
     let a = p.iter().find(|&q| d(q) >= r0).unwrap_or(last);
     let b = p.iter().find(|&q| d(q) >= r0 + span).unwrap_or(last);
@@ -248,7 +248,7 @@ pub fn branch_taper(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) -> Opti
     let span = (2.0 * g.median_radius).max(4.0);
     let len = chain_length(p.px);
     let w = g.work_width;
-    let d = |q: [i32; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let d = |q: [i32; 2]| px_distance(q, c);
     let pick = |rr: f64| p.iter().find(|&q| d(q) >= rr);
     let at = |q: [i32; 2]| dist.get(q[1] as usize * w + q[0] as usize).copied().unwrap_or(0.0) as f64;
     let (mut widest, mut reads) = (0.0f64, 0usize);
@@ -316,21 +316,11 @@ pub fn branch_far_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2]>
 /// without the pixels within the radius and a stroke width of the branch's other node when that
 /// is a junction or a corner.
 fn far_dir(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Option<[f64; 2]> {
-    let c = g.nodes[n].centre;
-    let r0 = g.nodes[n].radius.max(1.0);
-    let span = (2.0 * g.median_radius).max(4.0);
-    let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
-    let other = &g.nodes[g.other(e, n)];
-    let guard = if guard_other && matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
-        other.radius.max(1.0) + span
-    } else {
-        0.0
-    };
-    let d = |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let win = FarWindow::of(g, e, n, guard_other);
     // The first and last of the pixels in the window, and how many there are.
     let (mut first, mut last, mut count) = ([0, 0], [0, 0], 0usize);
     for q in Branch::of(g, e, n).iter() {
-        if d(q, c) >= from && d(q, c) < to && d(q, other.centre) >= guard {
+        if win.holds(q) {
             if count == 0 {
                 first = q;
             }
@@ -343,6 +333,55 @@ fn far_dir(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Option<[
     }
     let (a, b) = (first, last);
     Some([(b[0] - a[0]) as f64, (b[1] - a[1]) as f64])
+}
+
+/// The window of a branch's far line (work image px): the pixels of branch `e` leaving junction
+/// `n` between `from` and `to` px of the junction's centre, the junction's radius `r0` (at least
+/// 1 px) plus a span of two median half widths (at least 4 px) and four median half widths more;
+/// with a guard, only those at least `guard` px (the other node's radius plus the span) from the
+/// branch's other node when that is a junction or a corner (`guard` 0 otherwise).
+struct FarWindow {
+    centre: [f64; 2],
+    r0: f64,
+    span: f64,
+    from: f64,
+    to: f64,
+    other_centre: [f64; 2],
+    guard: f64,
+}
+
+impl FarWindow {
+    /// The window of branch `e` leaving node `n`, guarded from the other node with `guard_other`.
+    fn of(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Self {
+        let r0 = g.nodes[n].radius.max(1.0);
+        let span = (2.0 * g.median_radius).max(4.0);
+        let other = &g.nodes[g.other(e, n)];
+        let guard = if guard_other && matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
+            other.radius.max(1.0) + span
+        } else {
+            0.0
+        };
+        FarWindow {
+            centre: g.nodes[n].centre,
+            r0,
+            span,
+            from: r0 + span,
+            to: r0 + span + 4.0 * g.median_radius,
+            other_centre: other.centre,
+            guard,
+        }
+    }
+
+    /// Whether pixel `q` (work image px) lies in the window, guard included.
+    fn holds(&self, q: [i32; 2]) -> bool {
+        let dq = px_distance(q, self.centre);
+        dq >= self.from && dq < self.to && px_distance(q, self.other_centre) >= self.guard
+    }
+}
+
+/// The distance (px) from pixel `q` to point `c`, both work image px.
+fn px_distance(q: [i32; 2], c: [f64; 2]) -> f64 {
+    ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt()
 }
 
 /// What [`pairing`] measures of branch `e` of junction `n`, in one pass over its pixels: its
@@ -358,18 +397,9 @@ struct BranchMeasures {
 
 /// The measures of branch `e` leaving node `n` in one pass (see [`BranchMeasures`]).
 fn branch_measures(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize, outer: bool) -> BranchMeasures {
-    let c = g.nodes[n].centre;
-    let r0 = g.nodes[n].radius.max(1.0);
-    let span = (2.0 * g.median_radius).max(4.0);
-    let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
-    let other = &g.nodes[g.other(e, n)];
-    let guard = if outer && matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
-        other.radius.max(1.0) + span
-    } else {
-        0.0
-    };
+    let FarWindow { centre: c, r0, span, from, to, other_centre, guard } = FarWindow::of(g, e, n, outer);
     let w = g.work_width;
-    let d = |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
+    let d = px_distance;
     let p = Branch::of(g, e, n);
     let (mut ra, mut rb): (Option<[i32; 2]>, Option<[i32; 2]>) = (None, None);
     let (mut sum, mut k) = (0.0, 0usize);
@@ -400,7 +430,7 @@ fn branch_measures(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize, outer: b
             // The plain far line has no guard (a distance is never below 0 nor NaN: node centres are
             // finite).
             take(&mut far, q);
-            if outer && (guard == 0.0 || d(q, other.centre) >= guard) {
+            if outer && (guard == 0.0 || d(q, other_centre) >= guard) {
                 take(&mut out, q);
             }
         }
@@ -1750,23 +1780,8 @@ mod tests {
     /// `far_dir` as it was before its single pass: the window's pixels collected, then the line
     /// from the first to the last of them.
     fn far_dir_collected(g: &SkeletonGraph, e: usize, n: usize, guard_other: bool) -> Option<[f64; 2]> {
-        let c = g.nodes[n].centre;
-        let r0 = g.nodes[n].radius.max(1.0);
-        let span = (2.0 * g.median_radius).max(4.0);
-        let (from, to) = (r0 + span, r0 + span + 4.0 * g.median_radius);
-        let other = &g.nodes[g.other(e, n)];
-        let guard = if guard_other && matches!(other.kind, NodeKind::Junction | NodeKind::Corner) {
-            other.radius.max(1.0) + span
-        } else {
-            0.0
-        };
-        let d =
-            |q: [i32; 2], c: [f64; 2]| ((q[0] as f64 - c[0]).powi(2) + (q[1] as f64 - c[1]).powi(2)).sqrt();
-        let window: Vec<[i32; 2]> = g
-            .oriented(e, n)
-            .into_iter()
-            .filter(|&q| d(q, c) >= from && d(q, c) < to && d(q, other.centre) >= guard)
-            .collect();
+        let win = FarWindow::of(g, e, n, guard_other);
+        let window: Vec<[i32; 2]> = g.oriented(e, n).into_iter().filter(|&q| win.holds(q)).collect();
         if window.len() < 3 {
             return None;
         }
