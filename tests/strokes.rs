@@ -97,6 +97,21 @@ fn zhu_thick_a_stroke_end_touching_flat_is_kept_apart_only_on_thick_ink() {
 }
 
 #[test]
+fn ge_thick_stacked_verticals_keep_their_entry_knob_at_a_smaller_bend() {
+    // 哥: the upper 可's 竖 ends on the lower 可's 横 and the lower 竖钩 starts under it with a
+    // wider entry knob, at a four-branch junction. As drawn they
+    // bend 13–19° and the knob keeps them apart; 1 px thicker, the eroded pen rounds the knob
+    // and they bend only 7–8°, under the usual 12° (trace::ENTRY_MIN_DEV_DEG) but over the 6°
+    // counted on thick ink at a four-branch junction (trace::ENTRY_MIN_DEV_THICK_DEG): ten
+    // strokes at 0, +1 and +2 px.
+    for w in [0, 1, 2] {
+        let (rc, ex) = extracted('哥', w);
+        assert!(ex.decisions.iter().any(|d| d.rule == "entry_knob"), "哥 at {w:+} px: no entry_knob");
+        assert_eq!((rc.medians.len(), ex.strokes.len()), (10, 10), "哥 at {w:+} px");
+    }
+}
+
+#[test]
 fn golden_gua_ti_thick_below_the_crossing_is_one_stroke() {
     // 掛: 扌's 提 is much thicker at its start below the 竖钩 than at its tip above, and the
     // pairing leaves its halves unpaired (an entry knob); in line, rising right to two free

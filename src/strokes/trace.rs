@@ -178,6 +178,16 @@ pub const ENTRY_MIN_WIDER_PX: f64 = 1.25;
 /// on straighter (the knob pulls the skeleton's start sideways).
 pub const ENTRY_MIN_DEV_DEG: f64 = 12.0;
 
+/// ... or at least this much (degrees) on thick ink ([`SkeletonGraph::thick_ink`]) at a
+/// junction of four branches, where a thicker pen, eroded back, rounds the knob off and the
+/// lower stroke's skeleton swings less aside (哥, 趄: the lower 竖 under the 横 bends 7–8° at
+/// +1 px where it bent 13–19° as drawn). Chosen from the 801's pairs at +1 and +2 px that meet
+/// the knob's other limits on thick ink at such a junction, labelled by the reference stroke
+/// under each branch: one stroke running through bends under 6° in 52 of 60 pairs (none from 6°
+/// to 8°, 4 from 6° to 12°, which this limit now keeps apart), two strokes 6° or more in 57 of 62
+/// (11 of them under the usual 12°).
+pub const ENTRY_MIN_DEV_THICK_DEG: f64 = 6.0;
+
 /// ... and they run within this of vertical (degrees): the rule is about 竖.
 pub const ENTRY_MAX_TILT_DEG: f64 = 30.0;
 
@@ -270,12 +280,13 @@ pub fn branch_taper(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) -> Opti
 /// How much wider (work px) the lower of two branches is than the upper one, if they are a
 /// stroke ending at a junction and another starting there with an entry knob: `da` is the
 /// first branch's direction leaving the junction (work px, y down), `wa`, `wb` the two near
-/// half widths ([`branch_near_width`]), `dev` their deviation from straight on (degrees). See
-/// [`ENTRY_MIN_WIDER_PX`], [`ENTRY_MIN_DEV_DEG`], [`ENTRY_MAX_TILT_DEG`]; the caller checks
-/// the branch lengths.
-pub fn entry_knob(da: [f64; 2], wa: f64, wb: f64, dev: f64) -> Option<f64> {
+/// half widths ([`branch_near_width`]), `dev` their deviation from straight on and `min_dev`
+/// the least deviation that counts (degrees: [`ENTRY_MIN_DEV_DEG`], or
+/// [`ENTRY_MIN_DEV_THICK_DEG`] on thick ink at a junction of four branches). See
+/// [`ENTRY_MIN_WIDER_PX`], [`ENTRY_MAX_TILT_DEG`]; the caller checks the branch lengths.
+pub fn entry_knob(da: [f64; 2], wa: f64, wb: f64, dev: f64, min_dev: f64) -> Option<f64> {
     let tilt = da[0].abs().atan2(da[1].abs()).to_degrees();
-    if dev < ENTRY_MIN_DEV_DEG || tilt > ENTRY_MAX_TILT_DEG {
+    if dev < min_dev || tilt > ENTRY_MAX_TILT_DEG {
         return None;
     }
     let (down, up) = if da[1] > 0.0 { (wa, wb) } else { (wb, wa) };
@@ -745,6 +756,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         let far: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.far).collect();
         let outer: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.outer).collect();
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
+        let knob_min_dev = if g.thick_ink && k == 4 { ENTRY_MIN_DEV_THICK_DEG } else { ENTRY_MIN_DEV_DEG };
         let taper: Vec<Option<f64>> = br
             .iter()
             .map(|&e| {
@@ -768,7 +780,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                 let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
                 let knob = match (widths[i], widths[j]) {
                     (Some(wa), Some(wb)) if long[i] && long[j] && d < PAIR_MAX_DEG => {
-                        entry_knob(da, wa, wb, d)
+                        entry_knob(da, wa, wb, d, knob_min_dev)
                     }
                     _ => None,
                 };
@@ -1241,6 +1253,14 @@ fn junction_decision(
 fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut Vec<Decision>) {
     for k in knobs {
         let (node, wider_px, dev_deg) = (k.node, k.wider_px * t.scale, k.dev_deg);
+        // Under the usual limit only on thick ink at a junction of four branches.
+        let thick = if dev_deg < ENTRY_MIN_DEV_DEG {
+            format!(
+                ", more than the {ENTRY_MIN_DEV_THICK_DEG:.0}° a thick pen's rounded knob leaves at a crossing"
+            )
+        } else {
+            String::new()
+        };
         log.push(
             junction_decision(
                 g,
@@ -1248,10 +1268,11 @@ fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut V
                 t,
                 "entry_knob",
                 lazy_text!(
-                    "junction N{}: the branch below is {:.1} px wider than the one above and they bend {:.0}° (a stroke ends on it and another starts under it with its entry knob): not paired",
+                    "junction N{}: the branch below is {:.1} px wider than the one above and they bend {:.0}°{} (a stroke ends on it and another starts under it with its entry knob): not paired",
                     node,
                     wider_px,
-                    dev_deg
+                    dev_deg,
+                    thick
                 ),
             )
             .angle(k.dev_deg)
@@ -2050,19 +2071,23 @@ mod tests {
     fn entry_knob_needs_a_wider_lower_branch_a_bend_and_a_vertical() {
         // 挂's 圭: the branch below is 1.5 px wider and the two bend 21° off straight.
         let down = [0.4, 1.0];
-        assert_eq!(entry_knob(down, 7.0, 5.5, 21.0), Some(1.5));
+        assert_eq!(entry_knob(down, 7.0, 5.5, 21.0, ENTRY_MIN_DEV_DEG), Some(1.5));
         // The same seen from the upper branch (pointing up): the lower one is still `wb`.
-        assert_eq!(entry_knob([-0.4, -1.0], 5.5, 7.0, 21.0), Some(1.5));
+        assert_eq!(entry_knob([-0.4, -1.0], 5.5, 7.0, 21.0, ENTRY_MIN_DEV_DEG), Some(1.5));
         // A difference, not a ratio: 2 px thicker strokes keep the knob.
-        assert_eq!(entry_knob(down, 9.0, 7.5, 21.0), Some(1.5));
+        assert_eq!(entry_knob(down, 9.0, 7.5, 21.0, ENTRY_MIN_DEV_DEG), Some(1.5));
         // Straighter than the bend limit: one 竖 crossing.
-        assert_eq!(entry_knob(down, 7.0, 5.5, ENTRY_MIN_DEV_DEG - 1.0), None);
+        assert_eq!(entry_knob(down, 7.0, 5.5, ENTRY_MIN_DEV_DEG - 1.0, ENTRY_MIN_DEV_DEG), None);
         // The upper branch is the wider one: a stroke does not start with a knob below.
-        assert_eq!(entry_knob(down, 5.5, 7.0, 21.0), None);
+        assert_eq!(entry_knob(down, 5.5, 7.0, 21.0, ENTRY_MIN_DEV_DEG), None);
         // Not enough wider.
-        assert_eq!(entry_knob(down, 6.5, 5.5, 21.0), None);
+        assert_eq!(entry_knob(down, 6.5, 5.5, 21.0, ENTRY_MIN_DEV_DEG), None);
         // Flatter than the tilt limit: not a 竖.
-        assert_eq!(entry_knob([1.0, 1.0], 7.0, 5.5, 21.0), None);
-        assert_eq!(entry_knob([1.0, 0.1], 7.0, 5.5, 21.0), None);
+        assert_eq!(entry_knob([1.0, 1.0], 7.0, 5.5, 21.0, ENTRY_MIN_DEV_DEG), None);
+        assert_eq!(entry_knob([1.0, 0.1], 7.0, 5.5, 21.0, ENTRY_MIN_DEV_DEG), None);
+        // 哥 at +1 px: an 8° bend is a knob only under the thick-ink limit.
+        assert_eq!(entry_knob(down, 7.5, 5.5, 8.0, ENTRY_MIN_DEV_DEG), None);
+        assert_eq!(entry_knob(down, 7.5, 5.5, 8.0, ENTRY_MIN_DEV_THICK_DEG), Some(2.0));
+        assert_eq!(entry_knob(down, 7.5, 5.5, ENTRY_MIN_DEV_THICK_DEG - 0.5, ENTRY_MIN_DEV_THICK_DEG), None);
     }
 }
