@@ -7,7 +7,9 @@ use image::{DynamicImage, GrayImage, Luma};
 use scribe::profile::ExtractionConfig;
 use scribe::strokes::degrade::change_weight;
 use scribe::strokes::edit::{Edit, EditList};
-use scribe::strokes::reference::{RefChar, demo_glyph, load_char, render_char};
+use scribe::strokes::reference::{
+    RefChar, demo_glyph, jitter_rotation_deg, load_char, render_char, render_char_rotated,
+};
 use scribe::strokes::score::score_char;
 use scribe::strokes::{BasicRef, ExtractError, Extraction, extract_file, extract_image};
 
@@ -108,6 +110,21 @@ fn ge_thick_stacked_verticals_keep_their_entry_knob_at_a_smaller_bend() {
         let (rc, ex) = extracted('哥', w);
         assert!(ex.decisions.iter().any(|d| d.rule == "entry_knob"), "哥 at {w:+} px: no entry_knob");
         assert_eq!((rc.medians.len(), ex.strokes.len()), (10, 10), "哥 at {w:+} px");
+    }
+}
+
+#[test]
+fn hou_turned_a_pie_onto_a_frame_is_no_frame_side() {
+    // 後 turned by the benchmark's ±1° angles (seeds 0-3): a 撇 coming down onto a closed
+    // part of the skeleton from above is a bridge into it, not the frame's own left side, so it
+    // is not cut at its foot as one (connect::frame_foot_pie): nine strokes on every turn.
+    let rc = load_char(&fixtures(), '後').unwrap();
+    for seed in 0..4 {
+        let deg = jitter_rotation_deg('後', 1.0, seed);
+        let img = render_char_rotated(&rc, 256, deg);
+        let ex = extract_image(&DynamicImage::ImageLuma8(img), &ExtractionConfig::default()).unwrap();
+        assert!(!ex.decisions.iter().any(|d| d.rule == "no_join_frame_foot"), "後 turned {deg:.2}°");
+        assert_eq!((rc.medians.len(), ex.strokes.len()), (9, 9), "後 turned {deg:.2}°");
     }
 }
 

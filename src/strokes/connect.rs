@@ -249,8 +249,8 @@ fn runs_to_corner(g: &SkeletonGraph, basics: &[BasicStroke], r: EndRef, bridge: 
 }
 
 /// At junction `n` with three live branches, on a cycle of the skeleton, the pieces `a` and `b`
-/// as (upper, lower) when the upper starts at a corner or junction and runs straight down into
-/// `n`, the lower leaves it as a 撇 and the third branch is a flat piece running right to the
+/// as (upper, lower) when the upper starts at a corner or junction, lies on the cycle (not a
+/// bridge: a frame's own side) and runs straight down into `n`, the lower leaves it as a 撇 and the third branch is a flat piece running right to the
 /// corner that closes a frame ([`side_foot_then_pie`], [`runs_to_corner`]).
 fn frame_foot_pie(
     g: &SkeletonGraph,
@@ -273,7 +273,11 @@ fn frame_foot_pie(
     // A frame's side starts at its top corner or hangs from a stroke, not at a free end (a 撇
     // that a 横撇 starts from, ⺈ in 鲦).
     let side_start = !is_free_tip(g, &basics[upper.basic], !upper.last);
+    // ... and lies on the frame's cycle itself: a 撇 coming down onto a frame from above (石's
+    // 撇 onto 口's top) is a bridge into it.
+    let on_frame = !bridge.get(edge_at(upper)).copied().unwrap_or(true);
     let found = side_start
+        && on_frame
         && side_foot_then_pie(cu, [-cl[0], -cl[1]], [-cs[0], -cs[1]])
         && runs_to_corner(g, basics, side, bridge);
     found.then_some((upper, lower))
