@@ -612,3 +612,13 @@ fn golden_jing_frame_side_stops_above_the_pie() {
     let (_, ex) = extracted('境', 0);
     assert!(ex.decisions.iter().any(|d| d.rule == "no_join_frame_foot"), "境: no no_join_frame_foot");
 }
+
+#[test]
+fn golden_dot_across_ti_tip_is_its_own_stroke() {
+    // 締 and 蜿: the 点 of 糸 and of 虫 lies across the tip of the 提 before it; each half is
+    // shorter than the spur limit at that junction, but together they run straight through it,
+    // a short dash across a stroke rising into it (graph::SkeletonGraph::dot_across_tip): kept,
+    // the 点 its own stroke.
+    assert_strokes_found('締', 15);
+    assert_strokes_found('蜿', 14);
+}

@@ -53,6 +53,25 @@ pub const EXCESS_MIN_ENDS: usize = 5;
 /// [`SkeletonGraph::pen_radius`] adds the difference back.
 pub const END_RADIUS_FRAC: f64 = 3.5 / 256.0;
 
+/// Smallest angle, degrees, between a spur and the free branch on the far side of its junction
+/// for [`SkeletonGraph::dot_across_tip`] to read the two as one dash (a 点) through the
+/// junction. Over the unseen set's tuning split, the pruned spurs with a free partner at 140°
+/// or more meet it at a median 161° where a 点 goes missing.
+pub const DASH_MIN_ANGLE_DEG: f64 = 140.0;
+
+/// Shortest and longest dash (the spur's length plus its free partner's), median stroke radii,
+/// that [`SkeletonGraph::dot_across_tip`] keeps: over the unseen set's tuning split, 60 of the
+/// 89 such spurs in characters missing a 点 make dashes of 3–7 radii, while those in characters
+/// counted right spread from 1 to 70 radii (median 10).
+pub const DASH_RADII: std::ops::Range<f64> = 3.0..7.0;
+
+/// Largest half width at the junction, median stroke radii, for
+/// [`SkeletonGraph::dot_across_tip`]: a 点 laid across a 提's thin tip keeps the junction about
+/// one stroke wide (0.9–1.3 radii for 64 of the 89 spurs in characters missing a 点), while a
+/// stroke end overshooting a heavier stroke or two strokes ending together make a wider blob
+/// (median 1.6 radii in characters counted right).
+pub const DASH_MAX_JUNCTION_RADII: f64 = 1.35;
+
 /// What a node is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NodeKind {
@@ -593,7 +612,7 @@ impl SkeletonGraph {
                     let len = ((tip[0] - c[0]).powi(2) + (tip[1] - c[1]).powi(2)).sqrt();
                     let limit = cfg.spur_length_ratio * self.node_width(j);
                     // A spur stays inside the blob of its junction: its tip is still thick.
-                    if len < limit {
+                    if len < limit && !self.dot_across_tip(e, j, t, len, limit, log) {
                         let tip_r = at(dist, w, self.nodes[t].pixels[0]);
                         spurs.push((e, j, t, len, limit, tip_r));
                     }
@@ -630,6 +649,79 @@ impl SkeletonGraph {
             }
         }
         changed
+    }
+
+    /// Whether the short branch `e` from junction `j` to the free end `t` (`len` px from the
+    /// junction's centre, under the spur limit `limit`, work px) is half of a 点 laid across the
+    /// tip of a 提 (糸's and 幺's third stroke, 虫's last, 厶's 点 in 專): the junction has three
+    /// branches; the one farthest in direction from `e` (at least [`DASH_MIN_ANGLE_DEG`] off,
+    /// read `limit` px along it) also ends free, and the two make a dash of [`DASH_RADII`]
+    /// median stroke radii; the junction is at most [`DASH_MAX_JUNCTION_RADII`] median radii
+    /// half wide; and the third branch rises into the junction from the lower left (more than
+    /// about 14° above horizontal, image y down), as a 提 does. Pruning `e` would leave the 提
+    /// running on into the other half of its 点 as one stroke. Logs the keeping.
+    fn dot_across_tip(
+        &self,
+        e: usize,
+        j: usize,
+        t: usize,
+        len: f64,
+        limit: f64,
+        log: &mut Vec<Decision>,
+    ) -> bool {
+        let nj = &self.nodes[j];
+        if nj.edges.len() != 3
+            || self.median_radius <= 0.0
+            || nj.radius >= DASH_MAX_JUNCTION_RADII * self.median_radius
+        {
+            return false;
+        }
+        let c = nj.centre;
+        let tip = self.nodes[t].centre;
+        let spur = [tip[0] - c[0], tip[1] - c[1]];
+        // Each other branch: its direction out of the junction `limit` px along it, whether it
+        // ends free, its length.
+        let mut others: Vec<([f64; 2], bool, f64)> = Vec::with_capacity(2);
+        for &o in &nj.edges {
+            if o == e {
+                continue;
+            }
+            let ed = &self.edges[o];
+            if ed.a == ed.b || ed.pixels.is_empty() {
+                return false;
+            }
+            let (far, px): (usize, Vec<[i32; 2]>) = if ed.a == j {
+                (ed.b, ed.pixels.clone())
+            } else {
+                (ed.a, ed.pixels.iter().rev().copied().collect())
+            };
+            let q = px[(limit.round() as usize).min(px.len() - 1)];
+            let d = [q[0] as f64 - c[0], q[1] as f64 - c[1]];
+            others.push((d, self.nodes[far].kind == NodeKind::End, chain_length(&px)));
+        }
+        let [a, b] = others[..] else { return false };
+        let (partner, third) =
+            if angle_between(spur, a.0) >= angle_between(spur, b.0) { (a, b) } else { (b, a) };
+        let angle = angle_between(spur, partner.0);
+        let dash = (len + partner.2) / self.median_radius;
+        // The third branch seen from the junction: down-left, so the stroke rises into it.
+        let rising = third.0[0] < 0.0 && third.0[1] > 0.25 * -third.0[0];
+        if !(partner.1 && angle >= DASH_MIN_ANGLE_DEG && DASH_RADII.contains(&dash) && rising) {
+            return false;
+        }
+        log.push(
+            Decision::new(
+                Stage::Skeleton,
+                "spur_kept_dot_across_tip",
+                vec![format!("N{j}")],
+                lazy_text!(
+                    "branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px, but it runs on {angle:.0}° straight through the junction into a free branch, the two a dash of {dash:.1} stroke radii across the tip of a stroke rising into it: a 点 across a 提's tip (糸, 虫), kept"
+                ),
+            )
+            .distance(len)
+            .angle(angle),
+        );
+        true
     }
 
     /// Joins the two edges of a node into one, through the node centre.

@@ -418,3 +418,32 @@ fn resample_step_measures_the_length_as_polyline_length_does() {
         }
     }
 }
+
+#[test]
+fn dot_across_a_ti_tip_is_kept_as_its_own_stroke() {
+    // 虫's last two strokes drawn thick: a 提 rising to the right, thinner towards its tip, and
+    // a 点 laid across that tip from the upper left to the lower right. Each half of the 点 is
+    // shorter than the spur limit at the junction; pruning either would let the 提 run on into
+    // the other half (graph::SkeletonGraph::dot_across_tip): two strokes.
+    // A 横 and a 竖 above keep the glyph upright and full size.
+    let img = draw(
+        256,
+        256,
+        &[
+            (40.0, 40.0, 210.0, 40.0, 3.0),
+            (60.0, 70.0, 60.0, 150.0, 3.0),
+            (80.0, 215.0, 150.0, 190.0, 3.0),
+            (150.0, 190.0, 184.0, 177.0, 2.0),
+            (182.0, 172.0, 190.0, 186.0, 2.5),
+        ],
+    );
+    let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
+    let kept = ex.decisions.iter().filter(|d| d.rule == "spur_kept_dot_across_tip").count();
+    assert!(kept >= 1, "{:#?}", ex.decisions.iter().map(|d| d.text.as_str()).collect::<Vec<_>>());
+    assert_eq!(
+        ex.strokes.len(),
+        4,
+        "{:#?}",
+        ex.decisions.iter().map(|d| d.text.as_str()).collect::<Vec<_>>()
+    );
+}
