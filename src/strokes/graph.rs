@@ -659,7 +659,7 @@ impl SkeletonGraph {
     /// median stroke radii; the junction is at most [`DASH_MAX_JUNCTION_RADII`] median radii
     /// half wide; and the third branch rises into the junction from the lower left (more than
     /// about 14° above horizontal, image y down), as a 提 does. Pruning `e` would leave the 提
-    /// running on into the other half of its 点 as one stroke. Logs the keeping.
+    /// running on into the other half of its 点 as one stroke. Logs the keeping once per junction.
     fn dot_across_tip(
         &self,
         e: usize,
@@ -709,11 +709,17 @@ impl SkeletonGraph {
         if !(partner.1 && angle >= DASH_MIN_ANGLE_DEG && DASH_RADII.contains(&dash) && rising) {
             return false;
         }
+        // Once per junction: the pruning runs again after every change, and both halves of the
+        // 点 may be under the limit.
+        let node = format!("N{j}");
+        if log.iter().any(|d| d.rule == "spur_kept_dot_across_tip" && d.subjects.first() == Some(&node)) {
+            return true;
+        }
         log.push(
             Decision::new(
                 Stage::Skeleton,
                 "spur_kept_dot_across_tip",
-                vec![format!("N{j}")],
+                vec![node],
                 lazy_text!(
                     "branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px, but it runs on {angle:.0}° straight through the junction into a free branch, the two a dash of {dash:.1} stroke radii across the tip of a stroke rising into it: a 点 across a 提's tip (糸, 虫), kept"
                 ),

@@ -439,7 +439,7 @@ fn dot_across_a_ti_tip_is_kept_as_its_own_stroke() {
     );
     let ex = extract_image(&img, &ExtractionConfig::default()).unwrap();
     let kept = ex.decisions.iter().filter(|d| d.rule == "spur_kept_dot_across_tip").count();
-    assert!(kept >= 1, "{:#?}", ex.decisions.iter().map(|d| d.text.as_str()).collect::<Vec<_>>());
+    assert_eq!(kept, 1, "{:#?}", ex.decisions.iter().map(|d| d.text.as_str()).collect::<Vec<_>>());
     assert_eq!(
         ex.strokes.len(),
         4,
