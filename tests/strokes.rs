@@ -129,6 +129,15 @@ fn hou_turned_a_pie_onto_a_frame_is_no_frame_side() {
 }
 
 #[test]
+fn zhu_a_dot_off_a_ti_tip_is_no_hook() {
+    // 虫 in 瞩: its last 点 hangs from the 提's tip, short enough to be read as a hook of the
+    // 提, but no stroke hooks off a 提 (connect::ti_then_dot holds for hooks too): 17 strokes.
+    let (rc, ex) = extracted('瞩', 0);
+    assert!(ex.decisions.iter().any(|d| d.rule == "no_join_ti_then_dot"), "瞩: no no_join_ti_then_dot");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (17, 17), "瞩");
+}
+
+#[test]
 fn golden_gua_ti_thick_below_the_crossing_is_one_stroke() {
     // 掛: 扌's 提 is much thicker at its start below the 竖钩 than at its tip above, and the
     // pairing leaves its halves unpaired (an entry knob); in line, rising right to two free

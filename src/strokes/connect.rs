@@ -895,8 +895,9 @@ pub fn connect(
             }
         }
         // Nor from a 提 into a 点 hanging down-right from its tip, ending free (虫, 公's 厶):
-        // the 提 rises into the joint, no 横 does.
-        if !hook && is_free_tip(g, &basics[second.basic], !second.last) && ti_then_dot(into, ci, co) {
+        // the 提 rises into the joint, no 横 does. A 点 short enough to read as a hook is no
+        // exception: no stroke hooks off a 提 (虫 in 瞩 蜴 蜘).
+        if is_free_tip(g, &basics[second.basic], !second.last) && ti_then_dot(into, ci, co) {
             log.push(
                 Decision::new(
                     Stage::Connect,
