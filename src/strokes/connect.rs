@@ -250,8 +250,9 @@ fn runs_to_corner(g: &SkeletonGraph, basics: &[BasicStroke], r: EndRef, bridge: 
 
 /// At junction `n` with three live branches, on a cycle of the skeleton, the pieces `a` and `b`
 /// as (upper, lower) when the upper starts at a corner or junction, lies on the cycle (not a
-/// bridge: a frame's own side) and runs straight down into `n`, the lower leaves it as a 撇 and the third branch is a flat piece running right to the
-/// corner that closes a frame ([`side_foot_then_pie`], [`runs_to_corner`]).
+/// bridge: a frame's own side) and runs straight down into `n`, the lower leaves it as a 撇
+/// and the third branch is a flat piece running right to the corner that closes a frame
+/// ([`side_foot_then_pie`], [`runs_to_corner`]).
 fn frame_foot_pie(
     g: &SkeletonGraph,
     basics: &[BasicStroke],

@@ -690,11 +690,7 @@ impl SkeletonGraph {
             if ed.a == ed.b || ed.pixels.is_empty() {
                 return false;
             }
-            let (far, px): (usize, Vec<[i32; 2]>) = if ed.a == j {
-                (ed.b, ed.pixels.clone())
-            } else {
-                (ed.a, ed.pixels.iter().rev().copied().collect())
-            };
+            let (far, px) = (self.other(o, j), self.oriented(o, j));
             let q = px[(limit.round() as usize).min(px.len() - 1)];
             let d = [q[0] as f64 - c[0], q[1] as f64 - c[1]];
             others.push((d, self.nodes[far].kind == NodeKind::End, chain_length(&px)));

@@ -253,9 +253,7 @@ pub fn branch_taper(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) -> Opti
     if p.len() == 0 {
         return None;
     }
-    let c = g.nodes[n].centre;
-    let r0 = g.nodes[n].radius.max(1.0);
-    let span = (2.0 * g.median_radius).max(4.0);
+    let FarWindow { centre: c, r0, span, .. } = FarWindow::of(g, e, n, false);
     let len = chain_length(p.px);
     let w = g.work_width;
     let d = |q: [i32; 2]| px_distance(q, c);
