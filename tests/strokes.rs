@@ -129,12 +129,32 @@ fn hou_turned_a_pie_onto_a_frame_is_no_frame_side() {
 }
 
 #[test]
-fn zhu_a_dot_off_a_ti_tip_is_no_hook() {
-    // 虫 in 瞩: its last 点 hangs from the 提's tip, short enough to be read as a hook of the
-    // 提, but no stroke hooks off a 提 (connect::ti_then_dot holds for hooks too): 17 strokes.
+fn zhi_a_dot_off_a_ti_tip_is_no_hook() {
+    // 虫 in 蜘 turned by the benchmark's ±1° angle of seed 1: its last 点 hangs from the 提's
+    // tip, short enough to be read as a hook of the 提, but no stroke hooks off a 提
+    // (connect::ti_then_dot holds for hooks too): 14 strokes. (瞩 as drawn showed this first;
+    // its 点 now crosses the tip, graph::SkeletonGraph::collapse_dead_end, and is kept there.)
+    let rc = load_char(&fixtures(), '蜘').unwrap();
+    let deg = jitter_rotation_deg('蜘', 1.0, 1);
+    let img = render_char_rotated(&rc, 256, deg);
+    let ex = extract_image(&DynamicImage::ImageLuma8(img), &ExtractionConfig::default()).unwrap();
+    assert!(ex.decisions.iter().any(|d| d.rule == "no_join_ti_then_dot"), "蜘: no no_join_ti_then_dot");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (14, 14), "蜘 turned {deg:.2}°");
+    // 瞩 as drawn: 17 strokes either way.
     let (rc, ex) = extracted('瞩', 0);
-    assert!(ex.decisions.iter().any(|d| d.rule == "no_join_ti_then_dot"), "瞩: no no_join_ti_then_dot");
     assert_eq!((rc.medians.len(), ex.strokes.len()), (17, 17), "瞩");
+}
+
+#[test]
+fn xian_a_dot_ending_in_a_small_ring_is_kept_across_the_ti_tip() {
+    // 糸 in 線: its third stroke, a 点, crosses the 提's tip; its lower half ends in a small
+    // ring of the raw skeleton instead of a free end. That half is read to the ring's far pixel
+    // and ends free there (graph::SkeletonGraph::collapse_dead_end) before the junction merge
+    // can take the ring into the 提's junction, and the 点 is kept: 15 strokes, not 14.
+    let (rc, ex) = extracted('線', 0);
+    assert!(ex.decisions.iter().any(|d| d.rule == "dot_half_blob_ended"), "線: no dot_half_blob_ended");
+    assert!(ex.decisions.iter().any(|d| d.rule == "spur_kept_dot_across_tip"), "線: 点 not kept");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (15, 15), "線");
 }
 
 #[test]

@@ -199,6 +199,18 @@ thread_local! {
     static RAW_SCRATCH: std::cell::RefCell<RawScratch> = std::cell::RefCell::new(RawScratch::default());
 }
 
+/// One of the two other branches at a junction where [`SkeletonGraph::dot_across_tip`] reads a
+/// spur: its direction out of the junction (work px), whether it ends free, its length (work
+/// px), and, when it ends in a dead-end blob, its edge, far node and the junction, for
+/// [`SkeletonGraph::collapse_dead_end`].
+#[derive(Clone, Copy)]
+struct DashHalf {
+    dir: [f64; 2],
+    free: bool,
+    len: f64,
+    blob: Option<(usize, usize, usize)>,
+}
+
 impl SkeletonGraph {
     /// Builds and cleans the graph of `skel`, using `dist` (half widths) for the scale of every
     /// clean-up rule; records each clean-up in `log`. Leaves [`Self::thick_ink`] false (the
@@ -601,6 +613,7 @@ impl SkeletonGraph {
     ) -> bool {
         let mut changed = false;
         let mut spurs = Vec::new();
+        let mut blobs = Vec::new();
         for (e, ed) in self.edges.iter().enumerate() {
             if !ed.alive || ed.a == ed.b {
                 continue;
@@ -612,12 +625,22 @@ impl SkeletonGraph {
                     let len = ((tip[0] - c[0]).powi(2) + (tip[1] - c[1]).powi(2)).sqrt();
                     let limit = cfg.spur_length_ratio * self.node_width(j);
                     // A spur stays inside the blob of its junction: its tip is still thick.
-                    if len < limit && !self.dot_across_tip(e, j, t, len, limit, log) {
+                    let kept = if len < limit { self.dot_across_tip(e, j, t, len, limit, log) } else { None };
+                    if let Some(Some(blob)) = kept {
+                        blobs.push(blob);
+                    }
+                    if len < limit && kept.is_none() {
                         let tip_r = at(dist, w, self.nodes[t].pixels[0]);
                         spurs.push((e, j, t, len, limit, tip_r));
                     }
                 }
             }
+        }
+        // A 点's far half that ends in a dead-end blob ends free at the blob's farthest pixel
+        // from now on (the clean-up would shrink it to a free end later, and merge it away
+        // first).
+        for (o, far, j) in blobs {
+            changed |= self.collapse_dead_end(o, far, j, dist, w, log);
         }
         // Shortest first; a junction keeps at least two branches.
         spurs.sort_by(|a, b| a.3.total_cmp(&b.3));
@@ -659,7 +682,14 @@ impl SkeletonGraph {
     /// median stroke radii; the junction is at most [`DASH_MAX_JUNCTION_RADII`] median radii
     /// half wide; and the third branch rises into the junction from the lower left (more than
     /// about 14° above horizontal, image y down), as a 提 does. Pruning `e` would leave the 提
-    /// running on into the other half of its 点 as one stroke. Logs the keeping once per junction.
+    /// running on into the other half of its 点 as one stroke. The far half may also end in a
+    /// dead-end blob of small rings and spurs, shorter than `limit` in all
+    /// ([`Self::dead_end_blob`]: the raw skeleton of a 点's rounded tip, 糸 in 紅 線): it is read
+    /// to the blob's pixel farthest from the junction, and when the 点 is kept its edge, far
+    /// node and `j` are returned for [`Self::collapse_dead_end`] (the ring cut would leave it a
+    /// free end only after the junction merge had taken it into `j`, and the 点 with it). Logs
+    /// the keeping once per junction. None: not such a 点 (the spur may be pruned); Some: kept,
+    /// with the far half's blob to collapse if it ends in one.
     fn dot_across_tip(
         &self,
         e: usize,
@@ -668,48 +698,67 @@ impl SkeletonGraph {
         len: f64,
         limit: f64,
         log: &mut Vec<Decision>,
-    ) -> bool {
+    ) -> Option<Option<(usize, usize, usize)>> {
         let nj = &self.nodes[j];
         if nj.edges.len() != 3
             || self.median_radius <= 0.0
             || nj.radius >= DASH_MAX_JUNCTION_RADII * self.median_radius
         {
-            return false;
+            return None;
         }
         let c = nj.centre;
         let tip = self.nodes[t].centre;
         let spur = [tip[0] - c[0], tip[1] - c[1]];
         // Each other branch: its direction out of the junction `limit` px along it, whether it
-        // ends free, its length.
-        let mut others: Vec<([f64; 2], bool, f64)> = Vec::with_capacity(2);
+        // ends free, its length, and (a branch ending in a dead-end blob) its edge, far node and j.
+        // Such a branch ends free at the blob's pixel farthest from the junction, which gives its
+        // direction and (when farther than its chain is long) its length.
+        let mut others: Vec<DashHalf> = Vec::with_capacity(2);
         for &o in &nj.edges {
             if o == e {
                 continue;
             }
             let ed = &self.edges[o];
             if ed.a == ed.b || ed.pixels.is_empty() {
-                return false;
+                return None;
             }
             let (far, px) = (self.other(o, j), self.oriented(o, j));
+            if self.nodes[far].kind == NodeKind::Junction
+                && let Some((_, q)) = self.dead_end_blob(o, far, j, limit)
+            {
+                let d = [q[0] as f64 - c[0], q[1] as f64 - c[1]];
+                others.push(DashHalf {
+                    dir: d,
+                    free: true,
+                    len: chain_length(&px).max(d[0].hypot(d[1])),
+                    blob: Some((o, far, j)),
+                });
+                continue;
+            }
             let q = px[(limit.round() as usize).min(px.len() - 1)];
             let d = [q[0] as f64 - c[0], q[1] as f64 - c[1]];
-            others.push((d, self.nodes[far].kind == NodeKind::End, chain_length(&px)));
+            others.push(DashHalf {
+                dir: d,
+                free: self.nodes[far].kind == NodeKind::End,
+                len: chain_length(&px),
+                blob: None,
+            });
         }
-        let [a, b] = others[..] else { return false };
+        let [a, b] = others[..] else { return None };
         let (partner, third) =
-            if angle_between(spur, a.0) >= angle_between(spur, b.0) { (a, b) } else { (b, a) };
-        let angle = angle_between(spur, partner.0);
-        let dash = (len + partner.2) / self.median_radius;
+            if angle_between(spur, a.dir) >= angle_between(spur, b.dir) { (a, b) } else { (b, a) };
+        let angle = angle_between(spur, partner.dir);
+        let dash = (len + partner.len) / self.median_radius;
         // The third branch seen from the junction: down-left, so the stroke rises into it.
-        let rising = third.0[0] < 0.0 && third.0[1] > 0.25 * -third.0[0];
-        if !(partner.1 && angle >= DASH_MIN_ANGLE_DEG && DASH_RADII.contains(&dash) && rising) {
-            return false;
+        let rising = third.dir[0] < 0.0 && third.dir[1] > 0.25 * -third.dir[0];
+        if !(partner.free && angle >= DASH_MIN_ANGLE_DEG && DASH_RADII.contains(&dash) && rising) {
+            return None;
         }
         // Once per junction: the pruning runs again after every change, and both halves of the
         // 点 may be under the limit.
         let node = format!("N{j}");
         if log.iter().any(|d| d.rule == "spur_kept_dot_across_tip" && d.subjects.first() == Some(&node)) {
-            return true;
+            return Some(partner.blob);
         }
         log.push(
             Decision::new(
@@ -723,6 +772,95 @@ impl SkeletonGraph {
             .distance(len)
             .angle(angle),
         );
+        Some(partner.blob)
+    }
+
+    /// The piece of the graph beyond branch `o`'s far node `far` (seen from junction `j`) when
+    /// it is a dead end that the clean-up will shrink to a free end: it does not lead back to
+    /// `j`, and its edges (small rings, short spurs) are shorter than `max_len`, work px, in
+    /// all. Returns its edges and its pixel farthest from `j`'s centre (`far`'s centre when it
+    /// has no pixel farther out). None otherwise.
+    fn dead_end_blob(&self, o: usize, far: usize, j: usize, max_len: f64) -> Option<(Vec<usize>, [i32; 2])> {
+        let c = self.nodes[j].centre;
+        let d2 = |p: [i32; 2]| (p[0] as f64 - c[0]).powi(2) + (p[1] as f64 - c[1]).powi(2);
+        let fc = self.nodes[far].centre;
+        let mut tip = [fc[0].round() as i32, fc[1].round() as i32];
+        let (mut nodes, mut edges) = (vec![far], Vec::new());
+        let mut total = 0.0;
+        let mut k = 0;
+        while k < nodes.len() {
+            let n = nodes[k];
+            k += 1;
+            for &e in &self.nodes[n].edges {
+                if e == o || edges.contains(&e) {
+                    continue;
+                }
+                edges.push(e);
+                total += chain_length(&self.edges[e].pixels);
+                let f = self.other(e, n);
+                if f == j || total >= max_len {
+                    return None;
+                }
+                for &p in &self.edges[e].pixels {
+                    if d2(p) > d2(tip) {
+                        tip = p;
+                    }
+                }
+                if !nodes.contains(&f) {
+                    nodes.push(f);
+                }
+            }
+        }
+        Some((edges, tip))
+    }
+
+    /// Shrinks the dead-end blob beyond branch `o`'s far node `far` (seen from junction `j`;
+    /// [`Self::dead_end_blob`]) to a free end: the blob's edges and nodes are removed and `o`
+    /// runs on in a straight line to the blob's pixel farthest from `j`, where `far` becomes
+    /// a line end. Returns whether it did; logs it.
+    fn collapse_dead_end(
+        &mut self,
+        o: usize,
+        far: usize,
+        j: usize,
+        dist: &[f32],
+        w: usize,
+        log: &mut Vec<Decision>,
+    ) -> bool {
+        if !self.edges[o].alive || self.other(o, j) != far || self.nodes[far].kind != NodeKind::Junction {
+            return false;
+        }
+        let Some((blob, tip)) = self.dead_end_blob(o, far, j, f64::INFINITY) else { return false };
+        let blob_len: f64 = blob.iter().map(|&e| chain_length(&self.edges[e].pixels)).sum();
+        let [x, y] = tip;
+        log.push(
+            Decision::new(
+                Stage::Skeleton,
+                "dot_half_blob_ended",
+                vec![format!("N{j}"), format!("N{far}")],
+                lazy_text!(
+                    "the 点's far half from junction N{j} ends at N{far} in a dead end of {blob_len:.1} px of small rings and spurs: it ends free at ({x}, {y}) work px, the blob's farthest pixel, before the junction merge can take it"
+                ),
+            )
+            .distance(blob_len),
+        );
+        for &e in &blob {
+            let (a, b) = (self.edges[e].a, self.edges[e].b);
+            self.remove_edge(e);
+            for n in [a, b] {
+                if n != far && self.nodes[n].edges.is_empty() {
+                    self.nodes[n].alive = false;
+                }
+            }
+        }
+        let mut px = self.oriented(o, j);
+        if let Some(&last) = px.last() {
+            px.extend(line_steps(last, tip));
+        }
+        px.dedup();
+        self.remove_edge(o);
+        self.nodes[far] = make_node(NodeKind::End, vec![tip], dist, w);
+        self.add_edge(j, far, px);
         true
     }
 
