@@ -158,6 +158,19 @@ fn xian_a_dot_ending_in_a_small_ring_is_kept_across_the_ti_tip() {
 }
 
 #[test]
+fn shan_at_128_px_a_dot_kept_with_its_blob_stays_kept() {
+    // 繕 at 128 px: 糸's 点 crosses the 提's tip and its far half ends in a small blob, shrunk
+    // to a free end when the 点 is first kept. The pruning reads the junction again on its next
+    // pass, where the shrunk half's chain reads differently; the 点 stays kept (it was pruned
+    // there, and the 提 ran on into it): 18 strokes.
+    let rc = load_char(&fixtures(), '繕').unwrap();
+    let img = render_char(&rc, 128);
+    let ex = extract_image(&DynamicImage::ImageLuma8(img), &ExtractionConfig::default()).unwrap();
+    assert!(ex.decisions.iter().any(|d| d.rule == "dot_half_blob_ended"), "繕: no dot_half_blob_ended");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (18, 18), "繕 at 128 px");
+}
+
+#[test]
 fn golden_gua_ti_thick_below_the_crossing_is_one_stroke() {
     // 掛: 扌's 提 is much thicker at its start below the 竖钩 than at its tip above, and the
     // pairing leaves its halves unpaired (an entry knob); in line, rising right to two free

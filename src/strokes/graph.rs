@@ -706,6 +706,13 @@ impl SkeletonGraph {
         {
             return None;
         }
+        // A 点 kept here once with its far half's blob shrunk stays kept: the pruning reads its
+        // halves again on every pass, the far one now a chain to the blob's farthest pixel,
+        // whose direction `limit` px along and length differ from the blob's reading.
+        let node = format!("N{j}");
+        if log.iter().any(|d| d.rule == "dot_half_blob_ended" && d.subjects.first() == Some(&node)) {
+            return Some(None);
+        }
         let c = nj.centre;
         let tip = self.nodes[t].centre;
         let spur = [tip[0] - c[0], tip[1] - c[1]];
@@ -756,7 +763,6 @@ impl SkeletonGraph {
         }
         // Once per junction: the pruning runs again after every change, and both halves of the
         // 点 may be under the limit.
-        let node = format!("N{j}");
         if log.iter().any(|d| d.rule == "spur_kept_dot_across_tip" && d.subjects.first() == Some(&node)) {
             return Some(partner.blob);
         }
