@@ -72,6 +72,25 @@ pub const THIN_END_DEFICIT_FRAC: f64 = 1.0 / 256.0;
 /// those cost count 0.845 → 0.826), 72 % of them 2 px thinner have.
 pub const THIN_LOW_RADIUS_FRAC: f64 = 2.25 / 256.0;
 
+/// A glyph whose ends are thin ([`THIN_END_DEFICIT_FRAC`]) but whose strokes are heavy enough
+/// that their thinnest tenth stays over [`THIN_LOW_RADIUS_FRAC`] was still written with a thinner
+/// pen if its mean half width is at least this much (fraction of the work size; 1.25 px at 256
+/// px) under the usual pen's for its skeleton ([`USUAL_MEAN_RADIUS_COEF`],
+/// [`PenWidth::excess_px`]): the mirror of the thick pen's [`THICK_EXCESS_FRAC`], three standard
+/// deviations of the excess on the glyphs as drawn (0.00 ± 0.41 px on the 8773 unseen
+/// characters; −1.92 ± 0.36 px on them 2 px thinner). The end limit stays: ink of one even width
+/// (a drawn bar, a sans font) reads thin against the brush's regression however it was written.
+/// On the unseen tuning split (bench index not 4 mod 5) 2 px thinner, 1107 of its 7019 glyphs
+/// have thin ends and a thinnest tenth of 2.5 px, just over the low limit.
+pub const THIN_EXCESS_FRAC: f64 = 1.25 / 256.0;
+
+/// Such a glyph ([`THIN_EXCESS_FRAC`]) is dilated by this much (fraction of the work size; 1 px
+/// at 256 px), less than its ends' deficit: by the deficit rounded (2 px at −2 px, as the other
+/// thin glyphs) the unseen 8773 at −2 px gained a little more but the 801 at −2 and −1 px lost 4
+/// and 5 characters; by 1 px the unseen −2 px row gains 0.815 → 0.820 and the 801's −1 / −2 px
+/// rows keep their counts within a character.
+pub const THIN_EXCESS_DILATION_FRAC: f64 = 1.0 / 256.0;
+
 /// Fewest skeleton line ends for a pen estimate: a frame (口) has too few to tell the pen (the
 /// graph's [`crate::strokes::graph::EXCESS_MIN_ENDS`]).
 pub const MIN_ENDS: usize = crate::strokes::graph::EXCESS_MIN_ENDS;
@@ -97,6 +116,9 @@ pub struct PenWidth {
     /// How far the ink was dilated before the final thinning (0: not dilated; > 0 for a thin
     /// pen, see [`THIN_END_DEFICIT_FRAC`]).
     pub dilated_px: f64,
+    /// Whether that dilation was for a body thinner than usual ([`THIN_EXCESS_FRAC`]) rather
+    /// than for thin ends and a thin tenth.
+    pub dilated_by_excess: bool,
 }
 
 impl PenWidth {
@@ -143,6 +165,7 @@ fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32], work_px: f64) -
         eroded_px: 0.0,
         eroded_by_excess: false,
         dilated_px: 0.0,
+        dilated_by_excess: false,
     };
     Some((pen, low2))
 }
@@ -226,15 +249,37 @@ fn erodes_by_excess(pen: &PenWidth, work_px: f64) -> bool {
     pen.excess_px() >= THICK_EXCESS_FRAC * work_px
 }
 
-/// The dilation (whole px) for a glyph measured as `pen` at work size `work_px`: 0 unless its
-/// median end radius is at least [`THIN_END_DEFICIT_FRAC`] below [`USUAL_END_RADIUS_FRAC`] and
-/// its low radius at most [`THIN_LOW_RADIUS_FRAC`]; then the end radius's deficit, rounded.
+/// The dilation (whole px) for a glyph measured as `pen` at work size `work_px`: if its median
+/// end radius is at least [`THIN_END_DEFICIT_FRAC`] below [`USUAL_END_RADIUS_FRAC`] and its low
+/// radius at most [`THIN_LOW_RADIUS_FRAC`], the end radius's deficit, rounded; else, if its mean
+/// half width is at least [`THIN_EXCESS_FRAC`] under the usual pen's ([`thin_by_excess`]),
+/// [`THIN_EXCESS_DILATION_FRAC`] rounded; else 0.
 pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
-    let deficit = USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px;
-    if deficit < THIN_END_DEFICIT_FRAC * work_px || pen.low_radius_px > THIN_LOW_RADIUS_FRAC * work_px {
-        return 0.0;
+    if thin_at_ends(pen, work_px) {
+        (USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px).round()
+    } else if thin_by_excess(pen, work_px) {
+        (THIN_EXCESS_DILATION_FRAC * work_px).round()
+    } else {
+        0.0
     }
-    deficit.round()
+}
+
+/// Whether a glyph measured as `pen` at work size `work_px` has thin ends and a thin tenth
+/// ([`THIN_END_DEFICIT_FRAC`], [`THIN_LOW_RADIUS_FRAC`]).
+fn thin_at_ends(pen: &PenWidth, work_px: f64) -> bool {
+    let deficit = USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px;
+    deficit >= THIN_END_DEFICIT_FRAC * work_px && pen.low_radius_px <= THIN_LOW_RADIUS_FRAC * work_px
+}
+
+/// Whether a glyph measured as `pen` at work size `work_px` has thin ends
+/// ([`THIN_END_DEFICIT_FRAC`]) and is thinner than the usual pen for its skeleton by at least
+/// [`THIN_EXCESS_FRAC`] (false for a work size that is not a positive number).
+pub fn thin_by_excess(pen: &PenWidth, work_px: f64) -> bool {
+    let deficit = USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px;
+    work_px.is_finite()
+        && work_px > 0.0
+        && deficit >= THIN_END_DEFICIT_FRAC * work_px
+        && pen.excess_px() <= -THIN_EXCESS_FRAC * work_px
 }
 
 /// `binary` with every background pixel within `e` px (chamfer, as [`erode`] measures) of
@@ -343,6 +388,7 @@ pub(super) fn normalise_at(
         erode(&binary, &distance, e)
     } else if grow > 0.0 {
         pen.dilated_px = grow;
+        pen.dilated_by_excess = !thin_at_ends(&pen, work_px);
         dilate(&binary, grow)
     } else {
         return (binary, distance, skeleton, on, pen);
@@ -569,6 +615,34 @@ mod tests {
     }
 
     #[test]
+    fn a_body_thinner_than_usual_is_dilated_by_one_px() {
+        // Thin ends (1 px short of the usual 3.5 px) on a heavy thinnest tenth: the low limit
+        // does not hold, the mean half width 1.25 px or more under the usual one does.
+        let pen = |mean, usual| PenWidth {
+            end_radius_px: 2.5,
+            low_radius_px: 3.0,
+            mean_radius_px: mean,
+            usual_radius_px: usual,
+            ..PenWidth::default()
+        };
+        assert!(thin_by_excess(&pen(2.0, 4.0), 256.0));
+        assert_eq!(dilation_px(&pen(2.0, 4.0), 256.0), 1.0);
+        assert_eq!(dilation_px(&pen(2.75, 4.0), 256.0), 1.0);
+        assert_eq!(dilation_px(&pen(2.8, 4.0), 256.0), 0.0);
+        assert_eq!(dilation_px(&pen(4.0, 4.0), 256.0), 0.0);
+        // Ends of the usual width (ink of one even width): not a thin pen, however thin.
+        assert_eq!(dilation_px(&PenWidth { end_radius_px: 3.0, ..pen(2.0, 4.0) }, 256.0), 0.0);
+        // A thin tenth too: dilated by the ends' deficit as before.
+        let ends = PenWidth { end_radius_px: 1.5, low_radius_px: 2.0, ..pen(2.0, 4.0) };
+        assert_eq!(dilation_px(&ends, 256.0), 2.0);
+        // At 512 px the limits and the dilation double.
+        let at512 = |mean| PenWidth { end_radius_px: 5.0, low_radius_px: 6.0, ..pen(mean, 8.0) };
+        assert_eq!(dilation_px(&at512(5.0), 512.0), 2.0);
+        assert_eq!(dilation_px(&at512(6.0), 512.0), 0.0);
+        assert!(!thin_by_excess(&pen(2.0, 4.0), 0.0));
+    }
+
+    #[test]
     fn the_erosion_never_takes_the_thinnest_part() {
         let pen = PenWidth {
             end_radius_px: 9.0,
@@ -657,6 +731,17 @@ mod tests {
             thin_w < usual_w - 1.5,
             "median width {thin_w:.1} px against {usual_w:.1} px at the usual weight"
         );
+    }
+
+    /// 巩 drawn 2 px thinner per side has thin ends but a thinnest tenth over 2.25 px, so the end
+    /// limits do not take it for a thin pen, while its mean half width is over 1.25 px under the
+    /// usual pen's for its skeleton: it is dilated by 1 px (decision `thin_pen`) and
+    /// its 6 strokes are found (not dilated: one stroke too many).
+    #[test]
+    fn gong_two_px_thinner_is_dilated_by_its_thin_body_and_keeps_its_six_strokes() {
+        let (_, ex) = all_strokes_at('巩', -2, "thin_pen", 0.5);
+        let pen = ex.decisions.iter().find(|d| d.rule == "thin_pen").and_then(|d| d.distance_px);
+        assert!(pen.is_some_and(|e| e <= 1.5), "dilated by {pen:?} input px");
     }
 
     /// 的 drawn 2 px thicker per side is eroded by its 2 px excess, not more (decision

@@ -302,13 +302,17 @@ pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     } else {
         return None;
     };
-    let (end, low, excess, thin, by_excess) =
-        (p.end_radius_px, p.low_radius_px, p.excess_px(), p.dilated_px > 0.0, p.eroded_by_excess);
-    // A thick pen's erosion is its excess width, or else its ends' excess (then said so).
-    let how = if thin || by_excess {
-        ""
-    } else {
-        ", the ends' excess over the usual 3.5 px per 256 px of work size,"
+    let thin = p.dilated_px > 0.0;
+    let (end, low, excess) = (p.end_radius_px, p.low_radius_px, p.excess_px());
+    let by_excess = if thin { p.dilated_by_excess } else { p.eroded_by_excess };
+    // A thick pen's erosion is its excess width, or else its ends' excess (then said so); a
+    // thin pen's dilation its ends' deficit, or else a fixed 1 px per 256 px for a thin body.
+    let how = match (thin, by_excess) {
+        (false, false) => ", the ends' excess over the usual 3.5 px per 256 px of work size,",
+        (true, true) => {
+            ", 1 px per 256 px of work size (thin ends and a thin body on a heavy thinnest tenth),"
+        }
+        _ => "",
     };
     let text = crate::lazy_text!(
         "the stroke ends are {end:.1} px half wide and the thinnest tenth of the skeleton {low:.1} px{}: \
@@ -319,10 +323,17 @@ pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     Some(Decision::new(Stage::Prepare, rule, Vec::new(), text).distance(by_px * g.upright_from_work.scale))
 }
 
-/// The clause of [`pen_decision`]'s sentence that names the pen: thin, thick by `excess_px`
-/// (work px) over the usual width for its skeleton, or thick at its ends only.
+/// The clause of [`pen_decision`]'s sentence that names the pen: thin at its ends, thin by
+/// `excess_px` (work px, negative) under the usual width for its skeleton, thick by `excess_px`
+/// over it, or thick at its ends only.
 fn pen_kind(thin: bool, by_excess: bool, excess_px: f64) -> String {
-    if thin {
+    if thin && by_excess {
+        format!(
+            ", and the ink is {:.1} px narrower on each side than the usual pen's for a skeleton this long \
+             with this many line ends (work px; a thin pen)",
+            -excess_px
+        )
+    } else if thin {
         " (work px; a thin pen)".into()
     } else if by_excess {
         format!(
