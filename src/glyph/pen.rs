@@ -264,21 +264,25 @@ pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
     }
 }
 
-/// Whether a glyph measured as `pen` at work size `work_px` has thin ends and a thin tenth
-/// ([`THIN_END_DEFICIT_FRAC`], [`THIN_LOW_RADIUS_FRAC`]).
-fn thin_at_ends(pen: &PenWidth, work_px: f64) -> bool {
-    let deficit = USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px;
-    deficit >= THIN_END_DEFICIT_FRAC * work_px && pen.low_radius_px <= THIN_LOW_RADIUS_FRAC * work_px
+/// Whether a glyph measured as `pen` at work size `work_px` has thin ends: its median end
+/// radius at least [`THIN_END_DEFICIT_FRAC`] under [`USUAL_END_RADIUS_FRAC`].
+fn thin_ends(pen: &PenWidth, work_px: f64) -> bool {
+    USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px >= THIN_END_DEFICIT_FRAC * work_px
 }
 
-/// Whether a glyph measured as `pen` at work size `work_px` has thin ends
-/// ([`THIN_END_DEFICIT_FRAC`]) and is thinner than the usual pen for its skeleton by at least
-/// [`THIN_EXCESS_FRAC`] (false for a work size that is not a positive number).
-pub fn thin_by_excess(pen: &PenWidth, work_px: f64) -> bool {
-    let deficit = USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px;
+/// Whether a glyph measured as `pen` at work size `work_px` has thin ends ([`thin_ends`]) and a
+/// thin tenth ([`THIN_LOW_RADIUS_FRAC`]).
+fn thin_at_ends(pen: &PenWidth, work_px: f64) -> bool {
+    thin_ends(pen, work_px) && pen.low_radius_px <= THIN_LOW_RADIUS_FRAC * work_px
+}
+
+/// Whether a glyph measured as `pen` at work size `work_px` has thin ends ([`thin_ends`]) and is
+/// thinner than the usual pen for its skeleton by at least [`THIN_EXCESS_FRAC`] (false for a
+/// work size that is not a positive number).
+fn thin_by_excess(pen: &PenWidth, work_px: f64) -> bool {
     work_px.is_finite()
         && work_px > 0.0
-        && deficit >= THIN_END_DEFICIT_FRAC * work_px
+        && thin_ends(pen, work_px)
         && pen.excess_px() <= -THIN_EXCESS_FRAC * work_px
 }
 
