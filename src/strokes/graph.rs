@@ -146,6 +146,19 @@ pub struct SkeletonGraph {
     /// [`super::build_graph`]; false by default): only then is a branch that narrows into a
     /// junction taken for a stroke's end touching another (`taper_touch`).
     pub thick_ink: bool,
+    /// Junctions where [`Self::dot_across_tip`] kept a 点 across a 提's tip, each with whether
+    /// its far half's dead-end blob was shrunk ([`Self::collapse_dead_end`]): the spur pruning
+    /// reads them again on every pass, and logs each keeping once.
+    pub(super) dots_kept: Vec<DotKept>,
+}
+
+/// A junction where a 点 across a 提's tip was kept ([`SkeletonGraph::dot_across_tip`]).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct DotKept {
+    /// The junction (node index).
+    junction: usize,
+    /// Whether the 点's far half ended in a dead-end blob that was shrunk to a free end.
+    blob_shrunk: bool,
 }
 
 /// The half width `d` holds at pixel `p` of a `w` px wide work image, work px.
@@ -614,6 +627,7 @@ impl SkeletonGraph {
         let mut changed = false;
         let mut spurs = Vec::new();
         let mut blobs = Vec::new();
+        let mut kept_dots = std::mem::take(&mut self.dots_kept);
         for (e, ed) in self.edges.iter().enumerate() {
             if !ed.alive || ed.a == ed.b {
                 continue;
@@ -625,7 +639,11 @@ impl SkeletonGraph {
                     let len = ((tip[0] - c[0]).powi(2) + (tip[1] - c[1]).powi(2)).sqrt();
                     let limit = cfg.spur_length_ratio * self.node_width(j);
                     // A spur stays inside the blob of its junction: its tip is still thick.
-                    let kept = if len < limit { self.dot_across_tip(e, j, t, len, limit, log) } else { None };
+                    let kept = if len < limit {
+                        self.dot_across_tip(e, j, t, limit, &mut kept_dots, log)
+                    } else {
+                        None
+                    };
                     if let Some(Some(blob)) = kept {
                         blobs.push(blob);
                     }
@@ -636,6 +654,7 @@ impl SkeletonGraph {
                 }
             }
         }
+        self.dots_kept = kept_dots;
         // A 点's far half that ends in a dead-end blob ends free at the blob's farthest pixel
         // from now on (the clean-up would shrink it to a free end later, and merge it away
         // first).
@@ -674,8 +693,8 @@ impl SkeletonGraph {
         changed
     }
 
-    /// Whether the short branch `e` from junction `j` to the free end `t` (`len` px from the
-    /// junction's centre, under the spur limit `limit`, work px) is half of a 点 laid across the
+    /// Whether the short branch `e` from junction `j` to the free end `t` (its tip under the
+    /// spur limit `limit`, work px, from the junction's centre) is half of a 点 laid across the
     /// tip of a 提 (糸's and 幺's third stroke, 虫's last, 厶's 点 in 專): the junction has three
     /// branches; the one farthest in direction from `e` (at least [`DASH_MIN_ANGLE_DEG`] off,
     /// read `limit` px along it) also ends free, and the two make a dash of [`DASH_RADII`]
@@ -688,15 +707,16 @@ impl SkeletonGraph {
     /// to the blob's pixel farthest from the junction, and when the 点 is kept its edge, far
     /// node and `j` are returned for [`Self::collapse_dead_end`] (the ring cut would leave it a
     /// free end only after the junction merge had taken it into `j`, and the 点 with it). Logs
-    /// the keeping once per junction. None: not such a 点 (the spur may be pruned); Some: kept,
+    /// the keeping once per junction, recording it in `kept` (the graph's `dots_kept`, taken out
+    /// for the pruning's loop over the edges). None: not such a 点 (the spur may be pruned); Some: kept,
     /// with the far half's blob to collapse if it ends in one.
     fn dot_across_tip(
         &self,
         e: usize,
         j: usize,
         t: usize,
-        len: f64,
         limit: f64,
+        kept: &mut Vec<DotKept>,
         log: &mut Vec<Decision>,
     ) -> Option<Option<(usize, usize, usize)>> {
         let nj = &self.nodes[j];
@@ -709,13 +729,14 @@ impl SkeletonGraph {
         // A 点 kept here once with its far half's blob shrunk stays kept: the pruning reads its
         // halves again on every pass, the far one now a chain to the blob's farthest pixel,
         // whose direction `limit` px along and length differ from the blob's reading.
-        let node = format!("N{j}");
-        if log.iter().any(|d| d.rule == "dot_half_blob_ended" && d.subjects.first() == Some(&node)) {
+        let before = kept.iter().find(|k| k.junction == j).copied();
+        if before.is_some_and(|k| k.blob_shrunk) {
             return Some(None);
         }
         let c = nj.centre;
         let tip = self.nodes[t].centre;
         let spur = [tip[0] - c[0], tip[1] - c[1]];
+        let len = (spur[0].powi(2) + spur[1].powi(2)).sqrt();
         // Each other branch: its direction out of the junction `limit` px along it, whether it
         // ends free, its length, and (a branch ending in a dead-end blob) its edge, far node and j.
         // Such a branch ends free at the blob's pixel farthest from the junction, which gives its
@@ -763,14 +784,15 @@ impl SkeletonGraph {
         }
         // Once per junction: the pruning runs again after every change, and both halves of the
         // 点 may be under the limit.
-        if log.iter().any(|d| d.rule == "spur_kept_dot_across_tip" && d.subjects.first() == Some(&node)) {
+        if before.is_some() {
             return Some(partner.blob);
         }
+        kept.push(DotKept { junction: j, blob_shrunk: false });
         log.push(
             Decision::new(
                 Stage::Skeleton,
                 "spur_kept_dot_across_tip",
-                vec![node],
+                vec![format!("N{j}")],
                 lazy_text!(
                     "branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px, but it runs on {angle:.0}° straight through the junction into a free branch, the two a dash of {dash:.1} stroke radii across the tip of a stroke rising into it: a 点 across a 提's tip (糸, 虫), kept"
                 ),
@@ -823,7 +845,7 @@ impl SkeletonGraph {
     /// Shrinks the dead-end blob beyond branch `o`'s far node `far` (seen from junction `j`;
     /// [`Self::dead_end_blob`]) to a free end: the blob's edges and nodes are removed and `o`
     /// runs on in a straight line to the blob's pixel farthest from `j`, where `far` becomes
-    /// a line end. Returns whether it did; logs it.
+    /// a line end. Returns whether it did; logs it and marks `j` in `dots_kept` as shrunk.
     fn collapse_dead_end(
         &mut self,
         o: usize,
@@ -837,6 +859,10 @@ impl SkeletonGraph {
             return false;
         }
         let Some((blob, tip)) = self.dead_end_blob(o, far, j, f64::INFINITY) else { return false };
+        match self.dots_kept.iter_mut().find(|k| k.junction == j) {
+            Some(k) => k.blob_shrunk = true,
+            None => self.dots_kept.push(DotKept { junction: j, blob_shrunk: true }),
+        }
         let blob_len: f64 = blob.iter().map(|&e| chain_length(&self.edges[e].pixels)).sum();
         let [x, y] = tip;
         log.push(
