@@ -1207,8 +1207,11 @@ fn piece_points(b: &BasicStroke, reversed: bool) -> (Vec<[f64; 2]>, Vec<f64>) {
 /// read reversed where its reference says so (`piece_points`, read in place), a point that
 /// repeats the previous one (a shared joint pixel) kept once.
 fn chain_points(basics: &[BasicStroke], chain: &[BasicRef]) -> (Vec<[f64; 2]>, Vec<f64>) {
-    let mut pts: Vec<[f64; 2]> = Vec::new();
-    let mut wid: Vec<f64> = Vec::new();
+    // At most every point of every piece: room for them all at once.
+    let n: usize =
+        chain.iter().map(|r| basics[r.basic].points_px.len().min(basics[r.basic].width_px.len())).sum();
+    let mut pts: Vec<[f64; 2]> = Vec::with_capacity(n);
+    let mut wid: Vec<f64> = Vec::with_capacity(n);
     for r in chain {
         let b = &basics[r.basic];
         let (np, nw) = (b.points_px.len(), b.width_px.len());

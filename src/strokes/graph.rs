@@ -378,6 +378,9 @@ impl SkeletonGraph {
         }
         // Chains.
         let mut direct: Vec<(usize, usize)> = Vec::new();
+        // The chain being walked, reused from chain to chain: each edge gets an exact-size copy
+        // (one allocation) instead of a vector grown pixel by pixel.
+        let mut chain: Vec<[i32; 2]> = Vec::with_capacity(64);
         for n in 0..g.nodes.len() {
             for qi in 0..g.nodes[n].pixels.len() {
                 let q = g.nodes[n].pixels[qi];
@@ -397,7 +400,8 @@ impl SkeletonGraph {
                     if rn == VISITED {
                         continue;
                     }
-                    let mut chain = vec![q, r];
+                    chain.clear();
+                    chain.extend([q, r]);
                     state[idx(r)] = VISITED;
                     let (mut prev, mut cur) = (q, r);
                     let end = loop {
@@ -416,9 +420,9 @@ impl SkeletonGraph {
                         }
                     };
                     match end {
-                        Some(m) => g.add_edge(n, m, chain),
+                        Some(m) => g.add_edge(n, m, chain.clone()),
                         // A chain that runs back to its own start cluster through `q`.
-                        None => g.add_edge(n, n, chain),
+                        None => g.add_edge(n, n, chain.clone()),
                     };
                 }
             }
@@ -431,7 +435,8 @@ impl SkeletonGraph {
             let id = g.nodes.len();
             state[i] = id as u32;
             g.nodes.push(make_node(NodeKind::Corner, vec![p], dist, w));
-            let mut chain = vec![p];
+            chain.clear();
+            chain.push(p);
             let (mut prev, mut cur) = (p, p);
             while let Some(s) = neigh(cur).find(|&s| s != prev && state[idx(s)] == FREE && s != p) {
                 state[idx(s)] = VISITED;
@@ -441,7 +446,7 @@ impl SkeletonGraph {
             }
             chain.push(p);
             // The start pixel is a node now: a later ring never walks into it.
-            g.add_edge(id, id, chain);
+            g.add_edge(id, id, chain.clone());
         }
         g
     }

@@ -1527,6 +1527,9 @@ fn trace_one(
             hist.push([0, 0]);
             steps.extend(p.iter().skip(1));
         }
+        // At most one pixel per step: room for them all at once.
+        pixels.reserve(steps.len());
+        hist.reserve(steps.len());
         for &q in &steps {
             let Some(&last) = pixels.last() else { break };
             if q == last {
