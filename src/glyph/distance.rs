@@ -67,7 +67,7 @@ pub(super) fn distance_of_runs(ink: &Runs) -> Vec<f32> {
     if ink.width.max(ink.height) <= MAX_SIDE_I16 {
         // The i16 buffer is kept per thread and reused from glyph to glyph.
         SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut d) => chamfer_in::<i16>(ink, &mut d),
+            Ok(mut d) => d.chamfer(ink),
             Err(_) => chamfer_in::<i16>(ink, &mut Vec::new()),
         })
     } else {
@@ -75,9 +75,35 @@ pub(super) fn distance_of_runs(ink: &Runs) -> Vec<f32> {
     }
 }
 
+/// The padded chamfer values of [`chamfer_in`], kept between calls: `values` is all background
+/// (0) whenever `clean` is true, so a call need not clear it.
+#[derive(Default)]
+struct Scratch<T> {
+    /// The padded values, of any length (grown as needed).
+    values: Vec<T>,
+    /// Whether every value is 0 (false while a call runs: a call that does not finish, a
+    /// panic, leaves it false and the next call clears the buffer).
+    clean: bool,
+}
+
+impl<T: Chamfer> Scratch<T> {
+    /// [`chamfer_in`] in this buffer, which is left all background again.
+    fn chamfer(&mut self, ink: &Runs) -> Vec<f32> {
+        if !self.clean {
+            self.values.fill(T::ZERO);
+        }
+        self.clean = false;
+        let out = chamfer_in(ink, &mut self.values);
+        clear_ink(&mut self.values, ink);
+        self.clean = true;
+        out
+    }
+}
+
 thread_local! {
     /// The padded chamfer values of [`chamfer_in`] (i16), reused.
-    static SCRATCH: std::cell::RefCell<Vec<i16>> = const { std::cell::RefCell::new(Vec::new()) };
+    static SCRATCH: std::cell::RefCell<Scratch<i16>> =
+        const { std::cell::RefCell::new(Scratch { values: Vec::new(), clean: true }) };
 }
 
 /// [`distance_transform`] with i32 values whatever the size, for the equivalence test.
@@ -86,8 +112,21 @@ pub(super) fn distance_transform_i32(b: &Bitmap) -> Vec<f32> {
     chamfer_in::<i32>(&Runs::ink(b), &mut Vec::new())
 }
 
-/// The chamfer passes over the ink runs `ink`, with the padded values in `d` (any previous
-/// content is overwritten).
+/// Sets the values of the ink pixels of `ink` in the padded buffer `d` (laid out as
+/// [`chamfer_in`] lays it out) back to 0: after the passes they are the only non-zero values
+/// (background and padding stay 0), so `d` is then all background.
+fn clear_ink<T: Chamfer>(d: &mut [T], ink: &Runs) {
+    let pw = ink.width + 2;
+    for y in 0..ink.height {
+        let row = &mut d[(y + 1) * pw + 1..(y + 1) * pw + 1 + ink.width];
+        for r in ink.row(y) {
+            row[r[0] as usize..r[1] as usize].fill(T::ZERO);
+        }
+    }
+}
+
+/// The chamfer passes over the ink runs `ink`, with the padded values in `d`, which must hold
+/// only background (0) values (of any length: it is grown as needed).
 fn chamfer_in<T: Chamfer>(ink: &Runs, d: &mut Vec<T>) -> Vec<f32> {
     let (w, h) = (ink.width, ink.height);
     let mut out = vec![0.0f32; w * h];
@@ -97,8 +136,10 @@ fn chamfer_in<T: Chamfer>(ink: &Runs, d: &mut Vec<T>) -> Vec<f32> {
     // Padded with a background row above and below and a background column left and right
     // (outside the image counts as background): pixel (x, y) is d[(y + 1) · pw + x + 1].
     let pw = w + 2;
-    d.clear();
-    d.resize(pw * (h + 2), T::ZERO);
+    if d.len() < pw * (h + 2) {
+        d.resize(pw * (h + 2), T::ZERO);
+    }
+    debug_assert!(d.iter().all(|&v| v == T::ZERO), "the chamfer buffer must start as background");
     for y in 0..h {
         let row = &mut d[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
         for r in ink.row(y) {
@@ -173,5 +214,37 @@ fn along_run<T: Chamfer>(run: &mut [T]) {
     for v in run.iter_mut() {
         prev = (*v).min(prev + T::THREE);
         *v = prev;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reused buffer is left all background after every call, whatever the sizes in turn
+    /// (smaller and larger images than the last), and gives what a fresh buffer gives, bit for
+    /// bit; a buffer left dirty (a call that did not finish) is cleared first.
+    #[test]
+    fn reused_buffer_is_left_background_and_changes_nothing() {
+        let mut rng = fastrand::Rng::with_seed(0xd157);
+        let mut scratch = Scratch::<i16> { values: Vec::new(), clean: true };
+        for case in 0..200 {
+            let (w, h) = (rng.usize(0..90), rng.usize(0..90));
+            let mut b = Bitmap::new(w, h);
+            for v in b.data.iter_mut() {
+                *v = (rng.u8(..3) != 0) as u8;
+            }
+            let ink = Runs::ink(&b);
+            if case % 50 == 7 {
+                // As after a call that did not finish.
+                scratch.values.iter_mut().for_each(|v| *v = 5);
+                scratch.clean = false;
+            }
+            let got = scratch.chamfer(&ink);
+            let want = chamfer_in::<i16>(&ink, &mut Vec::new());
+            assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()), "case {case}");
+            assert_eq!(got.len(), want.len());
+            assert!(scratch.clean && scratch.values.iter().all(|&v| v == 0), "case {case}");
+        }
     }
 }
