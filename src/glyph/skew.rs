@@ -189,7 +189,7 @@ fn edge_points(b: &Bitmap) -> (Vec<[f32; 2]>, Vec<[f32; 2]>) {
 /// The reused buffers of [`energy`].
 #[derive(Default)]
 struct Scratch {
-    /// The two half histograms.
+    /// The two half histograms, all zero between calls (of any length).
     hist: Vec<u32>,
     /// The bin of each point.
     bins: Vec<u32>,
@@ -215,10 +215,13 @@ fn energy(points: &[[f32; 2]], bbox: [f32; 4], deg: f64, scratch: &mut Scratch) 
     bins.extend(points.iter().map(|p| (p[0] - p[1] * t + off).max(0.0) as i32 as u32));
     // Two half histograms, filled by alternate points (consecutive points mostly share a bin:
     // one histogram would wait for each increment before the next), added bin by bin.
+    // The histograms are all zero between calls (the sum below sets every bin back to 0), so
+    // only a longer buffer needs new zeros.
     let hist = &mut scratch.hist;
-    hist.clear();
-    hist.resize(2 * n, 0);
-    let (even, odd) = hist.split_at_mut(n);
+    if hist.len() < 2 * n {
+        hist.resize(2 * n, 0);
+    }
+    let (even, odd) = hist[..2 * n].split_at_mut(n);
     let mut pairs = bins.chunks_exact(2);
     for pq in &mut pairs {
         if let Some(c) = even.get_mut(pq[0] as usize) {
@@ -234,8 +237,15 @@ fn energy(points: &[[f32; 2]], bbox: [f32; 4], deg: f64, scratch: &mut Scratch) 
         }
     }
     // Σ count², summed as integers: exactly the f64 sum of the squares, which are integers far
-    // below 2⁵³ in total, whatever the order.
-    let sum: u64 = even.iter().zip(odd.iter()).map(|(&a, &b)| ((a + b) * (a + b)) as u64).sum();
+    // below 2⁵³ in total, whatever the order. Each bin is read once and left 0.
+    let sum: u64 = even
+        .iter_mut()
+        .zip(odd.iter_mut())
+        .map(|(a, b)| {
+            let c = std::mem::take(a) + std::mem::take(b);
+            (c * c) as u64
+        })
+        .sum();
     sum as f64
 }
 
@@ -309,6 +319,8 @@ mod tests {
                 h.iter().map(|&c| (c * c) as f64).sum::<f64>()
             };
             assert_eq!(energy(&points, b, deg, &mut hist).to_bits(), slow.to_bits(), "{n} points at {deg}");
+            // The reused histograms are left all zero for the next call.
+            assert!(hist.hist.iter().all(|&c| c == 0), "{n} points at {deg}");
         }
     }
 
