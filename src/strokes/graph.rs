@@ -504,6 +504,24 @@ impl SkeletonGraph {
         if ed.a == from { ed.pixels.clone() } else { ed.pixels.iter().rev().copied().collect() }
     }
 
+    /// Appends [`Self::oriented`]`(e, from)` to `out` (without a vector of its own).
+    fn extend_oriented(&self, e: usize, from: usize, out: &mut Vec<[i32; 2]>) {
+        let ed = &self.edges[e];
+        if ed.a == from {
+            out.extend_from_slice(&ed.pixels);
+        } else {
+            out.extend(ed.pixels.iter().rev().copied());
+        }
+    }
+
+    /// The first and last pixel of [`Self::oriented`]`(e, from)` (None for an edge without
+    /// pixels), read in place.
+    fn oriented_ends(&self, e: usize, from: usize) -> Option<([i32; 2], [i32; 2])> {
+        let px = &self.edges[e].pixels;
+        let (first, last) = (*px.first()?, *px.last()?);
+        Some(if self.edges[e].a == from { (first, last) } else { (last, first) })
+    }
+
     /// The other node of edge `e`.
     pub fn other(&self, e: usize, n: usize) -> usize {
         if self.edges[e].a == n { self.edges[e].b } else { self.edges[e].a }
@@ -911,17 +929,27 @@ impl SkeletonGraph {
         }
         let a = self.other(e1, n);
         let b = self.other(e2, n);
-        let mut p1: Vec<[i32; 2]> = self.oriented(e1, a);
-        let p2 = self.oriented(e2, n);
         let c = self.nodes[n].centre;
         let ci = [c[0].round() as i32, c[1].round() as i32];
-        if let (Some(&last), Some(&first)) = (p1.last(), p2.first()) {
-            let mut bridge = line_steps(last, ci);
-            bridge.extend(line_steps(ci, first));
-            bridge.pop();
+        // `e1` from `a` to this node, the steps through its centre, `e2` from it to `b`: built
+        // in one vector of the final size at most.
+        let last = self.oriented_ends(e1, a).map(|(_, l)| l);
+        let bridge = match (last, self.oriented_ends(e2, n).map(|(f, _)| f)) {
+            (Some(last), Some(first)) => {
+                let mut bridge = line_steps(last, ci);
+                bridge.extend(line_steps(ci, first));
+                bridge.pop();
+                bridge
+            }
+            _ => Vec::new(),
+        };
+        let (n1, n2) = (self.edges[e1].pixels.len(), self.edges[e2].pixels.len());
+        let mut p1: Vec<[i32; 2]> = Vec::with_capacity(n1 + bridge.len() + n2);
+        self.extend_oriented(e1, a, &mut p1);
+        if let Some(last) = last {
             p1.extend(bridge.into_iter().filter(|&q| q != last));
         }
-        p1.extend(p2);
+        self.extend_oriented(e2, n, &mut p1);
         p1.dedup();
         self.remove_edge(e1);
         self.remove_edge(e2);
@@ -1691,5 +1719,82 @@ pub(super) mod width_tests {
             thick.excess_radius
         );
         assert!(log.iter().any(|d| d.rule == "width_excess"));
+    }
+}
+
+#[cfg(test)]
+mod dissolve_tests {
+    use super::*;
+
+    /// The joined chain as `dissolve` built it before it was built in one vector: both edges
+    /// oriented by copies, the bridge through the node centre, then `dedup`.
+    fn old_join(g: &SkeletonGraph, n: usize) -> Vec<[i32; 2]> {
+        let (e1, e2) = (g.nodes[n].edges[0], g.nodes[n].edges[1]);
+        let a = g.other(e1, n);
+        let mut p1 = g.oriented(e1, a);
+        let p2 = g.oriented(e2, n);
+        let c = g.nodes[n].centre;
+        let ci = [c[0].round() as i32, c[1].round() as i32];
+        if let (Some(&last), Some(&first)) = (p1.last(), p2.first()) {
+            let mut bridge = line_steps(last, ci);
+            bridge.extend(line_steps(ci, first));
+            bridge.pop();
+            p1.extend(bridge.into_iter().filter(|&q| q != last));
+        }
+        p1.extend(p2);
+        p1.dedup();
+        p1
+    }
+
+    /// A random walk of `len` 8-neighbour steps from `p`.
+    fn walk(rng: &mut fastrand::Rng, mut p: [i32; 2], len: usize) -> Vec<[i32; 2]> {
+        let mut out = vec![p];
+        for _ in 0..len {
+            let (dx, dy) = NEIGHBOURS[rng.usize(..8)];
+            p = [p[0] + dx, p[1] + dy];
+            out.push(p);
+        }
+        out
+    }
+
+    /// Both edges stored either way round, the node centre off their ends: the same chain.
+    #[test]
+    fn dissolve_joins_as_the_copying_version_did() {
+        let mut rng = fastrand::Rng::with_seed(0xd155);
+        for case in 0..400 {
+            let mut g = SkeletonGraph::default();
+            let mid = [rng.i32(20..40), rng.i32(20..40)];
+            let (la, lb) = (rng.usize(1..12), rng.usize(1..12));
+            let (a_px, b_px) = (walk(&mut rng, mid, la), walk(&mut rng, mid, lb));
+            let (a, b) = (*a_px.last().unwrap(), *b_px.last().unwrap());
+            g.nodes.push(make_node_r(NodeKind::End, vec![a], 1.0));
+            g.nodes.push(make_node_r(NodeKind::End, vec![b], 1.0));
+            let mut centre = make_node_r(NodeKind::Corner, vec![mid], 1.0);
+            centre.centre = [mid[0] as f64 + rng.f64() * 4.0 - 2.0, mid[1] as f64 + rng.f64() * 4.0 - 2.0];
+            g.nodes.push(centre);
+            // Edge 0 joins node 0 and the middle node, edge 1 the middle node and node 1, each
+            // stored from either end.
+            let mut e0: Vec<[i32; 2]> = a_px.iter().rev().copied().collect();
+            let (mut from0, mut to0) = (0, 2);
+            if rng.bool() {
+                e0.reverse();
+                (from0, to0) = (2, 0);
+            }
+            let mut e1 = b_px.clone();
+            let (mut from1, mut to1) = (2, 1);
+            if rng.bool() {
+                e1.reverse();
+                (from1, to1) = (1, 2);
+            }
+            g.add_edge(from0, to0, e0);
+            g.add_edge(from1, to1, e1);
+            if rng.bool() {
+                g.nodes[2].edges.reverse();
+            }
+            let want = old_join(&g, 2);
+            g.dissolve(2);
+            let joined = g.edges.iter().rfind(|e| e.alive).expect("the joined edge");
+            assert_eq!(joined.pixels, want, "case {case}");
+        }
     }
 }
