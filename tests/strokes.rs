@@ -158,6 +158,21 @@ fn xian_a_dot_ending_in_a_small_ring_is_kept_across_the_ti_tip() {
 }
 
 #[test]
+fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
+    // 蓴 1 px thicker: the wider ink rounds the crossing of 專's 点 over its 提's tip and bends
+    // the 点's two halves to 136° (151° as drawn), under the 140° asked of clean ink; on thick
+    // ink 135° is enough (graph::DASH_MIN_ANGLE_THICK_DEG) and the 点 is kept: 15 strokes, 14
+    // without.
+    let (rc, ex) = extracted('蓴', 1);
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (15, 15), "蓴 +1 px");
+    let kept = ex.decisions.iter().filter(|d| d.rule == "spur_kept_dot_across_tip");
+    let under = |d: &&scribe::strokes::decision::Decision| {
+        d.angle_deg.is_some_and(|a| a < scribe::strokes::graph::DASH_MIN_ANGLE_DEG)
+    };
+    assert!(kept.clone().any(|d| under(&d)), "蓴 +1 px: no 点 kept under the clean ink's angle");
+}
+
+#[test]
 fn shan_at_128_px_a_dot_kept_with_its_blob_stays_kept() {
     // 繕 at 128 px: 糸's 点 crosses the 提's tip and its far half ends in a small blob, shrunk
     // to a free end when the 点 is first kept. The pruning reads the junction again on its next

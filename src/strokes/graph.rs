@@ -59,6 +59,15 @@ pub const END_RADIUS_FRAC: f64 = 3.5 / 256.0;
 /// or more meet it at a median 161° where a 点 goes missing.
 pub const DASH_MIN_ANGLE_DEG: f64 = 140.0;
 
+/// [`DASH_MIN_ANGLE_DEG`] on ink still thicker than the usual pen after the pen rules
+/// ([`SkeletonGraph::thick_excess`] over 0), degrees: the wider ink rounds the 点's crossing of
+/// the 提's tip and bends its two halves apart (綵 綿 蓴 惠 on the unseen set 1 px thicker:
+/// 151–154° as drawn, 133–138° at +1 px). Over the unseen +1 px tuning split, 135° / 130° /
+/// 125° counted 6 / 8 / 8 more characters right and lost 0 / 1 / 2 (on a build that also read
+/// the dash in the usual pen's radii, dropped); the smallest change was kept: alone, 5647 →
+/// 5651 of 7019 there.
+pub const DASH_MIN_ANGLE_THICK_DEG: f64 = 135.0;
+
 /// Shortest and longest dash (the spur's length plus its free partner's), median stroke radii,
 /// that [`SkeletonGraph::dot_across_tip`] keeps: over the unseen set's tuning split, 60 of the
 /// 89 such spurs in characters missing a 点 make dashes of 3–7 radii, while those in characters
@@ -146,6 +155,12 @@ pub struct SkeletonGraph {
     /// [`super::build_graph`]; false by default): only then is a branch that narrows into a
     /// junction taken for a stroke's end touching another (`taper_touch`).
     pub thick_ink: bool,
+    /// How much wider than the usual pen for its skeleton the ink the graph was built from is
+    /// on each side, when that is at least [`super::trace::TAPER_MIN_EXCESS_FRAC`] of the work
+    /// size (thick ink): [`crate::glyph::pen::PenWidth::excess_px`] plus what the pen rules
+    /// grew it by (less what they eroded); 0 for the usual or a thinner pen (and by default),
+    /// work px. [`Self::dot_across_tip`] asks a smaller angle of a 点 on such ink.
+    pub thick_excess: f64,
     /// Junctions where [`Self::dot_across_tip`] kept a 点 across a 提's tip, each with whether
     /// its far half's dead-end blob was shrunk ([`Self::collapse_dead_end`]): the spur pruning
     /// reads them again on every pass, and logs each keeping once.
@@ -242,8 +257,22 @@ impl SkeletonGraph {
         cfg: &ExtractionConfig,
         log: &mut Vec<Decision>,
     ) -> Self {
+        Self::build_with_pen(skel, on, dist, 0.0, cfg, log)
+    }
+
+    /// [`Self::build_with_ink`] for ink `thick_excess` px wider on each side than the usual
+    /// pen for its skeleton ([`Self::thick_excess`]; 0: the usual pen).
+    pub fn build_with_pen(
+        skel: &Bitmap,
+        on: &[usize],
+        dist: &[f32],
+        thick_excess: f64,
+        cfg: &ExtractionConfig,
+        log: &mut Vec<Decision>,
+    ) -> Self {
         let mut g = Self::raw(skel, dist, on);
         g.work_width = skel.width;
+        g.thick_excess = thick_excess.max(0.0);
         let mut radii: Vec<f64> = on.iter().map(|&i| dist[i] as f64).collect();
         // The element a full sort would put in the middle (the order is total).
         let mid = radii.len() / 2;
@@ -700,7 +729,9 @@ impl SkeletonGraph {
     /// read `limit` px along it) also ends free, and the two make a dash of [`DASH_RADII`]
     /// median stroke radii; the junction is at most [`DASH_MAX_JUNCTION_RADII`] median radii
     /// half wide; and the third branch rises into the junction from the lower left (more than
-    /// about 14° above horizontal, image y down), as a 提 does. Pruning `e` would leave the 提
+    /// about 14° above horizontal, image y down), as a 提 does. On ink still thick after the
+    /// pen rules ([`Self::thick_excess`] over 0) the angle need only be
+    /// [`DASH_MIN_ANGLE_THICK_DEG`]. Pruning `e` would leave the 提
     /// running on into the other half of its 点 as one stroke. The far half may also end in a
     /// dead-end blob of small rings and spurs, shorter than `limit` in all
     /// ([`Self::dead_end_blob`]: the raw skeleton of a 点's rounded tip, 糸 in 紅 線): it is read
@@ -779,7 +810,9 @@ impl SkeletonGraph {
         let dash = (len + partner.len) / self.median_radius;
         // The third branch seen from the junction: down-left, so the stroke rises into it.
         let rising = third.dir[0] < 0.0 && third.dir[1] > 0.25 * -third.dir[0];
-        if !(partner.free && angle >= DASH_MIN_ANGLE_DEG && DASH_RADII.contains(&dash) && rising) {
+        let thick = self.thick_excess > 0.0;
+        let min_angle = if thick { DASH_MIN_ANGLE_THICK_DEG } else { DASH_MIN_ANGLE_DEG };
+        if !(partner.free && angle >= min_angle && DASH_RADII.contains(&dash) && rising) {
             return None;
         }
         // Once per junction: the pruning runs again after every change, and both halves of the
@@ -788,13 +821,15 @@ impl SkeletonGraph {
             return Some(partner.blob);
         }
         kept.push(DotKept { junction: j, blob_shrunk: false });
+        let excess = self.thick_excess;
         log.push(
             Decision::new(
                 Stage::Skeleton,
                 "spur_kept_dot_across_tip",
                 vec![format!("N{j}")],
                 lazy_text!(
-                    "branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px, but it runs on {angle:.0}° straight through the junction into a free branch, the two a dash of {dash:.1} stroke radii across the tip of a stroke rising into it: a 点 across a 提's tip (糸, 虫), kept"
+                    "branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px, but it runs on {angle:.0}°{} straight through the junction into a free branch, the two a dash of {dash:.1} stroke radii across the tip of a stroke rising into it: a 点 across a 提's tip (糸, 虫), kept",
+                    if excess > 0.0 { format!(" (at least {min_angle:.0}° on ink {excess:.1} px thicker than the usual pen)") } else { String::new() }
                 ),
             )
             .distance(len)

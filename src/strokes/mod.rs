@@ -214,17 +214,22 @@ pub fn extract_glyph(
     })
 }
 
-/// The skeleton graph of a prepared glyph ([`graph::SkeletonGraph::build_with_ink`]), told
+/// The skeleton graph of a prepared glyph ([`graph::SkeletonGraph::build_with_pen`]), told
 /// whether the glyph's ink is thicker than the usual pen's ([`graph::SkeletonGraph::thick_ink`]:
 /// its [`glyph::pen::PenWidth::excess_px`] at least [`trace::TAPER_MIN_EXCESS_FRAC`] of the work
-/// size).
+/// size) and, if so, by how much it still is after the pen rules
+/// ([`graph::SkeletonGraph::thick_excess`]).
 pub fn build_graph(
     g: &glyph::Glyph,
     cfg: &ExtractionConfig,
     log: &mut Vec<Decision>,
 ) -> graph::SkeletonGraph {
-    let mut graph = graph::SkeletonGraph::build_with_ink(&g.skeleton, &g.skeleton_ink, &g.distance, cfg, log);
-    graph.thick_ink = g.pen.excess_px() >= trace::TAPER_MIN_EXCESS_FRAC * cfg.work_size_px as f64;
+    let thick_ink = g.pen.excess_px() >= trace::TAPER_MIN_EXCESS_FRAC * cfg.work_size_px as f64;
+    // What is left of the excess once the pen rules have eroded (or grown) the ink.
+    let left = if thick_ink { g.pen.excess_px() + g.pen.grown_px() } else { 0.0 };
+    let mut graph =
+        graph::SkeletonGraph::build_with_pen(&g.skeleton, &g.skeleton_ink, &g.distance, left, cfg, log);
+    graph.thick_ink = thick_ink;
     graph
 }
 
