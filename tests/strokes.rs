@@ -681,3 +681,24 @@ fn golden_dot_across_ti_tip_is_its_own_stroke() {
     assert_strokes_found('締', 15);
     assert_strokes_found('蜿', 14);
 }
+
+/// `ch` rendered 2 px thinner on each side: all `n` strokes found and matched, the decision
+/// `rule` taken.
+fn assert_thin_strokes_found(ch: char, n: usize, rule: &str) {
+    let (rc, ex) = extracted(ch, -2);
+    assert_eq!(rc.medians.len(), n, "fixture {ch} has {} strokes", rc.medians.len());
+    let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+    let s = score_char(&pred, &rc.medians_px(256), 12.8);
+    assert_eq!((s.n_pred, s.matched), (n, n), "{ch} at -2 px: {s:?}");
+    assert!(ex.decisions.iter().any(|d| d.rule == rule), "{ch} at -2 px: no {rule}");
+}
+
+#[test]
+fn thin_zhi_frame_top_is_read_with_the_usual_pens_widths() {
+    // 吱 2 px thinner (fixture from the npm data, outside the 801): 口's top rises to its corner
+    // steeply enough to be a flat diagonal, and its corner end is 1.77× its start on the thin
+    // ink (1.65× as drawn): read from that thick end, it would be written against the 横折's
+    // direction and the corner kept apart. Its end widths read as the usual pen would draw them
+    // (connect::usual_pen_pad), it runs left to right and the 横折 is one stroke: 7 in all.
+    assert_thin_strokes_found('吱', 7, "thin_pen_widths");
+}

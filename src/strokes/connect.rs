@@ -432,8 +432,33 @@ pub fn connect(
         }
     }
     cands.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let natural: Vec<bool> =
-        basics.iter().map(|b| piece_rule(b, false, false).is_none_or(|(fw, _)| fw)).collect();
+    let pad = usual_pen_pad(g);
+    let natural: Vec<bool> = basics
+        .iter()
+        .map(|b| {
+            let rule = piece_rule(b, false, false, pad);
+            if pad > 0.0
+                && let (Some((fw, r)), Some((fw0, r0))) = (rule, piece_rule(b, false, false, 0.0))
+                && fw != fw0
+            {
+                let id = b.id;
+                log.push(Decision::new(
+                    Stage::Connect,
+                    "thin_pen_widths",
+                    vec![format!("B{id}")],
+                    lazy_text!(
+                        "B{id}'s end widths read as the usual pen would draw them ({pad:.1} work px wider, the ink being {:.1} px narrower on each side): it is written {} ({}), not {} ({}), when joined",
+                        0.5 * pad,
+                        if fw { "as traced" } else { "against its trace" },
+                        rule_name(r),
+                        if fw0 { "as traced" } else { "against its trace" },
+                        rule_name(r0)
+                    ),
+                ));
+            }
+            rule.is_none_or(|(fw, _)| fw)
+        })
+        .collect();
     let mut parent: Vec<usize> = (0..basics.len()).collect();
     fn find(p: &mut [usize], x: usize) -> usize {
         let mut r = x;
@@ -1230,8 +1255,9 @@ fn chain_points(basics: &[BasicStroke], chain: &[BasicRef]) -> (Vec<[f64; 2]>, V
 
 /// [`piece_direction`] (or, `for_stroke`, [`stroke_piece_direction`]) of basic stroke `b` run
 /// reversed if `reversed`, measured in work px (its points and widths are input image px, and
-/// the rules' lengths are work px); None for a piece of fewer than two points.
-fn piece_rule(b: &BasicStroke, reversed: bool, for_stroke: bool) -> Option<(bool, PieceRule)> {
+/// the rules' lengths are work px), its two end widths each read `pad` work px wider
+/// ([`usual_pen_pad`]); None for a piece of fewer than two points.
+fn piece_rule(b: &BasicStroke, reversed: bool, for_stroke: bool, pad: f64) -> Option<(bool, PieceRule)> {
     // The ends and end widths of `piece_points(b, reversed)`, read without copying them.
     let p = &b.points_px;
     let (&first, &last) = (p.first()?, p.last()?);
@@ -1247,7 +1273,31 @@ fn piece_rule(b: &BasicStroke, reversed: bool, for_stroke: bool) -> Option<(bool
     } else {
         (mean_width(w, true) * k, mean_width(w, false) * k)
     };
+    let (wa, wz) = (wa + pad, wz + pad);
     Some(if for_stroke { stroke_piece_direction(a, z, wa, wz) } else { piece_direction(a, z, wa, wz) })
+}
+
+/// A short name of a [`PieceRule`] for the decision log.
+fn rule_name(r: PieceRule) -> &'static str {
+    match r {
+        PieceRule::TopDownLeftRight => "top to bottom, left to right",
+        PieceRule::FlatThickEnd => "a flat diagonal from its thick end",
+        PieceRule::FlatPie { .. } => "a flat 撇 from its thick right end",
+        PieceRule::SteepTi { .. } => "a steep 提 from its thick foot",
+    }
+}
+
+/// What a piece's end widths (full widths, work px) gain when read as the usual pen would have
+/// drawn them: twice the graph's [`SkeletonGraph::width_deficit`] (0 for the usual or a
+/// thicker pen). The end-width ratios of [`piece_direction`] ([`THICK_END_RATIO`],
+/// [`STEEP_TI_RATIO`], [`FLAT_PIE_RATIO`]) grow as the ink thins while the brush's shape does
+/// not: 2 px thinner, a 口's rising top (吱 咭) read from its corner as a flat diagonal's thick
+/// end (its end widths 10.5 and 5.9 px, ratio 1.77, against 14.0 and 8.5 px as drawn) and its
+/// 横折 was kept apart as written against its direction (`thin_pen_widths`). Read by the joins
+/// only: read into a stroke's own direction too, it turned one of 採's strokes as drawn (its
+/// ends are thin, the glyph is not) and changed no count.
+fn usual_pen_pad(g: &SkeletonGraph) -> f64 {
+    2.0 * g.width_deficit.max(0.0)
 }
 
 fn mean_width(w: &[f64], head: bool) -> f64 {
@@ -1332,7 +1382,7 @@ fn orient(
         let mut named: Vec<(usize, PieceRule, f64)> = Vec::new();
         for r in &chain {
             let b = &basics[r.basic];
-            let Some((fw, rule)) = piece_rule(b, r.reversed, true) else {
+            let Some((fw, rule)) = piece_rule(b, r.reversed, true, 0.0) else {
                 continue;
             };
             let vote = if fw { b.length.max(1.0) } else { -b.length.max(1.0) };
@@ -1498,6 +1548,25 @@ mod tests {
     }
 
     #[test]
+    fn thin_ink_reads_its_end_widths_as_the_usual_pen() {
+        // 吱's 口 top 2 px thinner, traced from its corner (work px): a flat diagonal whose
+        // corner end is 1.77x its start reads from that end; with the ends 1.33 px short of the
+        // usual pen on each side, both read 2.67 px wider and it runs left to right.
+        let g = SkeletonGraph { width_deficit: 4.0 / 3.0, ..Default::default() };
+        let pad = usual_pen_pad(&g);
+        assert!((pad - 8.0 / 3.0).abs() < 1e-12);
+        let (corner, start) = ([76.7, 86.3], [39.1, 97.2]);
+        assert_eq!(piece_direction(corner, start, 10.45, 5.91), (true, PieceRule::FlatThickEnd));
+        assert_eq!(
+            piece_direction(corner, start, 10.45 + pad, 5.91 + pad),
+            (false, PieceRule::TopDownLeftRight)
+        );
+        // The usual or a thicker pen: no pad.
+        assert_eq!(usual_pen_pad(&SkeletonGraph::default()), 0.0);
+        assert_eq!(usual_pen_pad(&SkeletonGraph { width_deficit: -1.0, ..Default::default() }), 0.0);
+    }
+
+    #[test]
     fn reversed_mean_widths_and_piece_rules_match_the_reversed_copy() {
         let mut rng = fastrand::Rng::with_seed(3);
         for n in 0..60 {
@@ -1513,7 +1582,7 @@ mod tests {
             let b = random_piece(&mut rng, 1 + k % 30, start, scale);
             for (reversed, for_stroke) in [(false, false), (true, false), (false, true), (true, true)] {
                 assert_eq!(
-                    piece_rule(&b, reversed, for_stroke),
+                    piece_rule(&b, reversed, for_stroke, 0.0),
                     piece_rule_on_copy(&b, reversed, for_stroke)
                 );
             }

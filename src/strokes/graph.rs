@@ -146,6 +146,13 @@ pub struct SkeletonGraph {
     /// [`super::build_graph`]; false by default): only then is a branch that narrows into a
     /// junction taken for a stroke's end touching another (`taper_touch`).
     pub thick_ink: bool,
+    /// How much narrower than the usual pen each side of the ink still is, work px (set by
+    /// [`super::build_graph`]; 0 by default): the line ends' deficit ([`Self::pen_radius`] less
+    /// [`Self::median_radius`]) or, on ink the thin-pen rule dilated, what its mean half width
+    /// still lacks of the usual pen's for its skeleton after the dilation
+    /// ([`crate::glyph::pen::PenWidth::excess_px`]), whichever is larger. The connection reads a
+    /// piece's end widths that much wider on each side (`thin_pen_widths`, connect.rs).
+    pub width_deficit: f64,
     /// Junctions where [`Self::dot_across_tip`] kept a 点 across a 提's tip, each with whether
     /// its far half's dead-end blob was shrunk ([`Self::collapse_dead_end`]): the spur pruning
     /// reads them again on every pass, and logs each keeping once.

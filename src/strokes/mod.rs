@@ -225,6 +225,11 @@ pub fn build_graph(
 ) -> graph::SkeletonGraph {
     let mut graph = graph::SkeletonGraph::build_with_ink(&g.skeleton, &g.skeleton_ink, &g.distance, cfg, log);
     graph.thick_ink = g.pen.excess_px() >= trace::TAPER_MIN_EXCESS_FRAC * cfg.work_size_px as f64;
+    // A dilated glyph's body may still be short of the usual pen: its mean half width's
+    // shortfall left after the dilation.
+    let body_short =
+        if g.pen.dilated_px > 0.0 { (-g.pen.excess_px() - g.pen.grown_px()).max(0.0) } else { 0.0 };
+    graph.width_deficit = (graph.pen_radius - graph.median_radius).max(body_short);
     graph
 }
 
