@@ -218,7 +218,8 @@ pub fn extract_glyph(
 /// whether the glyph's ink is thicker than the usual pen's ([`graph::SkeletonGraph::thick_ink`]:
 /// its [`glyph::pen::PenWidth::excess_px`] at least [`trace::TAPER_MIN_EXCESS_FRAC`] of the work
 /// size) and, if so, by how much it still is after the pen rules
-/// ([`graph::SkeletonGraph::thick_excess`]).
+/// ([`graph::SkeletonGraph::thick_excess`]), and how much narrower than the usual pen it still
+/// is ([`graph::SkeletonGraph::width_deficit`]).
 pub fn build_graph(
     g: &glyph::Glyph,
     cfg: &ExtractionConfig,
@@ -230,6 +231,11 @@ pub fn build_graph(
     let mut graph =
         graph::SkeletonGraph::build_with_pen(&g.skeleton, &g.skeleton_ink, &g.distance, left, cfg, log);
     graph.thick_ink = thick_ink;
+    // A dilated glyph's body may still be short of the usual pen: its mean half width's
+    // shortfall left after the dilation.
+    let body_short =
+        if g.pen.dilated_px > 0.0 { (-g.pen.excess_px() - g.pen.grown_px()).max(0.0) } else { 0.0 };
+    graph.width_deficit = (graph.pen_radius - graph.median_radius).max(body_short);
     graph
 }
 
