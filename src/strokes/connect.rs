@@ -1291,8 +1291,9 @@ fn rule_name(r: PieceRule) -> &'static str {
 }
 
 /// What a piece's end widths (full widths, work px) gain when read as the usual pen would have
-/// drawn them: twice the graph's [`SkeletonGraph::width_deficit`] (0 for the usual or a
-/// thicker pen). The end-width ratios of [`piece_direction`] ([`THICK_END_RATIO`],
+/// drawn them: twice the graph's [`SkeletonGraph::width_deficit`] (0 where the line ends are
+/// as wide as the usual pen's or wider; a clean glyph with thin ends gets a small pad too, about
+/// 0.7 px per side on a quarter of the unseen characters). The end-width ratios of [`piece_direction`] ([`THICK_END_RATIO`],
 /// [`STEEP_TI_RATIO`], [`FLAT_PIE_RATIO`]) grow as the ink thins while the brush's shape does
 /// not: 2 px thinner, a 口's rising top (吱 咭) read from its corner as a flat diagonal's thick
 /// end (its end widths 10.5 and 5.9 px, ratio 1.77, against 14.0 and 8.5 px as drawn) and its
