@@ -133,6 +133,12 @@ impl PenWidth {
     pub fn grown_px(&self) -> f64 {
         self.dilated_px - self.eroded_px
     }
+
+    /// How much wider than the usual pen (work px; negative: narrower) the ink is on each side
+    /// after the pen rules grew or eroded it: [`Self::excess_px`] plus [`Self::grown_px`].
+    pub fn excess_left_px(&self) -> f64 {
+        self.excess_px() + self.grown_px()
+    }
 }
 
 /// Measures the pen on `skeleton` (one-pixel skeleton, work px, at work size `work_px`) with

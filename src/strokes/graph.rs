@@ -251,24 +251,13 @@ impl SkeletonGraph {
     /// clean-up rule; records each clean-up in `log`. Leaves [`Self::thick_ink`] false (the
     /// usual pen): [`super::build_graph`] builds a prepared glyph's graph with it measured.
     pub fn build(skel: &Bitmap, dist: &[f32], cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> Self {
-        Self::build_with_ink(skel, &skel.ink_indices(), dist, cfg, log)
+        Self::build_with_pen(skel, &skel.ink_indices(), dist, 0.0, cfg, log)
     }
 
     /// [`Self::build`] given the skeleton's pixel indices in raster order (`on`, as
     /// [`Bitmap::ink_indices`] gives them; e.g. [`crate::glyph::Glyph::skeleton_ink`]): the
-    /// scans visit only these.
-    pub fn build_with_ink(
-        skel: &Bitmap,
-        on: &[usize],
-        dist: &[f32],
-        cfg: &ExtractionConfig,
-        log: &mut Vec<Decision>,
-    ) -> Self {
-        Self::build_with_pen(skel, on, dist, 0.0, cfg, log)
-    }
-
-    /// [`Self::build_with_ink`] for ink `thick_excess` px wider on each side than the usual
-    /// pen for its skeleton ([`Self::thick_excess`]; 0: the usual pen).
+    /// scans visit only these; for ink `thick_excess` px wider on each side than the usual pen
+    /// for its skeleton ([`Self::thick_excess`]; 0: the usual or a thinner pen).
     pub fn build_with_pen(
         skel: &Bitmap,
         on: &[usize],

@@ -226,15 +226,13 @@ pub fn build_graph(
     log: &mut Vec<Decision>,
 ) -> graph::SkeletonGraph {
     let thick_ink = g.pen.excess_px() >= trace::TAPER_MIN_EXCESS_FRAC * cfg.work_size_px as f64;
-    // What is left of the excess once the pen rules have eroded (or grown) the ink.
-    let left = if thick_ink { g.pen.excess_px() + g.pen.grown_px() } else { 0.0 };
+    let left = if thick_ink { g.pen.excess_left_px() } else { 0.0 };
     let mut graph =
         graph::SkeletonGraph::build_with_pen(&g.skeleton, &g.skeleton_ink, &g.distance, left, cfg, log);
     graph.thick_ink = thick_ink;
     // A dilated glyph's body may still be short of the usual pen: its mean half width's
     // shortfall left after the dilation.
-    let body_short =
-        if g.pen.dilated_px > 0.0 { (-g.pen.excess_px() - g.pen.grown_px()).max(0.0) } else { 0.0 };
+    let body_short = if g.pen.dilated_px > 0.0 { (-g.pen.excess_left_px()).max(0.0) } else { 0.0 };
     graph.width_deficit = (graph.pen_radius - graph.median_radius).max(body_short);
     graph
 }
