@@ -158,6 +158,19 @@ fn xian_a_dot_ending_in_a_small_ring_is_kept_across_the_ti_tip() {
 }
 
 #[test]
+fn jiang_thick_a_pie_dian_touching_the_stroke_above_is_no_box_side() {
+    // 姜 1 px thicker: the top of 女's 撇点 touches 羊's bottom 横, so its 撇 hangs from another
+    // stroke and runs down into the corner, and the 点 leaves it to the right past the long 撇
+    // to a free tip: what `no_join_box_side` reads as a box's side and bottom (隹). The 撇
+    // leans out to the left as it runs down (connect::FRAME_SHU_ZHE_MIN_LEAN), so it is no
+    // box's side and the 撇点 is joined: nine strokes (ten, the 撇点 in two, without the lean).
+    let (rc, ex) = extracted('姜', 1);
+    assert!(ex.decisions.iter().any(|d| d.rule == "box_side_leans_out"), "姜 +1 px: no box_side_leans_out");
+    assert!(!ex.decisions.iter().any(|d| d.rule == "no_join_box_side"), "姜 +1 px: kept as a box");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (9, 9), "姜 +1 px");
+}
+
+#[test]
 fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
     // 蓴 1 px thicker: the wider ink rounds the crossing of 專's 点 over its 提's tip and bends
     // the 点's two halves to 136° (151° as drawn), under the 140° asked of clean ink; on thick

@@ -331,6 +331,13 @@ pub const SQUARE_CORNER_MAX_BEHIND_RADII: f64 = 1.3;
 /// which `no_join_frame` lets the turn join when its corner is heavy too.
 const FRAME_SHU_ZHE_MIN_LEAN: f64 = 0.1;
 
+/// Whether a piece whose chord is `c` (image px, y down, written downwards) leans out to the
+/// left as it runs down by more than [`FRAME_SHU_ZHE_MIN_LEAN`] of its length: no frame's or
+/// box's side (they stand upright or lean in) but a 撇 or a 竖折's leaning 竖.
+fn leans_out(c: [f64; 2]) -> bool {
+    c[0] < -FRAME_SHU_ZHE_MIN_LEAN * c[0].hypot(c[1])
+}
+
 /// ... and the ink behind that corner reaches at least this many node radii (measured as for
 /// [`SQUARE_CORNER_MAX_BEHIND_RADII`]; a frame's square corner shows about 1.2) ...
 const FRAME_SHU_ZHE_MIN_BEHIND_RADII: f64 = 1.7;
@@ -779,16 +786,38 @@ pub fn connect(
         let down_right_corner =
             !hook && turn > 45.0 && g.nodes[n].kind == NodeKind::Corner && down_then_right(into, out);
         let first_start = g.nodes[end_node(&basics[first.basic], !first.last)].kind;
+        let hangs_into_run_out = down_right_corner
+            && !shu_zhe_frame
+            && first_start == NodeKind::Junction
+            && is_free_tip(g, &basics[second.basic], !second.last)
+            && crosses_junction(g, &basics[second.basic]);
+        let side_leans_out = hangs_into_run_out && leans_out(chord_of(basics, first));
+        if side_leans_out {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "box_side_leans_out",
+                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                    lazy_text!(
+                        "B{} hangs from another stroke and runs down into corner N{n}, and B{} leaves it to the right past a stroke standing on it (turn {turn:.0}°), but B{} leans out to the left as it runs down: a 撇 (女's 撇点), not a box's side",
+                        first.basic,
+                        second.basic,
+                        first.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+        }
         let box_rule = if !down_right_corner || shu_zhe_frame {
             None
-        } else if first_start == NodeKind::Junction
-            && is_free_tip(g, &basics[second.basic], !second.last)
-            && crosses_junction(g, &basics[second.basic])
-        {
+        } else if hangs_into_run_out && !side_leans_out {
             // A 竖折's 竖 starts free (山, 凵) or where its stroke's 横 starts (匚): one hanging
             // from the middle of another stroke, turning into a 横 that runs on past a stroke
             // ending on it to a free tip, is a box's side and bottom (隹's left 竖 hangs from the
-            // 撇, its right 竖 stands on the bottom 横): two strokes.
+            // 撇, its right 竖 stands on the bottom 横): two strokes. A piece that leans out to
+            // the left as it runs down is no box's side but a 撇 (女's 撇点, whose top touches
+            // the stroke above it on thicker ink: 姜 接 毒): the turn is left to the rules below.
             Some((
                 "no_join_box_side",
                 lazy_text!(
@@ -1461,6 +1490,17 @@ fn orient(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_box_side_stands_upright_or_leans_in_a_pie_leans_out() {
+        // Chords as written downwards (image px, y down), from 姜 at +1 px: 女's 撇 runs
+        // (-30, 115), 14.6° out to the left; a box's side stands upright (隹) or leans in (騖).
+        assert!(leans_out([-30.0, 115.0]), "女's 撇");
+        assert!(!leans_out([0.0, 80.0]), "an upright side");
+        assert!(!leans_out([6.0, 80.0]), "a side leaning in");
+        // The limit is FRAME_SHU_ZHE_MIN_LEAN of the chord's length (about 5.7°).
+        assert!(!leans_out([-0.09, 0.996]) && leans_out([-0.11, 0.994]));
+    }
 
     /// `piece_rule` as it was: on the reversed copy of the piece.
     fn piece_rule_on_copy(b: &BasicStroke, reversed: bool, for_stroke: bool) -> Option<(bool, PieceRule)> {
