@@ -56,8 +56,9 @@ pub const KEEP_RADIUS_PX: f64 = 1.5;
 
 /// A glyph whose median line-end half width is at least this far (fraction of the work size;
 /// 1 px at 256 px) below the usual ([`USUAL_END_RADIUS_FRAC`]), and whose body is thin too
-/// ([`THIN_LOW_RADIUS_FRAC`]), was written with a thinner pen: its ink is dilated by the
-/// deficit (rounded) before thinning. Thin ink keeps its centre lines but its skeleton loses
+/// ([`THIN_LOW_RADIUS_FRAC`]), was written with a thinner pen: its ink is dilated before
+/// thinning, by its body's shortfall under the usual pen ([`THIN_MIN_DILATION_FRAC`]; until
+/// session 19 by the ends' deficit, rounded). Thin ink keeps its centre lines but its skeleton loses
 /// the brush's entry and hook shapes and its widths tell a 提 or a thick end less well;
 /// dilating it back gives about the opening of the glyph at the usual pen, so strokes that
 /// were apart stay apart. 2 px thinner per side the 801's median end radius is 1.5 px (3.5 px
@@ -90,6 +91,29 @@ pub const THIN_EXCESS_FRAC: f64 = 1.25 / 256.0;
 /// and 5 characters; by 1 px the unseen −2 px row gains 0.815 → 0.820 and the 801's −1 / −2 px
 /// rows keep their counts within a character.
 pub const THIN_EXCESS_DILATION_FRAC: f64 = 1.0 / 256.0;
+
+/// Least dilation of a thin pen's glyph with thin ends and a thin tenth ([`thin_at_ends`]),
+/// fraction of the work size (1 px at 256 px): such a glyph is dilated by its body's shortfall
+/// under the usual pen for its skeleton ([`PenWidth::excess_px`], the thick pen's
+/// [`THICK_EXCESS_FRAC`] mirrored), rounded, but by at least this, as its ends and tenth already
+/// show a thinner pen. The body's shortfall tells the pen's lost width better than the ends'
+/// deficit, which varies with the brush's tips: 2 px thinner per side the excess is −1.92 ±
+/// 0.36 px on the 8773 unseen characters, while their line ends (3.5 px usual) spread so that
+/// the ends' deficit rounds to 1 px for 24 % and 3 px for 20 % of the glyphs it dilated on the
+/// unseen tuning split. Measured (count, characters; the ends' deficit rounded before, with
+/// [`THIN_DILATION_NEAR_ENDS_FRAC`]): the 801 2 px thinner 653 → 665 (held-out fifth 130 →
+/// 137), 1 px thinner 659 → 660, the unseen 8773 2 px thinner 7247 → 7264 (tuning split 5805 →
+/// 5828, held-out fifth 1442 → 1436); every other row unchanged in count. Dilating every such
+/// glyph by exactly 2 px (the thinning applied) scores the same (7266, 663): the loss on the
+/// unseen held-out fifth is churn of the exact dilation, not of the estimate.
+pub const THIN_MIN_DILATION_FRAC: f64 = 1.0 / 256.0;
+
+/// The dilation by the body's shortfall ([`THIN_MIN_DILATION_FRAC`]) stays within this much
+/// (fraction of the work size; 1 px at 256 px) of the ends' deficit under
+/// [`USUAL_END_RADIUS_FRAC`]: the usual pen's regression ([`USUAL_MEAN_RADIUS_COEF`]) is fitted
+/// on brush glyphs and reads ink of one even width with few strokes (three drawn bars: 4.75 px
+/// short) far thinner than its ends do (2 px).
+pub const THIN_DILATION_NEAR_ENDS_FRAC: f64 = 1.0 / 256.0;
 
 /// Fewest skeleton line ends for a pen estimate: a frame (口) has too few to tell the pen (the
 /// graph's [`crate::strokes::graph::EXCESS_MIN_ENDS`]).
@@ -257,12 +281,18 @@ fn erodes_by_excess(pen: &PenWidth, work_px: f64) -> bool {
 
 /// The dilation (whole px) for a glyph measured as `pen` at work size `work_px`: if its median
 /// end radius is at least [`THIN_END_DEFICIT_FRAC`] below [`USUAL_END_RADIUS_FRAC`] and its low
-/// radius at most [`THIN_LOW_RADIUS_FRAC`], the end radius's deficit, rounded; else, if its mean
-/// half width is at least [`THIN_EXCESS_FRAC`] under the usual pen's ([`thin_by_excess`]),
-/// [`THIN_EXCESS_DILATION_FRAC`] rounded; else 0.
+/// radius at most [`THIN_LOW_RADIUS_FRAC`], its mean half width's shortfall under the usual
+/// pen's ([`PenWidth::excess_px`]), rounded, at least [`THIN_MIN_DILATION_FRAC`] rounded; else,
+/// if its mean half width is at least [`THIN_EXCESS_FRAC`] under the usual pen's
+/// ([`thin_by_excess`]), [`THIN_EXCESS_DILATION_FRAC`] rounded; else 0.
 pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
     if thin_at_ends(pen, work_px) {
-        (USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px).round()
+        let ends = USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px;
+        let near = (THIN_DILATION_NEAR_ENDS_FRAC * work_px).max(0.0);
+        (-pen.excess_px())
+            .clamp(ends - near, ends + near)
+            .round()
+            .max((THIN_MIN_DILATION_FRAC * work_px).round())
     } else if thin_by_excess(pen, work_px) {
         (THIN_EXCESS_DILATION_FRAC * work_px).round()
     } else {
@@ -610,18 +640,51 @@ mod tests {
 
     #[test]
     fn only_a_pen_clearly_thinner_than_usual_is_dilated() {
-        let pen = |end| PenWidth { end_radius_px: end, low_radius_px: 2.0, ..PenWidth::default() };
+        // A body 2 px under the usual pen's mean half width.
+        let pen = |end| PenWidth {
+            end_radius_px: end,
+            low_radius_px: 2.0,
+            mean_radius_px: 2.0,
+            usual_radius_px: 4.0,
+            ..PenWidth::default()
+        };
         // Sharp brush tips on strokes of the usual width: not a thin pen.
-        let tipped = PenWidth { low_radius_px: 3.5, ..pen(1.5) };
+        let tipped = PenWidth { low_radius_px: 3.5, mean_radius_px: 4.0, ..pen(1.5) };
         assert_eq!(dilation_px(&tipped, 256.0), 0.0);
         assert_eq!(dilation_px(&pen(3.5), 256.0), 0.0);
         assert_eq!(dilation_px(&pen(2.83), 256.0), 0.0);
-        assert_eq!(dilation_px(&pen(2.5), 256.0), 1.0);
+        assert_eq!(dilation_px(&pen(2.5), 256.0), 2.0);
         assert_eq!(dilation_px(&pen(1.5), 256.0), 2.0);
-        assert_eq!(dilation_px(&pen(0.83), 256.0), 3.0);
         // At 512 px the limits double.
-        assert_eq!(dilation_px(&PenWidth { low_radius_px: 4.0, ..pen(5.0) }, 512.0), 2.0);
+        let at512 = PenWidth { low_radius_px: 4.0, mean_radius_px: 4.0, usual_radius_px: 8.0, ..pen(5.0) };
+        assert_eq!(dilation_px(&at512, 512.0), 4.0);
         assert_eq!(dilation_px(&pen(5.5), 256.0), 0.0);
+    }
+
+    #[test]
+    fn a_thin_pen_is_dilated_by_its_bodys_shortfall_not_its_ends_deficit() {
+        // Thin ends and a thin tenth: a thin pen. Its ends' deficit under the usual 3.5 px
+        // varies with the brush's tips (1 px for 2.5 px ends, 2.67 px for 0.83 px ends); the
+        // body's shortfall under the usual pen for its skeleton is what the dilation restores.
+        let pen = |end, mean| PenWidth {
+            end_radius_px: end,
+            low_radius_px: 2.0,
+            mean_radius_px: mean,
+            usual_radius_px: 4.0,
+            ..PenWidth::default()
+        };
+        assert_eq!(dilation_px(&pen(2.5, 2.0), 256.0), 2.0);
+        assert_eq!(dilation_px(&pen(0.83, 2.0), 256.0), 2.0);
+        assert_eq!(dilation_px(&pen(1.5, 1.4), 256.0), 3.0);
+        assert_eq!(dilation_px(&pen(1.5, 2.9), 256.0), 1.0);
+        // ... but within 1 px of the ends' deficit (2 px here): even-width ink reads far thinner
+        // against the brush's regression than its ends do.
+        assert_eq!(dilation_px(&pen(1.5, 0.0), 256.0), 3.0);
+        assert_eq!(dilation_px(&pen(2.5, 0.0), 256.0), 2.0);
+        // A body about as wide as usual gets 1 px less than the ends' deficit, and never less
+        // than 1 px: the ends and tenth show a thinner pen.
+        assert_eq!(dilation_px(&pen(1.5, 3.8), 256.0), 1.0);
+        assert_eq!(dilation_px(&pen(2.5, 4.5), 256.0), 1.0);
     }
 
     #[test]
@@ -752,6 +815,28 @@ mod tests {
         let (_, ex) = all_strokes_at('巩', -2, "thin_pen", 0.5);
         let pen = ex.decisions.iter().find(|d| d.rule == "thin_pen").and_then(|d| d.distance_px);
         assert!(pen.is_some_and(|e| e <= 1.5), "dilated by {pen:?} input px");
+    }
+
+    /// 拯 drawn 2 px thinner per side keeps line ends 2.5 px half wide (1 px short of the usual
+    /// 3.5 px: its brush ends are blunt) while its body is about 2 px under the usual pen's: it is
+    /// dilated by the body's 2 px (decision `thin_pen`), not the ends' 1 px, and its 9 strokes
+    /// are found (by 1 px: 10 strokes, 8 matched).
+    #[test]
+    fn zheng_two_px_thinner_is_dilated_by_its_bodys_shortfall_and_keeps_its_nine_strokes() {
+        let (_, ex) = all_strokes_at('拯', -2, "thin_pen", 1.5);
+        let pen = ex.decisions.iter().find(|d| d.rule == "thin_pen").and_then(|d| d.distance_px);
+        assert!(pen.is_some_and(|e| e <= 2.5), "dilated by {pen:?} input px");
+    }
+
+    /// 碱 drawn 2 px thinner per side has line ends only 0.8 px half wide (sharp brush tips), so
+    /// the ends' deficit would dilate it by 3 px; its body is about 2 px under the usual pen's and
+    /// it is dilated by 2 px (decision `thin_pen`): its 14 strokes are found (by 3 px: 15, 13
+    /// matched).
+    #[test]
+    fn jian_two_px_thinner_is_dilated_by_its_bodys_shortfall_and_keeps_its_fourteen_strokes() {
+        let (_, ex) = all_strokes_at('碱', -2, "thin_pen", 1.5);
+        let pen = ex.decisions.iter().find(|d| d.rule == "thin_pen").and_then(|d| d.distance_px);
+        assert!(pen.is_some_and(|e| e <= 2.5), "dilated by {pen:?} input px");
     }
 
     /// 的 drawn 2 px thicker per side is eroded by its 2 px excess, not more (decision

@@ -315,12 +315,14 @@ pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     let (end, low, excess) = (p.end_radius_px, p.low_radius_px, p.excess_px());
     let by_excess = if thin { p.dilated_by_excess } else { p.eroded_by_excess };
     // A thick pen's erosion is its excess width, or else its ends' excess (then said so); a
-    // thin pen's dilation its ends' deficit, or else a fixed 1 px per 256 px for a thin body.
+    // thin pen's dilation its body's shortfall (at least 1 px per 256 px), or else a fixed 1 px
+    // per 256 px for a thin body on a heavy thinnest tenth.
     let how = match (thin, by_excess) {
         (false, false) => ", the ends' excess over the usual 3.5 px per 256 px of work size,",
         (true, true) => {
             ", 1 px per 256 px of work size (thin ends and a thin body on a heavy thinnest tenth),"
         }
+        (true, false) => ", its body's shortfall rounded (at least 1 px per 256 px of work size),",
         _ => "",
     };
     let text = crate::lazy_text!(
@@ -332,18 +334,16 @@ pub fn pen_decision(g: &glyph::Glyph) -> Option<Decision> {
     Some(Decision::new(Stage::Prepare, rule, Vec::new(), text).distance(by_px * g.upright_from_work.scale))
 }
 
-/// The clause of [`pen_decision`]'s sentence that names the pen: thin at its ends, thin by
-/// `excess_px` (work px, negative) under the usual width for its skeleton, thick by `excess_px`
-/// over it, or thick at its ends only.
+/// The clause of [`pen_decision`]'s sentence that names the pen: thin by `excess_px` (work px,
+/// negative) under the usual width for its skeleton, thick by `excess_px` over it, or thick at
+/// its ends only.
 fn pen_kind(thin: bool, by_excess: bool, excess_px: f64) -> String {
-    if thin && by_excess {
+    if thin {
         format!(
             ", and the ink is {:.1} px narrower on each side than the usual pen's for a skeleton this long \
              with this many line ends (work px; a thin pen)",
             -excess_px
         )
-    } else if thin {
-        " (work px; a thin pen)".into()
     } else if by_excess {
         format!(
             ", and the ink is {excess_px:.1} px wider on each side than the usual pen's for a skeleton this long \
