@@ -89,6 +89,22 @@ pub fn search_order(d: (i32, i32)) -> Vec<usize> {
 /// beyond it neither is the other's continuation, as for the trace's D ([`ALIGN_MAX_DEG`]).
 pub const PAIR_MAX_DEG: f64 = ALIGN_MAX_DEG;
 
+/// ... but at a junction of three branches on thick ink ([`SkeletonGraph::thick_ink`]) two
+/// branches pair up to this deviation from straight on (degrees): the thicker pen widens the
+/// junction's blob where a stroke ends on another, and the through stroke's skeleton bends
+/// further towards the ending one inside it, so its two halves leave the blob farther from
+/// straight on. Chosen on the unseen +1 px tuning split (bench index not 4 mod 5; 5665
+/// characters right at 45°, 5653 at 40°, 5669 at 50°, 5670 at 55°, 5669 at 60°). The rules
+/// that keep a pair apart ([`pie_then_down_pair`], the entry knob and bend) still read only up
+/// to [`PAIR_MAX_DEG`]; the pair is logged in `junction_pairs` with the wider limit named.
+pub const PAIR_MAX_THICK_TEE_DEG: f64 = 55.0;
+
+/// The largest deviation from straight on (degrees) of a pair at a junction of `k` branches:
+/// [`PAIR_MAX_THICK_TEE_DEG`] at three branches on thick ink, [`PAIR_MAX_DEG`] otherwise.
+pub fn pair_max_deg(thick_ink: bool, k: usize) -> f64 {
+    if thick_ink && k == 3 { PAIR_MAX_THICK_TEE_DEG } else { PAIR_MAX_DEG }
+}
+
 /// Direction of branch `e` leaving junction `n`, measured just outside the junction blob: from
 /// the first pixel a node radius away from the centre to the pixel a stroke width further on
 /// (work px). Inside the blob the thinned skeleton bends towards the other branches.
@@ -754,6 +770,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         let far: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.far).collect();
         let outer: Vec<Option<[f64; 2]>> = m.iter().map(|b| b.outer).collect();
         let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
+        let max_dev = pair_max_deg(g.thick_ink, k);
         let knob_min_dev = if g.thick_ink && k == 4 { ENTRY_MIN_DEV_THICK_DEG } else { ENTRY_MIN_DEV_DEG };
         let taper: Vec<Option<f64>> = br
             .iter()
@@ -821,7 +838,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                         rank[i][j] = d.min(o);
                         rank[j][i] = d.min(o);
                         if let Some((t, o, ratio)) = tapered_pair(&taper, i, j)
-                            && d < PAIR_MAX_DEG
+                            && d < max_dev
                         {
                             held.push(TaperTouch { node: n, edges: [t, o], ratio, dev_deg: d });
                         }
@@ -843,9 +860,9 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
             (dev, rank) = without_tapered(&dev, &rank, &held);
             tapers.extend(held.iter().map(|h| TaperTouch { edges: [br[h.edges[0]], br[h.edges[1]]], ..*h }));
         }
-        let mate = straightest_pairs(&dev, &rank);
+        let mate = straightest_pairs(&dev, &rank, max_dev);
         if k == OUTER_PAIR_BRANCHES {
-            let near_mate = straightest_pairs(&dev, &dev);
+            let near_mate = straightest_pairs(&dev, &dev, max_dev);
             for i in 0..k {
                 if let Some(j) = mate[i]
                     && i < j
@@ -949,16 +966,16 @@ fn find_foot(
 }
 
 /// The pairing: the straightest pair of branches first (by `rank[i][j]`), then the straightest
-/// of the rest, and so on, each with `dev[i][j]` below [`PAIR_MAX_DEG`]; both are deviations
-/// from straight on, degrees.
-fn straightest_pairs(dev: &[Vec<f64>], rank: &[Vec<f64>]) -> Vec<Option<usize>> {
+/// of the rest, and so on, each with `dev[i][j]` below `max_dev` ([`pair_max_deg`]); all are
+/// deviations from straight on, degrees.
+fn straightest_pairs(dev: &[Vec<f64>], rank: &[Vec<f64>], max_dev: f64) -> Vec<Option<usize>> {
     let k = dev.len();
     let mut pairs: Vec<(f64, usize, usize)> =
         (0..k).flat_map(|i| (i + 1..k).map(move |j| (i, j))).map(|(i, j)| (rank[i][j], i, j)).collect();
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut mate = vec![None; k];
     for (_, i, j) in pairs {
-        if dev[i][j] < PAIR_MAX_DEG && mate[i].is_none() && mate[j].is_none() {
+        if dev[i][j] < max_dev && mate[i].is_none() && mate[j].is_none() {
             mate[i] = Some(j);
             mate[j] = Some(i);
         }
@@ -1437,7 +1454,15 @@ fn log_pairs(g: &SkeletonGraph, pairs: &[Vec<BranchPair>], t: &Similarity, log: 
                 "none".to_string()
             } else {
                 said.iter()
-                    .map(|(a, b, dev)| format!("{a:.0}° with {b:.0}° ({dev:.0}° off straight)"))
+                    .map(|(a, b, dev)| {
+                        // Past the usual limit only at a tee of thick ink (`pair_thick_tee`).
+                        let tee = if *dev >= PAIR_MAX_DEG {
+                            format!(", past {PAIR_MAX_DEG:.0}°: a tee of thick ink pairs up to {PAIR_MAX_THICK_TEE_DEG:.0}°")
+                        } else {
+                            String::new()
+                        };
+                        format!("{a:.0}° with {b:.0}° ({dev:.0}° off straight{tee})")
+                    })
                     .collect::<Vec<_>>()
                     .join(", ")
             },
@@ -1929,18 +1954,18 @@ mod tests {
             vec![25.0, inf, inf, 38.0],
             vec![inf, inf, 38.0, inf],
         ];
-        assert_eq!(straightest_pairs(&dev, &dev), vec![Some(1), Some(0), Some(3), Some(2)]);
+        assert_eq!(straightest_pairs(&dev, &dev, PAIR_MAX_DEG), vec![Some(1), Some(0), Some(3), Some(2)]);
         let outer =
             [[inf, 30.0, 16.0, inf], [30.0, inf, inf, inf], [16.0, inf, inf, 37.0], [inf, inf, 37.0, inf]];
         let rank: Vec<Vec<f64>> =
             (0..4).map(|i| (0..4).map(|j| dev[i][j].min(outer[i][j])).collect()).collect();
         // The 撇's two parts pair; 口's 竖 and 横 meet at a corner, unpaired.
-        assert_eq!(straightest_pairs(&dev, &rank), vec![Some(2), None, Some(0), None]);
+        assert_eq!(straightest_pairs(&dev, &rank, PAIR_MAX_DEG), vec![Some(2), None, Some(0), None]);
         // A pair straight only further out is still no pair: the near lines limit it.
         let mut far_only = dev.clone();
         far_only[0][2] = PAIR_MAX_DEG + 5.0;
         far_only[2][0] = PAIR_MAX_DEG + 5.0;
-        assert_eq!(straightest_pairs(&far_only, &rank)[0], Some(1));
+        assert_eq!(straightest_pairs(&far_only, &rank, PAIR_MAX_DEG)[0], Some(1));
     }
 
     /// A junction at (50, 50) with four straight 40 px branches (right, left, up, down; half
@@ -1976,6 +2001,64 @@ mod tests {
             g.edges.push(crate::strokes::graph::Edge { a: 0, b: e + 1, pixels, alive: true });
         }
         (g, dist)
+    }
+
+    /// A junction of three straight branches leaving (50, 50) at these image angles (degrees, y
+    /// down), 40 px long and 6 px half wide, median half width 6 px.
+    fn tee(angles: [f64; 3], thick_ink: bool) -> (SkeletonGraph, Vec<f32>) {
+        let w = 100usize;
+        let mut g = SkeletonGraph { work_width: w, median_radius: 6.0, thick_ink, ..Default::default() };
+        let mut dist = vec![0.0f32; w * w];
+        dist[50 * w + 50] = 6.0;
+        g.nodes.push(crate::strokes::graph::Node {
+            kind: NodeKind::Junction,
+            pixels: vec![[50, 50]],
+            centre: [50.0, 50.0],
+            radius: 6.0,
+            edges: vec![0, 1, 2],
+            alive: true,
+        });
+        for (e, a) in angles.into_iter().enumerate() {
+            let (c, s) = (a.to_radians().cos(), a.to_radians().sin());
+            let mut pixels: Vec<[i32; 2]> = Vec::new();
+            for k in 1..=40 {
+                let p = [50 + (k as f64 * c).round() as i32, 50 + (k as f64 * s).round() as i32];
+                if pixels.last() != Some(&p) {
+                    pixels.push(p);
+                }
+            }
+            for p in &pixels {
+                dist[p[1] as usize * w + p[0] as usize] = 6.0;
+            }
+            let end = *pixels.last().unwrap_or(&[50, 50]);
+            g.nodes.push(crate::strokes::graph::Node {
+                kind: NodeKind::End,
+                pixels: vec![end],
+                centre: [end[0] as f64, end[1] as f64],
+                radius: 6.0,
+                edges: vec![e],
+                alive: true,
+            });
+            g.edges.push(crate::strokes::graph::Edge { a: 0, b: e + 1, pixels, alive: true });
+        }
+        (g, dist)
+    }
+
+    #[test]
+    fn a_tee_of_thick_ink_pairs_a_through_stroke_bent_past_45_degrees() {
+        // Branch 0 leaves left, branch 1 50° off straight on from it, branch 2 down to the left
+        // (over 100° off straight on from both).
+        for (thick, want) in [(false, None), (true, Some(1))] {
+            let (g, dist) = tee([180.0, 50.0, 110.0], thick);
+            let p = pairing(&g, &dist);
+            assert_eq!(mate_of(&p, 0), want, "thick ink: {thick}");
+            assert_eq!(mate_of(&p, 2), None);
+        }
+        // Past the thick-ink limit (60°) no pair either way.
+        let (g, dist) = tee([180.0, 60.0, 120.0], true);
+        assert_eq!(mate_of(&pairing(&g, &dist), 0), None);
+        assert_eq!(pair_max_deg(true, 4), PAIR_MAX_DEG);
+        assert_eq!(pair_max_deg(true, 3), PAIR_MAX_THICK_TEE_DEG);
     }
 
     fn mate_of(p: &Pairing, e: usize) -> Option<usize> {
