@@ -186,6 +186,31 @@ fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
 }
 
 #[test]
+fn chun_sha_a_short_straight_dash_across_the_ti_tip_is_a_dot() {
+    // 純 and 紗 (fixtures from the npm data, outside the 801): 纟's lower 点 crosses the 提's
+    // tip as a dash of only 2.4–2.9 stroke radii, under graph::SHORT_DASH_RADII, but it runs
+    // 167–176° straight through the junction (graph::SHORT_DASH_MIN_ANGLE_DEG): kept, 10
+    // strokes each (9 with the 点 pruned and the 提 running on into it).
+    for ch in ['純', '紗'] {
+        let (rc, ex) = extracted(ch, 0);
+        let short = |d: &&scribe::strokes::decision::Decision| {
+            d.rule == "spur_kept_dot_across_tip" && d.text.as_str().contains("for a dash under")
+        };
+        assert!(ex.decisions.iter().any(|d| short(&d)), "{ch}: no short dash kept");
+        assert_eq!((rc.medians.len(), ex.strokes.len()), (10, 10), "{ch}");
+    }
+}
+
+#[test]
+fn peng_a_short_bent_dash_past_a_crossing_is_pruned() {
+    // 椪 (fixture from the npm data, outside the 801): a spur and a free branch past a crossing
+    // make a dash of 2.8 stroke radii bent to 141°, under graph::SHORT_DASH_MIN_ANGLE_DEG for a
+    // dash that short: not a 点, the spur is pruned: 12 strokes (13 with it kept).
+    let (rc, ex) = extracted('椪', 0);
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (12, 12), "椪");
+}
+
+#[test]
 fn shan_at_128_px_a_dot_kept_with_its_blob_stays_kept() {
     // 繕 at 128 px: 糸's 点 crosses the 提's tip and its far half ends in a small blob, shrunk
     // to a free end when the 点 is first kept. The pruning reads the junction again on its next

@@ -71,8 +71,22 @@ pub const DASH_MIN_ANGLE_THICK_DEG: f64 = 135.0;
 /// Shortest and longest dash (the spur's length plus its free partner's), median stroke radii,
 /// that [`SkeletonGraph::dot_across_tip`] keeps: over the unseen set's tuning split, 60 of the
 /// 89 such spurs in characters missing a 点 make dashes of 3–7 radii, while those in characters
-/// counted right spread from 1 to 70 radii (median 10).
-pub const DASH_RADII: std::ops::Range<f64> = 3.0..7.0;
+/// counted right spread from 1 to 70 radii (median 10). Dashes under [`SHORT_DASH_RADII`] must
+/// also run [`SHORT_DASH_MIN_ANGLE_DEG`] straight.
+pub const DASH_RADII: std::ops::Range<f64> = 2.0..7.0;
+
+/// Dashes shorter than this, median stroke radii, are kept by [`SkeletonGraph::dot_across_tip`]
+/// only when they run at least [`SHORT_DASH_MIN_ANGLE_DEG`] straight through the junction: 纟's
+/// lower 点s in 糾 純 紗 are dashes of 2.4–2.9 radii at 159–176°, while the one short dash
+/// counted wrong when kept (椪, a stroke end past a crossing) bends to 141°. Over the unseen
+/// tuning split, 5 dashes fall in 2–3 radii; with this rule unseen 7291 → 7294 of 8773 (held-out
+/// fifth unchanged: none there), no row lost.
+pub const SHORT_DASH_RADII: f64 = 3.0;
+
+/// Least angle, degrees, between the two halves of a dash shorter than [`SHORT_DASH_RADII`]
+/// for [`SkeletonGraph::dot_across_tip`] to keep it (the longer dashes need only
+/// [`DASH_MIN_ANGLE_DEG`] or [`DASH_MIN_ANGLE_THICK_DEG`]).
+pub const SHORT_DASH_MIN_ANGLE_DEG: f64 = 150.0;
 
 /// Largest half width at the junction, median stroke radii, for
 /// [`SkeletonGraph::dot_across_tip`]: a 点 laid across a 提's thin tip keeps the junction about
@@ -831,6 +845,9 @@ impl SkeletonGraph {
         let rising = third.dir[0] < 0.0 && third.dir[1] > 0.25 * -third.dir[0];
         let thick = self.thick_excess > 0.0;
         let min_angle = if thick { DASH_MIN_ANGLE_THICK_DEG } else { DASH_MIN_ANGLE_DEG };
+        // A short dash must run straighter: a stroke end just past a crossing bends more.
+        let min_angle =
+            if dash < SHORT_DASH_RADII { min_angle.max(SHORT_DASH_MIN_ANGLE_DEG) } else { min_angle };
         if !(partner.free && angle >= min_angle && DASH_RADII.contains(&dash) && rising) {
             return None;
         }
@@ -848,7 +865,13 @@ impl SkeletonGraph {
                 vec![format!("N{j}")],
                 lazy_text!(
                     "branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px, but it runs on {angle:.0}°{} straight through the junction into a free branch, the two a dash of {dash:.1} stroke radii across the tip of a stroke rising into it: a 点 across a 提's tip (糸, 虫), kept",
-                    if excess > 0.0 { format!(" (at least {min_angle:.0}° on ink {excess:.1} px thicker than the usual pen)") } else { String::new() }
+                    if dash < SHORT_DASH_RADII {
+                        format!(" (at least {min_angle:.0}° for a dash under {SHORT_DASH_RADII:.0} radii)")
+                    } else if excess > 0.0 {
+                        format!(" (at least {min_angle:.0}° on ink {excess:.1} px thicker than the usual pen)")
+                    } else {
+                        String::new()
+                    }
                 ),
             )
             .distance(len)
