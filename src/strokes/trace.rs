@@ -1972,40 +1972,21 @@ mod tests {
     /// width 6 px, the junction's radius 6 px), the lower one only `foot` px half wide up to
     /// 8 px from the centre: a 竖 whose end touches the 横 from below when `foot` is small.
     fn cross_with_foot(foot: f32, thick_ink: bool) -> (SkeletonGraph, Vec<f32>) {
-        let w = 100usize;
-        let mut g = SkeletonGraph { work_width: w, median_radius: 6.0, thick_ink, ..Default::default() };
-        let mut dist = vec![0.0f32; w * w];
-        dist[50 * w + 50] = 6.0;
-        g.nodes.push(crate::strokes::graph::Node {
-            kind: NodeKind::Junction,
-            pixels: vec![[50, 50]],
-            centre: [50.0, 50.0],
-            radius: 6.0,
-            edges: vec![0, 1, 2, 3],
-            alive: true,
-        });
+        let (w, mut g, mut dist) = junction_at_50(4, thick_ink);
         for (e, (dx, dy)) in [(1, 0), (-1, 0), (0, -1), (0, 1)].into_iter().enumerate() {
             let pixels: Vec<[i32; 2]> = (1..=40).map(|k| [50 + dx * k, 50 + dy * k]).collect();
             for (k, p) in pixels.iter().enumerate() {
                 dist[p[1] as usize * w + p[0] as usize] = if dy == 1 && k < 8 { foot } else { 6.0 };
             }
-            let end = *pixels.last().unwrap_or(&[50, 50]);
-            g.nodes.push(crate::strokes::graph::Node {
-                kind: NodeKind::End,
-                pixels: vec![end],
-                centre: [end[0] as f64, end[1] as f64],
-                radius: 6.0,
-                edges: vec![e],
-                alive: true,
-            });
-            g.edges.push(crate::strokes::graph::Edge { a: 0, b: e + 1, pixels, alive: true });
+            push_branch(&mut g, e, pixels);
         }
         (g, dist)
     }
 
-    /// A junction of three straight branches leaving (50, 50) at these image angles (degrees, y
-    /// down), 40 px long and 6 px half wide, median half width 6 px.
-    fn tee(angles: [f64; 3], thick_ink: bool) -> (SkeletonGraph, Vec<f32>) {
+    /// A 100 × 100 px graph with one junction node at (50, 50) (radius and half width 6 px, median
+    /// half width 6 px) that `branches` edges will leave, and its distance map (0 but the centre):
+    /// the image width, the graph and the map.
+    fn junction_at_50(branches: usize, thick_ink: bool) -> (usize, SkeletonGraph, Vec<f32>) {
         let w = 100usize;
         let mut g = SkeletonGraph { work_width: w, median_radius: 6.0, thick_ink, ..Default::default() };
         let mut dist = vec![0.0f32; w * w];
@@ -2015,9 +1996,31 @@ mod tests {
             pixels: vec![[50, 50]],
             centre: [50.0, 50.0],
             radius: 6.0,
-            edges: vec![0, 1, 2],
+            edges: (0..branches).collect(),
             alive: true,
         });
+        (w, g, dist)
+    }
+
+    /// Adds branch `e` (work px, from the junction node 0 outwards) to `g`: the edge and the free
+    /// end node (radius 6 px) at its last pixel.
+    fn push_branch(g: &mut SkeletonGraph, e: usize, pixels: Vec<[i32; 2]>) {
+        let end = *pixels.last().unwrap_or(&[50, 50]);
+        g.nodes.push(crate::strokes::graph::Node {
+            kind: NodeKind::End,
+            pixels: vec![end],
+            centre: [end[0] as f64, end[1] as f64],
+            radius: 6.0,
+            edges: vec![e],
+            alive: true,
+        });
+        g.edges.push(crate::strokes::graph::Edge { a: 0, b: e + 1, pixels, alive: true });
+    }
+
+    /// A junction of three straight branches leaving (50, 50) at these image angles (degrees, y
+    /// down), 40 px long and 6 px half wide, median half width 6 px.
+    fn tee(angles: [f64; 3], thick_ink: bool) -> (SkeletonGraph, Vec<f32>) {
+        let (w, mut g, mut dist) = junction_at_50(3, thick_ink);
         for (e, a) in angles.into_iter().enumerate() {
             let (c, s) = (a.to_radians().cos(), a.to_radians().sin());
             let mut pixels: Vec<[i32; 2]> = Vec::new();
@@ -2030,16 +2033,7 @@ mod tests {
             for p in &pixels {
                 dist[p[1] as usize * w + p[0] as usize] = 6.0;
             }
-            let end = *pixels.last().unwrap_or(&[50, 50]);
-            g.nodes.push(crate::strokes::graph::Node {
-                kind: NodeKind::End,
-                pixels: vec![end],
-                centre: [end[0] as f64, end[1] as f64],
-                radius: 6.0,
-                edges: vec![e],
-                alive: true,
-            });
-            g.edges.push(crate::strokes::graph::Edge { a: 0, b: e + 1, pixels, alive: true });
+            push_branch(&mut g, e, pixels);
         }
         (g, dist)
     }
