@@ -211,6 +211,20 @@ fn peng_a_short_bent_dash_past_a_crossing_is_pruned() {
 }
 
 #[test]
+fn ding_kong_the_heng_gou_takes_its_hook_past_the_pressed_corner_knob() {
+    // 定 and 空 (fixtures from the npm data, outside the 801): 宀's 横钩 forks at its pressed
+    // corner into a short knob running on to the corner's point and the hook leaving down-left.
+    // The 横 takes the hook and the knob is no stroke (connect::KNOB_MAX_RATIO): 8 strokes
+    // each, all matched (9 with the hook a stroke of its own).
+    for ch in ['定', '空'] {
+        let (rc, ex) = extracted(ch, 0);
+        assert!(ex.decisions.iter().any(|d| d.rule == "heng_gou_knob"), "{ch}: no heng_gou_knob");
+        let (gt, s) = golden(ch);
+        assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (8, 8, 8, 8), "{ch}: {s:?}");
+    }
+}
+
+#[test]
 fn shan_at_128_px_a_dot_kept_with_its_blob_stays_kept() {
     // 繕 at 128 px: 糸's 点 crosses the 提's tip and its far half ends in a small blob, shrunk
     // to a free end when the 点 is first kept. The pruning reads the junction again on its next

@@ -84,6 +84,14 @@ fn chord_of(basics: &[BasicStroke], r: EndRef) -> [f64; 2] {
     out_dir(b, r.last, b.pixels.len() as f64)
 }
 
+/// Longest piece, as a fraction of the median basic stroke length, that reads as a 横钩's
+/// pressed corner knob or its hook where the skeleton forks at the corner (宀 in 安 定 空).
+const KNOB_MAX_RATIO: f64 = 0.75;
+
+/// Steepest descent of the piece that brings a 横 into its pressed corner (dy/dx, image px, y
+/// down): the 横's shoulder dips into the corner by up to about 63°.
+const KNOB_SHOULDER_MAX_SLOPE: f64 = 2.0;
+
 /// Largest turn of a 竖提 (straight down, then up to the right), degrees.
 const TI_MAX_TURN_DEG: f64 = 160.0;
 
@@ -487,6 +495,81 @@ pub fn connect(
     let edge_at = |r: EndRef| if r.last { basics[r.basic].end_edge } else { basics[r.basic].start_edge };
     let partner_at =
         |r: EndRef| if r.last { basics[r.basic].end_partner } else { basics[r.basic].start_partner };
+    // A 横钩's pressed corner (宀 in 安 定 空): the skeleton forks where the 横 arrives, into a
+    // short knob running on to the corner's point and the hook leaving down-left; the 横 takes
+    // the hook and the knob is part of its corner, not a stroke.
+    let mut knob = vec![false; basics.len()];
+    for n in 0..g.nodes.len() {
+        if !g.nodes[n].alive || g.nodes[n].kind != NodeKind::Junction {
+            continue;
+        }
+        if g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() != 3 {
+            continue;
+        }
+        let ends: Vec<EndRef> = basics
+            .iter()
+            .flat_map(|b| {
+                [false, true]
+                    .into_iter()
+                    .filter(move |&l| end_node(b, l) == n && b.pixels.len() > 1)
+                    .map(move |l| EndRef { basic: b.id, last: l })
+            })
+            .collect();
+        if ends.len() != 3 || ends.iter().any(|e| link[e.basic][e.last as usize].is_some()) {
+            continue;
+        }
+        let short = |e: EndRef| basics[e.basic].length < KNOB_MAX_RATIO * median;
+        let free_far = |e: EndRef| is_free_tip(g, &basics[e.basic], !e.last);
+        for i in 0..3 {
+            let (a, k, h) = (ends[i], ends[(i + 1) % 3], ends[(i + 2) % 3]);
+            for (k, h) in [(k, h), (h, k)] {
+                if a.basic == k.basic || a.basic == h.basic || k.basic == h.basic || knob[k.basic] {
+                    continue;
+                }
+                // Chords point into the junction: the knob and the hook leave it the other way.
+                let (into, ck, ch) = (chord_of(basics, a), chord_of(basics, k), chord_of(basics, h));
+                let (ko, ho) = ([-ck[0], -ck[1]], [-ch[0], -ch[1]]);
+                let into_flat =
+                    into[0] > 0.0 && into[1] > -0.5 * into[0] && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0];
+                let knob_right = ko[0] > 0.0 && ko[1] > -0.36 * ko[0];
+                let hook_down_left = ho[0] < 0.0 && ho[1] > 0.0;
+                if !(into_flat
+                    && knob_right
+                    && hook_down_left
+                    && short(k)
+                    && short(h)
+                    && free_far(k)
+                    && free_far(h)
+                    && !free_far(a))
+                {
+                    continue;
+                }
+                let (ra, rh) = (find(&mut parent, a.basic), find(&mut parent, h.basic));
+                if ra == rh || link[a.basic][a.last as usize].is_some() {
+                    continue;
+                }
+                let oa = out_dir(&basics[a.basic], a.last, reach);
+                let oh = out_dir(&basics[h.basic], h.last, reach);
+                let turn = angle_between(oa, [-oh[0], -oh[1]]);
+                parent[ra] = rh;
+                link[a.basic][a.last as usize] = Some((h, turn));
+                link[h.basic][h.last as usize] = Some((a, turn));
+                knob[k.basic] = true;
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "heng_gou_knob",
+                        vec![format!("B{}", a.basic), format!("B{}", h.basic), format!("B{}", k.basic)],
+                        lazy_text!(
+                            "B{} runs right into junction N{n}, where short B{} runs on to the right to a free point and short B{} leaves down-left to a free tip: a 横钩's pressed corner, the 横 joined to its hook (turn {turn:.0}°) and B{} taken as its corner, not a stroke",
+                            a.basic, k.basic, h.basic, k.basic
+                        ),
+                    )
+                    .angle(turn),
+                );
+            }
+        }
+    }
     for (turn, a, b, n) in cands {
         if link[a.basic][a.last as usize].is_some() || link[b.basic][b.last as usize].is_some() {
             continue;
@@ -1084,7 +1167,7 @@ pub fn connect(
         );
     }
     // Walk the chains.
-    let mut used = vec![false; basics.len()];
+    let mut used = knob;
     let mut strokes = Vec::new();
     let order: Vec<usize> = (0..basics.len())
         .filter(|&i| link[i][0].is_none() || link[i][1].is_none())
