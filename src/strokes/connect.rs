@@ -92,6 +92,14 @@ const KNOB_MAX_RATIO: f64 = 0.75;
 /// down): the 横's shoulder dips into the corner by up to about 63°.
 const KNOB_SHOULDER_MAX_SLOPE: f64 = 2.0;
 
+/// Steepest rise of that piece (−dy/dx, image px, y down): a 横 rises into the corner by at
+/// most about 27°.
+const KNOB_SHOULDER_MAX_RISE: f64 = 0.5;
+
+/// Steepest rise of the knob leaving the corner to the right (−dy/dx, image px, y down): about
+/// 20°; it runs flat or dips to the corner's point.
+const KNOB_MAX_RISE: f64 = 0.36;
+
 /// Largest turn of a 竖提 (straight down, then up to the right), degrees.
 const TI_MAX_TURN_DEG: f64 = 160.0;
 
@@ -529,9 +537,10 @@ pub fn connect(
                 // Chords point into the junction: the knob and the hook leave it the other way.
                 let (into, ck, ch) = (chord_of(basics, a), chord_of(basics, k), chord_of(basics, h));
                 let (ko, ho) = ([-ck[0], -ck[1]], [-ch[0], -ch[1]]);
-                let into_flat =
-                    into[0] > 0.0 && into[1] > -0.5 * into[0] && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0];
-                let knob_right = ko[0] > 0.0 && ko[1] > -0.36 * ko[0];
+                let into_flat = into[0] > 0.0
+                    && into[1] > -KNOB_SHOULDER_MAX_RISE * into[0]
+                    && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0];
+                let knob_right = ko[0] > 0.0 && ko[1] > -KNOB_MAX_RISE * ko[0];
                 let hook_down_left = ho[0] < 0.0 && ho[1] > 0.0;
                 if !(into_flat
                     && knob_right
