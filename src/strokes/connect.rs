@@ -432,15 +432,7 @@ pub fn connect(
         if !g.nodes[n].alive || !matches!(g.nodes[n].kind, NodeKind::Corner | NodeKind::Junction) {
             continue;
         }
-        let ends: Vec<EndRef> = basics
-            .iter()
-            .flat_map(|b| {
-                [false, true]
-                    .into_iter()
-                    .filter(move |&l| end_node(b, l) == n && b.pixels.len() > 1)
-                    .map(move |l| EndRef { basic: b.id, last: l })
-            })
-            .collect();
+        let ends = ends_at(basics, n);
         for i in 0..ends.len() {
             for j in i + 1..ends.len() {
                 let (a, b) = (ends[i], ends[j]);
@@ -514,15 +506,7 @@ pub fn connect(
         if g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() != 3 {
             continue;
         }
-        let ends: Vec<EndRef> = basics
-            .iter()
-            .flat_map(|b| {
-                [false, true]
-                    .into_iter()
-                    .filter(move |&l| end_node(b, l) == n && b.pixels.len() > 1)
-                    .map(move |l| EndRef { basic: b.id, last: l })
-            })
-            .collect();
+        let ends = ends_at(basics, n);
         if ends.len() != 3 || ends.iter().any(|e| link[e.basic][e.last as usize].is_some()) {
             continue;
         }
@@ -1208,6 +1192,19 @@ pub fn connect(
         strokes.push(orient(g, chain, turns, basics, hook_len, cfg.hook_ratio, strokes.len(), log));
     }
     strokes
+}
+
+/// The ends of basic strokes longer than one pixel that lie at graph node `n`, in stroke order.
+fn ends_at(basics: &[BasicStroke], n: usize) -> Vec<EndRef> {
+    basics
+        .iter()
+        .flat_map(|b| {
+            [false, true]
+                .into_iter()
+                .filter(move |&l| end_node(b, l) == n && b.pixels.len() > 1)
+                .map(move |l| EndRef { basic: b.id, last: l })
+        })
+        .collect()
 }
 
 fn px_scale(b: &BasicStroke) -> f64 {
