@@ -289,8 +289,10 @@ pub fn dilation_px(pen: &PenWidth, work_px: f64) -> f64 {
     if thin_at_ends(pen, work_px) {
         let ends = USUAL_END_RADIUS_FRAC * work_px - pen.end_radius_px;
         let near = (THIN_DILATION_NEAR_ENDS_FRAC * work_px).max(0.0);
+        // max / min, not clamp: no panic on a non-finite measure.
         (-pen.excess_px())
-            .clamp(ends - near, ends + near)
+            .max(ends - near)
+            .min(ends + near)
             .round()
             .max((THIN_MIN_DILATION_FRAC * work_px).round())
     } else if thin_by_excess(pen, work_px) {

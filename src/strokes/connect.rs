@@ -499,7 +499,7 @@ pub fn connect(
     // short knob running on to the corner's point and the hook leaving down-left; the 横 takes
     // the hook and the knob is part of its corner, not a stroke.
     let mut knob = vec![false; basics.len()];
-    for n in 0..g.nodes.len() {
+    'junction: for n in 0..g.nodes.len() {
         if !g.nodes[n].alive || g.nodes[n].kind != NodeKind::Junction {
             continue;
         }
@@ -515,7 +515,7 @@ pub fn connect(
         for i in 0..3 {
             let (a, k, h) = (ends[i], ends[(i + 1) % 3], ends[(i + 2) % 3]);
             for (k, h) in [(k, h), (h, k)] {
-                if a.basic == k.basic || a.basic == h.basic || k.basic == h.basic || knob[k.basic] {
+                if a.basic == k.basic || a.basic == h.basic || k.basic == h.basic {
                     continue;
                 }
                 // Chords point into the junction: the knob and the hook leave it the other way.
@@ -538,7 +538,7 @@ pub fn connect(
                     continue;
                 }
                 let (ra, rh) = (find(&mut parent, a.basic), find(&mut parent, h.basic));
-                if ra == rh || link[a.basic][a.last as usize].is_some() {
+                if ra == rh {
                     continue;
                 }
                 let oa = out_dir(&basics[a.basic], a.last, reach);
@@ -560,6 +560,8 @@ pub fn connect(
                     )
                     .angle(turn),
                 );
+                // One corner per junction: its three ends are taken.
+                continue 'junction;
             }
         }
     }
