@@ -74,6 +74,15 @@ fn golden_gua_stacked_tu_verticals_are_two_strokes() {
 }
 
 #[test]
+fn ji_mu_vertical_through_a_wide_crossing_is_one_stroke() {
+    // 机's 木: the crossing and the 撇's fork merge into one wide junction, where the lower half
+    // of the 竖 leaves leaning towards the 撇, out of line with the upper half by more than the
+    // offset limit; their far lines run in line (trace::far_in_line), so the 竖 is one stroke and
+    // its upper half is not joined to the 撇 as a 折.
+    assert_strokes_found('机', 6);
+}
+
+#[test]
 fn gua_thick_ti_through_a_split_crossing_is_one_stroke() {
     // 挂 with every stroke 1 px thicker: thinning splits the crossing of 扌's 提 and 竖 into two
     // junctions along the 竖, too far apart to merge; the 提's halves, unpaired at one each and

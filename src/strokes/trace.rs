@@ -183,6 +183,46 @@ pub fn branch_offset(a: [f64; 2], da: [f64; 2], b: [f64; 2], db: [f64; 2]) -> f6
     0.5 * (perp(da) + perp(db))
 }
 
+/// Two branches whose near rays pass farther apart than the offset limit
+/// ([`PAIR_MAX_OFFSET_RADII`]) still pair when their far lines ([`branch_far_dir`]) deviate at
+/// most this much from straight on (degrees) and pass within the limit: inside a wide junction
+/// (merged from a crossing and the fork of a 撇 below it, 木 in 杉 柯 株) the skeleton of the
+/// 竖's lower half swings towards the 撇 just outside the blob, so its near ray leans and its
+/// line misses the upper half's by more than the limit, though the 竖 runs straight on further
+/// out. Two strokes meeting a third from either side (蚩) stay apart: their far lines are as
+/// far apart as their near ones.
+pub const FAR_INLINE_MAX_DEV_DEG: f64 = 10.0;
+
+/// ... and the junction has at least this many branches: a crossing merged with the fork of a
+/// 撇 (and a 点 or 捺) just below it. At four, starts that far apart are two strokes side by
+/// side.
+pub const FAR_INLINE_MIN_BRANCHES: usize = 5;
+
+/// ... and the first far line runs within this of vertical (degrees): the rule is about 竖
+/// (豕's last 撇 and its long one meet the 弯钩 from either side nearly in line, but apart).
+pub const FAR_INLINE_MAX_TILT_DEG: f64 = 30.0;
+
+/// Whether two branches leaving a junction at `a` and `b` whose near rays pass too far apart
+/// run in line further out (see [`FAR_INLINE_MAX_DEV_DEG`]): `fa`, `fb` their far lines (work
+/// px), `max_offset` the offset limit (work px).
+pub fn far_in_line(
+    a: [f64; 2],
+    b: [f64; 2],
+    fa: Option<[f64; 2]>,
+    fb: Option<[f64; 2]>,
+    max_offset: f64,
+) -> bool {
+    match (fa, fb) {
+        (Some(fa), Some(fb)) => {
+            let tilt = fa[0].abs().atan2(fa[1].abs()).to_degrees();
+            tilt <= FAR_INLINE_MAX_TILT_DEG
+                && angle_between(fa, [-fb[0], -fb[1]]) <= FAR_INLINE_MAX_DEV_DEG
+                && branch_offset(a, fa, b, fb) <= max_offset
+        }
+        _ => false,
+    }
+}
+
 /// A stroke ending on a 横 from above and another starting under it, nearly in line (圭 in 挂,
 /// 洼, 蚩: the upper 土's 竖 and the lower one's), are told from one 竖 crossing the 横 by the
 /// lower one's entry knob (a Kai 竖 starts pressed in, wider than it runs on): its half width
@@ -562,6 +602,21 @@ pub fn pie_then_down_pair(da: [f64; 2], db: [f64; 2], dev: f64) -> bool {
     dev > PIE_THEN_DOWN_MIN_TURN_DEG && dev < PAIR_MAX_DEG && pie_then_down([-up[0], -up[1]], down)
 }
 
+/// Two branches whose near rays pass too far apart but which may pair as their far lines run
+/// in line ([`far_in_line`]): junction, the two edges, the near offset (work px) and the far
+/// lines' deviation from straight on (degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FarInLine {
+    /// Junction node.
+    pub node: usize,
+    /// The two branches' edges.
+    pub edges: [usize; 2],
+    /// Mean offset of the near rays' lines, work px.
+    pub near_offset_px: f64,
+    /// The far lines' deviation from straight on, degrees.
+    pub far_dev_deg: f64,
+}
+
 /// A pair of branches [`junction_pairs`] kept apart by [`pie_then_down_pair`]: junction, the
 /// upper and the lower branch's edges and their deviation from straight on (degrees).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -736,6 +791,8 @@ pub struct Pairing {
     pub pie_downs: Vec<PieThenDown>,
     /// Pairs kept apart as a stroke's end touching ([`TAPER_MAX_RATIO`]).
     pub tapers: Vec<TaperTouch>,
+    /// Pairs whose near rays pass too far apart, allowed as their far lines run in line.
+    pub far_lines: Vec<FarInLine>,
 }
 
 /// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, those it made
@@ -749,6 +806,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut feet = Vec::new();
     let mut pie_downs = Vec::new();
     let mut tapers = Vec::new();
+    let mut far_lines = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -788,8 +846,23 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         for i in 0..k {
             for j in i + 1..k {
                 let ((a, da), (b, db)) = (rays[i], rays[j]);
-                if branch_offset(a, da, b, db) > max_offset {
-                    continue;
+                let near_offset = branch_offset(a, da, b, db);
+                if near_offset > max_offset {
+                    match (far[i], far[j]) {
+                        (Some(fa), Some(fb))
+                            if k >= FAR_INLINE_MIN_BRANCHES
+                                && far_in_line(a, b, far[i], far[j], max_offset) =>
+                        {
+                            let far_dev_deg = angle_between(fa, [-fb[0], -fb[1]]);
+                            far_lines.push(FarInLine {
+                                node: n,
+                                edges: [br[i], br[j]],
+                                near_offset_px: near_offset,
+                                far_dev_deg,
+                            });
+                        }
+                        _ => continue,
+                    }
                 }
                 let d = angle_between(da, [-db[0], -db[1]]);
                 let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
@@ -876,7 +949,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs, tapers }
+    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines }
 }
 
 /// The deviations `dev` and ranks `rank` of a junction's pairs with the `held` pairs (a tapering
@@ -1130,7 +1203,9 @@ pub struct BasicStroke {
 /// of turning strokes ([`CornerFoot`]), which are left out.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs, tapers } = pairing(g, dist);
+    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines } =
+        pairing(g, dist);
+    log_far_lines(g, &far_lines, t, log);
     log_knobs(g, &knobs, t, log);
     log_tapers(g, &tapers, t, log);
     log_pie_downs(g, &pie_downs, t, log);
@@ -1292,6 +1367,30 @@ fn log_knobs(g: &SkeletonGraph, knobs: &[EntryKnob], t: &Similarity, log: &mut V
             )
             .angle(k.dev_deg)
             .distance(k.wider_px * t.scale),
+        );
+    }
+}
+
+/// Records every pair whose near rays pass too far apart but whose far lines run in line (it may
+/// pair; the pairing's own record says whether it did).
+fn log_far_lines(g: &SkeletonGraph, far_lines: &[FarInLine], t: &Similarity, log: &mut Vec<Decision>) {
+    for f in far_lines {
+        let (node, off, far_deg) = (f.node, f.near_offset_px * t.scale, f.far_dev_deg);
+        log.push(
+            junction_decision(
+                g,
+                f.node,
+                t,
+                "far_in_line",
+                lazy_text!(
+                    "junction N{}: two branches leave it {:.1} px out of line, but further out they run on in line ({:.0}° off straight): one 竖 through a wide crossing (木), its lower half swung towards the 撇 beside it: may pair",
+                    node,
+                    off,
+                    far_deg
+                ),
+            )
+            .angle(f.far_dev_deg)
+            .distance(f.near_offset_px * t.scale),
         );
     }
 }
@@ -2143,6 +2242,21 @@ mod tests {
         assert!(!pie_then_down_pair(up3, down3, angle_between(up3, [-down3[0], -down3[1]])));
         let (up4, down4) = (at(90.0), at(-125.0));
         assert!(!pie_then_down_pair(up4, down4, angle_between(up4, [-down4[0], -down4[1]])));
+    }
+
+    #[test]
+    fn far_in_line_needs_steep_far_lines_in_line_and_close() {
+        // 杉's 木 (work px): the upper half leaves at (92, 88) going up, the lower at (87, 114)
+        // going down; their near rays miss each other by 10 px, their far lines by less.
+        let (a, b, max) = ([92.0, 88.0], [87.0, 114.0], 9.2);
+        assert!(branch_offset(a, [-1.0, -11.0], b, [3.0, 9.0]) > max);
+        assert!(far_in_line(a, b, Some([0.0, -12.0]), Some([-1.0, 12.0]), max));
+        // No far line, or one that bends away, or a flat pair (豕's 撇 through the 弯钩).
+        assert!(!far_in_line(a, b, None, Some([-1.0, 12.0]), max));
+        assert!(!far_in_line(a, b, Some([0.0, -12.0]), Some([4.0, 12.0]), max));
+        assert!(!far_in_line([100.0, 100.0], [90.0, 110.0], Some([12.0, -10.0]), Some([-12.0, 10.0]), 8.0));
+        // Far lines parallel but side by side (蚩: two strokes from either side).
+        assert!(!far_in_line([92.0, 88.0], [80.0, 114.0], Some([0.0, -12.0]), Some([0.0, 12.0]), max));
     }
 
     #[test]
