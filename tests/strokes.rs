@@ -225,6 +225,22 @@ fn ding_kong_the_heng_gou_takes_its_hook_past_the_pressed_corner_knob() {
 }
 
 #[test]
+fn han_shou_thick_the_heng_gou_stub_dipping_into_the_corner_takes_the_hook() {
+    // 罕 and 守 (fixtures from the npm data, outside the 801) 2 px thicker: 冖/宀's 横 dips
+    // into its pressed corner and the skeleton splits the dip off as a stub of about 10 px,
+    // too steep alone for the 横钩's shoulder, before forking into the knob and the hook. The
+    // stub is read across its corner with the 横 (connect::KNOB_STUB_MAX_RATIO): the knob is no
+    // stroke, 7 and 6 strokes all matched (8 and 7 with the knob a stroke of its own).
+    for (ch, n) in [('罕', 7), ('守', 6)] {
+        let (rc, ex) = extracted(ch, 2);
+        assert!(ex.decisions.iter().any(|d| d.rule == "heng_gou_knob"), "{ch}: no heng_gou_knob");
+        let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
+        let s = score_char(&pred, &rc.medians_px(256), 12.8);
+        assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch} at +2 px: {s:?}");
+    }
+}
+
+#[test]
 fn shan_at_128_px_a_dot_kept_with_its_blob_stays_kept() {
     // 繕 at 128 px: 糸's 点 crosses the 提's tip and its far half ends in a small blob, shrunk
     // to a free end when the 点 is first kept. The pruning reads the junction again on its next

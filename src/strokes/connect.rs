@@ -96,6 +96,33 @@ const KNOB_SHOULDER_MAX_SLOPE: f64 = 2.0;
 /// most about 27°.
 const KNOB_SHOULDER_MAX_RISE: f64 = 0.5;
 
+/// Longest piece, as a fraction of the median basic stroke length, that is read across the
+/// corner behind it as the end of the 横 arriving at a pressed corner's fork: on ink 2 px
+/// thicker the 横's dip into the corner splits off as a stub of about 10 px (罕 守 吹), too
+/// steep on its own for [`KNOB_SHOULDER_MAX_SLOPE`].
+const KNOB_STUB_MAX_RATIO: f64 = 0.4;
+
+/// Direction (image px, y down) in which the piece ending `a` arrives at a 横钩's pressed
+/// corner fork: its chord, or, for a stub shorter than [`KNOB_STUB_MAX_RATIO`] of the
+/// `median` length whose far end is a corner with one other piece, the chord of the two
+/// pieces together (the 横 and its dip into the corner).
+fn shoulder_into(g: &SkeletonGraph, basics: &[BasicStroke], a: EndRef, median: f64) -> [f64; 2] {
+    let ca = chord_of(basics, a);
+    let b = &basics[a.basic];
+    let far = end_node(b, !a.last);
+    if b.length >= KNOB_STUB_MAX_RATIO * median || g.nodes[far].kind != NodeKind::Corner {
+        return ca;
+    }
+    let others: Vec<EndRef> = ends_at(basics, far).into_iter().filter(|e| e.basic != a.basic).collect();
+    match others.as_slice() {
+        [p] => {
+            let cp = chord_of(basics, *p);
+            [ca[0] + cp[0], ca[1] + cp[1]]
+        }
+        _ => ca,
+    }
+}
+
 /// Steepest rise of the knob leaving the corner to the right (−dy/dx, image px, y down): about
 /// 20°; it runs flat or dips to the corner's point.
 const KNOB_MAX_RISE: f64 = 0.36;
@@ -519,7 +546,8 @@ pub fn connect(
                     continue;
                 }
                 // Chords point into the junction: the knob and the hook leave it the other way.
-                let (into, ck, ch) = (chord_of(basics, a), chord_of(basics, k), chord_of(basics, h));
+                let (into, ck, ch) =
+                    (shoulder_into(g, basics, a, median), chord_of(basics, k), chord_of(basics, h));
                 let (ko, ho) = ([-ck[0], -ck[1]], [-ch[0], -ch[1]]);
                 let into_flat = into[0] > 0.0
                     && into[1] > -KNOB_SHOULDER_MAX_RISE * into[0]
