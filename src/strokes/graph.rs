@@ -1263,7 +1263,49 @@ fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize,
             }
         }
     }
+    // A rounded corner from a flat piece running left into a steeper one running down (斤's
+    // first 撇 into its 竖撇, 厂's 横 under its 撇 read backwards): no stroke steepens so.
+    if best.is_none() && n > lo2 + hi2 {
+        for i in lo2..n - hi2 {
+            let (a, b, c) = (p[i - l2], p[i], p[i + l2]);
+            if !(left_then_down(a, b, c) || left_then_down(c, b, a)) {
+                continue;
+            }
+            let t = turn_deg(a, b, c);
+            if t > LEFT_THEN_DOWN_TURN_DEG && best.is_none_or(|x| t > x.1) {
+                best = Some((i, t, l2));
+            }
+        }
+    }
     best
+}
+
+/// Turn (degrees, over the rounded corner's span) above which a flat piece running left into
+/// a steeper one running down is split at a corner ([`left_then_down`]), below
+/// [`ROUNDED_CORNER_TURN_DEG`]: 斤's first 撇 meets its 竖撇 (昕 所 斬) and 厂's 撇 starts
+/// under its 横 (循 厚 底) at a turn the skeleton rounds to 50–60°. Measured on the unseen
+/// tuning split (count_exact, characters of 7019, as drawn / 2 px thicker) at 35 / 40 / 45 /
+/// 50 / 55°: −35 / −8 / +17 / +16 / +14 as drawn, +16 / +16 at 45 / 50° 2 px thicker; 50° lost
+/// the fewest (12 as drawn, 10 thicker). Below 45° 匠's 匚 and 圻's 斤 split in the wrong place.
+pub const LEFT_THEN_DOWN_TURN_DEG: f64 = 50.0;
+
+/// Steepest slope (|dy| / −dx) of the piece into the corner that [`left_then_down`] reads as
+/// running left flat: about 35° off the horizontal.
+const LEFT_FLAT_MAX_SLOPE: f64 = 0.7;
+
+/// Largest lean to the right (dx / dy) of the piece out of the corner that [`left_then_down`]
+/// reads as running down: about 20° right of vertical (a 撇点's 点 runs further right).
+const DOWN_MAX_RIGHT_LEAN: f64 = 0.36;
+
+/// Whether the chain `a` → `b` → `c` (work px, y down) runs flat to the left into `b` and
+/// leaves it down, turning counter-clockwise: a 撇 flattens as it runs on and never steepens,
+/// and after one only a 撇折's or 撇点's piece to the right turns counter-clockwise.
+fn left_then_down(a: [i32; 2], b: [i32; 2], c: [i32; 2]) -> bool {
+    let into = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
+    let out = [(c[0] - b[0]) as f64, (c[1] - b[1]) as f64];
+    let flat_left = into[0] < 0.0 && into[1].abs() <= LEFT_FLAT_MAX_SLOPE * -into[0];
+    let down = out[1] > 0.0 && out[0] <= DOWN_MAX_RIGHT_LEAN * out[1];
+    flat_left && down && into[0] * out[1] - into[1] * out[0] < 0.0
 }
 
 fn refine_corner(p: &[[i32; 2]], i: usize, l: usize) -> usize {
@@ -1581,6 +1623,54 @@ mod speed_tests {
         assert_eq!(find_corner(&rounded_l(20, 30.0), 4, 4, 4), None);
         // Too short to keep the wider span clear of the ends: no rounded corner.
         assert_eq!(find_corner(&rounded_l(3, 6.0), 4, 4, 4), None);
+    }
+
+    /// A chain (work px, y down): `arm` px from `start` heading `deg` degrees (0 = right, 90 =
+    /// down), an arc of `radius` px turning `turn` degrees (positive: clockwise on screen), then
+    /// `arm` px on; consecutive duplicates dropped.
+    fn bent_chain(start: [f64; 2], deg: f64, arm: usize, radius: f64, turn: f64) -> Vec<[i32; 2]> {
+        let mut pts: Vec<[i32; 2]> = Vec::new();
+        let (mut x, mut y, mut h) = (start[0], start[1], deg.to_radians());
+        let arc_steps = (radius * turn.abs().to_radians() * 4.0).ceil() as usize;
+        let step = 0.25;
+        let mut push = |x: f64, y: f64| {
+            let q = [x.round() as i32, y.round() as i32];
+            if pts.last() != Some(&q) {
+                pts.push(q);
+            }
+        };
+        for _ in 0..arm * 4 {
+            push(x, y);
+            (x, y) = (x + step * h.cos(), y + step * h.sin());
+        }
+        for _ in 0..arc_steps {
+            push(x, y);
+            h += turn.to_radians() / arc_steps as f64;
+            (x, y) = (x + step * h.cos(), y + step * h.sin());
+        }
+        for _ in 0..arm * 4 {
+            push(x, y);
+            (x, y) = (x + step * h.cos(), y + step * h.sin());
+        }
+        pts
+    }
+
+    #[test]
+    fn a_flat_piece_running_left_into_a_steeper_one_is_a_rounded_corner_from_50_degrees() {
+        // 斤's top: a flat 撇 running left, rounded 55° counter-clockwise into a steeper piece
+        // running down-left: under 50° over the short span, under 60° over the wide one, but
+        // no stroke steepens so: split, whichever way the chain runs.
+        let p = bent_chain([60.0, 10.0], 170.0, 24, 9.0, -57.0);
+        let (_, t, span) = find_corner(&p, 4, 4, 4).expect("a left-then-down corner");
+        assert!(span == 4 || (t > LEFT_THEN_DOWN_TURN_DEG && t < ROUNDED_CORNER_TURN_DEG), "{t} {span}");
+        let rev: Vec<[i32; 2]> = p.iter().rev().copied().collect();
+        assert!(find_corner(&rev, 4, 4, 4).is_some());
+        // The same turn clockwise (a 撇 that flattens, or a 横折 rounded off) is no corner.
+        // (Only the wide span's rules are read here: pixel rounding may still pass the short one.)
+        let flattening = bent_chain([60.0, 10.0], 125.0, 24, 9.0, 57.0);
+        assert_ne!(find_corner(&flattening, 4, 4, 4).map(|c| c.2), Some(8));
+        let heng_zhe = bent_chain([0.0, 10.0], 10.0, 24, 9.0, 57.0);
+        assert_ne!(find_corner(&heng_zhe, 4, 4, 4).map(|c| c.2), Some(8));
     }
 
     #[test]
