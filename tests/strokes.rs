@@ -794,3 +794,12 @@ fn thin_zhi_frame_top_is_read_with_the_usual_pens_widths() {
     // (connect::usual_pen_pad), it runs left to right and the 横折 is one stroke: 7 in all.
     assert_thin_strokes_found('吱', 7, "thin_pen_widths");
 }
+
+#[test]
+fn suo_di_a_flat_stroke_rounded_into_one_running_down_splits_at_the_corner() {
+    // 所's 斤: its first 撇 runs flat to the left into the 竖撇's head, and 底's 广: its 横 ends
+    // where the 撇 starts down. The skeleton rounds either corner to 50–60°, under a rounded
+    // corner's limit, but no stroke steepens so (graph::left_then_down): split there.
+    assert_strokes_found('所', 8);
+    assert_strokes_found('底', 8);
+}

@@ -1213,6 +1213,13 @@ impl SkeletonGraph {
                         "corner_split",
                         lazy_text!("the skeleton turns {t:.0}° at ({x}, {y}): split there (corner N{id})"),
                     )
+                } else if t <= ROUNDED_CORNER_TURN_DEG {
+                    (
+                        "left_then_down_split",
+                        lazy_text!(
+                            "the skeleton turns {t:.0}° over {span} px at ({x}, {y}), under a rounded corner's {ROUNDED_CORNER_TURN_DEG:.0}°, but from a flat piece running left into one running down, which no stroke does (斤's 撇 into its 竖撇, 厂's 横 over its 撇): split there (corner N{id})"
+                        ),
+                    )
                 } else {
                     (
                         "rounded_corner_split",
@@ -1233,7 +1240,9 @@ impl SkeletonGraph {
 /// clear of its two ends: the index, its turn (degrees) and the span (px each side) it was
 /// measured over. A turn over `l` px beyond [`CORNER_TURN_DEG`] first; if there is none, a turn
 /// over `2 l` px beyond [`ROUNDED_CORNER_TURN_DEG`] (a rounded corner, clear of the ends by at
-/// least `2 l`).
+/// least `2 l`); if there is none either, a turn over `2 l` px beyond
+/// [`LEFT_THEN_DOWN_TURN_DEG`] from a flat piece running left into one running down
+/// ([`left_then_down`]).
 fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize, f64, usize)> {
     let n = p.len();
     let mut best: Option<(usize, f64, usize)> = None;
@@ -1662,9 +1671,10 @@ mod speed_tests {
         // no stroke steepens so: split, whichever way the chain runs.
         let p = bent_chain([60.0, 10.0], 170.0, 24, 9.0, -57.0);
         let (_, t, span) = find_corner(&p, 4, 4, 4).expect("a left-then-down corner");
-        assert!(span == 4 || (t > LEFT_THEN_DOWN_TURN_DEG && t < ROUNDED_CORNER_TURN_DEG), "{t} {span}");
+        assert!(span == 8 && t > LEFT_THEN_DOWN_TURN_DEG && t < ROUNDED_CORNER_TURN_DEG, "{t} {span}");
         let rev: Vec<[i32; 2]> = p.iter().rev().copied().collect();
-        assert!(find_corner(&rev, 4, 4, 4).is_some());
+        let (_, t, span) = find_corner(&rev, 4, 4, 4).expect("the same corner read backwards");
+        assert!(span == 8 && t > LEFT_THEN_DOWN_TURN_DEG && t < ROUNDED_CORNER_TURN_DEG, "{t} {span}");
         // The same turn clockwise (a 撇 that flattens, or a 横折 rounded off) is no corner.
         // (Only the wide span's rules are read here: pixel rounding may still pass the short one.)
         let flattening = bent_chain([60.0, 10.0], 125.0, 24, 9.0, 57.0);
