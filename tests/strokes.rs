@@ -95,13 +95,18 @@ fn gua_thick_ti_through_a_split_crossing_is_one_stroke() {
 }
 
 #[test]
-fn zhu_thick_a_stroke_end_touching_flat_is_kept_apart_only_on_thick_ink() {
+fn zhu_a_stroke_end_touching_is_kept_apart_on_thick_ink_and_as_a_pie_tail_as_drawn() {
     // 逐 with every stroke 1 px thicker: the glyph measures as thick ink (strokes::build_graph
     // sets the gate), a branch narrowing into a junction the thicker pen made is paired
     // with no other (trace::TAPER_MAX_RATIO), and the count is right (ten strokes; two of them
-    // are still not matched within τ); as drawn, the gate is off and the rule never fires.
-    let (_, ex) = extracted('逐', 0);
-    assert!(!ex.decisions.iter().any(|d| d.rule == "taper_touch"), "逐 as drawn");
+    // are still not matched within τ). As drawn, the gate is off and only 豕's short upper
+    // 撇, narrowing into its junction with the 弯钩, is kept apart from the long 撇 starting in
+    // line on the other side (trace::pie_tail): one taper_touch, and ten strokes (nine, the two
+    // 撇 traced as one, without it).
+    let (rc, ex) = extracted('逐', 0);
+    let tapers = ex.decisions.iter().filter(|d| d.rule == "taper_touch").count();
+    assert_eq!(tapers, 1, "逐 as drawn");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (10, 10), "逐 as drawn");
     let (rc, ex) = extracted('逐', 1);
     assert!(ex.decisions.iter().any(|d| d.rule == "taper_touch"), "逐 at +1 px: no taper_touch");
     assert_eq!((rc.medians.len(), ex.strokes.len()), (10, 10), "逐 at +1 px");

@@ -281,6 +281,31 @@ pub fn branch_near_width(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) ->
 /// 12 / 22 of the 12 / 62 / 138 pairs of two strokes at a gap the thicker pen closed.
 pub const TAPER_MAX_RATIO: f64 = 0.55;
 
+/// On ink as drawn (not [`SkeletonGraph::thick_ink`]) the taper rule reads only a 撇's tail at a
+/// junction of at least this many branches: 豕's short upper-right 撇 ends on the 弯钩 nearly in
+/// line with the long 撇 that starts on the other side of it (家 豚 逐 琢 隊 遂 象), and the
+/// tracer ran on from one into the other.
+pub const PIE_TAIL_MIN_BRANCHES: usize = 4;
+
+/// ... where the upper branch leaves the junction up to the right, between these angles above
+/// the horizontal (degrees; 37–45° in those characters): the pair runs as a 撇. The upper
+/// branch narrows into the junction ([`branch_taper`] under [`TAPER_MAX_RATIO`]: 0.37–0.52 for
+/// those 撇s' tails), the lower one does not (a 撇's thick start, 1.0–1.1).
+pub const PIE_TAIL_DEG: [f64; 2] = [25.0, 65.0];
+
+/// Whether two branches leaving a junction `da`, `db` (near directions, work px, y down) with
+/// taper ratios `ta`, `tb` ([`branch_taper`]) are a 撇's tail ending there and another stroke
+/// leaving on the far side (see [`PIE_TAIL_MIN_BRANCHES`]): the tail's index (0: `da`, 1: `db`)
+/// and its ratio.
+pub fn pie_tail(da: [f64; 2], db: [f64; 2], ta: Option<f64>, tb: Option<f64>) -> Option<(usize, f64)> {
+    let (up, du, tu, tl) = if da[1] < 0.0 { (0, da, ta, tb) } else { (1, db, tb, ta) };
+    let rise = (-du[1]).atan2(du[0]).to_degrees();
+    let (lo, hi) = (PIE_TAIL_DEG[0], PIE_TAIL_DEG[1]);
+    let tu = tu?;
+    let tapers = |r: f64| r < TAPER_MAX_RATIO;
+    ((lo..=hi).contains(&rise) && tapers(tu) && !tl.is_some_and(tapers)).then_some((up, tu))
+}
+
 /// The rule reads a glyph only when its ink is at least this much (fraction of the work size:
 /// 0.75 px per 256 px) wider on each side than the usual pen for its skeleton
 /// ([`crate::glyph::pen::PenWidth::excess_px`]): with the usual pen a branch narrowing into a
@@ -766,7 +791,8 @@ pub struct CornerFoot {
 /// lines pass more than [`PAIR_MAX_OFFSET_RADII`] apart are never paired, nor a steep pair
 /// whose lower branch starts with an entry knob ([`entry_knob`]; `dist`: half widths of the
 /// work image), nor, on thick ink ([`SkeletonGraph::thick_ink`]), a branch narrowing into the
-/// junction with any other ([`TAPER_MAX_RATIO`]). Non-junction nodes have an empty list.
+/// junction with any other ([`TAPER_MAX_RATIO`]; on ink as drawn only a 撇's tail, with the
+/// branch on its far side: [`pie_tail`]). Non-junction nodes have an empty list.
 pub fn junction_pairs(g: &SkeletonGraph, dist: &[f32]) -> Vec<Vec<BranchPair>> {
     pairing(g, dist).pairs
 }
@@ -836,6 +862,12 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                 if g.thick_ink { branch_taper(g, dist, e, n).filter(|&r| r < TAPER_MAX_RATIO) } else { None }
             })
             .collect();
+        // On ink as drawn, only a 撇's tail at a junction of several strokes (`pie_tail`).
+        let tail: Vec<Option<f64>> = if !g.thick_ink && k >= PIE_TAIL_MIN_BRANCHES {
+            br.iter().map(|&e| branch_taper(g, dist, e, n)).collect()
+        } else {
+            vec![None; k]
+        };
         let mut dev = vec![vec![f64::INFINITY; k]; k];
         // The deviation the pairs are ranked by (the near one, or the outer one if straighter).
         let mut rank = vec![vec![f64::INFINITY; k]; k];
@@ -913,6 +945,11 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                         if let Some((t, o, ratio)) = tapered_pair(&taper, i, j)
                             && d < max_dev
                         {
+                            held.push(TaperTouch { node: n, edges: [t, o], ratio, dev_deg: d });
+                        } else if let Some((up, ratio)) = pie_tail(da, db, tail[i], tail[j])
+                            && d < max_dev
+                        {
+                            let (t, o) = if up == 0 { (i, j) } else { (j, i) };
                             held.push(TaperTouch { node: n, edges: [t, o], ratio, dev_deg: d });
                         }
                     }
@@ -2179,6 +2216,49 @@ mod tests {
             assert_eq!(mate_of(&p, 2), Some(3), "foot {foot} thick {thick}");
             assert!(p.tapers.is_empty());
         }
+    }
+
+    /// A junction at (50, 50) of ink as drawn with a 竖 (branches 0 up and 1 down) and a
+    /// diagonal (2 leaving along `diag`, 3 the opposite way), 40 steps each, 6 px half wide but
+    /// branch 2, only `tail` px half wide up to its 8th pixel.
+    fn cross_with_tail(diag: (i32, i32), tail: f32) -> (SkeletonGraph, Vec<f32>) {
+        let (w, mut g, mut dist) = junction_at_50(4, false);
+        let (dx, dy) = diag;
+        for (e, (dx, dy)) in [(0, -1), (0, 1), (dx, dy), (-dx, -dy)].into_iter().enumerate() {
+            let pixels: Vec<[i32; 2]> = (1..=40).map(|k| [50 + dx * k, 50 + dy * k]).collect();
+            for (k, p) in pixels.iter().enumerate() {
+                dist[p[1] as usize * w + p[0] as usize] = if e == 2 && k < 8 { tail } else { 6.0 };
+            }
+            push_branch(&mut g, e, pixels);
+        }
+        (g, dist)
+    }
+
+    #[test]
+    fn a_pie_tail_ending_at_a_junction_of_ink_as_drawn_pairs_with_none() {
+        // 豕: the short 撇 from the upper right ends on the 弯钩 (2.5 of 6 px half wide where it
+        // leaves the junction), the long 撇 starts on its other side in line.
+        let (g, dist) = cross_with_tail((1, -1), 2.5);
+        assert!(!g.thick_ink);
+        let p = pairing(&g, &dist);
+        assert_eq!(mate_of(&p, 0), Some(1), "the 竖 still runs through");
+        assert_eq!(mate_of(&p, 2), None);
+        assert_eq!(mate_of(&p, 3), None);
+        assert_eq!(p.tapers.len(), 1);
+        assert_eq!(p.tapers[0].edges, [2, 3]);
+        // A tail as wide as the rest (a 撇 crossing), or a narrow upper-left branch (no 撇),
+        // pairs.
+        for (diag, tail) in [((1, -1), 6.0), ((-1, -1), 2.5)] {
+            let (g, dist) = cross_with_tail(diag, tail);
+            let p = pairing(&g, &dist);
+            assert_eq!(mate_of(&p, 2), Some(3), "diagonal {diag:?} tail {tail}");
+            assert!(p.tapers.is_empty());
+        }
+        // The upper branch must taper, the lower not, and the pair run as a 撇 (11° is a 横).
+        assert_eq!(pie_tail([1.0, -1.0], [-1.0, 1.0], Some(0.4), Some(1.0)), Some((0, 0.4)));
+        assert_eq!(pie_tail([-1.0, 1.0], [1.0, -1.0], Some(1.0), Some(0.4)), Some((1, 0.4)));
+        assert_eq!(pie_tail([1.0, -1.0], [-1.0, 1.0], Some(0.4), Some(0.4)), None);
+        assert_eq!(pie_tail([1.0, -0.2], [-1.0, 0.2], Some(0.4), Some(1.0)), None);
     }
 
     #[test]
