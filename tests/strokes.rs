@@ -234,6 +234,19 @@ fn ding_kong_the_heng_gou_takes_its_hook_past_the_pressed_corner_knob() {
 }
 
 #[test]
+fn wan_the_heng_gou_knob_folding_back_from_the_hook_tip_is_no_stroke() {
+    // 完 (fixture from the npm data, outside the 801): 宀's 横钩 does not fork at its pressed
+    // corner; the skeleton drops from the 横's corner down the hook to its tip and folds back
+    // there (about 178°) into the knob, up and on to the right to a free tip. The knob's two
+    // pieces are the corner, not strokes (connect::FOLD_MAX_DEG): 7 strokes, all matched (9
+    // with the knob's two pieces strokes of their own).
+    let (rc, ex) = extracted('完', 0);
+    assert!(ex.decisions.iter().any(|d| d.rule == "heng_gou_fold"), "完: no heng_gou_fold");
+    let (gt, s) = golden('完');
+    assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (7, 7, 7, 7), "完: {s:?}");
+}
+
+#[test]
 fn han_shou_thick_the_heng_gou_stub_dipping_into_the_corner_takes_the_hook() {
     // 罕 and 守 (fixtures from the npm data, outside the 801) 2 px thicker: 冖/宀's 横 dips
     // into its pressed corner and the skeleton splits the dip off as a stub of about 10 px,

@@ -123,6 +123,15 @@ fn shoulder_into(g: &SkeletonGraph, basics: &[BasicStroke], a: EndRef, median: f
     }
 }
 
+/// Largest angle, degrees, between the chords of a 横钩's hook and of its knob arriving at
+/// the corner where the skeleton folds back from the hook's tip into the knob (宀 in 安 完:
+/// the skeleton turns about 178° there).
+const FOLD_MAX_DEG: f64 = 45.0;
+
+/// Largest sideways lean of that hook (|dx|/dy, image px, y down): it drops from the 横's
+/// corner within about 45° of straight down.
+const FOLD_HOOK_MAX_LEAN: f64 = 1.0;
+
 /// Steepest rise of the knob leaving the corner to the right (−dy/dx, image px, y down): about
 /// 20°; it runs flat or dips to the corner's point.
 const KNOB_MAX_RISE: f64 = 0.36;
@@ -593,8 +602,93 @@ pub fn connect(
             }
         }
     }
+    // The other shape of that corner: the skeleton runs from the 横's corner down the hook to
+    // its tip and folds back there into the knob, up and on to the right to the corner's point
+    // (宀 in 安 完): no fork, the knob a dead end behind the hook's tip.
+    for n in 0..g.nodes.len() {
+        if !g.nodes[n].alive || g.nodes[n].kind != NodeKind::Corner {
+            continue;
+        }
+        let ends = ends_at(basics, n);
+        let [e0, e1] = ends.as_slice() else { continue };
+        for (h, k) in [(*e0, *e1), (*e1, *e0)] {
+            if h.basic == k.basic || knob[h.basic] || knob[k.basic] {
+                continue;
+            }
+            // The hook: short, from a corner where a 横 arrives running right, down to the fold.
+            let c = end_node(&basics[h.basic], !h.last);
+            if g.nodes[c].kind != NodeKind::Corner || basics[h.basic].length >= KNOB_MAX_RATIO * median {
+                continue;
+            }
+            let at_c: Vec<EndRef> = ends_at(basics, c).into_iter().filter(|e| e.basic != h.basic).collect();
+            let &[a] = at_c.as_slice() else { continue };
+            let into = chord_of(basics, a);
+            let into_flat = into[0] > 0.0
+                && into[1] > -KNOB_SHOULDER_MAX_RISE * into[0]
+                && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0];
+            let ch = chord_of(basics, h);
+            let hook_down = ch[1] > 0.0 && ch[0].abs() < FOLD_HOOK_MAX_LEAN * ch[1];
+            // The knob: back up from the fold (one short piece, or two meeting at a corner) to a
+            // free tip right of the 横's corner.
+            let ck = chord_of(basics, k);
+            let fold = angle_between(ch, ck);
+            let far = end_node(&basics[k.basic], !k.last);
+            let mut pieces = vec![k.basic];
+            if g.nodes[far].kind == NodeKind::Corner {
+                let next: Vec<EndRef> =
+                    ends_at(basics, far).into_iter().filter(|e| e.basic != k.basic).collect();
+                match next.as_slice() {
+                    [p] if is_free_tip(g, &basics[p.basic], !p.last) && !knob[p.basic] => {
+                        pieces.push(p.basic)
+                    }
+                    _ => continue,
+                }
+            } else if g.nodes[far].kind != NodeKind::End {
+                continue;
+            }
+            let tip_node = {
+                let last = *pieces.last().unwrap_or(&k.basic);
+                let b = &basics[last];
+                if g.nodes[b.start_node].kind == NodeKind::End { b.start_node } else { b.end_node }
+            };
+            let tip = g.nodes[tip_node].centre;
+            let (cc, nc) = (g.nodes[c].centre, g.nodes[n].centre);
+            if !(into_flat
+                && hook_down
+                && fold < FOLD_MAX_DEG
+                && pieces.iter().all(|&i| basics[i].length < KNOB_MAX_RATIO * median)
+                && tip[0] > cc[0]
+                && tip[1] < nc[1])
+            {
+                continue;
+            }
+            for &i in &pieces {
+                knob[i] = true;
+            }
+            let names: Vec<String> = pieces.iter().map(|i| format!("B{i}")).collect();
+            let knob_names = names.join("+");
+            let mut ids = vec![format!("B{}", a.basic), format!("B{}", h.basic)];
+            ids.extend(names);
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "heng_gou_fold",
+                    ids,
+                    lazy_text!(
+                        "B{} runs right into corner N{c}, short B{} drops from it to corner N{n}, where the skeleton folds back ({fold:.0}° between the two) into short {knob_names} running up to a free tip right of the corner: a 横钩's pressed corner, {knob_names} taken as its knob, not a stroke",
+                        a.basic, h.basic
+                    ),
+                )
+                .angle(fold),
+            );
+            break;
+        }
+    }
     for (turn, a, b, n) in cands {
         if link[a.basic][a.last as usize].is_some() || link[b.basic][b.last as usize].is_some() {
+            continue;
+        }
+        if knob[a.basic] || knob[b.basic] {
             continue;
         }
         // At a junction, two pieces that run on nearly straight were offered to the tracer's
