@@ -228,7 +228,7 @@ fn peng_a_short_bent_dash_past_a_crossing_is_pruned() {
 fn ding_kong_the_heng_gou_takes_its_hook_past_the_pressed_corner_knob() {
     // 定 and 空 (fixtures from the npm data, outside the 801): 宀's 横钩 forks at its pressed
     // corner into a short knob running on to the corner's point and the hook leaving down-left.
-    // The 横 takes the hook and the knob is no stroke (connect::KNOB_MAX_RATIO): 8 strokes
+    // The 横 takes the hook and the knob is no stroke (connect::heng_gou::KNOB_MAX_RATIO): 8 strokes
     // each, all matched (9 with the hook a stroke of its own).
     for ch in ['定', '空'] {
         let (rc, ex) = extracted(ch, 0);
@@ -243,7 +243,7 @@ fn wan_the_heng_gou_knob_folding_back_from_the_hook_tip_is_no_stroke() {
     // 完 (fixture from the npm data, outside the 801): 宀's 横钩 does not fork at its pressed
     // corner; the skeleton drops from the 横's corner down the hook to its tip and folds back
     // there (about 178°) into the knob, up and on to the right to a free tip. The knob's two
-    // pieces are the corner, not strokes (connect::FOLD_MAX_DEG): 7 strokes, all matched (9
+    // pieces are the corner, not strokes (connect::heng_gou::FOLD_MAX_DEG): 7 strokes, all matched (9
     // with the knob's two pieces strokes of their own).
     let (rc, ex) = extracted('完', 0);
     assert!(ex.decisions.iter().any(|d| d.rule == "heng_gou_fold"), "完: no heng_gou_fold");
@@ -256,7 +256,7 @@ fn han_shou_thick_the_heng_gou_stub_dipping_into_the_corner_takes_the_hook() {
     // 罕 and 守 (fixtures from the npm data, outside the 801) 2 px thicker: 冖/宀's 横 dips
     // into its pressed corner and the skeleton splits the dip off as a stub of about 10 px,
     // too steep alone for the 横钩's shoulder, before forking into the knob and the hook. The
-    // stub is read across its corner with the 横 (connect::KNOB_STUB_MAX_RATIO): the knob is no
+    // stub is read across its corner with the 横 (connect::heng_gou::KNOB_STUB_MAX_RATIO): the knob is no
     // stroke, 7 and 6 strokes all matched (8 and 7 with the knob a stroke of its own).
     for (ch, n) in [('罕', 7), ('守', 6)] {
         let (rc, ex) = extracted(ch, 2);

@@ -12,6 +12,8 @@
 //! flat rising/falling diagonal (提 or a flat 撇) starts at its thicker end, and a long steep one
 //! much thicker at its foot is a 提 written upwards (氵, 冫).
 
+mod heng_gou;
+
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between};
 use super::trace::{BasicStroke, PAIR_MAX_DEG};
@@ -83,58 +85,6 @@ fn chord_of(basics: &[BasicStroke], r: EndRef) -> [f64; 2] {
     let b = &basics[r.basic];
     out_dir(b, r.last, b.pixels.len() as f64)
 }
-
-/// Longest piece, as a fraction of the median basic stroke length, that reads as a 横钩's
-/// pressed corner knob or its hook where the skeleton forks at the corner (宀 in 安 定 空).
-const KNOB_MAX_RATIO: f64 = 0.75;
-
-/// Steepest descent of the piece that brings a 横 into its pressed corner (dy/dx, image px, y
-/// down): the 横's shoulder dips into the corner by up to about 63°.
-const KNOB_SHOULDER_MAX_SLOPE: f64 = 2.0;
-
-/// Steepest rise of that piece (−dy/dx, image px, y down): a 横 rises into the corner by at
-/// most about 27°.
-const KNOB_SHOULDER_MAX_RISE: f64 = 0.5;
-
-/// Longest piece, as a fraction of the median basic stroke length, that is read across the
-/// corner behind it as the end of the 横 arriving at a pressed corner's fork: on ink 2 px
-/// thicker the 横's dip into the corner splits off as a stub of about 10 px (罕 守 吹), too
-/// steep on its own for [`KNOB_SHOULDER_MAX_SLOPE`].
-const KNOB_STUB_MAX_RATIO: f64 = 0.4;
-
-/// Direction (image px, y down) in which the piece ending `a` arrives at a 横钩's pressed
-/// corner fork: its chord, or, for a stub shorter than [`KNOB_STUB_MAX_RATIO`] of the
-/// `median` length whose far end is a corner with one other piece, the chord of the two
-/// pieces together (the 横 and its dip into the corner).
-fn shoulder_into(g: &SkeletonGraph, basics: &[BasicStroke], a: EndRef, median: f64) -> [f64; 2] {
-    let ca = chord_of(basics, a);
-    let b = &basics[a.basic];
-    let far = end_node(b, !a.last);
-    if b.length >= KNOB_STUB_MAX_RATIO * median || g.nodes[far].kind != NodeKind::Corner {
-        return ca;
-    }
-    let others: Vec<EndRef> = ends_at(basics, far).into_iter().filter(|e| e.basic != a.basic).collect();
-    match others.as_slice() {
-        [p] => {
-            let cp = chord_of(basics, *p);
-            [ca[0] + cp[0], ca[1] + cp[1]]
-        }
-        _ => ca,
-    }
-}
-
-/// Largest angle, degrees, between the chords of a 横钩's hook and of its knob arriving at
-/// the corner where the skeleton folds back from the hook's tip into the knob (宀 in 安 完:
-/// the skeleton turns about 178° there).
-const FOLD_MAX_DEG: f64 = 45.0;
-
-/// Largest sideways lean of that hook (|dx|/dy, image px, y down): it drops from the 横's
-/// corner within about 45° of straight down.
-const FOLD_HOOK_MAX_LEAN: f64 = 1.0;
-
-/// Steepest rise of the knob leaving the corner to the right (−dy/dx, image px, y down): about
-/// 20°; it runs flat or dips to the corner's point.
-const KNOB_MAX_RISE: f64 = 0.36;
 
 /// Largest turn of a 竖提 (straight down, then up to the right), degrees.
 const TI_MAX_TURN_DEG: f64 = 160.0;
@@ -446,6 +396,21 @@ fn is_free_tip(g: &SkeletonGraph, b: &BasicStroke, last: bool) -> bool {
     g.nodes[end_node(b, last)].kind == NodeKind::End
 }
 
+/// The root of `x` in the union-find forest `p` (basic stroke indices), halving the path.
+fn find(p: &mut [usize], x: usize) -> usize {
+    let mut r = x;
+    while p[r] != r {
+        r = p[r];
+    }
+    let mut y = x;
+    while p[y] != r {
+        let nx = p[y];
+        p[y] = r;
+        y = nx;
+    }
+    r
+}
+
 /// Joins basic strokes into strokes and gives each its writing direction (not yet ordered).
 /// `dist` is the glyph's distance map (work px, row-major, `g.work_width` wide): the ink around
 /// a corner tells a 竖折 from two strokes meeting square.
@@ -511,19 +476,6 @@ pub fn connect(
         })
         .collect();
     let mut parent: Vec<usize> = (0..basics.len()).collect();
-    fn find(p: &mut [usize], x: usize) -> usize {
-        let mut r = x;
-        while p[r] != r {
-            r = p[r];
-        }
-        let mut y = x;
-        while p[y] != r {
-            let nx = p[y];
-            p[y] = r;
-            y = nx;
-        }
-        r
-    }
     // link[basic][end] = (other basic, other end, turn)
     let mut link: Vec<[Option<(EndRef, f64)>; 2]> = vec![[None, None]; basics.len()];
     // The graph does not change while joining: its bridges are found once.
@@ -531,159 +483,10 @@ pub fn connect(
     let edge_at = |r: EndRef| if r.last { basics[r.basic].end_edge } else { basics[r.basic].start_edge };
     let partner_at =
         |r: EndRef| if r.last { basics[r.basic].end_partner } else { basics[r.basic].start_partner };
-    // A 横钩's pressed corner (宀 in 安 定 空): the skeleton forks where the 横 arrives, into a
-    // short knob running on to the corner's point and the hook leaving down-left; the 横 takes
-    // the hook and the knob is part of its corner, not a stroke.
+    // A 横钩's pressed corner (宀 in 安 定 空 完): its knob is part of the corner, not a stroke.
     let mut knob = vec![false; basics.len()];
-    'junction: for n in 0..g.nodes.len() {
-        if !g.nodes[n].alive || g.nodes[n].kind != NodeKind::Junction {
-            continue;
-        }
-        if g.nodes[n].edges.iter().filter(|&&e| g.edges[e].alive).count() != 3 {
-            continue;
-        }
-        let ends = ends_at(basics, n);
-        if ends.len() != 3 || ends.iter().any(|e| link[e.basic][e.last as usize].is_some()) {
-            continue;
-        }
-        let short = |e: EndRef| basics[e.basic].length < KNOB_MAX_RATIO * median;
-        let free_far = |e: EndRef| is_free_tip(g, &basics[e.basic], !e.last);
-        for i in 0..3 {
-            let (a, k, h) = (ends[i], ends[(i + 1) % 3], ends[(i + 2) % 3]);
-            for (k, h) in [(k, h), (h, k)] {
-                if a.basic == k.basic || a.basic == h.basic || k.basic == h.basic {
-                    continue;
-                }
-                // Chords point into the junction: the knob and the hook leave it the other way.
-                let (into, ck, ch) =
-                    (shoulder_into(g, basics, a, median), chord_of(basics, k), chord_of(basics, h));
-                let (ko, ho) = ([-ck[0], -ck[1]], [-ch[0], -ch[1]]);
-                let into_flat = into[0] > 0.0
-                    && into[1] > -KNOB_SHOULDER_MAX_RISE * into[0]
-                    && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0];
-                let knob_right = ko[0] > 0.0 && ko[1] > -KNOB_MAX_RISE * ko[0];
-                let hook_down_left = ho[0] < 0.0 && ho[1] > 0.0;
-                if !(into_flat
-                    && knob_right
-                    && hook_down_left
-                    && short(k)
-                    && short(h)
-                    && free_far(k)
-                    && free_far(h)
-                    && !free_far(a))
-                {
-                    continue;
-                }
-                let (ra, rh) = (find(&mut parent, a.basic), find(&mut parent, h.basic));
-                if ra == rh {
-                    continue;
-                }
-                let oa = out_dir(&basics[a.basic], a.last, reach);
-                let oh = out_dir(&basics[h.basic], h.last, reach);
-                let turn = angle_between(oa, [-oh[0], -oh[1]]);
-                parent[ra] = rh;
-                link[a.basic][a.last as usize] = Some((h, turn));
-                link[h.basic][h.last as usize] = Some((a, turn));
-                knob[k.basic] = true;
-                log.push(
-                    Decision::new(
-                        Stage::Connect,
-                        "heng_gou_knob",
-                        vec![format!("B{}", a.basic), format!("B{}", h.basic), format!("B{}", k.basic)],
-                        lazy_text!(
-                            "B{} runs right into junction N{n}, where short B{} runs on to the right to a free point and short B{} leaves down-left to a free tip: a 横钩's pressed corner, the 横 joined to its hook (turn {turn:.0}°) and B{} taken as its corner, not a stroke",
-                            a.basic, k.basic, h.basic, k.basic
-                        ),
-                    )
-                    .angle(turn),
-                );
-                // One corner per junction: its three ends are taken.
-                continue 'junction;
-            }
-        }
-    }
-    // The other shape of that corner: the skeleton runs from the 横's corner down the hook to
-    // its tip and folds back there into the knob, up and on to the right to the corner's point
-    // (宀 in 安 完): no fork, the knob a dead end behind the hook's tip.
-    for n in 0..g.nodes.len() {
-        if !g.nodes[n].alive || g.nodes[n].kind != NodeKind::Corner {
-            continue;
-        }
-        let ends = ends_at(basics, n);
-        let [e0, e1] = ends.as_slice() else { continue };
-        for (h, k) in [(*e0, *e1), (*e1, *e0)] {
-            if h.basic == k.basic || knob[h.basic] || knob[k.basic] {
-                continue;
-            }
-            // The hook: short, from a corner where a 横 arrives running right, down to the fold.
-            let c = end_node(&basics[h.basic], !h.last);
-            if g.nodes[c].kind != NodeKind::Corner || basics[h.basic].length >= KNOB_MAX_RATIO * median {
-                continue;
-            }
-            let at_c: Vec<EndRef> = ends_at(basics, c).into_iter().filter(|e| e.basic != h.basic).collect();
-            let &[a] = at_c.as_slice() else { continue };
-            let into = chord_of(basics, a);
-            let into_flat = into[0] > 0.0
-                && into[1] > -KNOB_SHOULDER_MAX_RISE * into[0]
-                && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0];
-            let ch = chord_of(basics, h);
-            let hook_down = ch[1] > 0.0 && ch[0].abs() < FOLD_HOOK_MAX_LEAN * ch[1];
-            // The knob: back up from the fold (one short piece, or two meeting at a corner) to a
-            // free tip right of the 横's corner.
-            let ck = chord_of(basics, k);
-            let fold = angle_between(ch, ck);
-            let far = end_node(&basics[k.basic], !k.last);
-            let mut pieces = vec![k.basic];
-            if g.nodes[far].kind == NodeKind::Corner {
-                let next: Vec<EndRef> =
-                    ends_at(basics, far).into_iter().filter(|e| e.basic != k.basic).collect();
-                match next.as_slice() {
-                    [p] if is_free_tip(g, &basics[p.basic], !p.last) && !knob[p.basic] => {
-                        pieces.push(p.basic)
-                    }
-                    _ => continue,
-                }
-            } else if g.nodes[far].kind != NodeKind::End {
-                continue;
-            }
-            let tip_node = {
-                let last = *pieces.last().unwrap_or(&k.basic);
-                let b = &basics[last];
-                if g.nodes[b.start_node].kind == NodeKind::End { b.start_node } else { b.end_node }
-            };
-            let tip = g.nodes[tip_node].centre;
-            let (cc, nc) = (g.nodes[c].centre, g.nodes[n].centre);
-            if !(into_flat
-                && hook_down
-                && fold < FOLD_MAX_DEG
-                && pieces.iter().all(|&i| basics[i].length < KNOB_MAX_RATIO * median)
-                && tip[0] > cc[0]
-                && tip[1] < nc[1])
-            {
-                continue;
-            }
-            for &i in &pieces {
-                knob[i] = true;
-            }
-            let names: Vec<String> = pieces.iter().map(|i| format!("B{i}")).collect();
-            let knob_names = names.join("+");
-            let mut ids = vec![format!("B{}", a.basic), format!("B{}", h.basic)];
-            ids.extend(names);
-            log.push(
-                Decision::new(
-                    Stage::Connect,
-                    "heng_gou_fold",
-                    ids,
-                    lazy_text!(
-                        "B{} runs right into corner N{c}, short B{} drops from it to corner N{n}, where the skeleton folds back ({fold:.0}° between the two) into short {knob_names} running up to a free tip right of the corner: a 横钩's pressed corner, {knob_names} taken as its knob, not a stroke",
-                        a.basic, h.basic
-                    ),
-                )
-                .angle(fold),
-            );
-            break;
-        }
-    }
+    heng_gou::fork_corners(g, basics, median, reach, &mut parent, &mut link, &mut knob, log);
+    heng_gou::folded_corners(g, basics, median, &mut knob, log);
     for (turn, a, b, n) in cands {
         if link[a.basic][a.last as usize].is_some() || link[b.basic][b.last as usize].is_some() {
             continue;
