@@ -80,6 +80,8 @@ fn ji_mu_vertical_through_a_wide_crossing_is_one_stroke() {
     // offset limit; their far lines run in line (trace::far_in_line), so the 竖 is one stroke and
     // its upper half is not joined to the 撇 as a 折.
     assert_strokes_found('机', 6);
+    let (_, ex) = extracted('机', 0);
+    assert!(ex.decisions.iter().any(|d| d.rule == "far_in_line"), "机: no far_in_line");
 }
 
 #[test]
@@ -818,6 +820,12 @@ fn suo_di_a_flat_stroke_rounded_into_one_running_down_splits_at_the_corner() {
     // 所's 斤: its first 撇 runs flat to the left into the 竖撇's head, and 底's 广: its 横 ends
     // where the 撇 starts down. The skeleton rounds either corner to 50–60°, under a rounded
     // corner's limit, but no stroke steepens so (graph::left_then_down): split there.
-    assert_strokes_found('所', 8);
-    assert_strokes_found('底', 8);
+    for ch in ['所', '底'] {
+        assert_strokes_found(ch, 8);
+        let (_, ex) = extracted(ch, 0);
+        assert!(
+            ex.decisions.iter().any(|d| d.rule == "left_then_down_split"),
+            "{ch}: no left_then_down_split"
+        );
+    }
 }

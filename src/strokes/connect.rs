@@ -287,8 +287,9 @@ fn frame_foot_pie(
 }
 
 /// Whether the tracer's pairing kept a pair of branches at junction `n` apart by an entry knob
-/// or an entry bend, or as a stroke's end touching there (`taper_touch`; its decisions in
-/// `log`): a stroke ends there and another starts under it, or runs past it.
+/// or an entry bend, or as a stroke's end touching there (`taper_touch`, on ink as drawn also
+/// a 撇's tail: `trace::pie_tail`; its decisions in `log`): a stroke ends there and another
+/// starts under it, or runs past it.
 fn kept_apart_at(log: &[Decision], n: usize) -> bool {
     let node = format!("N{n}");
     log.iter().any(|d| {

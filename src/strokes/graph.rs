@@ -1306,9 +1306,13 @@ const LEFT_FLAT_MAX_SLOPE: f64 = 0.7;
 /// reads as running down: about 20° right of vertical (a 撇点's 点 runs further right).
 const DOWN_MAX_RIGHT_LEAN: f64 = 0.36;
 
-/// Whether the chain `a` → `b` → `c` (work px, y down) runs flat to the left into `b` and
-/// leaves it down, turning counter-clockwise: a 撇 flattens as it runs on and never steepens,
-/// and after one only a 撇折's or 撇点's piece to the right turns counter-clockwise.
+/// Whether the chain `a` → `b` → `c` (work px, y down) runs flat to the left into `b` (within
+/// [`LEFT_FLAT_MAX_SLOPE`]) and leaves it downwards (leaning right at most
+/// [`DOWN_MAX_RIGHT_LEAN`], to the left by any amount), turning counter-clockwise on screen: a
+/// 撇 flattens as it runs on and never steepens. With the caller's turn over
+/// [`LEFT_THEN_DOWN_TURN_DEG`] the piece out leaves at least 15° below the horizontal and the
+/// turn is always counter-clockwise; the test of the turn's sense keeps this function exact on
+/// its own (a flattening turn, clockwise, is no such corner).
 fn left_then_down(a: [i32; 2], b: [i32; 2], c: [i32; 2]) -> bool {
     let into = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
     let out = [(c[0] - b[0]) as f64, (c[1] - b[1]) as f64];
@@ -1662,6 +1666,19 @@ mod speed_tests {
             (x, y) = (x + step * h.cos(), y + step * h.sin());
         }
         pts
+    }
+
+    #[test]
+    fn left_then_down_reads_a_flat_piece_left_turning_down_counter_clockwise() {
+        // Flat left, then straight down or down-left: yes.
+        assert!(left_then_down([20, 0], [10, 0], [10, 10]));
+        assert!(left_then_down([20, 0], [10, 0], [0, 10]));
+        // Left dipping, then flatter (a 撇 flattening: clockwise): no.
+        assert!(!left_then_down([20, -5], [10, 0], [0, 1]));
+        // Running right in, too steep in, or leaving down to the right (a 撇点's 点): no.
+        assert!(!left_then_down([0, 0], [10, 0], [10, 10]));
+        assert!(!left_then_down([20, -10], [10, 0], [10, 10]));
+        assert!(!left_then_down([20, 0], [10, 0], [20, 10]));
     }
 
     #[test]

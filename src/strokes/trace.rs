@@ -202,25 +202,24 @@ pub const FAR_INLINE_MIN_BRANCHES: usize = 5;
 /// (豕's last 撇 and its long one meet the 弯钩 from either side nearly in line, but apart).
 pub const FAR_INLINE_MAX_TILT_DEG: f64 = 30.0;
 
-/// Whether two branches leaving a junction at `a` and `b` whose near rays pass too far apart
-/// run in line further out (see [`FAR_INLINE_MAX_DEV_DEG`]): `fa`, `fb` their far lines (work
-/// px), `max_offset` the offset limit (work px).
-pub fn far_in_line(
-    a: [f64; 2],
-    b: [f64; 2],
-    fa: Option<[f64; 2]>,
-    fb: Option<[f64; 2]>,
-    max_offset: f64,
-) -> bool {
-    match (fa, fb) {
-        (Some(fa), Some(fb)) => {
-            let tilt = fa[0].abs().atan2(fa[1].abs()).to_degrees();
-            tilt <= FAR_INLINE_MAX_TILT_DEG
-                && angle_between(fa, [-fb[0], -fb[1]]) <= FAR_INLINE_MAX_DEV_DEG
-                && branch_offset(a, fa, b, fb) <= max_offset
-        }
-        _ => false,
+/// The deviation from straight on (degrees) of two branches leaving a junction at `a` and `b`
+/// (their near points, work px) whose near rays pass too far apart, if they run in line
+/// further out (see [`FAR_INLINE_MAX_DEV_DEG`]): `fa`, `fb` their far lines' directions (work
+/// px, y down). In line means: `fa` within [`FAR_INLINE_MAX_TILT_DEG`] of vertical (the first
+/// branch in the junction's order; the other's tilt differs by at most the deviation), the two
+/// within [`FAR_INLINE_MAX_DEV_DEG`] of straight on, and the lines through the near points
+/// along the far directions within `max_offset` (work px) of each other ([`branch_offset`]).
+pub fn far_in_line(a: [f64; 2], b: [f64; 2], fa: [f64; 2], fb: [f64; 2], max_offset: f64) -> Option<f64> {
+    // A zero direction (a far line not measured) has no tilt or deviation to read.
+    if fa[0].hypot(fa[1]) == 0.0 || fb[0].hypot(fb[1]) == 0.0 {
+        return None;
     }
+    let tilt = fa[0].abs().atan2(fa[1].abs()).to_degrees();
+    let dev = angle_between(fa, [-fb[0], -fb[1]]);
+    (tilt <= FAR_INLINE_MAX_TILT_DEG
+        && dev <= FAR_INLINE_MAX_DEV_DEG
+        && branch_offset(a, fa, b, fb) <= max_offset)
+        .then_some(dev)
 }
 
 /// A stroke ending on a 横 from above and another starting under it, nearly in line (圭 in 挂,
@@ -297,6 +296,10 @@ pub const PIE_TAIL_DEG: [f64; 2] = [25.0, 65.0];
 /// taper ratios `ta`, `tb` ([`branch_taper`]) are a 撇's tail ending there and another stroke
 /// leaving on the far side (see [`PIE_TAIL_MIN_BRANCHES`]): the tail's index (0: `da`, 1: `db`)
 /// and its ratio.
+/// A far branch whose taper cannot be read (`None`) counts as not tapering. The pair is
+/// recorded as a [`TaperTouch`] and logged as `taper_touch`, so the connection step treats the
+/// junction as one where the pairing kept strokes apart (`kept_apart_at`, which also keeps it
+/// from reading a 撇 crossing there).
 pub fn pie_tail(da: [f64; 2], db: [f64; 2], ta: Option<f64>, tb: Option<f64>) -> Option<(usize, f64)> {
     let (up, du, tu, tl) = if da[1] < 0.0 { (0, da, ta, tb) } else { (1, db, tb, ta) };
     let rise = (-du[1]).atan2(du[0]).to_degrees();
@@ -880,21 +883,19 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                 let ((a, da), (b, db)) = (rays[i], rays[j]);
                 let near_offset = branch_offset(a, da, b, db);
                 if near_offset > max_offset {
-                    match (far[i], far[j]) {
-                        (Some(fa), Some(fb))
-                            if k >= FAR_INLINE_MIN_BRANCHES
-                                && far_in_line(a, b, far[i], far[j], max_offset) =>
-                        {
-                            let far_dev_deg = angle_between(fa, [-fb[0], -fb[1]]);
-                            far_lines.push(FarInLine {
-                                node: n,
-                                edges: [br[i], br[j]],
-                                near_offset_px: near_offset,
-                                far_dev_deg,
-                            });
+                    let in_line = match (far[i], far[j]) {
+                        (Some(fa), Some(fb)) if k >= FAR_INLINE_MIN_BRANCHES => {
+                            far_in_line(a, b, fa, fb, max_offset)
                         }
-                        _ => continue,
-                    }
+                        _ => None,
+                    };
+                    let Some(far_dev_deg) = in_line else { continue };
+                    far_lines.push(FarInLine {
+                        node: n,
+                        edges: [br[i], br[j]],
+                        near_offset_px: near_offset,
+                        far_dev_deg,
+                    });
                 }
                 let d = angle_between(da, [-db[0], -db[1]]);
                 let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
@@ -2330,13 +2331,14 @@ mod tests {
         // going down; their near rays miss each other by 10 px, their far lines by less.
         let (a, b, max) = ([92.0, 88.0], [87.0, 114.0], 9.2);
         assert!(branch_offset(a, [-1.0, -11.0], b, [3.0, 9.0]) > max);
-        assert!(far_in_line(a, b, Some([0.0, -12.0]), Some([-1.0, 12.0]), max));
-        // No far line, or one that bends away, or a flat pair (豕's 撇 through the 弯钩).
-        assert!(!far_in_line(a, b, None, Some([-1.0, 12.0]), max));
-        assert!(!far_in_line(a, b, Some([0.0, -12.0]), Some([4.0, 12.0]), max));
-        assert!(!far_in_line([100.0, 100.0], [90.0, 110.0], Some([12.0, -10.0]), Some([-12.0, 10.0]), 8.0));
+        let dev = far_in_line(a, b, [0.0, -12.0], [-1.0, 12.0], max).expect("in line");
+        assert!(dev > 4.0 && dev < 5.0, "{dev}");
+        // An unmeasured far line, one that bends away, or a flat pair (豕's 撇 through the 弯钩).
+        assert_eq!(far_in_line(a, b, [0.0, 0.0], [-1.0, 12.0], max), None);
+        assert_eq!(far_in_line(a, b, [0.0, -12.0], [4.0, 12.0], max), None);
+        assert_eq!(far_in_line([100.0, 100.0], [90.0, 110.0], [12.0, -10.0], [-12.0, 10.0], 8.0), None);
         // Far lines parallel but side by side (蚩: two strokes from either side).
-        assert!(!far_in_line([92.0, 88.0], [80.0, 114.0], Some([0.0, -12.0]), Some([0.0, 12.0]), max));
+        assert_eq!(far_in_line([92.0, 88.0], [80.0, 114.0], [0.0, -12.0], [0.0, 12.0], max), None);
     }
 
     #[test]

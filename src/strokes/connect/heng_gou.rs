@@ -12,21 +12,39 @@ use crate::strokes::trace::BasicStroke;
 /// pressed corner knob or its hook where the skeleton forks at the corner (宀 in 安 定 空).
 const KNOB_MAX_RATIO: f64 = 0.75;
 
-/// Steepest descent of the piece that brings a 横 into its pressed corner (dy/dx, image px, y
+/// Steepest descent of the piece that brings a 横 into its pressed corner (dy/dx, work px, y
 /// down): the 横's shoulder dips into the corner by up to about 63°.
 const KNOB_SHOULDER_MAX_SLOPE: f64 = 2.0;
 
-/// Steepest rise of that piece (−dy/dx, image px, y down): a 横 rises into the corner by at
+/// Steepest rise of that piece (−dy/dx, work px, y down): a 横 rises into the corner by at
 /// most about 27°.
 const KNOB_SHOULDER_MAX_RISE: f64 = 0.5;
 
+/// Steepest rise of the knob leaving the corner to the right (−dy/dx, work px, y down): about
+/// 20°; it runs flat or dips to the corner's point.
+const KNOB_MAX_RISE: f64 = 0.36;
+
 /// Longest piece, as a fraction of the median basic stroke length, that is read across the
 /// corner behind it as the end of the 横 arriving at a pressed corner's fork: on ink 2 px
-/// thicker the 横's dip into the corner splits off as a stub of about 10 px (罕 守 吹), too
+/// thicker the 横's dip into the corner splits off as a stub of about 10 work px (罕 守 吹), too
 /// steep on its own for [`KNOB_SHOULDER_MAX_SLOPE`].
 const KNOB_STUB_MAX_RATIO: f64 = 0.4;
 
-/// Direction (image px, y down) in which the piece ending `a` arrives at a 横钩's pressed
+/// Whether a piece arriving at a corner in direction `into` (its chord, work px, y down) is a
+/// 横 running right into it: rising at most [`KNOB_SHOULDER_MAX_RISE`], dipping at most
+/// [`KNOB_SHOULDER_MAX_SLOPE`].
+fn runs_right_into_corner(into: [f64; 2]) -> bool {
+    into[0] > 0.0
+        && into[1] > -KNOB_SHOULDER_MAX_RISE * into[0]
+        && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0]
+}
+
+/// The piece ends at node `n` that do not belong to basic stroke `basic`.
+fn other_ends_at(basics: &[BasicStroke], n: usize, basic: usize) -> Vec<EndRef> {
+    ends_at(basics, n).into_iter().filter(|e| e.basic != basic).collect()
+}
+
+/// Direction (work px, y down) in which the piece ending `a` arrives at a 横钩's pressed
 /// corner fork: its chord, or, for a stub shorter than [`KNOB_STUB_MAX_RATIO`] of the
 /// `median` length whose far end is a corner with one other piece, the chord of the two
 /// pieces together (the 横 and its dip into the corner).
@@ -37,8 +55,7 @@ fn shoulder_into(g: &SkeletonGraph, basics: &[BasicStroke], a: EndRef, median: f
     if b.length >= KNOB_STUB_MAX_RATIO * median || g.nodes[far].kind != NodeKind::Corner {
         return ca;
     }
-    let others: Vec<EndRef> = ends_at(basics, far).into_iter().filter(|e| e.basic != a.basic).collect();
-    match others.as_slice() {
+    match other_ends_at(basics, far, a.basic).as_slice() {
         [p] => {
             let cp = chord_of(basics, *p);
             [ca[0] + cp[0], ca[1] + cp[1]]
@@ -52,13 +69,9 @@ fn shoulder_into(g: &SkeletonGraph, basics: &[BasicStroke], a: EndRef, median: f
 /// the skeleton turns about 178° there).
 const FOLD_MAX_DEG: f64 = 45.0;
 
-/// Largest sideways lean of that hook (|dx|/dy, image px, y down): it drops from the 横's
+/// Largest sideways lean of that hook (|dx|/dy, work px, y down): it drops from the 横's
 /// corner within about 45° of straight down.
 const FOLD_HOOK_MAX_LEAN: f64 = 1.0;
-
-/// Steepest rise of the knob leaving the corner to the right (−dy/dx, image px, y down): about
-/// 20°; it runs flat or dips to the corner's point.
-const KNOB_MAX_RISE: f64 = 0.36;
 
 /// Joins, where the skeleton forks at a 横钩's pressed corner into the 横, a short knob running
 /// on to the corner's point and the hook leaving down-left, the 横 to its hook (in the
@@ -102,9 +115,7 @@ pub(super) fn fork_corners(
                 let (into, ck, ch) =
                     (shoulder_into(g, basics, a, median), chord_of(basics, k), chord_of(basics, h));
                 let (ko, ho) = ([-ck[0], -ck[1]], [-ch[0], -ch[1]]);
-                let into_flat = into[0] > 0.0
-                    && into[1] > -KNOB_SHOULDER_MAX_RISE * into[0]
-                    && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0];
+                let into_flat = runs_right_into_corner(into);
                 let knob_right = ko[0] > 0.0 && ko[1] > -KNOB_MAX_RISE * ko[0];
                 let hook_down_left = ho[0] < 0.0 && ho[1] > 0.0;
                 if !(into_flat
@@ -177,42 +188,35 @@ pub(super) fn folded_corners(
             if g.nodes[c].kind != NodeKind::Corner || basics[h.basic].length >= KNOB_MAX_RATIO * median {
                 continue;
             }
-            let at_c: Vec<EndRef> = ends_at(basics, c).into_iter().filter(|e| e.basic != h.basic).collect();
-            let &[a] = at_c.as_slice() else { continue };
-            let into = chord_of(basics, a);
-            let into_flat = into[0] > 0.0
-                && into[1] > -KNOB_SHOULDER_MAX_RISE * into[0]
-                && into[1] < KNOB_SHOULDER_MAX_SLOPE * into[0];
+            let &[a] = other_ends_at(basics, c, h.basic).as_slice() else { continue };
+            let into_flat = runs_right_into_corner(chord_of(basics, a));
             let ch = chord_of(basics, h);
             let hook_down = ch[1] > 0.0 && ch[0].abs() < FOLD_HOOK_MAX_LEAN * ch[1];
             // The knob: back up from the fold (one short piece, or two meeting at a corner) to a
             // free tip right of the 横's corner.
             let ck = chord_of(basics, k);
-            let fold = angle_between(ch, ck);
+            // A piece whose two ends meet (a ring) has no chord to read a fold from.
+            let chords = ch[0].hypot(ch[1]) > 0.0 && ck[0].hypot(ck[1]) > 0.0;
+            let fold_deg = angle_between(ch, ck);
             let far = end_node(&basics[k.basic], !k.last);
             let mut pieces = vec![k.basic];
-            if g.nodes[far].kind == NodeKind::Corner {
-                let next: Vec<EndRef> =
-                    ends_at(basics, far).into_iter().filter(|e| e.basic != k.basic).collect();
-                match next.as_slice() {
+            let tip_node = match g.nodes[far].kind {
+                NodeKind::End => far,
+                NodeKind::Corner => match other_ends_at(basics, far, k.basic).as_slice() {
                     [p] if is_free_tip(g, &basics[p.basic], !p.last) && !knob[p.basic] => {
-                        pieces.push(p.basic)
+                        pieces.push(p.basic);
+                        end_node(&basics[p.basic], !p.last)
                     }
                     _ => continue,
-                }
-            } else if g.nodes[far].kind != NodeKind::End {
-                continue;
-            }
-            let tip_node = {
-                let last = *pieces.last().unwrap_or(&k.basic);
-                let b = &basics[last];
-                if g.nodes[b.start_node].kind == NodeKind::End { b.start_node } else { b.end_node }
+                },
+                _ => continue,
             };
             let tip = g.nodes[tip_node].centre;
             let (cc, nc) = (g.nodes[c].centre, g.nodes[n].centre);
             if !(into_flat
                 && hook_down
-                && fold < FOLD_MAX_DEG
+                && chords
+                && fold_deg < FOLD_MAX_DEG
                 && pieces.iter().all(|&i| basics[i].length < KNOB_MAX_RATIO * median)
                 && tip[0] > cc[0]
                 && tip[1] < nc[1])
@@ -232,11 +236,11 @@ pub(super) fn folded_corners(
                     "heng_gou_fold",
                     ids,
                     lazy_text!(
-                        "B{} runs right into corner N{c}, short B{} drops from it to corner N{n}, where the skeleton folds back ({fold:.0}° between the two) into short {knob_names} running up to a free tip right of the corner: a 横钩's pressed corner, {knob_names} taken as its knob, not a stroke",
+                        "B{} runs right into corner N{c}, short B{} drops from it to corner N{n}, where the skeleton folds back ({fold_deg:.0}° between the two) into short {knob_names} running up to a free tip right of the corner: a 横钩's pressed corner, {knob_names} taken as its knob, not a stroke",
                         a.basic, h.basic
                     ),
                 )
-                .angle(fold),
+                .angle(fold_deg),
             );
             break;
         }
