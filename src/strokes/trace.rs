@@ -293,20 +293,27 @@ pub const PIE_TAIL_MIN_BRANCHES: usize = 4;
 pub const PIE_TAIL_DEG: [f64; 2] = [25.0, 65.0];
 
 /// Whether two branches leaving a junction `da`, `db` (near directions, work px, y down) with
-/// taper ratios `ta`, `tb` ([`branch_taper`]) are a 撇's tail ending there and another stroke
+/// taper ratios `taper(0)`, `taper(1)` ([`branch_taper`], read only once the upper branch's
+/// angle qualifies, and the far one's only if the upper one tapers) are a 撇's tail ending there and another stroke
 /// leaving on the far side (see [`PIE_TAIL_MIN_BRANCHES`]): the tail's index (0: `da`, 1: `db`)
 /// and its ratio.
 /// A far branch whose taper cannot be read (`None`) counts as not tapering. The pair is
 /// recorded as a [`TaperTouch`] and logged as `taper_touch`, so the connection step treats the
 /// junction as one where the pairing kept strokes apart (`kept_apart_at`, which also keeps it
 /// from reading a 撇 crossing there).
-pub fn pie_tail(da: [f64; 2], db: [f64; 2], ta: Option<f64>, tb: Option<f64>) -> Option<(usize, f64)> {
-    let (up, du, tu, tl) = if da[1] < 0.0 { (0, da, ta, tb) } else { (1, db, tb, ta) };
+pub fn pie_tail(
+    da: [f64; 2],
+    db: [f64; 2],
+    mut taper: impl FnMut(usize) -> Option<f64>,
+) -> Option<(usize, f64)> {
+    let (up, du) = if da[1] < 0.0 { (0, da) } else { (1, db) };
     let rise = (-du[1]).atan2(du[0]).to_degrees();
-    let (lo, hi) = (PIE_TAIL_DEG[0], PIE_TAIL_DEG[1]);
-    let tu = tu?;
+    if !(PIE_TAIL_DEG[0]..=PIE_TAIL_DEG[1]).contains(&rise) {
+        return None;
+    }
     let tapers = |r: f64| r < TAPER_MAX_RATIO;
-    ((lo..=hi).contains(&rise) && tapers(tu) && !tl.is_some_and(tapers)).then_some((up, tu))
+    let tu = taper(up).filter(|&r| tapers(r))?;
+    (!taper(1 - up).is_some_and(tapers)).then_some((up, tu))
 }
 
 /// The rule reads a glyph only when its ink is at least this much (fraction of the work size:
@@ -866,11 +873,9 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
             })
             .collect();
         // On ink as drawn, only a 撇's tail at a junction of several strokes (`pie_tail`).
-        let tail: Vec<Option<f64>> = if !g.thick_ink && k >= PIE_TAIL_MIN_BRANCHES {
-            br.iter().map(|&e| branch_taper(g, dist, e, n)).collect()
-        } else {
-            vec![None; k]
-        };
+        // The branches' tapers as `pie_tail` asks for them (each read once).
+        let read_tails = !g.thick_ink && k >= PIE_TAIL_MIN_BRANCHES;
+        let mut tail: Vec<Option<Option<f64>>> = vec![None; k];
         let mut dev = vec![vec![f64::INFINITY; k]; k];
         // The deviation the pairs are ranked by (the near one, or the outer one if straighter).
         let mut rank = vec![vec![f64::INFINITY; k]; k];
@@ -947,8 +952,12 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                             && d < max_dev
                         {
                             held.push(TaperTouch { node: n, edges: [t, o], ratio, dev_deg: d });
-                        } else if let Some((up, ratio)) = pie_tail(da, db, tail[i], tail[j])
+                        } else if read_tails
                             && d < max_dev
+                            && let Some((up, ratio)) = pie_tail(da, db, |x| {
+                                let b = [i, j][x];
+                                *tail[b].get_or_insert_with(|| branch_taper(g, dist, br[b], n))
+                            })
                         {
                             let (t, o) = if up == 0 { (i, j) } else { (j, i) };
                             held.push(TaperTouch { node: n, edges: [t, o], ratio, dev_deg: d });
@@ -2256,10 +2265,10 @@ mod tests {
             assert!(p.tapers.is_empty());
         }
         // The upper branch must taper, the lower not, and the pair run as a 撇 (11° is a 横).
-        assert_eq!(pie_tail([1.0, -1.0], [-1.0, 1.0], Some(0.4), Some(1.0)), Some((0, 0.4)));
-        assert_eq!(pie_tail([-1.0, 1.0], [1.0, -1.0], Some(1.0), Some(0.4)), Some((1, 0.4)));
-        assert_eq!(pie_tail([1.0, -1.0], [-1.0, 1.0], Some(0.4), Some(0.4)), None);
-        assert_eq!(pie_tail([1.0, -0.2], [-1.0, 0.2], Some(0.4), Some(1.0)), None);
+        assert_eq!(pie_tail([1.0, -1.0], [-1.0, 1.0], |x| [Some(0.4), Some(1.0)][x]), Some((0, 0.4)));
+        assert_eq!(pie_tail([-1.0, 1.0], [1.0, -1.0], |x| [Some(1.0), Some(0.4)][x]), Some((1, 0.4)));
+        assert_eq!(pie_tail([1.0, -1.0], [-1.0, 1.0], |x| [Some(0.4), Some(0.4)][x]), None);
+        assert_eq!(pie_tail([1.0, -0.2], [-1.0, 0.2], |x| [Some(0.4), Some(1.0)][x]), None);
     }
 
     #[test]
