@@ -241,6 +241,19 @@ fn ding_kong_the_heng_gou_takes_its_hook_past_the_pressed_corner_knob() {
 }
 
 #[test]
+fn qu_light_shu_zhe_corner_of_ma_turns_down_again() {
+    // 驱 (fixture from the npm data, outside the 801): the narrow 马's 竖折折钩 turns from its
+    // short 竖 to the 横 at a corner as light as two strokes meeting square (1.2 radii of ink
+    // behind it), but the 横 runs on past the 横折's foot and turns down again, which a box's
+    // bottom does not (connect::ZHE_ZHE_MIN_DROP_RADII): one stroke, 7 in all, all matched (8
+    // with the 竖 a stroke of its own).
+    let (rc, ex) = extracted('驱', 0);
+    assert!(ex.decisions.iter().any(|d| d.rule == "zhe_zhe_corner"), "驱: no zhe_zhe_corner");
+    let (gt, s) = golden('驱');
+    assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (7, 7, 7, 7), "驱: {s:?}");
+}
+
+#[test]
 fn wan_the_heng_gou_knob_folding_back_from_the_hook_tip_is_no_stroke() {
     // 完 (fixture from the npm data, outside the 801): 宀's 横钩 does not fork at its pressed
     // corner; the skeleton drops from the 横's corner down the hook to its tip and folds back

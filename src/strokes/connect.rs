@@ -329,6 +329,55 @@ pub(crate) fn pie_then_down(into: [f64; 2], out: [f64; 2]) -> bool {
 /// turn is two strokes.
 pub const SQUARE_CORNER_MAX_BEHIND_RADII: f64 = 1.3;
 
+/// A 竖折折(钩)'s first corner (马, 鸟, 弓 as a narrow left part; 廴) may be as light as two
+/// strokes meeting square, but its 横 turns down again where it ends, while a box's bottom
+/// (口, 臼) ends where the box's other side comes down from above: a piece leaving the 横's far
+/// end downwards (within 45° of vertical) and dropping at least this many median radii lets
+/// the light corner join as a 竖折.
+pub const ZHE_ZHE_MIN_DROP_RADII: f64 = 3.0;
+
+/// Most pieces a 横 leaving a light corner is followed through, junction by junction, while a
+/// piece runs on to the right from its far end (a stroke crossing or standing on it there):
+/// the 横 of 马's 竖折折钩 meets the 横折 above it before it turns down.
+const ZHE_ZHE_MAX_PIECES: usize = 2;
+
+/// Whether the 横 that leaves a corner to the right at end `second` turns down again where it
+/// ends: followed on through junctions where a piece runs on to the right (within 45° of
+/// horizontal, at most [`ZHE_ZHE_MAX_PIECES`] pieces), it ends at a node another piece leaves
+/// downwards (within 45° of vertical), dropping at least [`ZHE_ZHE_MIN_DROP_RADII`] median
+/// radii; the drop, work px, if so.
+fn turns_down_again(g: &SkeletonGraph, basics: &[BasicStroke], second: EndRef) -> Option<f64> {
+    let min_drop = ZHE_ZHE_MIN_DROP_RADII * g.median_radius.max(1.0);
+    let mut cur = second;
+    for _ in 0..ZHE_ZHE_MAX_PIECES {
+        let b = &basics[cur.basic];
+        let far = end_node(b, !cur.last);
+        if far == end_node(b, cur.last) || g.nodes[far].kind == NodeKind::End {
+            return None;
+        }
+        // Each other piece at the far node, by the end there and its leaving chord.
+        let leaving: Vec<(EndRef, [f64; 2])> = ends_at(basics, far)
+            .into_iter()
+            .filter(|e| e.basic != cur.basic)
+            .map(|e| {
+                let c = chord_of(basics, e);
+                (e, [-c[0], -c[1]])
+            })
+            .collect();
+        if let Some(&(on, _)) = leaving.iter().find(|(_, d)| d[0] > 0.0 && d[1].abs() < d[0]) {
+            cur = on;
+            continue;
+        }
+        return leaving
+            .iter()
+            .map(|(_, d)| *d)
+            .filter(|d| d[1] >= min_drop && d[0].abs() <= d[1])
+            .map(|d| d[1])
+            .reduce(f64::max);
+    }
+    None
+}
+
 /// A frame's left side runs down upright or leaning in (Kai's 口, 日); a 竖折 closing a frame
 /// (母, 毌, 弓's 竖折折钩) leans out: its chord's leftward share, |dx| / length (about 6°), above
 /// which `no_join_frame` lets the turn join when its corner is heavy too.
@@ -867,7 +916,26 @@ pub fn connect(
         // does not close on the right).
         if down_right_corner {
             let behind = ink_behind_radii(dist, g, n, so);
-            if behind < SQUARE_CORNER_MAX_BEHIND_RADII {
+            let drop = if behind < SQUARE_CORNER_MAX_BEHIND_RADII {
+                turns_down_again(g, basics, second)
+            } else {
+                None
+            };
+            if let Some(drop) = drop {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "zhe_zhe_corner",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        lazy_text!(
+                            "B{} runs down into corner N{n} and B{} leaves it to the right (turn {turn:.0}°); the ink reaches only {behind:.1} radii behind the corner, but B{} turns down again at its far end (a piece drops {drop:.0} px from it): a 竖折折's first corner",
+                            first.basic, second.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+            } else if behind < SQUARE_CORNER_MAX_BEHIND_RADII {
                 log.push(
                     Decision::new(
                         Stage::Connect,
