@@ -85,6 +85,16 @@ fn ji_mu_vertical_through_a_wide_crossing_is_one_stroke() {
 }
 
 #[test]
+fn shan_mu_vertical_far_in_line_is_not_an_entry_knob() {
+    // 杉's 木 as drawn: the wide junction's near rays pass apart but the 竖's far lines run in
+    // line (trace::far_in_line); its lower half leaves the blob wider and bent, which is the
+    // junction's ink, not an entry knob, so the 竖 stays one stroke.
+    assert_golden('杉', 7);
+    let (_, ex) = extracted('杉', 0);
+    assert!(ex.decisions.iter().any(|d| d.rule == "far_in_line"), "杉: no far_in_line");
+}
+
+#[test]
 fn gua_thick_ti_through_a_split_crossing_is_one_stroke() {
     // 挂 with every stroke 1 px thicker: thinning splits the crossing of 扌's 提 and 竖 into two
     // junctions along the 竖, too far apart to merge; the 提's halves, unpaired at one each and

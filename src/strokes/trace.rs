@@ -190,7 +190,12 @@ pub fn branch_offset(a: [f64; 2], da: [f64; 2], b: [f64; 2], db: [f64; 2]) -> f6
 /// 竖's lower half swings towards the 撇 just outside the blob, so its near ray leans and its
 /// line misses the upper half's by more than the limit, though the 竖 runs straight on further
 /// out. Two strokes meeting a third from either side (蚩) stay apart: their far lines are as
-/// far apart as their near ones.
+/// far apart as their near ones. Such a pair is not read for an entry knob ([`entry_knob`]):
+/// its near rays and widths are the wide junction's, not a 竖's start (杉 柏 株 沐 as drawn: the
+/// lower half reads 1.3 px wider and bends 15° there, so the 竖 was cut at the crossing and its
+/// upper half joined to the 撇 as a 折). Measured: count unchanged on every row; strokes matched
+/// better in about 35 characters over the unseen rows (unseen 杉 棵 糈, 1 px thinner 14
+/// characters), worse in one (懋 at +1 px).
 pub const FAR_INLINE_MAX_DEV_DEG: f64 = 10.0;
 
 /// ... and the junction has at least this many branches: a crossing merged with the fork of a
@@ -887,7 +892,9 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
             for j in i + 1..k {
                 let ((a, da), (b, db)) = (rays[i], rays[j]);
                 let near_offset = branch_offset(a, da, b, db);
-                if near_offset > max_offset {
+                // Far in line: the near rays and widths are the wide crossing's, not a knob's.
+                let wide = near_offset > max_offset;
+                if wide {
                     let in_line = match (far[i], far[j]) {
                         (Some(fa), Some(fb)) if k >= FAR_INLINE_MIN_BRANCHES => {
                             far_in_line(a, b, fa, fb, max_offset)
@@ -905,7 +912,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                 let d = angle_between(da, [-db[0], -db[1]]);
                 let (upper, lower) = if da[1] > 0.0 { (br[j], br[i]) } else { (br[i], br[j]) };
                 let knob = match (widths[i], widths[j]) {
-                    (Some(wa), Some(wb)) if long[i] && long[j] && d < PAIR_MAX_DEG => {
+                    (Some(wa), Some(wb)) if !wide && long[i] && long[j] && d < PAIR_MAX_DEG => {
                         entry_knob(da, wa, wb, d, knob_min_dev)
                     }
                     _ => None,
@@ -1430,7 +1437,7 @@ fn log_far_lines(g: &SkeletonGraph, far_lines: &[FarInLine], t: &Similarity, log
                 t,
                 "far_in_line",
                 lazy_text!(
-                    "junction N{}: two branches leave it {:.1} px out of line, but further out they run on in line ({:.0}° off straight): one 竖 through a wide crossing (木), its lower half swung towards the 撇 beside it: may pair",
+                    "junction N{}: two branches leave it {:.1} px out of line, but further out they run on in line ({:.0}° off straight): one 竖 through a wide crossing (木), its lower half swung towards the 撇 beside it (its width and bend there are the crossing's, not an entry knob): may pair",
                     node,
                     off,
                     far_deg
