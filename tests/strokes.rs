@@ -197,6 +197,19 @@ fn jiang_thick_a_pie_dian_touching_the_stroke_above_is_no_box_side() {
 }
 
 #[test]
+fn jiang_thin_a_light_pie_dian_corner_is_one_stroke() {
+    // 姜 1 px thinner: the corner of 女's 撇点 shows less ink behind it than
+    // connect::SQUARE_CORNER_MAX_BEHIND_RADII, what `no_join_square_corner` reads as two strokes
+    // meeting square; but its first piece leans out to the left (a 撇) and the second runs down
+    // to the right (connect::PIE_DIAN_MIN_DESCENT), a 撇点, so it is joined: nine strokes (ten,
+    // the 撇点 in two, without the rule).
+    let (rc, ex) = extracted('姜', -1);
+    assert!(ex.decisions.iter().any(|d| d.rule == "pie_dian_corner"), "姜 -1 px: no pie_dian_corner");
+    assert!(!ex.decisions.iter().any(|d| d.rule == "no_join_square_corner"), "姜 -1 px: kept square");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (9, 9), "姜 -1 px");
+}
+
+#[test]
 fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
     // 蓴 1 px thicker: the wider ink rounds the crossing of 專's 点 over its 提's tip and bends
     // the 点's two halves to 136° (151° as drawn), under the 140° asked of clean ink; on thick

@@ -329,6 +329,20 @@ pub(crate) fn pie_then_down(into: [f64; 2], out: [f64; 2]) -> bool {
 /// turn is two strokes.
 pub const SQUARE_CORNER_MAX_BEHIND_RADII: f64 = 1.3;
 
+/// Least descent (drop over run of its chord, about 11°) of the piece leaving a down-then-right
+/// corner after a piece that leans out to the left as it runs down (a 撇) for `pie_dian_corner`
+/// to read the turn as 女's 撇点 and not test its ink behind the corner: a 撇点's 点 runs down to
+/// the right, while a 横 meeting a 撇's foot square (年, 气) runs flat or rises.
+pub const PIE_DIAN_MIN_DESCENT: f64 = 0.2;
+
+/// Whether a corner whose first piece's whole chord is `ci` and whose second piece's is `co`
+/// (image px, y down, both in writing direction) turns like 女's 撇点: the first piece leans
+/// out to the left as it runs down ([`leans_out`]) and the second runs down to the right by more
+/// than [`PIE_DIAN_MIN_DESCENT`] of its run.
+fn pie_then_dian(ci: [f64; 2], co: [f64; 2]) -> bool {
+    leans_out(ci) && co[0] > 0.0 && co[1] > PIE_DIAN_MIN_DESCENT * co[0]
+}
+
 /// A 竖折折(钩)'s first corner (马, 鸟, 弓 as a narrow left part; 廴) may be as light as two
 /// strokes meeting square, but its 横 turns down again where it ends, while a box's bottom
 /// (口, 臼) ends where the box's other side comes down from above: a piece leaving the 横's far
@@ -916,12 +930,29 @@ pub fn connect(
         // does not close on the right).
         if down_right_corner {
             let behind = ink_behind_radii(dist, g, n, so);
-            let drop = if behind < SQUARE_CORNER_MAX_BEHIND_RADII {
-                turns_down_again(g, basics, second)
-            } else {
-                None
+            let light = behind < SQUARE_CORNER_MAX_BEHIND_RADII;
+            // A 撇 turning into a piece that runs down to the right is 女's 撇点, however light
+            // its corner (1 px thinner it shows 0.8 to 1.3 radii behind it).
+            let pie_dian = light && {
+                let co = chord_of(basics, second);
+                pie_then_dian(chord_of(basics, first), [-co[0], -co[1]])
             };
-            if let Some(drop) = drop {
+            let drop = if light && !pie_dian { turns_down_again(g, basics, second) } else { None };
+            if pie_dian {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "pie_dian_corner",
+                        vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                        lazy_text!(
+                            "B{} leans out to the left as it runs down into corner N{n} and B{} leaves it down to the right (turn {turn:.0}°); the ink reaches only {behind:.1} radii behind the corner, but a 撇 turning into a descending piece is a 撇点 (女), not two strokes meeting square",
+                            first.basic, second.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+            } else if let Some(drop) = drop {
                 log.push(
                     Decision::new(
                         Stage::Connect,
@@ -935,7 +966,7 @@ pub fn connect(
                     .at(at_px)
                     .angle(turn),
                 );
-            } else if behind < SQUARE_CORNER_MAX_BEHIND_RADII {
+            } else if light {
                 log.push(
                     Decision::new(
                         Stage::Connect,
