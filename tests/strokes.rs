@@ -254,6 +254,24 @@ fn qu_light_shu_zhe_corner_of_ma_turns_down_again() {
 }
 
 #[test]
+fn jiu_the_pie_on_niao_s_top_left_corner_is_a_stroke_of_its_own() {
+    // 鸠 (fixture from the npm data, outside the 801): 鸟's short 撇 ends on the corner where
+    // its 横折钩 and 竖折折钩 start, 28° off the 竖 (under the usual 35° the tracer's pairing
+    // keeps a 撇 and a 竖 apart from): at a frame's top-left corner it keeps them apart from
+    // 20° (trace::PIE_ON_CORNER_MIN_TURN_DEG), and the connection joins the 撇 with neither
+    // the 竖 nor the 横 (connect::pie_onto_frame_corner): 7 strokes, all matched (6 with the 撇
+    // run on into the 竖, or turned into the 横 as a 撇折).
+    let (rc, ex) = extracted('鸠', 0);
+    assert!(
+        ex.decisions.iter().any(|d| d.rule == "no_join_pie_on_frame_corner"),
+        "鸠: no no_join_pie_on_frame_corner"
+    );
+    assert!(ex.decisions.iter().any(|d| d.rule == "pie_then_down_pair"), "鸠: no pie_then_down_pair");
+    let (gt, s) = golden('鸠');
+    assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (7, 7, 7, 7), "鸠: {s:?}");
+}
+
+#[test]
 fn wan_the_heng_gou_knob_folding_back_from_the_hook_tip_is_no_stroke() {
     // 完 (fixture from the npm data, outside the 801): 宀's 横钩 does not fork at its pressed
     // corner; the skeleton drops from the 横's corner down the hook to its tip and folds back

@@ -322,6 +322,29 @@ pub(crate) fn pie_then_down(into: [f64; 2], out: [f64; 2]) -> bool {
     pie && down
 }
 
+/// The flat piece (the 横) of a frame's top-left corner leaves within this many degrees of
+/// horizontal ([`pie_onto_frame_corner`], `trace::PIE_ON_CORNER_MIN_TURN_DEG`).
+pub const FRAME_TOP_MAX_SLOPE_DEG: f64 = 30.0;
+
+/// Whether a direction `d` (image px, y down) runs to the right within
+/// [`FRAME_TOP_MAX_SLOPE_DEG`] of horizontal.
+pub(crate) fn flat_right(d: [f64; 2]) -> bool {
+    d[0] > 0.0 && d[1].abs() < FRAME_TOP_MAX_SLOPE_DEG.to_radians().tan() * d[0]
+}
+
+/// Whether a piece running `into` a junction (image px, y down) is a 撇 ([`pie_then_down`]'s
+/// test) and the next leaves it `out` flat to the right (within [`FRAME_TOP_MAX_SLOPE_DEG`] of
+/// horizontal) while one of the `others` (the directions other pieces leave the junction in)
+/// leaves it straight down: the 撇 ends on a frame's top-left corner (鸟, 白), where the frame's
+/// side and top start.
+pub(crate) fn pie_onto_frame_corner(
+    into: [f64; 2],
+    out: [f64; 2],
+    mut others: impl Iterator<Item = [f64; 2]>,
+) -> bool {
+    flat_right(out) && others.any(|d| pie_then_down(into, d))
+}
+
 /// A 竖折's corner is heavy: the ink reaches well behind the corner, past the 竖's outer edge
 /// (the brush presses on before turning). Two strokes meeting at a square corner (臼's left 竖
 /// and its bottom 横, 閻, 鼬) show no more ink behind the corner than the 竖's half width: below
@@ -981,6 +1004,38 @@ pub fn connect(
             );
             continue;
         }
+        // A 撇 that ends on a frame's top-left corner, where a 竖 leaves straight down and a 横
+        // to the right (鸟's short 撇 over its 横折钩 and 竖折折钩, 白's, 鬼's), is a stroke of
+        // its own: it turns into neither (the tracer kept it from the 竖,
+        // `trace::PIE_ON_CORNER_MIN_TURN_DEG`; a 撇折 turns at a corner of its own). Whole
+        // pieces (their chords): the 撇 is short and its joint runs steeper, and 儿's 竖撇
+        // leaving 充's 撇折 leaves straight down only at the joint.
+        if !hook
+            && g.nodes[n].kind == NodeKind::Junction
+            && pie_onto_frame_corner(
+                chord_of(basics, first),
+                out,
+                ends_at(basics, n).into_iter().filter(|r| *r != first && *r != second).map(|r| {
+                    let d = chord_of(basics, r);
+                    [-d[0], -d[1]]
+                }),
+            )
+        {
+            log.push(
+                Decision::new(
+                    Stage::Connect,
+                    "no_join_pie_on_frame_corner",
+                    vec![format!("B{}", first.basic), format!("B{}", second.basic)],
+                    lazy_text!(
+                        "B{} runs down-left (a 撇) into junction N{n}, where another piece leaves straight down, and B{} leaves it flat to the right (turn {turn:.0}°): a 撇 ending on a frame's top-left corner (鸟, 白), two strokes",
+                        first.basic, second.basic
+                    ),
+                )
+                .at(at_px)
+                .angle(turn),
+            );
+            continue;
+        }
         // No compound stroke turns from a 撇 straight down: 了's and 子's 横撇 ends where the
         // 竖钩 starts (their skeletons bend there), two strokes.
         if !hook && turn > PIE_THEN_DOWN_MIN_TURN_DEG && pie_then_down(into, out) {
@@ -1575,6 +1630,21 @@ fn orient(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_pie_ends_on_a_frame_corner_where_a_shu_leaves_straight_down() {
+        // 鸭's 鸟 (image px, y down): the 撇's chord runs (-37, 47) into the junction, the 横
+        // leaves (12, -3) and the 竖's chord leaves (0, 110) straight down: the 撇 ends there.
+        let (into, heng) = ([-37.0, 47.0], [12.0, -3.0]);
+        assert!(pie_onto_frame_corner(into, heng, [[0.0, 110.0]].into_iter()));
+        // 充's 撇折: the piece leaving down is 儿's 竖撇, whose chord leans well out to the left.
+        assert!(!pie_onto_frame_corner(into, heng, [[-50.0, 90.0]].into_iter()));
+        // No piece leaving down, or the second piece rising steeply (a 提): no frame corner.
+        assert!(!pie_onto_frame_corner(into, heng, std::iter::empty()));
+        assert!(!pie_onto_frame_corner(into, [12.0, -9.0], [[0.0, 110.0]].into_iter()));
+        // A 竖 arriving (no 撇) is left to the other rules.
+        assert!(!pie_onto_frame_corner([-3.0, 50.0], heng, [[0.0, 110.0]].into_iter()));
+    }
 
     #[test]
     fn a_box_side_stands_upright_or_leans_in_a_pie_leans_out() {

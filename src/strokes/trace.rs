@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::connect::{PIE_THEN_DOWN_MIN_TURN_DEG, pie_then_down};
+use super::connect::{PIE_THEN_DOWN_MIN_TURN_DEG, flat_right, pie_then_down};
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length};
 use crate::glyph::Similarity;
@@ -633,8 +633,29 @@ pub struct EntryBend {
 /// outer lines either); the connection reads the pieces' own directions and may still join
 /// them as a 折 when those turn less.
 pub fn pie_then_down_pair(da: [f64; 2], db: [f64; 2], dev: f64) -> bool {
+    pie_then_down_pair_over(da, db, dev, PIE_THEN_DOWN_MIN_TURN_DEG)
+}
+
+/// [`pie_then_down_pair`] with its least turn `min_dev` (degrees) given: the usual
+/// [`PIE_THEN_DOWN_MIN_TURN_DEG`], or [`PIE_ON_CORNER_MIN_TURN_DEG`] at a frame's top-left
+/// corner ([`frame_corner_right`]).
+fn pie_then_down_pair_over(da: [f64; 2], db: [f64; 2], dev: f64, min_dev: f64) -> bool {
     let (up, down) = if da[1] < 0.0 { (da, db) } else { (db, da) };
-    dev > PIE_THEN_DOWN_MIN_TURN_DEG && dev < PAIR_MAX_DEG && pie_then_down([-up[0], -up[1]], down)
+    dev > min_dev && dev < PAIR_MAX_DEG && pie_then_down([-up[0], -up[1]], down)
+}
+
+/// At a junction of three branches whose third leaves to the right as a 横 (a frame's top-left
+/// corner: 鸟's 横折钩 and 竖折折钩 start where its short 撇 ends, 白 and 鬼 likewise), a 撇
+/// arriving from above and a 竖 leaving below are kept apart from this many degrees off
+/// straight on: the 竖 starts at the corner with the 横, so a turn far under the usual
+/// [`PIE_THEN_DOWN_MIN_TURN_DEG`] is already two strokes (鸟 on the right of 鸠 鸭 鹅, its 撇
+/// 28° off the 竖).
+pub const PIE_ON_CORNER_MIN_TURN_DEG: f64 = 20.0;
+
+/// Whether a branch leaving a junction along `d` (near direction, work px, y down) runs to the
+/// right within [`crate::strokes::connect::FRAME_TOP_MAX_SLOPE_DEG`] of horizontal: a frame's top 横 starting.
+fn frame_corner_right(d: [f64; 2]) -> bool {
+    flat_right(d)
 }
 
 /// Two branches whose near rays pass too far apart but which may pair as their far lines run
@@ -664,6 +685,9 @@ pub struct PieThenDown {
     pub lower: usize,
     /// Deviation from straight on, degrees.
     pub dev_deg: f64,
+    /// Whether it was kept apart at a frame's top-left corner, from
+    /// [`PIE_ON_CORNER_MIN_TURN_DEG`] (else from [`PIE_THEN_DOWN_MIN_TURN_DEG`]).
+    pub on_corner: bool,
 }
 
 /// A pair of branches [`junction_pairs`] kept apart as a stroke's end touching
@@ -882,6 +906,13 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         let mut outer_dev = vec![vec![f64::INFINITY; k]; k];
         // Pairs with a tapering branch (branch indices into `br`, not edges, until kept).
         let mut held: Vec<TaperTouch> = Vec::new();
+        // A frame's top-left corner for the pair (i, j): three branches, the third leaving flat
+        // to the right, and the lower of the two reaching past the near window (a shorter one
+        // is ink two strokes share: 石's 撇 over 口's corner).
+        let on_corner = |i: usize, j: usize| {
+            let lower_far = if rays[i].1[1] > 0.0 { far[i] } else { far[j] };
+            k == 3 && frame_corner_right(rays[3 - i - j].1) && knob_branch_reaches(lower_far)
+        };
         // Each unordered pair once (i < j); its deviation is stored both ways.
         for i in 0..k {
             for j in i + 1..k {
@@ -934,8 +965,25 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                     (None, Some(bend_deg)) => {
                         bends.push(EntryBend { node: n, upper, lower, dev_deg: d, bend_deg })
                     }
-                    (None, None) if pie_then_down_pair(da, db, d) => {
-                        pie_downs.push(PieThenDown { node: n, upper, lower, dev_deg: d })
+                    (None, None)
+                        if pie_then_down_pair_over(
+                            da,
+                            db,
+                            d,
+                            if on_corner(i, j) {
+                                PIE_ON_CORNER_MIN_TURN_DEG
+                            } else {
+                                PIE_THEN_DOWN_MIN_TURN_DEG
+                            },
+                        ) =>
+                    {
+                        pie_downs.push(PieThenDown {
+                            node: n,
+                            upper,
+                            lower,
+                            dev_deg: d,
+                            on_corner: on_corner(i, j),
+                        })
                     }
                     (None, None) => {
                         dev[i][j] = d;
@@ -1496,9 +1544,15 @@ fn log_pie_downs(g: &SkeletonGraph, pie_downs: &[PieThenDown], t: &Similarity, l
                 p.node,
                 t,
                 "pie_then_down_pair",
-                lazy_text!(
-                    "junction N{node}: the branch above arrives as a 撇 and the one below leaves downwards as a 竖, {dev:.0}° off straight: no stroke turns from a 撇 into a 竖, so they are not paired"
-                ),
+                if p.on_corner {
+                    lazy_text!(
+                        "junction N{node}: the branch above arrives as a 撇 and the one below leaves downwards as a 竖, {dev:.0}° off straight (at least {PIE_ON_CORNER_MIN_TURN_DEG:.0}° where a 横 leaves the junction to the right: a frame's top-left corner, 鸟): no stroke turns from a 撇 into a 竖, so they are not paired"
+                    )
+                } else {
+                    lazy_text!(
+                        "junction N{node}: the branch above arrives as a 撇 and the one below leaves downwards as a 竖, {dev:.0}° off straight: no stroke turns from a 撇 into a 竖, so they are not paired"
+                    )
+                },
             )
             .angle(p.dev_deg),
         );
@@ -2304,6 +2358,20 @@ mod tests {
         let d = |q: [i32; 2]| (((q[0] - 50).pow(2) + (q[1] - 50).pow(2)) as f64).sqrt();
         assert!(g.edges[3].pixels.iter().all(|&q| d(q) < 24.0));
         assert_eq!(branch_taper(&g, &dist, 3, 0), Some(2.5 / 6.0));
+    }
+
+    #[test]
+    fn a_pie_onto_a_frame_corner_is_kept_from_the_shu_from_20_degrees() {
+        // 鸠's 鸟: the 撇 arrives at 58°, the 竖 leaves at -94° (28° off straight on, under the
+        // usual 35°) and the 横 at 13°: at a frame's top-left corner the pair is kept apart.
+        let (up, down) = (at(58.0), at(-94.0));
+        let dev = angle_between(up, [-down[0], -down[1]]);
+        assert!((dev - 28.0).abs() < 0.5, "{dev}");
+        assert!(!pie_then_down_pair(up, down, dev));
+        assert!(pie_then_down_pair_over(up, down, dev, PIE_ON_CORNER_MIN_TURN_DEG));
+        // The third branch: a 横 leaving to the right, not a 撇's tail or a steep stroke.
+        assert!(frame_corner_right(at(13.0)) && frame_corner_right(at(-20.0)));
+        assert!(!frame_corner_right(at(45.0)) && !frame_corner_right(at(-135.0)));
     }
 
     #[test]
