@@ -187,6 +187,23 @@ fn jiang_thick_a_pie_dian_touching_the_stroke_above_is_no_box_side() {
 }
 
 #[test]
+fn le_ji_thick_a_corner_knob_does_not_turn_the_heng_of_a_heng_zhe() {
+    // 叻 and 机 2 px thicker: the pressed ink bulges the corner of 口's 横折 and of 几's 横折弯钩,
+    // and the rising 横 running into it reads as a flat diagonal written from its thicker end
+    // there, against the piece that leaves the corner downwards: kept apart, one stroke too
+    // many. On thick ink such a flat piece is read by its shape at a corner
+    // (`corner_knob_direction`): five and six strokes.
+    for (ch, n) in [('叻', 5), ('机', 6)] {
+        let (rc, ex) = extracted(ch, 2);
+        assert!(
+            ex.decisions.iter().any(|d| d.rule == "corner_knob_direction"),
+            "{ch} +2 px: no corner_knob_direction"
+        );
+        assert_eq!((rc.medians.len(), ex.strokes.len()), (n, n), "{ch} +2 px");
+    }
+}
+
+#[test]
 fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
     // 蓴 1 px thicker: the wider ink rounds the crossing of 專's 点 over its 提's tip and bends
     // the 点's two halves to 136° (151° as drawn), under the 140° asked of clean ink; on thick

@@ -525,6 +525,20 @@ pub fn connect(
             rule.is_none_or(|(fw, _)| fw)
         })
         .collect();
+    // On thick ink, which pieces were read from a thick end ([`PieceRule::FlatThickEnd`]) and
+    // which way they run read by their shape alone (`corner_knob_direction`).
+    let plain: Vec<Option<bool>> = basics
+        .iter()
+        .map(|b| {
+            if !g.thick_ink {
+                return None;
+            }
+            match piece_rule(b, false, false, pad) {
+                Some((_, PieceRule::FlatThickEnd)) => piece_rule_plain(b),
+                _ => None,
+            }
+        })
+        .collect();
     let mut parent: Vec<usize> = (0..basics.len()).collect();
     // link[basic][end] = (other basic, other end, turn)
     let mut link: Vec<[Option<(EndRef, f64)>; 2]> = vec![[None, None]; basics.len()];
@@ -696,6 +710,56 @@ pub fn connect(
                     ti_start = Some(t.basic);
                     break;
                 }
+            }
+        }
+        // Thick ink bulges a 折's corner: a flat diagonal piece that reads as starting at the
+        // corner because its end there is the thicker may only carry the corner's knob (口's
+        // rising top 横 read from its right end, 叻 窑 at +2 px). At a corner, such a piece is
+        // read by its shape alone if that lets the two pieces run on as one stroke.
+        if !natural_ok && !hook && g.nodes[n].kind == NodeKind::Corner {
+            let thick_at_joint = |r: EndRef| plain[r.basic].is_some() && natural[r.basic] != r.last;
+            let (pa, pb) = (
+                if thick_at_joint(a) { plain[a.basic].unwrap_or(na) } else { na },
+                if thick_at_joint(b) { plain[b.basic].unwrap_or(nb) } else { nb },
+            );
+            let (ab, ba) = (pa == a.last && pb != b.last, pb == b.last && pa != a.last);
+            // ... as the 横 of a 横折 or 横撇: the re-read piece runs into the corner and the
+            // other leaves it downwards (a flat 撇 whose head touches a 横's start, 夕 in 侈 多,
+            // really starts there).
+            let (first, second) = if ab { (a, b) } else { (b, a) };
+            let down = {
+                let co = chord_of(basics, second);
+                -co[1] > CORNER_KNOB_MIN_DOWN * co[0].abs()
+            };
+            // ... and the re-read piece rises no more than a 横 does (a 提 or a flat 撇 is
+            // steeper and its thick end is its start: 侈 眷 矿).
+            let flat = {
+                let p = &basics[first.basic].points_px;
+                p.first()
+                    .zip(p.last())
+                    .is_some_and(|(s, e)| (e[1] - s[1]).abs() <= CORNER_KNOB_MAX_SLOPE * (e[0] - s[0]).abs())
+            };
+            let reread_first = thick_at_joint(first) && !thick_at_joint(second) && flat;
+            if (pa != na || pb != nb) && (ab || ba) && reread_first && down {
+                let (fb, sb) = (first.basic, second.basic);
+                let wf = &basics[fb].width_px;
+                let (wj, wt) = (mean_width(wf, !first.last), mean_width(wf, first.last));
+                let (lf, ls) = (basics[fb].length, basics[sb].length);
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "corner_knob_direction",
+                        vec![format!("B{}", a.basic), format!("B{}", b.basic)],
+                        lazy_text!(
+                            "B{} and B{} meet at corner N{n} (turn {turn:.0}°) and B{} reads as starting there from its thicker end ({:.1} against {:.1} px, {:.0} px long; B{} {:.0} px), but the ink is thick and a 折's corner bulges: read by its shape, the two run on as one stroke",
+                            a.basic, b.basic, fb, wj, wt, lf, sb, ls
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                natural_ok = true;
+                a_then_b = ab;
             }
         }
         if !natural_ok {
@@ -1393,6 +1457,27 @@ fn piece_rule(b: &BasicStroke, reversed: bool, for_stroke: bool, pad: f64) -> Op
     let (wa, wz) = (wa + pad, wz + pad);
     Some(if for_stroke { stroke_piece_direction(a, z, wa, wz) } else { piece_direction(a, z, wa, wz) })
 }
+
+/// [`piece_direction`] of basic stroke `b` as traced, read by its shape alone (both end widths
+/// taken equal): top to bottom, left to right, a steep "/" piece downwards.
+fn piece_rule_plain(b: &BasicStroke) -> Option<bool> {
+    let p = &b.points_px;
+    let (&first, &last) = (p.first()?, p.last()?);
+    if p.len() < 2 {
+        return None;
+    }
+    Some(piece_direction(first, last, 1.0, 1.0).0)
+}
+
+/// How steeply the second piece of a thick-ink corner must leave it downwards to take a flat
+/// piece read from its thick end at the corner as the 横 running into it
+/// (`corner_knob_direction`): |dy| / |dx| of its chord (0.5: about 27° below the horizontal).
+const CORNER_KNOB_MIN_DOWN: f64 = 0.5;
+
+/// Steepest flat piece (|dy| / |dx| of its chord, about 20°) that a thick-ink corner re-reads as a
+/// 横 running into it (`corner_knob_direction`): a 横 rises less, a 提 or a flat 撇 (which
+/// does start at its thick end) more.
+const CORNER_KNOB_MAX_SLOPE: f64 = 0.36;
 
 /// A short name of a [`PieceRule`] for the decision log.
 fn rule_name(r: PieceRule) -> &'static str {
