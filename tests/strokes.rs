@@ -306,7 +306,10 @@ fn jiu_the_pie_on_niao_s_top_left_corner_is_a_stroke_of_its_own() {
         ex.decisions.iter().any(|d| d.rule == "no_join_pie_on_frame_corner"),
         "鸠: no no_join_pie_on_frame_corner"
     );
-    assert!(ex.decisions.iter().any(|d| d.rule == "pie_then_down_pair"), "鸠: no pie_then_down_pair");
+    assert!(
+        ex.decisions.iter().any(|d| d.rule == "pie_then_down_pair" && d.angle_deg.is_some_and(|a| a < 35.0)),
+        "鸠: no pie_then_down_pair under the usual 35°"
+    );
     let (gt, s) = golden('鸠');
     assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (7, 7, 7, 7), "鸠: {s:?}");
 }

@@ -86,6 +86,13 @@ fn chord_of(basics: &[BasicStroke], r: EndRef) -> [f64; 2] {
     out_dir(b, r.last, b.pixels.len() as f64)
 }
 
+/// Direction a whole basic stroke leaves its end `r`'s node in (its chord towards the other
+/// end, work px, y down): [`chord_of`] reversed.
+fn leaving_chord(basics: &[BasicStroke], r: EndRef) -> [f64; 2] {
+    let c = chord_of(basics, r);
+    [-c[0], -c[1]]
+}
+
 /// Largest turn of a 竖提 (straight down, then up to the right), degrees.
 const TI_MAX_TURN_DEG: f64 = 160.0;
 
@@ -361,9 +368,10 @@ pub const PIE_DIAN_MIN_DESCENT: f64 = 0.2;
 /// Whether a corner whose first piece's whole chord is `ci` and whose second piece's is `co`
 /// (image px, y down, both in writing direction) turns like 女's 撇点: the first piece leans
 /// out to the left as it runs down ([`leans_out`]) and the second runs down to the right by more
-/// than [`PIE_DIAN_MIN_DESCENT`] of its run.
+/// than [`PIE_DIAN_MIN_DESCENT`] of its run, but not so steeply after a 撇 that
+/// [`pie_then_steep_right`] keeps the two apart anyway (衤's 横撇 and its 点: `no_join_pie_then_na`).
 fn pie_then_dian(ci: [f64; 2], co: [f64; 2]) -> bool {
-    leans_out(ci) && co[0] > 0.0 && co[1] > PIE_DIAN_MIN_DESCENT * co[0]
+    leans_out(ci) && co[0] > 0.0 && co[1] > PIE_DIAN_MIN_DESCENT * co[0] && !pie_then_steep_right(ci, co)
 }
 
 /// A 竖折折(钩)'s first corner (马, 鸟, 弓 as a narrow left part; 廴) may be as light as two
@@ -396,10 +404,7 @@ fn turns_down_again(g: &SkeletonGraph, basics: &[BasicStroke], second: EndRef) -
         let leaving: Vec<(EndRef, [f64; 2])> = ends_at(basics, far)
             .into_iter()
             .filter(|e| e.basic != cur.basic)
-            .map(|e| {
-                let c = chord_of(basics, e);
-                (e, [-c[0], -c[1]])
-            })
+            .map(|e| (e, leaving_chord(basics, e)))
             .collect();
         if let Some(&(on, _)) = leaving.iter().find(|(_, d)| d[0] > 0.0 && d[1].abs() < d[0]) {
             cur = on;
@@ -781,14 +786,14 @@ pub fn connect(
                 let (fb, sb) = (first.basic, second.basic);
                 let wf = &basics[fb].width_px;
                 let (wj, wt) = (mean_width(wf, !first.last), mean_width(wf, first.last));
-                let (lf, ls) = (basics[fb].length, basics[sb].length);
+                let (lf, ls) = (basics[fb].length * scale, basics[sb].length * scale);
                 log.push(
                     Decision::new(
                         Stage::Connect,
                         "corner_knob_direction",
                         vec![format!("B{}", a.basic), format!("B{}", b.basic)],
                         lazy_text!(
-                            "B{} and B{} meet at corner N{n} (turn {turn:.0}°) and B{} reads as starting there from its thicker end ({:.1} against {:.1} px, {:.0} px long; B{} {:.0} px), but the ink is thick and a 折's corner bulges: read by its shape, the two run on as one stroke",
+                            "B{} and B{} meet at corner N{n} (turn {turn:.0}°) and B{} reads as starting there from its thicker end ({:.1} against {:.1} px wide as drawn, {:.0} px long; B{} {:.0} px), but the ink is thick and a 折's corner bulges: read by its shape, the two run on as one stroke",
                             a.basic, b.basic, fb, wj, wt, lf, sb, ls
                         ),
                     )
@@ -1020,10 +1025,7 @@ pub fn connect(
             let light = behind < SQUARE_CORNER_MAX_BEHIND_RADII;
             // A 撇 turning into a piece that runs down to the right is 女's 撇点, however light
             // its corner (1 px thinner it shows 0.8 to 1.3 radii behind it).
-            let pie_dian = light && {
-                let co = chord_of(basics, second);
-                pie_then_dian(chord_of(basics, first), [-co[0], -co[1]])
-            };
+            let pie_dian = light && pie_then_dian(chord_of(basics, first), leaving_chord(basics, second));
             let drop = if light && !pie_dian { turns_down_again(g, basics, second) } else { None };
             if pie_dian {
                 log.push(
@@ -1046,8 +1048,8 @@ pub fn connect(
                         "zhe_zhe_corner",
                         vec![format!("B{}", first.basic), format!("B{}", second.basic)],
                         lazy_text!(
-                            "B{} runs down into corner N{n} and B{} leaves it to the right (turn {turn:.0}°); the ink reaches only {behind:.1} radii behind the corner, but B{} turns down again at its far end (a piece drops {drop:.0} px from it): a 竖折折's first corner",
-                            first.basic, second.basic, second.basic
+                            "B{} runs down into corner N{n} and B{} leaves it to the right (turn {turn:.0}°); the ink reaches only {behind:.1} radii behind the corner, but B{} turns down again at its far end (a piece drops {:.0} px from it): a 竖折折's first corner",
+                            first.basic, second.basic, second.basic, drop * scale
                         ),
                     )
                     .at(at_px)
@@ -1073,8 +1075,7 @@ pub fn connect(
         // The two pieces' whole chords in writing direction (into the joint, then out of it), for
         // the rules below that read whole pieces.
         let ci = chord_of(basics, first);
-        let co = chord_of(basics, second);
-        let co = [-co[0], -co[1]];
+        let co = leaving_chord(basics, second);
         // A 横撇's 横 runs free into its corner (又, 水, 夕; 夂's starts at the 撇 before it). In
         // 女 the 撇点 crosses the 横 and then the 撇 below the corner where they meet: a 横 that
         // was crossed before it turns into a 撇 at a corner closing a cycle is two strokes.
@@ -1102,18 +1103,20 @@ pub fn connect(
         // A 撇 that ends on a frame's top-left corner, where a 竖 leaves straight down and a 横
         // to the right (鸟's short 撇 over its 横折钩 and 竖折折钩, 白's, 鬼's), is a stroke of
         // its own: it turns into neither (the tracer kept it from the 竖,
-        // `trace::PIE_ON_CORNER_MIN_TURN_DEG`; a 撇折 turns at a corner of its own). Whole
-        // pieces (their chords): the 撇 is short and its joint runs steeper, and 儿's 竖撇
-        // leaving 充's 撇折 leaves straight down only at the joint.
+        // `trace::PIE_ON_CORNER_MIN_TURN_DEG`; a 撇折 turns at a corner of its own). The 撇 and
+        // the piece leaving downwards are read as whole pieces (their chords: the 撇 is short
+        // and its joint runs steeper, and 儿's 竖撇 leaving 充's 撇折 leaves straight down only at
+        // the joint); the 横 by its joint's direction.
         if !hook
             && g.nodes[n].kind == NodeKind::Junction
+            && flat_right(out)
             && pie_onto_frame_corner(
                 chord_of(basics, first),
                 out,
-                ends_at(basics, n).into_iter().filter(|r| *r != first && *r != second).map(|r| {
-                    let d = chord_of(basics, r);
-                    [-d[0], -d[1]]
-                }),
+                ends_at(basics, n)
+                    .into_iter()
+                    .filter(|r| *r != first && *r != second)
+                    .map(|r| leaving_chord(basics, r)),
             )
         {
             log.push(
@@ -1760,6 +1763,22 @@ mod tests {
         assert!(!pie_onto_frame_corner(into, [12.0, -9.0], [[0.0, 110.0]].into_iter()));
         // A 竖 arriving (no 撇) is left to the other rules.
         assert!(!pie_onto_frame_corner([-3.0, 50.0], heng, [[0.0, 110.0]].into_iter()));
+    }
+
+    #[test]
+    fn a_pie_into_a_piece_descending_to_the_right_is_a_pie_dian() {
+        // Chords in writing direction (image px, y down): 女's 撇 runs (-30, 115) into the
+        // corner; its 点 leaves (40, 12), 17° down to the right: a 撇点.
+        let pie = [-30.0, 115.0];
+        assert!(pie_then_dian(pie, [40.0, 12.0]));
+        // A piece leaving flat or rising (a 横 meeting a 撇's foot square) is not.
+        assert!(!pie_then_dian(pie, [40.0, 4.0]) && !pie_then_dian(pie, [40.0, -6.0]));
+        // Nor one leaving to the left, or after an upright side (a box's corner).
+        assert!(!pie_then_dian(pie, [-40.0, 12.0]) && !pie_then_dian([0.0, 115.0], [40.0, 12.0]));
+        // After a 撇 27° or more off vertical, a piece steeper than about 20° is kept apart by
+        // `no_join_pie_then_na` (衤's 横撇 and 点) and not read as a 撇点 either.
+        assert!(!pie_then_dian([-70.0, 100.0], [40.0, 20.0]));
+        assert!(pie_then_dian([-70.0, 100.0], [40.0, 12.0]));
     }
 
     #[test]

@@ -190,12 +190,7 @@ pub fn branch_offset(a: [f64; 2], da: [f64; 2], b: [f64; 2], db: [f64; 2]) -> f6
 /// 竖's lower half swings towards the 撇 just outside the blob, so its near ray leans and its
 /// line misses the upper half's by more than the limit, though the 竖 runs straight on further
 /// out. Two strokes meeting a third from either side (蚩) stay apart: their far lines are as
-/// far apart as their near ones. Such a pair is not read for an entry knob ([`entry_knob`]):
-/// its near rays and widths are the wide junction's, not a 竖's start (杉 柏 株 沐 as drawn: the
-/// lower half reads 1.3 px wider and bends 15° there, so the 竖 was cut at the crossing and its
-/// upper half joined to the 撇 as a 折). Measured: count unchanged on every row; strokes matched
-/// better in about 35 characters over the unseen rows (unseen 杉 棵 糈, 1 px thinner 14
-/// characters), worse in one (懋 at +1 px).
+/// far apart as their near ones. Such a pair is not read for an entry knob (see [`pairing`]).
 pub const FAR_INLINE_MAX_DEV_DEG: f64 = 10.0;
 
 /// ... and the junction has at least this many branches: a crossing merged with the fork of a
@@ -643,7 +638,7 @@ pub fn pie_then_down_pair(da: [f64; 2], db: [f64; 2], dev: f64) -> bool {
 
 /// [`pie_then_down_pair`] with its least turn `min_dev` (degrees) given: the usual
 /// [`PIE_THEN_DOWN_MIN_TURN_DEG`], or [`PIE_ON_CORNER_MIN_TURN_DEG`] at a frame's top-left
-/// corner ([`frame_corner_right`]).
+/// corner (its third branch leaving flat to the right, `connect::flat_right`).
 fn pie_then_down_pair_over(da: [f64; 2], db: [f64; 2], dev: f64, min_dev: f64) -> bool {
     let (up, down) = if da[1] < 0.0 { (da, db) } else { (db, da) };
     dev > min_dev && dev < PAIR_MAX_DEG && pie_then_down([-up[0], -up[1]], down)
@@ -654,14 +649,9 @@ fn pie_then_down_pair_over(da: [f64; 2], db: [f64; 2], dev: f64, min_dev: f64) -
 /// arriving from above and a 竖 leaving below are kept apart from this many degrees off
 /// straight on: the 竖 starts at the corner with the 横, so a turn far under the usual
 /// [`PIE_THEN_DOWN_MIN_TURN_DEG`] is already two strokes (鸟 on the right of 鸠 鸭 鹅, its 撇
-/// 28° off the 竖).
+/// 28° off the 竖). Only where the lower branch reaches past the near window
+/// ([`knob_branch_reaches`]): a shorter one is ink the 撇 shares (石's 撇 over 口's corner).
 pub const PIE_ON_CORNER_MIN_TURN_DEG: f64 = 20.0;
-
-/// Whether a branch leaving a junction along `d` (near direction, work px, y down) runs to the
-/// right within [`crate::strokes::connect::FRAME_TOP_MAX_SLOPE_DEG`] of horizontal: a frame's top 横 starting.
-fn frame_corner_right(d: [f64; 2]) -> bool {
-    flat_right(d)
-}
 
 /// Two branches whose near rays pass too far apart but which may pair as their far lines run
 /// in line ([`far_in_line`]): junction, the two edges, the near offset (work px) and the far
@@ -678,7 +668,9 @@ pub struct FarInLine {
     pub far_dev_deg: f64,
 }
 
-/// A pair of branches [`junction_pairs`] kept apart by [`pie_then_down_pair`]: junction, the
+/// A pair of branches [`junction_pairs`] kept apart as a 撇 arriving and a 竖 leaving (the test of
+/// [`pie_then_down_pair`], from [`PIE_THEN_DOWN_MIN_TURN_DEG`] or at a frame's top-left corner
+/// from [`PIE_ON_CORNER_MIN_TURN_DEG`]): junction, the
 /// upper and the lower branch's edges and their deviation from straight on (degrees).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PieThenDown {
@@ -690,8 +682,8 @@ pub struct PieThenDown {
     pub lower: usize,
     /// Deviation from straight on, degrees.
     pub dev_deg: f64,
-    /// Whether it was kept apart at a frame's top-left corner, from
-    /// [`PIE_ON_CORNER_MIN_TURN_DEG`] (else from [`PIE_THEN_DOWN_MIN_TURN_DEG`]).
+    /// Whether only the frame corner's lower limit [`PIE_ON_CORNER_MIN_TURN_DEG`] kept it apart
+    /// (its turn under the usual [`PIE_THEN_DOWN_MIN_TURN_DEG`]).
     pub on_corner: bool,
 }
 
@@ -861,7 +853,13 @@ pub struct Pairing {
 }
 
 /// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, those it made
-/// by the outer lines, and the feet of turning strokes it left out.
+/// by the outer lines, and the feet of turning strokes it left out. A pair that only
+/// [`far_in_line`] lets pair (near rays out of line, far lines in line) is not read for an entry
+/// knob ([`entry_knob`]): its near rays and widths are the wide junction's, not a 竖's start (杉
+/// 柏 株 沐 as drawn: the lower half reads 1.3 px wider and bends 15° there, so the 竖 was cut at
+/// the crossing and its upper half joined to the 撇 as a 折). Measured: count unchanged on every
+/// row; strokes matched better in about 35 characters over the unseen rows (unseen 杉 棵 糈, 1 px
+/// thinner 14 characters), worse in one (懋 at +1 px).
 pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut out = vec![Vec::new(); g.nodes.len()];
     let mut knobs = Vec::new();
@@ -911,13 +909,6 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         let mut outer_dev = vec![vec![f64::INFINITY; k]; k];
         // Pairs with a tapering branch (branch indices into `br`, not edges, until kept).
         let mut held: Vec<TaperTouch> = Vec::new();
-        // A frame's top-left corner for the pair (i, j): three branches, the third leaving flat
-        // to the right, and the lower of the two reaching past the near window (a shorter one
-        // is ink two strokes share: 石's 撇 over 口's corner).
-        let on_corner = |i: usize, j: usize| {
-            let lower_far = if rays[i].1[1] > 0.0 { far[i] } else { far[j] };
-            k == 3 && frame_corner_right(rays[3 - i - j].1) && knob_branch_reaches(lower_far)
-        };
         // Each unordered pair once (i < j); its deviation is stored both ways.
         for i in 0..k {
             for j in i + 1..k {
@@ -950,6 +941,10 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                 };
                 // The lower branch's width is its own only if it reaches past the near window.
                 let lower_far = if da[1] > 0.0 { far[i] } else { far[j] };
+                // A frame's top-left corner for the pair: three branches, the third leaving flat
+                // to the right, and the lower of the two reaching past the near window (a shorter
+                // one is ink two strokes share: 石's 撇 over 口's corner).
+                let corner = k == 3 && flat_right(rays[3 - i - j].1) && knob_branch_reaches(lower_far);
                 let knob = match knob {
                     Some(wider_px) if !knob_branch_reaches(lower_far) => {
                         shared.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px });
@@ -977,11 +972,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                             da,
                             db,
                             d,
-                            if on_corner(i, j) {
-                                PIE_ON_CORNER_MIN_TURN_DEG
-                            } else {
-                                PIE_THEN_DOWN_MIN_TURN_DEG
-                            },
+                            if corner { PIE_ON_CORNER_MIN_TURN_DEG } else { PIE_THEN_DOWN_MIN_TURN_DEG },
                         ) =>
                     {
                         pie_downs.push(PieThenDown {
@@ -989,7 +980,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                             upper,
                             lower,
                             dev_deg: d,
-                            on_corner: on_corner(i, j),
+                            on_corner: corner && !pie_then_down_pair(da, db, d),
                         })
                     }
                     (None, None) => {
@@ -2377,8 +2368,8 @@ mod tests {
         assert!(!pie_then_down_pair(up, down, dev));
         assert!(pie_then_down_pair_over(up, down, dev, PIE_ON_CORNER_MIN_TURN_DEG));
         // The third branch: a 横 leaving to the right, not a 撇's tail or a steep stroke.
-        assert!(frame_corner_right(at(13.0)) && frame_corner_right(at(-20.0)));
-        assert!(!frame_corner_right(at(45.0)) && !frame_corner_right(at(-135.0)));
+        assert!(flat_right(at(13.0)) && flat_right(at(-20.0)));
+        assert!(!flat_right(at(45.0)) && !flat_right(at(-135.0)));
     }
 
     #[test]
