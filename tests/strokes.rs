@@ -523,6 +523,16 @@ fn golden_lian_pie_through_the_merged_crossing() {
 }
 
 #[test]
+fn golden_wei_pie_cuts_the_kou_corner() {
+    // 硙's 石: the 撇 cuts 口's top-left corner, so thinning leaves it two T-junctions, one on
+    // 口's 横 and one on its 竖, joined only round the corner node; the split crossing runs
+    // straight across the corner (trace::SPLIT_CORNER_CUT): one 撇, all 11 strokes found.
+    assert_strokes_found('硙', 11);
+    let (_, ex) = extracted('硙', 0);
+    assert!(ex.decisions.iter().any(|d| d.rule == "split_crossing_corner"), "硙: no split_crossing_corner");
+}
+
+#[test]
 fn golden_ju_pie_stops_at_the_shi_corner() {
     // 倨's 尸: the 撇, traced up from its tip, reaches the box's top-left corner with D (summed
     // over the whole curve) within 45° of the 横, but the skeleton turns about 95° there; the

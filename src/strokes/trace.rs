@@ -1170,6 +1170,26 @@ pub const SPLIT_CROSSING_WIDTHS: f64 = 1.5;
 /// stroke ending on a 横 and the next starting under it 35–40° further on are two).
 pub const SPLIT_MAX_DEG: f64 = 20.0;
 
+/// The split crossing's gap limit ([`SPLIT_CROSSING_WIDTHS`]) grows as 1 / sin of the angle
+/// between the crossing stroke and the crossed one: a stroke `w` wide crossing at θ covers
+/// `w / sin θ` of the crossed stroke, so a 撇 crossing a 横 at 35–45° (耂 in 孝 者 都) is split
+/// into two junctions farther apart than at a right angle. The growth stops at this angle,
+/// degrees (below it the limit stays that of this angle: 1 / sin 35° ≈ 1.74).
+pub const SPLIT_CROSSING_MIN_ANGLE_DEG: f64 = 35.0;
+
+/// The gap limit of a split crossing, work px: [`SPLIT_CROSSING_WIDTHS`] stroke widths (two
+/// median radii), over sin of the crossing angle between the arriving branch `d` and the
+/// crossed stroke's chord `via` ([`SPLIT_CROSSING_MIN_ANGLE_DEG`]).
+fn split_gap_limit(median_radius: f64, d: [f64; 2], via: [f64; 2]) -> f64 {
+    let base = SPLIT_CROSSING_WIDTHS * 2.0 * median_radius;
+    let (ld, lv) = (d[0].hypot(d[1]), via[0].hypot(via[1]));
+    if ld < 1e-9 || lv < 1e-9 {
+        return base;
+    }
+    let sin = ((d[0] * via[1] - d[1] * via[0]) / (ld * lv)).abs();
+    base / sin.max(SPLIT_CROSSING_MIN_ANGLE_DEG.to_radians().sin())
+}
+
 /// A crossing that thinning split into two junctions `from` and `to` joined by the edge `via`
 /// of the crossed stroke: the unpaired branch `arrive` at `from` and the unpaired branch
 /// `leave` at `to` run on straight through each other, so a trace arriving on one continues
@@ -1188,9 +1208,19 @@ pub struct SplitCrossing {
     pub leave: usize,
     /// Deviation of the two branches from straight on, degrees.
     pub dev_deg: f64,
-    /// Length of `via`, work px.
+    /// Length of `via`, work px (with the corner's second edge, if any).
     pub gap_px: f64,
+    /// The corner between the two junctions when the crossed strokes turn there (`via` runs
+    /// from `from` to it; a second edge on to `to`): a 撇 cutting a frame's top-left corner
+    /// ([`SPLIT_CORNER_CUT`]); the trace runs straight from one junction to the other.
+    pub corner: Option<usize>,
 }
+
+/// Whether a split crossing may run across a frame's corner ([`split_crossings`]): a 撇
+/// cutting the top-left corner of 日 under 耂 (者 诸 都 暑) arrives on the frame's 横 and leaves
+/// from its 竖 a few px below the corner, two T-junctions joined through the corner node by
+/// the frame's two sides; thinning leaves no skeleton of the 撇 across the corner's inside.
+pub const SPLIT_CORNER_CUT: bool = true;
 
 /// The split crossings of the graph ([`SplitCrossing`]), each listed from both sides: for an
 /// edge `via` between two junctions, shorter than [`SPLIT_CROSSING_WIDTHS`] stroke widths and
@@ -1202,7 +1232,8 @@ pub fn split_crossings(
     pairs: &[Vec<BranchPair>],
     tapers: &[TaperTouch],
 ) -> Vec<SplitCrossing> {
-    let limit = SPLIT_CROSSING_WIDTHS * 2.0 * g.median_radius;
+    let limit = split_gap_limit(g.median_radius, [1.0, 0.0], [0.0, 1.0]);
+    let widest = limit / SPLIT_CROSSING_MIN_ANGLE_DEG.to_radians().sin();
     let max_offset = (PAIR_MAX_OFFSET_RADII * g.median_radius).max(PAIR_MIN_OFFSET_PX);
     let partner = |n: usize, e: usize| pairs.get(n)?.iter().find(|p| p.0 == e).map(|p| p.1.map(|m| m.0));
     let unpaired = |n: usize| -> Vec<usize> {
@@ -1211,11 +1242,11 @@ pub fn split_crossings(
     let mut out = Vec::new();
     for (via, ed) in g.edges.iter().enumerate() {
         let (a, b) = (ed.a, ed.b);
-        if !g.links_two_junctions(via) || ed.pixels.len().saturating_sub(1) as f64 >= limit {
+        if !g.links_two_junctions(via) || ed.pixels.len().saturating_sub(1) as f64 >= widest {
             continue;
         }
         let gap = chain_length(&ed.pixels);
-        if gap >= limit
+        if gap >= widest
             || !matches!(partner(a, via), Some(Some(_)))
             || !matches!(partner(b, via), Some(Some(_)))
         {
@@ -1231,9 +1262,82 @@ pub fn split_crossings(
         }
         let ((pa, da), (pb, db)) = (branch_ray(g, ea, a), branch_ray(g, eb, b));
         let dev_deg = angle_between(da, [-db[0], -db[1]]);
+        let (ca, cb) = (g.nodes[a].centre, g.nodes[b].centre);
+        let chord = [cb[0] - ca[0], cb[1] - ca[1]];
+        let gap_limit = split_gap_limit(g.median_radius, [da[0] - db[0], da[1] - db[1]], chord);
+        if gap < gap_limit && dev_deg < SPLIT_MAX_DEG && branch_offset(pa, da, pb, db) <= max_offset {
+            out.push(SplitCrossing {
+                from: a,
+                arrive: ea,
+                via,
+                to: b,
+                leave: eb,
+                dev_deg,
+                gap_px: gap,
+                corner: None,
+            });
+            out.push(SplitCrossing {
+                from: b,
+                arrive: eb,
+                via,
+                to: a,
+                leave: ea,
+                dev_deg,
+                gap_px: gap,
+                corner: None,
+            });
+        }
+    }
+    // Across a corner: two junctions joined by the two sides of a corner node.
+    for (k, nd) in g.nodes.iter().enumerate() {
+        if !SPLIT_CORNER_CUT || nd.kind != NodeKind::Corner {
+            continue;
+        }
+        let alive: Vec<usize> = nd.edges.iter().copied().filter(|&e| g.edges[e].alive).collect();
+        let &[e1, e2] = alive.as_slice() else { continue };
+        let other = |e: usize| {
+            let ed = &g.edges[e];
+            (ed.a != ed.b).then_some(if ed.a == k { ed.b } else { ed.a })
+        };
+        let (Some(a), Some(b)) = (other(e1), other(e2)) else { continue };
+        if a == b || g.nodes[a].kind != NodeKind::Junction || g.nodes[b].kind != NodeKind::Junction {
+            continue;
+        }
+        let gap = chain_length(&g.edges[e1].pixels) + chain_length(&g.edges[e2].pixels);
+        if gap >= limit
+            || !matches!(partner(a, e1), Some(Some(_)))
+            || !matches!(partner(b, e2), Some(Some(_)))
+        {
+            continue;
+        }
+        let (&[ea], &[eb]) = (unpaired(a).as_slice(), unpaired(b).as_slice()) else { continue };
+        let tapering = |n: usize, e: usize| tapers.iter().any(|t| t.node == n && t.edges[0] == e);
+        if ea == eb || tapering(a, ea) || tapering(b, eb) {
+            continue;
+        }
+        let ((pa, da), (pb, db)) = (branch_ray(g, ea, a), branch_ray(g, eb, b));
+        let dev_deg = angle_between(da, [-db[0], -db[1]]);
         if dev_deg < SPLIT_MAX_DEG && branch_offset(pa, da, pb, db) <= max_offset {
-            out.push(SplitCrossing { from: a, arrive: ea, via, to: b, leave: eb, dev_deg, gap_px: gap });
-            out.push(SplitCrossing { from: b, arrive: eb, via, to: a, leave: ea, dev_deg, gap_px: gap });
+            out.push(SplitCrossing {
+                from: a,
+                arrive: ea,
+                via: e1,
+                to: b,
+                leave: eb,
+                dev_deg,
+                gap_px: gap,
+                corner: Some(k),
+            });
+            out.push(SplitCrossing {
+                from: b,
+                arrive: eb,
+                via: e2,
+                to: a,
+                leave: ea,
+                dev_deg,
+                gap_px: gap,
+                corner: Some(k),
+            });
         }
     }
     out
@@ -1738,9 +1842,12 @@ fn trace_one(
                 // stroke's edge (not consumed: it stays that stroke's) to the second one's.
                 let c0 = g.nodes[first].centre;
                 push_line_steps(&mut steps, last, [c0[0].round() as i32, c0[1].round() as i32]);
-                for q in Branch::of(g, e, first).iter() {
-                    let from = *steps.last().unwrap_or(&last);
-                    push_line_steps(&mut steps, from, q);
+                // (Across a corner, `e` is none: straight on to the second junction.)
+                if e != usize::MAX {
+                    for q in Branch::of(g, e, first).iter() {
+                        let from = *steps.last().unwrap_or(&last);
+                        push_line_steps(&mut steps, from, q);
+                    }
                 }
                 let from = *steps.last().unwrap_or(&last);
                 push_line_steps(&mut steps, from, ci);
@@ -1792,7 +1899,21 @@ fn trace_one(
                     crossings += 1;
                     let (to, gap, dev) = (s.to, s.gap_px * t.scale, s.dev_deg);
                     let c = g.nodes[far].centre;
-                    log.push(
+                    if let Some(k) = s.corner {
+                        log.push(
+                            Decision::new(
+                                Stage::Trace,
+                                "split_crossing_corner",
+                                vec![format!("B{id}"), format!("N{far}"), format!("N{to}"), format!("N{k}")],
+                                lazy_text!(
+                                    "B{id} reaches junction N{far}, where its branch pairs with none, but runs on {dev:.0}° off straight into the unpaired branch of junction N{to}, {gap:.1} px away round the corner N{k} of the strokes it crosses (a 撇 cutting a frame's corner, 者's 日): continues straight across the corner"
+                                ),
+                            )
+                            .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
+                            .angle(s.dev_deg),
+                        );
+                    } else {
+                        log.push(
                         Decision::new(
                             Stage::Trace,
                             "split_crossing",
@@ -1804,7 +1925,8 @@ fn trace_one(
                         .at(t.apply([c[0] + 0.5, c[1] + 0.5]))
                         .angle(s.dev_deg),
                     );
-                    via = Some((far, s.via));
+                    }
+                    via = Some((far, if s.corner.is_some() { usize::MAX } else { s.via }));
                     node = to;
                     edge = s.leave;
                     continue;
@@ -1965,6 +2087,19 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn split_gap_limit_grows_for_shallow_crossings() {
+        // Radius 5: 15 px at a right angle, 15 / sin 40° for a 撇 crossing a 横 at 40°, and
+        // no more than 15 / sin 35° however flat the crossing.
+        let base = SPLIT_CROSSING_WIDTHS * 10.0;
+        assert!((split_gap_limit(5.0, [0.0, 1.0], [1.0, 0.0]) - base).abs() < 1e-9);
+        let r = 40f64.to_radians();
+        let l = split_gap_limit(5.0, [r.cos(), r.sin()], [1.0, 0.0]);
+        assert!((l - base / r.sin()).abs() < 1e-9, "{l}");
+        let flat = split_gap_limit(5.0, [1.0, 0.05], [1.0, 0.0]);
+        assert!((flat - base / SPLIT_CROSSING_MIN_ANGLE_DEG.to_radians().sin()).abs() < 1e-9);
+    }
 
     #[test]
     fn a_branch_reads_the_oriented_pixels_in_place() {
