@@ -1284,8 +1284,8 @@ pub fn split_crossings(
         if !SPLIT_CORNER_CUT || nd.kind != NodeKind::Corner {
             continue;
         }
-        let alive: Vec<usize> = nd.edges.iter().copied().filter(|&e| g.edges[e].alive).collect();
-        let &[e1, e2] = alive.as_slice() else { continue };
+        let mut alive = nd.edges.iter().copied().filter(|&e| g.edges[e].alive);
+        let (Some(e1), Some(e2), None) = (alive.next(), alive.next(), alive.next()) else { continue };
         let other = |e: usize| {
             let ed = &g.edges[e];
             (ed.a != ed.b).then_some(if ed.a == k { ed.b } else { ed.a })
@@ -1816,8 +1816,9 @@ fn trace_one(
     let mut node = start;
     let mut edge = first_edge;
     let mut crossings = 0;
-    // The first junction and the crossed stroke's edge of a split crossing just passed.
-    let mut via: Option<(usize, usize)> = None;
+    // The first junction and the crossed stroke's edge of a split crossing just passed (no
+    // edge across a corner: straight on to the second junction).
+    let mut via: Option<(usize, Option<usize>)> = None;
     // The pixels to step through next (one buffer for every edge of the trace).
     let mut steps: Vec<[i32; 2]> = Vec::new();
     let stop = loop {
@@ -1833,8 +1834,7 @@ fn trace_one(
                 // stroke's edge (not consumed: it stays that stroke's) to the second one's.
                 let c0 = g.nodes[first].centre;
                 push_line_steps(&mut steps, last, [c0[0].round() as i32, c0[1].round() as i32]);
-                // (Across a corner, `e` is none: straight on to the second junction.)
-                if e != usize::MAX {
+                if let Some(e) = e {
                     for q in Branch::of(g, e, first).iter() {
                         let from = *steps.last().unwrap_or(&last);
                         push_line_steps(&mut steps, from, q);
@@ -1917,7 +1917,7 @@ fn trace_one(
                         .angle(s.dev_deg),
                     );
                     }
-                    via = Some((far, if s.corner.is_some() { usize::MAX } else { s.via }));
+                    via = Some((far, s.corner.is_none().then_some(s.via)));
                     node = to;
                     edge = s.leave;
                     continue;
