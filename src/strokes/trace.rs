@@ -1213,6 +1213,21 @@ pub struct SplitCrossing {
 /// the frame's two sides; thinning leaves no skeleton of the 撇 across the corner's inside.
 pub const SPLIT_CORNER_CUT: bool = true;
 
+/// Lists a split crossing from both sides: `ends` holds, for each junction, the junction, its
+/// unpaired branch and the crossed edge leaving it towards the other junction.
+fn push_both(
+    out: &mut Vec<SplitCrossing>,
+    ends: [(usize, usize, usize); 2],
+    dev_deg: f64,
+    gap_px: f64,
+    corner: Option<usize>,
+) {
+    for (i, j) in [(0, 1), (1, 0)] {
+        let ((from, arrive, via), (to, leave, _)) = (ends[i], ends[j]);
+        out.push(SplitCrossing { from, arrive, via, to, leave, dev_deg, gap_px, corner });
+    }
+}
+
 /// The split crossings of the graph ([`SplitCrossing`]), each listed from both sides: for an
 /// edge `via` between two junctions, shorter than [`SPLIT_CROSSING_WIDTHS`] stroke widths and
 /// paired straight through at both ends, with exactly one unpaired branch at each end: those
@@ -1230,6 +1245,21 @@ pub fn split_crossings(
     let unpaired = |n: usize| -> Vec<usize> {
         pairs.get(n).map_or(Vec::new(), |ps| ps.iter().filter(|p| p.1.is_none()).map(|p| p.0).collect())
     };
+    // The one unpaired branch at each of two junctions, neither narrowing into its junction (a
+    // stroke's end touching there, `taper_touch`: it runs on into no other branch, across a
+    // split crossing neither): the two branches, their near directions, their deviation from
+    // straight on (degrees) and whether they run on in line within the pairing's limits.
+    let through = |a: usize, b: usize| {
+        let (&[ea], &[eb]) = (unpaired(a).as_slice(), unpaired(b).as_slice()) else { return None };
+        let tapering = |n: usize, e: usize| tapers.iter().any(|t| t.node == n && t.edges[0] == e);
+        if ea == eb || tapering(a, ea) || tapering(b, eb) {
+            return None;
+        }
+        let ((pa, da), (pb, db)) = (branch_ray(g, ea, a), branch_ray(g, eb, b));
+        let dev_deg = angle_between(da, [-db[0], -db[1]]);
+        let in_line = dev_deg < SPLIT_MAX_DEG && branch_offset(pa, da, pb, db) <= max_offset;
+        Some((ea, eb, [da, db], dev_deg, in_line))
+    };
     let mut out = Vec::new();
     for (via, ed) in g.edges.iter().enumerate() {
         let (a, b) = (ed.a, ed.b);
@@ -1244,39 +1274,12 @@ pub fn split_crossings(
             continue;
         }
         // One stroke ends at each: a junction with two strokes ending on it is another shape.
-        let (&[ea], &[eb]) = (unpaired(a).as_slice(), unpaired(b).as_slice()) else { continue };
-        // A branch narrowing into its junction is a stroke's end touching there
-        // (`taper_touch`): it runs on into no other branch, across a split crossing neither.
-        let tapering = |n: usize, e: usize| tapers.iter().any(|t| t.node == n && t.edges[0] == e);
-        if ea == eb || tapering(a, ea) || tapering(b, eb) {
-            continue;
-        }
-        let ((pa, da), (pb, db)) = (branch_ray(g, ea, a), branch_ray(g, eb, b));
-        let dev_deg = angle_between(da, [-db[0], -db[1]]);
+        let Some((ea, eb, [da, db], dev_deg, in_line)) = through(a, b) else { continue };
         let (ca, cb) = (g.nodes[a].centre, g.nodes[b].centre);
         let chord = [cb[0] - ca[0], cb[1] - ca[1]];
         let gap_limit = split_gap_limit(g.median_radius, [da[0] - db[0], da[1] - db[1]], chord);
-        if gap < gap_limit && dev_deg < SPLIT_MAX_DEG && branch_offset(pa, da, pb, db) <= max_offset {
-            out.push(SplitCrossing {
-                from: a,
-                arrive: ea,
-                via,
-                to: b,
-                leave: eb,
-                dev_deg,
-                gap_px: gap,
-                corner: None,
-            });
-            out.push(SplitCrossing {
-                from: b,
-                arrive: eb,
-                via,
-                to: a,
-                leave: ea,
-                dev_deg,
-                gap_px: gap,
-                corner: None,
-            });
+        if gap < gap_limit && in_line {
+            push_both(&mut out, [(a, ea, via), (b, eb, via)], dev_deg, gap, None);
         }
     }
     // Across a corner: two junctions joined by the two sides of a corner node.
@@ -1301,34 +1304,9 @@ pub fn split_crossings(
         {
             continue;
         }
-        let (&[ea], &[eb]) = (unpaired(a).as_slice(), unpaired(b).as_slice()) else { continue };
-        let tapering = |n: usize, e: usize| tapers.iter().any(|t| t.node == n && t.edges[0] == e);
-        if ea == eb || tapering(a, ea) || tapering(b, eb) {
-            continue;
-        }
-        let ((pa, da), (pb, db)) = (branch_ray(g, ea, a), branch_ray(g, eb, b));
-        let dev_deg = angle_between(da, [-db[0], -db[1]]);
-        if dev_deg < SPLIT_MAX_DEG && branch_offset(pa, da, pb, db) <= max_offset {
-            out.push(SplitCrossing {
-                from: a,
-                arrive: ea,
-                via: e1,
-                to: b,
-                leave: eb,
-                dev_deg,
-                gap_px: gap,
-                corner: Some(k),
-            });
-            out.push(SplitCrossing {
-                from: b,
-                arrive: eb,
-                via: e2,
-                to: a,
-                leave: ea,
-                dev_deg,
-                gap_px: gap,
-                corner: Some(k),
-            });
+        let Some((ea, eb, _, dev_deg, in_line)) = through(a, b) else { continue };
+        if in_line {
+            push_both(&mut out, [(a, ea, e1), (b, eb, e2)], dev_deg, gap, Some(k));
         }
     }
     out
