@@ -529,7 +529,7 @@ fn golden_lian_pie_through_the_merged_crossing() {
 fn golden_wei_pie_cuts_the_kou_corner() {
     // 硙's 石: the 撇 cuts 口's top-left corner, so thinning leaves it two T-junctions, one on
     // 口's 横 and one on its 竖, joined only round the corner node; the split crossing runs
-    // straight across the corner (trace::SPLIT_CORNER_CUT): one 撇, all 11 strokes found.
+    // straight across the corner (trace::split_crossings, `split_crossing_corner`): one 撇, all 11 strokes found.
     assert_strokes_found('硙', 11);
     let (_, ex) = extracted('硙', 0);
     assert!(ex.decisions.iter().any(|d| d.rule == "split_crossing_corner"), "硙: no split_crossing_corner");

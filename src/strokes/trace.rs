@@ -1203,15 +1203,10 @@ pub struct SplitCrossing {
     pub gap_px: f64,
     /// The corner between the two junctions when the crossed strokes turn there (`via` runs
     /// from `from` to it; a second edge on to `to`): a 撇 cutting a frame's top-left corner
-    /// ([`SPLIT_CORNER_CUT`]); the trace runs straight from one junction to the other.
+    /// (者's 日 under 耂: thinning leaves no skeleton of the 撇 across the corner's inside); the
+    /// trace runs straight from one junction to the other.
     pub corner: Option<usize>,
 }
-
-/// Whether a split crossing may run across a frame's corner ([`split_crossings`]): a 撇
-/// cutting the top-left corner of 日 under 耂 (者 诸 都 暑) arrives on the frame's 横 and leaves
-/// from its 竖 a few px below the corner, two T-junctions joined through the corner node by
-/// the frame's two sides; thinning leaves no skeleton of the 撇 across the corner's inside.
-pub const SPLIT_CORNER_CUT: bool = true;
 
 /// Lists a split crossing from both sides: `ends` holds, for each junction, the junction, its
 /// unpaired branch and the crossed edge leaving it towards the other junction.
@@ -1282,9 +1277,10 @@ pub fn split_crossings(
             push_both(&mut out, [(a, ea, via), (b, eb, via)], dev_deg, gap, None);
         }
     }
-    // Across a corner: two junctions joined by the two sides of a corner node.
+    // Across a corner: two junctions joined by the two sides of a corner node (a 撇 cutting the
+    // top-left corner of 日 under 耂 arrives on its 横 and leaves from its 竖 a few px below).
     for (k, nd) in g.nodes.iter().enumerate() {
-        if !SPLIT_CORNER_CUT || nd.kind != NodeKind::Corner {
+        if nd.kind != NodeKind::Corner {
             continue;
         }
         let mut alive = nd.edges.iter().copied().filter(|&e| g.edges[e].alive);
