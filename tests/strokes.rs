@@ -30,9 +30,23 @@ fn extracted(ch: char, weight_px: i32) -> (RefChar, Extraction) {
 /// Extracts a fixture character rendered at 256 px and scores it against its medians.
 fn golden(ch: char) -> (usize, scribe::strokes::score::CharScore) {
     let (rc, ex) = extracted(ch, 0);
+    (rc.medians.len(), scored(&rc, &ex))
+}
+
+/// Scores an extraction of `rc` rendered at 256 px against its medians.
+fn scored(rc: &RefChar, ex: &Extraction) -> scribe::strokes::score::CharScore {
     let pred: Vec<Vec<[f64; 2]>> = ex.strokes.iter().map(|s| s.points_px.clone()).collect();
-    let s = score_char(&pred, &rc.medians_px(256), 12.8);
-    (rc.medians.len(), s)
+    score_char(&pred, &rc.medians_px(256), 12.8)
+}
+
+/// `ch` as drawn logs `rule` and has all its `n` strokes found and matched (one extraction,
+/// returned for further checks).
+fn assert_fired_and_matched(ch: char, rule: &str, n: usize) -> Extraction {
+    let (rc, ex) = extracted(ch, 0);
+    assert!(ex.decisions.iter().any(|d| d.rule == rule), "{ch}: no {rule}");
+    let s = scored(&rc, &ex);
+    assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch}: {s:?}");
+    ex
 }
 
 /// All `n` strokes of `ch` found, matched and directed right (the order is not asserted).
@@ -273,10 +287,7 @@ fn ding_kong_the_heng_gou_takes_its_hook_past_the_pressed_corner_knob() {
     // The 横 takes the hook and the knob is no stroke (connect::heng_gou::KNOB_MAX_RATIO): 8 strokes
     // each, all matched (9 with the hook a stroke of its own).
     for ch in ['定', '空'] {
-        let (rc, ex) = extracted(ch, 0);
-        assert!(ex.decisions.iter().any(|d| d.rule == "heng_gou_knob"), "{ch}: no heng_gou_knob");
-        let (gt, s) = golden(ch);
-        assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (8, 8, 8, 8), "{ch}: {s:?}");
+        assert_fired_and_matched(ch, "heng_gou_knob", 8);
     }
 }
 
@@ -287,10 +298,7 @@ fn qu_light_shu_zhe_corner_of_ma_turns_down_again() {
     // behind it), but the 横 runs on past the 横折's foot and turns down again, which a box's
     // bottom does not (connect::ZHE_ZHE_MIN_DROP_RADII): one stroke, 7 in all, all matched (8
     // with the 竖 a stroke of its own).
-    let (rc, ex) = extracted('驱', 0);
-    assert!(ex.decisions.iter().any(|d| d.rule == "zhe_zhe_corner"), "驱: no zhe_zhe_corner");
-    let (gt, s) = golden('驱');
-    assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (7, 7, 7, 7), "驱: {s:?}");
+    assert_fired_and_matched('驱', "zhe_zhe_corner", 7);
 }
 
 #[test]
@@ -301,17 +309,11 @@ fn jiu_the_pie_on_niao_s_top_left_corner_is_a_stroke_of_its_own() {
     // 20° (trace::PIE_ON_CORNER_MIN_TURN_DEG), and the connection joins the 撇 with neither
     // the 竖 nor the 横 (connect::pie_onto_frame_corner): 7 strokes, all matched (6 with the 撇
     // run on into the 竖, or turned into the 横 as a 撇折).
-    let (rc, ex) = extracted('鸠', 0);
-    assert!(
-        ex.decisions.iter().any(|d| d.rule == "no_join_pie_on_frame_corner"),
-        "鸠: no no_join_pie_on_frame_corner"
-    );
+    let ex = assert_fired_and_matched('鸠', "no_join_pie_on_frame_corner", 7);
     assert!(
         ex.decisions.iter().any(|d| d.rule == "pie_then_down_pair" && d.angle_deg.is_some_and(|a| a < 35.0)),
         "鸠: no pie_then_down_pair under the usual 35°"
     );
-    let (gt, s) = golden('鸠');
-    assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (7, 7, 7, 7), "鸠: {s:?}");
 }
 
 #[test]
@@ -321,10 +323,7 @@ fn wan_the_heng_gou_knob_folding_back_from_the_hook_tip_is_no_stroke() {
     // there (about 178°) into the knob, up and on to the right to a free tip. The knob's two
     // pieces are the corner, not strokes (connect::heng_gou::FOLD_MAX_DEG): 7 strokes, all matched (9
     // with the knob's two pieces strokes of their own).
-    let (rc, ex) = extracted('完', 0);
-    assert!(ex.decisions.iter().any(|d| d.rule == "heng_gou_fold"), "完: no heng_gou_fold");
-    let (gt, s) = golden('完');
-    assert_eq!((gt, rc.medians.len(), s.n_pred, s.matched), (7, 7, 7, 7), "完: {s:?}");
+    assert_fired_and_matched('完', "heng_gou_fold", 7);
 }
 
 #[test]
