@@ -241,6 +241,32 @@ fn le_ji_thick_a_corner_knob_does_not_turn_the_heng_of_a_heng_zhe() {
 }
 
 #[test]
+fn ci_thin_a_corner_knob_does_not_turn_the_heng_of_a_heng_zhe() {
+    // 呲 1 px thinner: both ends of 口's rising top 横 lose the same px, so the ratio of its
+    // end widths grows and it reads as a flat diagonal written from its thicker end at the
+    // pressed 横折 corner (connect::THICK_END_RATIO), against the 竖 that leaves the corner
+    // downwards: kept apart, ten strokes. Such a flat piece is read by its shape at a corner on
+    // any ink (`corner_knob_direction`, once thick ink only): nine.
+    let (rc, ex) = extracted('呲', -1);
+    assert!(
+        ex.decisions.iter().any(|d| d.rule == "corner_knob_direction"),
+        "呲 -1 px: no corner_knob_direction"
+    );
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (9, 9), "呲 -1 px");
+}
+
+#[test]
+fn zhu_a_long_heng_wider_at_its_corner_keeps_its_direction() {
+    // 燭 as drawn: a long flat piece (119 px) is wider at the corner it ends in, as drawn,
+    // not from a corner's knob; it is not re-read by its shape off thick ink
+    // (connect::CORNER_KNOB_MAX_LEN_PX): seventeen strokes (sixteen, two of them joined as one,
+    // without the limit).
+    let (rc, ex) = extracted('燭', 0);
+    assert!(!ex.decisions.iter().any(|d| d.rule == "corner_knob_direction"), "燭: corner_knob_direction");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (17, 17), "燭");
+}
+
+#[test]
 fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
     // 蓴 1 px thicker: the wider ink rounds the crossing of 專's 点 over its 提's tip and bends
     // the 点's two halves to 136° (151° as drawn), under the 140° asked of clean ink; on thick

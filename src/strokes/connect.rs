@@ -567,18 +567,13 @@ pub fn connect(
             rule.is_none_or(|(fw, _)| fw)
         })
         .collect();
-    // On thick ink, which pieces were read from a thick end ([`PieceRule::FlatThickEnd`]) and
-    // which way they run read by their shape alone (`corner_knob_direction`).
+    // Which pieces were read from a thick end ([`PieceRule::FlatThickEnd`]) and which way they
+    // run read by their shape alone (`corner_knob_direction`).
     let plain: Vec<Option<bool>> = basics
         .iter()
-        .map(|b| {
-            if !g.thick_ink {
-                return None;
-            }
-            match piece_rule(b, false, false, pad) {
-                Some((_, PieceRule::FlatThickEnd)) => piece_rule_plain(b),
-                _ => None,
-            }
+        .map(|b| match piece_rule(b, false, false, pad) {
+            Some((_, PieceRule::FlatThickEnd)) => piece_rule_plain(b),
+            _ => None,
         })
         .collect();
     let mut parent: Vec<usize> = (0..basics.len()).collect();
@@ -754,10 +749,13 @@ pub fn connect(
                 }
             }
         }
-        // Thick ink bulges a 折's corner: a flat diagonal piece that reads as starting at the
-        // corner because its end there is the thicker may only carry the corner's knob (口's
-        // rising top 横 read from its right end, 叻 窑 at +2 px). At a corner, such a piece is
-        // read by its shape alone if that lets the two pieces run on as one stroke.
+        // A 折's corner is pressed: a flat diagonal piece that reads as starting at the corner
+        // because its end there is the thicker may only carry the corner's knob (口's rising top
+        // 横 read from its right end: 叻 窑 at +2 px, where the pressed ink bulges, and 呲 咻 喧
+        // 1 px thinner, where both ends lose the same px and their width ratio grows past
+        // THICK_END_RATIO). At a corner, such a piece is read by its shape alone if that lets
+        // the two pieces run on as one stroke. Read on thick ink only (session 21), it left the
+        // thinner rows' corners apart.
         if !natural_ok && !hook && g.nodes[n].kind == NodeKind::Corner {
             let thick_at_joint = |r: EndRef| plain[r.basic].is_some() && natural[r.basic] != r.last;
             let (pa, pb) = (
@@ -781,7 +779,10 @@ pub fn connect(
                     .zip(p.last())
                     .is_some_and(|(s, e)| (e[1] - s[1]).abs() <= CORNER_KNOB_MAX_SLOPE * (e[0] - s[0]).abs())
             };
-            let reread_first = thick_at_joint(first) && !thick_at_joint(second) && flat;
+            // ... and, off thick ink, is short enough for its end quarter to be the knob's
+            // (a long 横 wider at its end is drawn so: 燭 蠹).
+            let short = g.thick_ink || basics[first.basic].length <= CORNER_KNOB_MAX_LEN_PX;
+            let reread_first = thick_at_joint(first) && !thick_at_joint(second) && flat && short;
             if (pa != na || pb != nb) && (ab || ba) && reread_first && down {
                 let (fb, sb) = (first.basic, second.basic);
                 let wf = &basics[fb].width_px;
@@ -793,7 +794,7 @@ pub fn connect(
                         "corner_knob_direction",
                         vec![format!("B{}", a.basic), format!("B{}", b.basic)],
                         lazy_text!(
-                            "B{} and B{} meet at corner N{n} (turn {turn:.0}°) and B{} reads as starting there from its thicker end ({:.1} against {:.1} px wide as drawn, {:.0} px long; B{} {:.0} px), but the ink is thick and a 折's corner bulges: read by its shape, the two run on as one stroke",
+                            "B{} and B{} meet at corner N{n} (turn {turn:.0}°) and B{} reads as starting there from its thicker end ({:.1} against {:.1} px wide as drawn, {:.0} px long; B{} {:.0} px), but a 折's corner is pressed wider than the 横 running into it: read by its shape, the two run on as one stroke",
                             a.basic, b.basic, fb, wj, wt, lf, sb, ls
                         ),
                     )
@@ -1558,15 +1559,23 @@ fn piece_rule_plain(b: &BasicStroke) -> Option<bool> {
     Some(piece_direction(first, last, 1.0, 1.0).0)
 }
 
-/// How steeply the second piece of a thick-ink corner must leave it downwards to take a flat
+/// How steeply the second piece of a 折's corner must leave it downwards to take a flat
 /// piece read from its thick end at the corner as the 横 running into it
 /// (`corner_knob_direction`): |dy| / |dx| of its chord (0.5: about 27° below the horizontal).
 const CORNER_KNOB_MIN_DOWN: f64 = 0.5;
 
-/// Steepest flat piece (|dy| / |dx| of its chord, about 20°) that a thick-ink corner re-reads as a
+/// Steepest flat piece (|dy| / |dx| of its chord, about 20°) that a 折's corner re-reads as a
 /// 横 running into it (`corner_knob_direction`): a 横 rises less, a 提 or a flat 撇 (which
 /// does start at its thick end) more.
 const CORNER_KNOB_MAX_SLOPE: f64 = 0.36;
+
+/// Longest flat piece, work px (of the 256 px work image), that a 折's corner re-reads as a 横
+/// running into it off thick ink (`corner_knob_direction`): the knob's press spans a few radii,
+/// so the end quarter of a longer piece measures the stroke's own shape, not the corner's (the
+/// re-read pieces of the unseen characters' gains as drawn and 1 or 2 px thinner are 22–76 px
+/// long; the losses as drawn 燭 蠹 119 and 126 px). Thick ink, where the whole corner bulges,
+/// has no such limit (session 21's rule).
+const CORNER_KNOB_MAX_LEN_PX: f64 = 100.0;
 
 /// A short name of a [`PieceRule`] for the decision log.
 fn rule_name(r: PieceRule) -> &'static str {
