@@ -241,6 +241,22 @@ fn le_ji_thick_a_corner_knob_does_not_turn_the_heng_of_a_heng_zhe() {
 }
 
 #[test]
+fn kan_mo_thick_a_pie_crossing_a_frame_corner_runs_on_through_it() {
+    // 砍 2 px and 磨 1 px thicker (fixtures from the npm data, outside the 801): 石's 撇 crosses
+    // 口's top-left corner and the thicker pen merges its two crossings into one junction of
+    // four branches, where the 撇's upper part runs closer in line with 口's 竖 than with its own
+    // lower part, and the lower part with 口's 横. The corner is read as crossed
+    // (trace::corner_crossing): the 撇 runs on through, 口's 竖 and 横折 start there, 9 and 16
+    // strokes all matched (8 and 15 without).
+    for (ch, w, n) in [('砍', 2, 9), ('磨', 1, 16)] {
+        let (rc, ex) = extracted(ch, w);
+        assert!(ex.decisions.iter().any(|d| d.rule == "corner_crossing"), "{ch} +{w} px: no corner_crossing");
+        let s = scored(&rc, &ex);
+        assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch} +{w} px: {s:?}");
+    }
+}
+
+#[test]
 fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
     // 蓴 1 px thicker: the wider ink rounds the crossing of 專's 点 over its 提's tip and bends
     // the 点's two halves to 136° (151° as drawn), under the 140° asked of clean ink; on thick

@@ -653,6 +653,93 @@ fn pie_then_down_pair_over(da: [f64; 2], db: [f64; 2], dev: f64, min_dev: f64) -
 /// ([`knob_branch_reaches`]): a shorter one is ink the 撇 shares (石's 撇 over 口's corner).
 pub const PIE_ON_CORNER_MIN_TURN_DEG: f64 = 20.0;
 
+/// On thick ink ([`SkeletonGraph::thick_ink`]) a 撇 crossing a frame's top-left corner (石's 撇
+/// over 口's corner, 砍 砧 碎) meets the frame's 竖 and 横 in one junction of this many branches:
+/// the thicker pen merges the 撇's crossing of the 竖's top and its crossing of the 横's start.
+/// The 撇's upper part then runs closer in line with the 竖 below than with its own lower part
+/// (22° against 34° in 砍 at +2 px), and its lower part with the 横 (26°): both wrong pairs
+/// ([`corner_crossing`]).
+pub const CORNER_CROSS_BRANCHES: usize = 4;
+
+/// The 撇's lower part at a crossed frame corner ([`corner_crossing`]) leaves the junction down
+/// to the left at least this many degrees below the horizontal (a 横's left half runs flatter).
+pub const CORNER_CROSS_PIE_MIN_DEG: f64 = 20.0;
+
+/// A frame corner a 撇 crosses, found by [`corner_crossing`]: junction, and the edges of the
+/// 撇's upper part, the frame's 竖, the 撇's lower part and the frame's 横.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CornerCrossing {
+    /// Junction node.
+    pub node: usize,
+    /// Edges: the 撇's upper part, the 竖 below, the 撇's lower part, the 横 to the right.
+    pub edges: [usize; 4],
+    /// The same four as indices into the junction's branches.
+    index: [usize; 4],
+    /// The 撇's two parts as indices into the junction's branches.
+    lower_index: [usize; 2],
+    /// Deviation from straight on of the 撇's upper part and the 竖, degrees.
+    pub down_dev_deg: f64,
+    /// Deviation from straight on of the 撇's lower part and the 横, degrees.
+    pub flat_dev_deg: f64,
+}
+
+/// Whether the four branches `br` of junction `n` (near rays `rays`, far lines `far`; work px,
+/// y down) are a 撇 crossing a frame's top-left corner ([`CORNER_CROSS_BRANCHES`]): one leaves
+/// upwards (the 撇's upper part), one downwards within [`ENTRY_MAX_TILT_DEG`] of vertical and
+/// reaching past the near window ([`knob_branch_reaches`]: the frame's 竖), one down to the
+/// left at least [`CORNER_CROSS_PIE_MIN_DEG`] below the horizontal and further from vertical
+/// (the 撇's lower part) and one flat to the right ([`flat_right`]: the frame's 横), and the
+/// upper part turns into the 竖 by at least [`PIE_ON_CORNER_MIN_TURN_DEG`] (a 竖 crossing runs
+/// straighter), and the lower part into the 横 likewise (a 提 crossing a 竖 runs straighter).
+/// Then the 撇's parts are the pair, and the 竖 and the 横 start there: the caller keeps the
+/// other two pairs apart.
+fn corner_crossing(
+    rays: &[([f64; 2], [f64; 2])],
+    far: &[Option<[f64; 2]>],
+    n: usize,
+    br: &[usize],
+) -> Option<CornerCrossing> {
+    if rays.len() != CORNER_CROSS_BRANCHES {
+        return None;
+    }
+    let d: Vec<[f64; 2]> = rays.iter().map(|r| r.1).collect();
+    if d.iter().any(|v| !v[0].hypot(v[1]).is_normal()) {
+        return None;
+    }
+    let tilt = |v: [f64; 2]| v[0].abs().atan2(v[1].abs()).to_degrees();
+    let below = |v: [f64; 2]| v[1].atan2(-v[0]).to_degrees();
+    let one = |f: &dyn Fn(usize) -> bool| {
+        let m: Vec<usize> = (0..d.len()).filter(|&x| f(x)).collect();
+        (m.len() == 1).then(|| m[0])
+    };
+    let r = one(&|x| flat_right(d[x]))?;
+    let dn = one(&|x| x != r && d[x][1] > 0.0 && tilt(d[x]) <= ENTRY_MAX_TILT_DEG)?;
+    let l = one(&|x| {
+        x != r
+            && x != dn
+            && d[x][0] < 0.0
+            && d[x][1] > 0.0
+            && tilt(d[x]) > ENTRY_MAX_TILT_DEG
+            && below(d[x]) >= CORNER_CROSS_PIE_MIN_DEG
+    })?;
+    let u = (0..d.len()).find(|&x| x != r && x != dn && x != l)?;
+    if d[u][1] >= 0.0 || !knob_branch_reaches(far[dn]) {
+        return None;
+    }
+    let dev = |a: usize, b: usize| angle_between(d[a], [-d[b][0], -d[b][1]]);
+    let (down_dev_deg, flat_dev_deg) = (dev(u, dn), dev(l, r));
+    (down_dev_deg >= PIE_ON_CORNER_MIN_TURN_DEG && flat_dev_deg >= PIE_ON_CORNER_MIN_TURN_DEG).then_some(
+        CornerCrossing {
+            node: n,
+            edges: [br[u], br[dn], br[l], br[r]],
+            index: [u, dn, l, r],
+            lower_index: [u, l],
+            down_dev_deg,
+            flat_dev_deg,
+        },
+    )
+}
+
 /// Two branches whose near rays pass too far apart but which may pair as their far lines run
 /// in line ([`far_in_line`]): junction, the two edges, the near offset (work px) and the far
 /// lines' deviation from straight on (degrees).
@@ -850,6 +937,8 @@ pub struct Pairing {
     pub tapers: Vec<TaperTouch>,
     /// Pairs whose near rays pass too far apart, allowed as their far lines run in line.
     pub far_lines: Vec<FarInLine>,
+    /// Frame corners a 撇 crosses on thick ink ([`corner_crossing`]).
+    pub crossings: Vec<CornerCrossing>,
 }
 
 /// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, those it made
@@ -870,6 +959,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut pie_downs = Vec::new();
     let mut tapers = Vec::new();
     let mut far_lines = Vec::new();
+    let mut crossings = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -1026,6 +1116,19 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
             (dev, rank) = without_tapered(&dev, &rank, &held);
             tapers.extend(held.iter().map(|h| TaperTouch { edges: [br[h.edges[0]], br[h.edges[1]]], ..*h }));
         }
+        if g.thick_ink
+            && k == CORNER_CROSS_BRANCHES
+            && let Some(c) = corner_crossing(&rays, &far, n, &br)
+            && dev[c.lower_index[0]][c.lower_index[1]] < max_dev
+        {
+            for (a, b) in [(c.index[0], c.index[1]), (c.index[2], c.index[3])] {
+                for m in [&mut dev, &mut rank] {
+                    m[a][b] = f64::INFINITY;
+                    m[b][a] = f64::INFINITY;
+                }
+            }
+            crossings.push(c);
+        }
         let mate = straightest_pairs(&dev, &rank, max_dev);
         if k == OUTER_PAIR_BRANCHES {
             let near_mate = straightest_pairs(&dev, &dev, max_dev);
@@ -1042,7 +1145,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines }
+    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines, crossings }
 }
 
 /// The deviations `dev` and ranks `rank` of a junction's pairs with the `held` pairs (a tapering
@@ -1374,8 +1477,9 @@ pub struct BasicStroke {
 /// of turning strokes ([`CornerFoot`]), which are left out.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines } =
+    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines, crossings } =
         pairing(g, dist);
+    log_crossings(g, &crossings, t, log);
     log_far_lines(g, &far_lines, t, log);
     log_knobs(g, &knobs, t, log);
     log_tapers(g, &tapers, t, log);
@@ -1606,6 +1710,26 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
                 },
             )
             .angle(b.bend_deg),
+        );
+    }
+}
+
+/// Records every frame corner a 撇 crosses on thick ink.
+fn log_crossings(g: &SkeletonGraph, crossings: &[CornerCrossing], t: &Similarity, log: &mut Vec<Decision>) {
+    for c in crossings {
+        let (node, down, flat) = (c.node, c.down_dev_deg, c.flat_dev_deg);
+        let [u, d, l, r] = c.edges;
+        log.push(
+            junction_decision(
+                g,
+                c.node,
+                t,
+                "corner_crossing",
+                lazy_text!(
+                    "junction N{node} (thick ink): a 撇 crosses a frame's top-left corner: its upper part E{u} and lower part E{l} are one stroke, the 竖 E{d} below ({down:.0}° off straight from E{u}) and the 横 E{r} to the right ({flat:.0}° off straight from E{l}) start there"
+                ),
+            )
+            .angle(c.down_dev_deg),
         );
     }
 }
