@@ -241,6 +241,24 @@ fn le_ji_thick_a_corner_knob_does_not_turn_the_heng_of_a_heng_zhe() {
 }
 
 #[test]
+fn hao_zi_thick_zi_s_shu_gou_under_its_heng_pie_runs_through_the_heng() {
+    // 好 2 px and 籽 1 px thicker (fixtures from the npm data, outside the 801): 子's 竖钩 starts
+    // under its 横撇's end and crosses the 横, and the thicker pen presses it 1.3–1.4 px wider
+    // below the 横 than above, an entry knob by its widths and bend. Its upper branch starts
+    // where the 撇 arrives from the upper right (trace::head_under_pie): no knob there, the
+    // 竖钩 is one stroke, 6 and 9 strokes all matched (7 and 10 with the 竖钩 cut).
+    for (ch, w, n) in [('好', 2, 6), ('籽', 1, 9)] {
+        let (rc, ex) = extracted(ch, w);
+        assert!(
+            ex.decisions.iter().any(|d| d.rule == "knob_head_under_pie"),
+            "{ch} +{w} px: no knob_head_under_pie"
+        );
+        let s = scored(&rc, &ex);
+        assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch} +{w} px: {s:?}");
+    }
+}
+
+#[test]
 fn kan_mo_thick_a_pie_crossing_a_frame_corner_runs_on_through_it() {
     // 砍 2 px and 磨 1 px thicker (fixtures from the npm data, outside the 801): 石's 撇 crosses
     // 口's top-left corner and the thicker pen merges its two crossings into one junction of

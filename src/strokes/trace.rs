@@ -653,6 +653,55 @@ fn pie_then_down_pair_over(da: [f64; 2], db: [f64; 2], dev: f64, min_dev: f64) -
 /// ([`knob_branch_reaches`]): a shorter one is ink the 撇 shares (石's 撇 over 口's corner).
 pub const PIE_ON_CORNER_MIN_TURN_DEG: f64 = 20.0;
 
+/// On thick ink ([`SkeletonGraph::thick_ink`]) the upper branch of an entry knob
+/// ([`entry_knob`]) that starts at a node where another branch leaves up to the right between
+/// this many degrees above the horizontal ...
+pub const HEAD_PIE_MIN_DEG: f64 = 20.0;
+
+/// ... and this many (a 撇 arriving from the upper right and ending there) is a stroke starting
+/// under the 撇's end, not one ending on the junction below: 子's 竖钩 starts under its 横撇's
+/// 撇 and crosses the 横 (好 孕 孟 籽), where the thicker pen presses the 竖钩 wider below the 横
+/// than above it (1.2–1.4 px at +2 px, bending 10–21°). The knob is not read there.
+pub const HEAD_PIE_MAX_DEG: f64 = 70.0;
+
+/// An entry knob [`junction_pairs`] did not read on thick ink ([`head_under_pie`]): junction,
+/// the upper and lower branch's edges, the node where the upper one starts, the 撇's direction
+/// there (degrees above the horizontal) and how much wider the lower branch is (work px).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadUnderPie {
+    /// Junction node.
+    pub node: usize,
+    /// Edge of the branch above.
+    pub upper: usize,
+    /// Edge of the branch below.
+    pub lower: usize,
+    /// The upper branch's other node, where the 撇 ends.
+    pub head: usize,
+    /// The 撇's direction leaving that node, degrees above the horizontal.
+    pub pie_deg: f64,
+    /// Near half width of the lower branch minus the upper's, work px.
+    pub wider_px: f64,
+}
+
+/// The upper branch `e` of an entry knob at junction `n`, if its other node is a junction or a
+/// corner where another branch leaves up to the right within [`HEAD_PIE_MIN_DEG`] to
+/// [`HEAD_PIE_MAX_DEG`] above the horizontal: that node and the branch's direction (degrees).
+pub fn head_under_pie(g: &SkeletonGraph, e: usize, n: usize) -> Option<(usize, f64)> {
+    let edge = &g.edges[e];
+    let m = if edge.a == n { edge.b } else { edge.a };
+    let node = g.nodes.get(m)?;
+    if m == n || !node.alive || !matches!(node.kind, NodeKind::Junction | NodeKind::Corner) {
+        return None;
+    }
+    node.edges.iter().filter(|&&o| o != e && g.edges[o].alive && g.edges[o].a != g.edges[o].b).find_map(
+        |&o| {
+            let d = branch_dir(g, o, m);
+            let up = (-d[1]).atan2(d[0]).to_degrees();
+            (d[0] > 0.0 && (HEAD_PIE_MIN_DEG..=HEAD_PIE_MAX_DEG).contains(&up)).then_some((m, up))
+        },
+    )
+}
+
 /// On thick ink ([`SkeletonGraph::thick_ink`]) a 撇 crossing a frame's top-left corner (石's 撇
 /// over 口's corner, 砍 砧 碎) meets the frame's 竖 and 横 in one junction of this many branches:
 /// the thicker pen merges the 撇's crossing of the 竖's top and its crossing of the 横's start.
@@ -939,6 +988,9 @@ pub struct Pairing {
     pub far_lines: Vec<FarInLine>,
     /// Frame corners a 撇 crosses on thick ink ([`corner_crossing`]).
     pub crossings: Vec<CornerCrossing>,
+    /// Entry knobs not read on thick ink: the upper branch starts under a 撇's end
+    /// ([`head_under_pie`]).
+    pub pie_heads: Vec<HeadUnderPie>,
 }
 
 /// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, those it made
@@ -960,6 +1012,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut tapers = Vec::new();
     let mut far_lines = Vec::new();
     let mut crossings = Vec::new();
+    let mut pie_heads = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -1040,6 +1093,13 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                         shared.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px });
                         None
                     }
+                    Some(wider_px) if g.thick_ink => match head_under_pie(g, upper, n) {
+                        Some((head, pie_deg)) => {
+                            pie_heads.push(HeadUnderPie { node: n, upper, lower, head, pie_deg, wider_px });
+                            None
+                        }
+                        None => Some(wider_px),
+                    },
                     other => other,
                 };
                 let bend = match (far[i], far[j]) {
@@ -1145,7 +1205,19 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines, crossings }
+    Pairing {
+        pairs: out,
+        knobs,
+        shared,
+        bends,
+        outers,
+        feet,
+        pie_downs,
+        tapers,
+        far_lines,
+        crossings,
+        pie_heads,
+    }
 }
 
 /// The deviations `dev` and ranks `rank` of a junction's pairs with the `held` pairs (a tapering
@@ -1477,9 +1549,21 @@ pub struct BasicStroke {
 /// of turning strokes ([`CornerFoot`]), which are left out.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines, crossings } =
-        pairing(g, dist);
+    let Pairing {
+        pairs,
+        knobs,
+        shared,
+        bends,
+        outers,
+        feet,
+        pie_downs,
+        tapers,
+        far_lines,
+        crossings,
+        pie_heads,
+    } = pairing(g, dist);
     log_crossings(g, &crossings, t, log);
+    log_pie_heads(g, &pie_heads, t, log);
     log_far_lines(g, &far_lines, t, log);
     log_knobs(g, &knobs, t, log);
     log_tapers(g, &tapers, t, log);
@@ -1710,6 +1794,26 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
                 },
             )
             .angle(b.bend_deg),
+        );
+    }
+}
+
+/// Records every entry knob not read on thick ink as the upper branch starts under a 撇's end.
+fn log_pie_heads(g: &SkeletonGraph, heads: &[HeadUnderPie], t: &Similarity, log: &mut Vec<Decision>) {
+    for h in heads {
+        let (node, head, pie, wider, u, l) =
+            (h.node, h.head, h.pie_deg, h.wider_px * t.scale, h.upper, h.lower);
+        log.push(
+            junction_decision(
+                g,
+                h.node,
+                t,
+                "knob_head_under_pie",
+                lazy_text!(
+                    "junction N{node} (thick ink): the branch below E{l} is {wider:.1} px wider than the one above E{u}, but E{u} starts at N{head} where a 撇 arrives from the upper right ({pie:.0}° above the horizontal): a stroke starting under the 撇's end (子's 竖钩 under its 横撇), not one ending here; no entry knob, paired as any other"
+                ),
+            )
+            .angle(h.pie_deg),
         );
     }
 }
