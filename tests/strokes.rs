@@ -267,6 +267,40 @@ fn zhu_a_long_heng_wider_at_its_corner_keeps_its_direction() {
 }
 
 #[test]
+fn hao_zi_thick_zi_s_shu_gou_under_its_heng_pie_runs_through_the_heng() {
+    // 好 2 px and 籽 1 px thicker (fixtures from the npm data, outside the 801): 子's 竖钩 starts
+    // under its 横撇's end and crosses the 横, and the thicker pen presses it 1.3–1.4 px wider
+    // below the 横 than above, an entry knob by its widths and bend. Its upper branch starts
+    // where the 撇 arrives from the upper right (trace::head_under_pie): no knob there, the
+    // 竖钩 is one stroke, 6 and 9 strokes all matched (7 and 10 with the 竖钩 cut).
+    for (ch, w, n) in [('好', 2, 6), ('籽', 1, 9)] {
+        let (rc, ex) = extracted(ch, w);
+        assert!(
+            ex.decisions.iter().any(|d| d.rule == "knob_head_under_pie"),
+            "{ch} +{w} px: no knob_head_under_pie"
+        );
+        let s = scored(&rc, &ex);
+        assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch} +{w} px: {s:?}");
+    }
+}
+
+#[test]
+fn kan_mo_thick_a_pie_crossing_a_frame_corner_runs_on_through_it() {
+    // 砍 2 px and 磨 1 px thicker (fixtures from the npm data, outside the 801): 石's 撇 crosses
+    // 口's top-left corner and the thicker pen merges its two crossings into one junction of
+    // four branches, where the 撇's upper part runs closer in line with 口's 竖 than with its own
+    // lower part, and the lower part with 口's 横. The corner is read as crossed
+    // (trace::corner_crossing): the 撇 runs on through, 口's 竖 and 横折 start there, 9 and 16
+    // strokes all matched (8 and 15 without).
+    for (ch, w, n) in [('砍', 2, 9), ('磨', 1, 16)] {
+        let (rc, ex) = extracted(ch, w);
+        assert!(ex.decisions.iter().any(|d| d.rule == "corner_crossing"), "{ch} +{w} px: no corner_crossing");
+        let s = scored(&rc, &ex);
+        assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch} +{w} px: {s:?}");
+    }
+}
+
+#[test]
 fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
     // 蓴 1 px thicker: the wider ink rounds the crossing of 專's 点 over its 提's tip and bends
     // the 点's two halves to 136° (151° as drawn), under the 140° asked of clean ink; on thick

@@ -653,6 +653,142 @@ fn pie_then_down_pair_over(da: [f64; 2], db: [f64; 2], dev: f64, min_dev: f64) -
 /// ([`knob_branch_reaches`]): a shorter one is ink the 撇 shares (石's 撇 over 口's corner).
 pub const PIE_ON_CORNER_MIN_TURN_DEG: f64 = 20.0;
 
+/// On thick ink ([`SkeletonGraph::thick_ink`]) the upper branch of an entry knob
+/// ([`entry_knob`]) that starts at a node where another branch leaves up to the right between
+/// this many degrees above the horizontal ...
+pub const HEAD_PIE_MIN_DEG: f64 = 20.0;
+
+/// ... and this many (a 撇 arriving from the upper right and ending there) is a stroke starting
+/// under the 撇's end, not one ending on the junction below: 子's 竖钩 starts under its 横撇's
+/// 撇 and crosses the 横 (好 孕 孟 籽), where the thicker pen presses the 竖钩 wider below the 横
+/// than above it (1.2–1.4 px at +2 px, bending 10–21°). The knob is not read there.
+pub const HEAD_PIE_MAX_DEG: f64 = 70.0;
+
+/// An entry knob [`junction_pairs`] did not read on thick ink ([`head_under_pie`]): junction,
+/// the upper and lower branch's edges, the node where the upper one starts, the 撇's direction
+/// there (degrees above the horizontal) and how much wider the lower branch is (work px).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadUnderPie {
+    /// Junction node.
+    pub node: usize,
+    /// Edge of the branch above.
+    pub upper: usize,
+    /// Edge of the branch below.
+    pub lower: usize,
+    /// The upper branch's other node, where the 撇 ends.
+    pub head: usize,
+    /// The 撇's direction leaving that node, degrees above the horizontal.
+    pub pie_deg: f64,
+    /// Near half width of the lower branch minus the upper's, work px.
+    pub wider_px: f64,
+}
+
+/// The upper branch `e` of an entry knob at junction `n`, if its other node is a junction or a
+/// corner where another branch leaves up to the right within [`HEAD_PIE_MIN_DEG`] to
+/// [`HEAD_PIE_MAX_DEG`] above the horizontal: that node and the branch's direction (degrees).
+pub fn head_under_pie(g: &SkeletonGraph, e: usize, n: usize) -> Option<(usize, f64)> {
+    let edge = &g.edges[e];
+    let m = if edge.a == n { edge.b } else { edge.a };
+    let node = g.nodes.get(m)?;
+    if m == n || !node.alive || !matches!(node.kind, NodeKind::Junction | NodeKind::Corner) {
+        return None;
+    }
+    node.edges.iter().filter(|&&o| o != e && g.edges[o].alive && g.edges[o].a != g.edges[o].b).find_map(
+        |&o| {
+            let d = branch_dir(g, o, m);
+            let up = (-d[1]).atan2(d[0]).to_degrees();
+            (d[0] > 0.0 && (HEAD_PIE_MIN_DEG..=HEAD_PIE_MAX_DEG).contains(&up)).then_some((m, up))
+        },
+    )
+}
+
+/// On thick ink ([`SkeletonGraph::thick_ink`]) a 撇 crossing a frame's top-left corner (石's 撇
+/// over 口's corner, 砍 砧 碎) meets the frame's 竖 and 横 in one junction of this many branches:
+/// the thicker pen merges the 撇's crossing of the 竖's top and its crossing of the 横's start.
+/// The 撇's upper part then runs closer in line with the 竖 below than with its own lower part
+/// (22° against 34° in 砍 at +2 px), and its lower part with the 横 (26°): both wrong pairs
+/// ([`corner_crossing`]).
+pub const CORNER_CROSS_BRANCHES: usize = 4;
+
+/// The 撇's lower part at a crossed frame corner ([`corner_crossing`]) leaves the junction down
+/// to the left at least this many degrees below the horizontal (a 横's left half runs flatter).
+pub const CORNER_CROSS_PIE_MIN_DEG: f64 = 20.0;
+
+/// A frame corner a 撇 crosses, found by [`corner_crossing`]: junction, and the edges of the
+/// 撇's upper part, the frame's 竖, the 撇's lower part and the frame's 横.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CornerCrossing {
+    /// Junction node.
+    pub node: usize,
+    /// Edges: the 撇's upper part, the 竖 below, the 撇's lower part, the 横 to the right.
+    pub edges: [usize; 4],
+    /// The same four as indices into the junction's branches.
+    index: [usize; 4],
+    /// The 撇's two parts as indices into the junction's branches.
+    lower_index: [usize; 2],
+    /// Deviation from straight on of the 撇's upper part and the 竖, degrees.
+    pub down_dev_deg: f64,
+    /// Deviation from straight on of the 撇's lower part and the 横, degrees.
+    pub flat_dev_deg: f64,
+}
+
+/// Whether the four branches `br` of junction `n` (near rays `rays`, far lines `far`; work px,
+/// y down) are a 撇 crossing a frame's top-left corner ([`CORNER_CROSS_BRANCHES`]): one leaves
+/// upwards (the 撇's upper part), one downwards within [`ENTRY_MAX_TILT_DEG`] of vertical and
+/// reaching past the near window ([`knob_branch_reaches`]: the frame's 竖), one down to the
+/// left at least [`CORNER_CROSS_PIE_MIN_DEG`] below the horizontal and further from vertical
+/// (the 撇's lower part) and one flat to the right ([`flat_right`]: the frame's 横), and the
+/// upper part turns into the 竖 by at least [`PIE_ON_CORNER_MIN_TURN_DEG`] (a 竖 crossing runs
+/// straighter), and the lower part into the 横 likewise (a 提 crossing a 竖 runs straighter).
+/// Then the 撇's parts are the pair, and the 竖 and the 横 start there: the caller keeps the
+/// other two pairs apart.
+fn corner_crossing(
+    rays: &[([f64; 2], [f64; 2])],
+    far: &[Option<[f64; 2]>],
+    n: usize,
+    br: &[usize],
+) -> Option<CornerCrossing> {
+    if rays.len() != CORNER_CROSS_BRANCHES {
+        return None;
+    }
+    let d: Vec<[f64; 2]> = rays.iter().map(|r| r.1).collect();
+    if d.iter().any(|v| !v[0].hypot(v[1]).is_normal()) {
+        return None;
+    }
+    let tilt = |v: [f64; 2]| v[0].abs().atan2(v[1].abs()).to_degrees();
+    let below = |v: [f64; 2]| v[1].atan2(-v[0]).to_degrees();
+    let one = |f: &dyn Fn(usize) -> bool| {
+        let m: Vec<usize> = (0..d.len()).filter(|&x| f(x)).collect();
+        (m.len() == 1).then(|| m[0])
+    };
+    let r = one(&|x| flat_right(d[x]))?;
+    let dn = one(&|x| x != r && d[x][1] > 0.0 && tilt(d[x]) <= ENTRY_MAX_TILT_DEG)?;
+    let l = one(&|x| {
+        x != r
+            && x != dn
+            && d[x][0] < 0.0
+            && d[x][1] > 0.0
+            && tilt(d[x]) > ENTRY_MAX_TILT_DEG
+            && below(d[x]) >= CORNER_CROSS_PIE_MIN_DEG
+    })?;
+    let u = (0..d.len()).find(|&x| x != r && x != dn && x != l)?;
+    if d[u][1] >= 0.0 || !knob_branch_reaches(far[dn]) {
+        return None;
+    }
+    let dev = |a: usize, b: usize| angle_between(d[a], [-d[b][0], -d[b][1]]);
+    let (down_dev_deg, flat_dev_deg) = (dev(u, dn), dev(l, r));
+    (down_dev_deg >= PIE_ON_CORNER_MIN_TURN_DEG && flat_dev_deg >= PIE_ON_CORNER_MIN_TURN_DEG).then_some(
+        CornerCrossing {
+            node: n,
+            edges: [br[u], br[dn], br[l], br[r]],
+            index: [u, dn, l, r],
+            lower_index: [u, l],
+            down_dev_deg,
+            flat_dev_deg,
+        },
+    )
+}
+
 /// Two branches whose near rays pass too far apart but which may pair as their far lines run
 /// in line ([`far_in_line`]): junction, the two edges, the near offset (work px) and the far
 /// lines' deviation from straight on (degrees).
@@ -850,6 +986,11 @@ pub struct Pairing {
     pub tapers: Vec<TaperTouch>,
     /// Pairs whose near rays pass too far apart, allowed as their far lines run in line.
     pub far_lines: Vec<FarInLine>,
+    /// Frame corners a 撇 crosses on thick ink ([`corner_crossing`]).
+    pub crossings: Vec<CornerCrossing>,
+    /// Entry knobs not read on thick ink: the upper branch starts under a 撇's end
+    /// ([`head_under_pie`]).
+    pub pie_heads: Vec<HeadUnderPie>,
 }
 
 /// [`junction_pairs`], the pairs it kept apart by an entry knob or an entry bend, those it made
@@ -870,6 +1011,8 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut pie_downs = Vec::new();
     let mut tapers = Vec::new();
     let mut far_lines = Vec::new();
+    let mut crossings = Vec::new();
+    let mut pie_heads = Vec::new();
     for (n, node) in g.nodes.iter().enumerate() {
         if !node.alive || node.kind != NodeKind::Junction {
             continue;
@@ -950,6 +1093,13 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                         shared.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px });
                         None
                     }
+                    Some(wider_px) if g.thick_ink => match head_under_pie(g, upper, n) {
+                        Some((head, pie_deg)) => {
+                            pie_heads.push(HeadUnderPie { node: n, upper, lower, head, pie_deg, wider_px });
+                            None
+                        }
+                        None => Some(wider_px),
+                    },
                     other => other,
                 };
                 let bend = match (far[i], far[j]) {
@@ -1026,6 +1176,19 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
             (dev, rank) = without_tapered(&dev, &rank, &held);
             tapers.extend(held.iter().map(|h| TaperTouch { edges: [br[h.edges[0]], br[h.edges[1]]], ..*h }));
         }
+        if g.thick_ink
+            && k == CORNER_CROSS_BRANCHES
+            && let Some(c) = corner_crossing(&rays, &far, n, &br)
+            && dev[c.lower_index[0]][c.lower_index[1]] < max_dev
+        {
+            for (a, b) in [(c.index[0], c.index[1]), (c.index[2], c.index[3])] {
+                for m in [&mut dev, &mut rank] {
+                    m[a][b] = f64::INFINITY;
+                    m[b][a] = f64::INFINITY;
+                }
+            }
+            crossings.push(c);
+        }
         let mate = straightest_pairs(&dev, &rank, max_dev);
         if k == OUTER_PAIR_BRANCHES {
             let near_mate = straightest_pairs(&dev, &dev, max_dev);
@@ -1042,7 +1205,19 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         }
         out[n] = (0..k).map(|i| (br[i], mate[i].map(|j| (br[j], dev[i][j])))).collect();
     }
-    Pairing { pairs: out, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines }
+    Pairing {
+        pairs: out,
+        knobs,
+        shared,
+        bends,
+        outers,
+        feet,
+        pie_downs,
+        tapers,
+        far_lines,
+        crossings,
+        pie_heads,
+    }
 }
 
 /// The deviations `dev` and ranks `rank` of a junction's pairs with the `held` pairs (a tapering
@@ -1374,8 +1549,21 @@ pub struct BasicStroke {
 /// of turning strokes ([`CornerFoot`]), which are left out.
 pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Decision>) -> Vec<BasicStroke> {
     let w = infer_width(g, dist);
-    let Pairing { pairs, knobs, shared, bends, outers, feet, pie_downs, tapers, far_lines } =
-        pairing(g, dist);
+    let Pairing {
+        pairs,
+        knobs,
+        shared,
+        bends,
+        outers,
+        feet,
+        pie_downs,
+        tapers,
+        far_lines,
+        crossings,
+        pie_heads,
+    } = pairing(g, dist);
+    log_crossings(g, &crossings, t, log);
+    log_pie_heads(g, &pie_heads, t, log);
     log_far_lines(g, &far_lines, t, log);
     log_knobs(g, &knobs, t, log);
     log_tapers(g, &tapers, t, log);
@@ -1606,6 +1794,46 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
                 },
             )
             .angle(b.bend_deg),
+        );
+    }
+}
+
+/// Records every entry knob not read on thick ink as the upper branch starts under a 撇's end.
+fn log_pie_heads(g: &SkeletonGraph, heads: &[HeadUnderPie], t: &Similarity, log: &mut Vec<Decision>) {
+    for h in heads {
+        let (node, head, pie, wider, u, l) =
+            (h.node, h.head, h.pie_deg, h.wider_px * t.scale, h.upper, h.lower);
+        log.push(
+            junction_decision(
+                g,
+                h.node,
+                t,
+                "knob_head_under_pie",
+                lazy_text!(
+                    "junction N{node} (thick ink): the branch below E{l} is {wider:.1} px wider than the one above E{u}, but E{u} starts at N{head} where a 撇 arrives from the upper right ({pie:.0}° above the horizontal): a stroke starting under the 撇's end (子's 竖钩 under its 横撇), not one ending here; no entry knob, paired as any other"
+                ),
+            )
+            .angle(h.pie_deg),
+        );
+    }
+}
+
+/// Records every frame corner a 撇 crosses on thick ink.
+fn log_crossings(g: &SkeletonGraph, crossings: &[CornerCrossing], t: &Similarity, log: &mut Vec<Decision>) {
+    for c in crossings {
+        let (node, down, flat) = (c.node, c.down_dev_deg, c.flat_dev_deg);
+        let [u, d, l, r] = c.edges;
+        log.push(
+            junction_decision(
+                g,
+                c.node,
+                t,
+                "corner_crossing",
+                lazy_text!(
+                    "junction N{node} (thick ink): a 撇 crosses a frame's top-left corner: its upper part E{u} and lower part E{l} are one stroke, the 竖 E{d} below ({down:.0}° off straight from E{u}) and the 横 E{r} to the right ({flat:.0}° off straight from E{l}) start there"
+                ),
+            )
+            .angle(c.down_dev_deg),
         );
     }
 }
