@@ -272,6 +272,24 @@ fn chun_sha_a_short_straight_dash_across_the_ti_tip_is_a_dot() {
 }
 
 #[test]
+fn luo_cai_thick_a_short_dash_across_the_ti_tip_needs_only_the_thick_angle() {
+    // 絡 and 綵 1 px thicker (fixtures from the npm data, outside the 801): the wider ink's
+    // median radius reads 糸's 点 across the 提's tip as a dash under graph::SHORT_DASH_RADII,
+    // bent under graph::SHORT_DASH_MIN_ANGLE_DEG by the wider crossing. On thick ink a short
+    // dash needs only graph::DASH_MIN_ANGLE_THICK_DEG: the 点 is kept and every stroke counted
+    // (one fewer with the 点 pruned and the 提 running on into it).
+    for ch in ['絡', '綵'] {
+        let (rc, ex) = extracted(ch, 1);
+        let bent = |d: &&scribe::strokes::decision::Decision| {
+            d.rule == "spur_kept_dot_across_tip"
+                && d.angle_deg.is_some_and(|a| a < scribe::strokes::graph::SHORT_DASH_MIN_ANGLE_DEG)
+        };
+        assert!(ex.decisions.iter().any(|d| bent(&d)), "{ch} +1 px: no bent 点 kept");
+        assert_eq!(ex.strokes.len(), rc.medians.len(), "{ch} +1 px");
+    }
+}
+
+#[test]
 fn peng_a_short_bent_dash_past_a_crossing_is_pruned() {
     // 椪 (fixture from the npm data, outside the 801): a spur and a free branch past a crossing
     // make a dash of 2.8 stroke radii bent to 141°, under graph::SHORT_DASH_MIN_ANGLE_DEG for a

@@ -80,7 +80,11 @@ pub const DASH_RADII: std::ops::Range<f64> = 2.0..7.0;
 /// lower 点s in 糾 純 紗 are dashes of 2.4–2.9 radii at 159–176°, while the one short dash
 /// counted wrong when kept (椪, a stroke end past a crossing) bends to 141°. Over the unseen
 /// tuning split, 5 dashes fall in 2–3 radii; with this rule unseen 7291 → 7294 of 8773 (held-out
-/// fifth unchanged: none there), no row lost.
+/// fifth unchanged: none there), no row lost. Not on thick ink
+/// ([`SkeletonGraph::thick_excess`] over 0), where only [`DASH_MIN_ANGLE_THICK_DEG`] applies: the
+/// ink's wider median radius reads every dash shorter in radii, and the wider crossing bends
+/// the halves apart (1 px thicker, 紐's 糸 点 is a dash of 2.6 radii at 141°, 3.1 at 150° as
+/// drawn). Over the unseen +1 px tuning split 5797 → 5804 of 7019 (絕 絡 綵 繡 轍 辮 魆, none lost).
 pub const SHORT_DASH_RADII: f64 = 3.0;
 
 /// Least angle, degrees, between the two halves of a dash shorter than [`SHORT_DASH_RADII`]
@@ -845,9 +849,10 @@ impl SkeletonGraph {
         let rising = third.dir[0] < 0.0 && third.dir[1] > 0.25 * -third.dir[0];
         let thick = self.thick_excess > 0.0;
         let min_angle = if thick { DASH_MIN_ANGLE_THICK_DEG } else { DASH_MIN_ANGLE_DEG };
-        // A short dash must run straighter: a stroke end just past a crossing bends more.
-        let min_angle =
-            if dash < SHORT_DASH_RADII { min_angle.max(SHORT_DASH_MIN_ANGLE_DEG) } else { min_angle };
+        // A short dash must run straighter: a stroke end just past a crossing bends more. Not on
+        // thick ink, whose wider median radius shortens every dash read in radii.
+        let short = dash < SHORT_DASH_RADII && !thick;
+        let min_angle = if short { min_angle.max(SHORT_DASH_MIN_ANGLE_DEG) } else { min_angle };
         if !(partner.free && angle >= min_angle && DASH_RADII.contains(&dash) && rising) {
             return None;
         }
@@ -865,7 +870,7 @@ impl SkeletonGraph {
                 vec![format!("N{j}")],
                 lazy_text!(
                     "branch of {len:.1} px at junction N{j} is shorter than {limit:.1} px, but it runs on {angle:.0}°{} straight through the junction into a free branch, the two a dash of {dash:.1} stroke radii across the tip of a stroke rising into it: a 点 across a 提's tip (糸, 虫), kept",
-                    if dash < SHORT_DASH_RADII {
+                    if short {
                         format!(" (at least {min_angle:.0}° for a dash under {SHORT_DASH_RADII:.0} radii)")
                     } else if excess > 0.0 {
                         format!(" (at least {min_angle:.0}° on ink {excess:.1} px thicker than the usual pen)")
