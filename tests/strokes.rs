@@ -301,6 +301,25 @@ fn kan_mo_thick_a_pie_crossing_a_frame_corner_runs_on_through_it() {
 }
 
 #[test]
+fn sui_feng_thick_a_pie_along_the_kou_side_crosses_its_corner_split() {
+    // 碎 and 砜 1 px thicker (fixtures from the npm data, outside the 801): 石's 撇 runs down
+    // along 口's left side past its top-left corner, leaving two junctions joined round the
+    // corner node, farther apart than the square-crossing limit (26 px against 19.5 work px in
+    // 碎). The limit round a corner grows with the shallow crossing angle as along a straight
+    // edge (trace::split_crossings, `split_crossing_corner`): one 撇, 13 and 9 strokes all
+    // matched (14 and 10 without).
+    for (ch, n) in [('碎', 13), ('砜', 9)] {
+        let (rc, ex) = extracted(ch, 1);
+        assert!(
+            ex.decisions.iter().any(|d| d.rule == "split_crossing_corner"),
+            "{ch} +1 px: no split_crossing_corner"
+        );
+        let s = scored(&rc, &ex);
+        assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch} +1 px: {s:?}");
+    }
+}
+
+#[test]
 fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
     // 蓴 1 px thicker: the wider ink rounds the crossing of 專's 点 over its 提's tip and bends
     // the 点's two halves to 136° (151° as drawn), under the 140° asked of clean ink; on thick

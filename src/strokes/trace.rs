@@ -1402,7 +1402,11 @@ fn push_both(
 /// edge `via` between two junctions, shorter than [`SPLIT_CROSSING_WIDTHS`] stroke widths and
 /// paired straight through at both ends, with exactly one unpaired branch at each end: those
 /// two branches when they deviate less than [`SPLIT_MAX_DEG`] from straight on and their lines
-/// pass within the pairing's offset limit ([`PAIR_MAX_OFFSET_RADII`]).
+/// pass within the pairing's offset limit ([`PAIR_MAX_OFFSET_RADII`]). Round a corner node the
+/// two edges' length is held to the same limit, grown by [`SPLIT_CROSSING_MIN_ANGLE_DEG`] from
+/// the crossing angle to the chord between the junctions (a 撇 running down along a frame's 竖
+/// past its top-left corner, 石 in 碎 1 px thicker, covers more of the frame than one crossing it
+/// square).
 pub fn split_crossings(
     g: &SkeletonGraph,
     pairs: &[Vec<BranchPair>],
@@ -1469,14 +1473,19 @@ pub fn split_crossings(
             continue;
         }
         let gap = chain_length(&g.edges[e1].pixels) + chain_length(&g.edges[e2].pixels);
-        if gap >= limit
+        if gap >= widest
             || !matches!(partner(a, e1), Some(Some(_)))
             || !matches!(partner(b, e2), Some(Some(_)))
         {
             continue;
         }
-        let Some((ea, eb, _, dev_deg, in_line)) = through(a, b) else { continue };
-        if in_line {
+        let Some((ea, eb, [da, db], dev_deg, in_line)) = through(a, b) else { continue };
+        let (ca, cb) = (g.nodes[a].centre, g.nodes[b].centre);
+        let chord = [cb[0] - ca[0], cb[1] - ca[1]];
+        // The limit grows as the crossing flattens, as along a straight edge: a 撇 running down
+        // along the frame's 竖 (石's 撇 over 口's corner, 碎 1 px thicker) covers more of it.
+        let gap_limit = split_gap_limit(g.median_radius, [da[0] - db[0], da[1] - db[1]], chord);
+        if gap < gap_limit && in_line {
             push_both(&mut out, [(a, ea, e1), (b, eb, e2)], dev_deg, gap, Some(k));
         }
     }
