@@ -316,6 +316,26 @@ fn chun_thick_a_dot_across_the_ti_tip_bends_to_a_smaller_angle() {
 }
 
 #[test]
+fn ji_zu_thick_eroded_a_dot_across_the_ti_tip_bends_further() {
+    // 紀 and 組 2 px thicker (fixtures from the npm data, outside the 801): the thick-pen rule
+    // erodes the ink by 2 px before thinning, which leaves it no longer thick, yet the erosion
+    // rounds the crossing of 糸's third stroke over its second 提's tip and bends the 点's
+    // two halves to about 126°, under even the thick ink's 135°; on ink eroded by at least
+    // graph::DASH_ERODED_MIN_PX, graph::DASH_MIN_ANGLE_ERODED_DEG is enough and the 点 is
+    // kept: 9 and 11 strokes (one fewer with the 提 running on into the 点).
+    for (ch, n) in [('紀', 9), ('組', 11)] {
+        let (rc, ex) = extracted(ch, 2);
+        assert_eq!((rc.medians.len(), ex.strokes.len()), (n, n), "{ch} +2 px");
+        let eroded = |d: &&scribe::strokes::decision::Decision| {
+            d.rule == "spur_kept_dot_across_tip"
+                && d.angle_deg.is_some_and(|a| a < scribe::strokes::graph::DASH_MIN_ANGLE_THICK_DEG)
+                && d.text.as_str().contains("eroded")
+        };
+        assert!(ex.decisions.iter().any(|d| eroded(&d)), "{ch} +2 px: no 点 kept on eroded ink");
+    }
+}
+
+#[test]
 fn chun_sha_a_short_straight_dash_across_the_ti_tip_is_a_dot() {
     // 純 and 紗 (fixtures from the npm data, outside the 801): 纟's lower 点 crosses the 提's
     // tip as a dash of only 2.4–2.9 stroke radii, under graph::SHORT_DASH_RADII, but it runs

@@ -68,6 +68,19 @@ pub const DASH_MIN_ANGLE_DEG: f64 = 140.0;
 /// 5651 of 7019 there.
 pub const DASH_MIN_ANGLE_THICK_DEG: f64 = 135.0;
 
+/// [`DASH_MIN_ANGLE_DEG`] on ink the pen rules eroded by at least [`DASH_ERODED_MIN_PX`]
+/// before thinning (a thick pen, no longer thick after the erosion), degrees: the erosion
+/// rounds the 点's crossing of the 提's tip as the thicker ink did (糸's third stroke in 紀 on
+/// the unseen set 2 px thicker: 126°). Over the unseen +2 px tuning split, 125° / 120° counted
+/// 4 more characters right (倒 紀 組 縛) and lost 1 (綵); 110° and 100° lost one more (搗):
+/// 5088 → 5091 of 6637 there.
+pub const DASH_MIN_ANGLE_ERODED_DEG: f64 = 120.0;
+
+/// Least erosion by the pen rules before thinning, work px
+/// ([`crate::glyph::pen::PenWidth::eroded_px`]), for [`DASH_MIN_ANGLE_ERODED_DEG`]: the thick
+/// pen's erosion ([`crate::glyph::pen::erosion_px`]), 2 px for strokes 2 px thicker.
+pub const DASH_ERODED_MIN_PX: f64 = 2.0;
+
 /// Shortest and longest dash (the spur's length plus its free partner's), median stroke radii,
 /// that [`SkeletonGraph::dot_across_tip`] keeps: over the unseen set's tuning split, 60 of the
 /// 89 such spurs in characters missing a 点 make dashes of 3–7 radii, while those in characters
@@ -175,6 +188,11 @@ pub struct SkeletonGraph {
     /// grew it by (less what they eroded); 0 for the usual or a thinner pen (and by default),
     /// work px. [`Self::dot_across_tip`] asks a smaller angle of a 点 on such ink.
     pub thick_excess: f64,
+    /// How far the pen rules eroded the ink before the final thinning, work px
+    /// ([`crate::glyph::pen::PenWidth::eroded_px`]; 0: not eroded, and by default).
+    /// [`Self::dot_across_tip`] asks a smaller angle of a 点 on ink eroded at least
+    /// [`DASH_ERODED_MIN_PX`].
+    pub eroded_px: f64,
     /// How much narrower than the usual pen each side of the ink still is, work px (set by
     /// [`super::build_graph`]; 0 by default): the line ends' deficit ([`Self::pen_radius`] less
     /// [`Self::median_radius`]) or, on ink the thin-pen rule dilated, what its mean half width
@@ -265,24 +283,26 @@ impl SkeletonGraph {
     /// clean-up rule; records each clean-up in `log`. Leaves [`Self::thick_ink`] false (the
     /// usual pen): [`super::build_graph`] builds a prepared glyph's graph with it measured.
     pub fn build(skel: &Bitmap, dist: &[f32], cfg: &ExtractionConfig, log: &mut Vec<Decision>) -> Self {
-        Self::build_with_pen(skel, &skel.ink_indices(), dist, 0.0, cfg, log)
+        Self::build_with_pen(skel, &skel.ink_indices(), dist, [0.0, 0.0], cfg, log)
     }
 
     /// [`Self::build`] given the skeleton's pixel indices in raster order (`on`, as
     /// [`Bitmap::ink_indices`] gives them; e.g. [`crate::glyph::Glyph::skeleton_ink`]): the
     /// scans visit only these; for ink `thick_excess` px wider on each side than the usual pen
-    /// for its skeleton ([`Self::thick_excess`]; 0: the usual or a thinner pen).
+    /// for its skeleton ([`Self::thick_excess`]; 0: the usual or a thinner pen) and eroded by
+    /// the pen rules by `eroded_px` px ([`Self::eroded_px`]): `[thick_excess, eroded_px]`.
     pub fn build_with_pen(
         skel: &Bitmap,
         on: &[usize],
         dist: &[f32],
-        thick_excess: f64,
+        [thick_excess, eroded_px]: [f64; 2],
         cfg: &ExtractionConfig,
         log: &mut Vec<Decision>,
     ) -> Self {
         let mut g = Self::raw(skel, dist, on);
         g.work_width = skel.width;
         g.thick_excess = thick_excess.max(0.0);
+        g.eroded_px = eroded_px.max(0.0);
         let mut radii: Vec<f64> = on.iter().map(|&i| dist[i] as f64).collect();
         // The element a full sort would put in the middle (the order is total).
         let mid = radii.len() / 2;
@@ -764,7 +784,9 @@ impl SkeletonGraph {
     /// half wide; and the third branch rises into the junction from the lower left (more than
     /// about 14° above horizontal, image y down), as a 提 does. On ink still thick after the
     /// pen rules ([`Self::thick_excess`] over 0) the angle need only be
-    /// [`DASH_MIN_ANGLE_THICK_DEG`]. Pruning `e` would leave the 提
+    /// [`DASH_MIN_ANGLE_THICK_DEG`], and on ink the pen rules eroded by at least
+    /// [`DASH_ERODED_MIN_PX`] (and no longer thick) [`DASH_MIN_ANGLE_ERODED_DEG`]. Pruning `e`
+    /// would leave the 提
     /// running on into the other half of its 点 as one stroke. The far half may also end in a
     /// dead-end blob of small rings and spurs, shorter than `limit` in all
     /// ([`Self::dead_end_blob`]: the raw skeleton of a 点's rounded tip, 糸 in 紅 線): it is read
@@ -844,7 +866,14 @@ impl SkeletonGraph {
         // The third branch seen from the junction: down-left, so the stroke rises into it.
         let rising = third.dir[0] < 0.0 && third.dir[1] > 0.25 * -third.dir[0];
         let thick = self.thick_excess > 0.0;
-        let min_angle = if thick { DASH_MIN_ANGLE_THICK_DEG } else { DASH_MIN_ANGLE_DEG };
+        let eroded = !thick && self.eroded_px >= DASH_ERODED_MIN_PX;
+        let min_angle = if thick {
+            DASH_MIN_ANGLE_THICK_DEG
+        } else if eroded {
+            DASH_MIN_ANGLE_ERODED_DEG
+        } else {
+            DASH_MIN_ANGLE_DEG
+        };
         // A short dash must run straighter: a stroke end just past a crossing bends more.
         let min_angle =
             if dash < SHORT_DASH_RADII { min_angle.max(SHORT_DASH_MIN_ANGLE_DEG) } else { min_angle };
@@ -857,7 +886,7 @@ impl SkeletonGraph {
             return Some(partner.blob);
         }
         kept.push(DotKept { junction: j, blob_shrunk: false });
-        let excess = self.thick_excess;
+        let (excess, eroded_px) = (self.thick_excess, self.eroded_px);
         log.push(
             Decision::new(
                 Stage::Skeleton,
@@ -869,6 +898,8 @@ impl SkeletonGraph {
                         format!(" (at least {min_angle:.0}° for a dash under {SHORT_DASH_RADII:.0} radii)")
                     } else if excess > 0.0 {
                         format!(" (at least {min_angle:.0}° on ink {excess:.1} px thicker than the usual pen)")
+                    } else if eroded {
+                        format!(" (at least {min_angle:.0}° on ink the pen rules eroded by {eroded_px:.1} px)")
                     } else {
                         String::new()
                     }

@@ -227,8 +227,14 @@ pub fn build_graph(
 ) -> graph::SkeletonGraph {
     let thick_ink = g.pen.excess_px() >= trace::TAPER_MIN_EXCESS_FRAC * cfg.work_size_px as f64;
     let left = if thick_ink { g.pen.excess_left_px() } else { 0.0 };
-    let mut graph =
-        graph::SkeletonGraph::build_with_pen(&g.skeleton, &g.skeleton_ink, &g.distance, left, cfg, log);
+    let mut graph = graph::SkeletonGraph::build_with_pen(
+        &g.skeleton,
+        &g.skeleton_ink,
+        &g.distance,
+        [left, g.pen.eroded_px],
+        cfg,
+        log,
+    );
     graph.thick_ink = thick_ink;
     // A dilated glyph's body may still be short of the usual pen: its mean half width's
     // shortfall left after the dilation.
