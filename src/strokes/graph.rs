@@ -72,8 +72,7 @@ pub const DASH_MIN_ANGLE_THICK_DEG: f64 = 135.0;
 /// before thinning (a thick pen, no longer thick after the erosion), degrees: the erosion
 /// rounds the 点's crossing of the 提's tip as the thicker ink did (糸's third stroke in 紀 on
 /// the unseen set 2 px thicker: 126°). Over the unseen +2 px tuning split, 125° / 120° counted
-/// 4 more characters right (倒 紀 組 縛) and lost 1 (綵); 110° and 100° lost one more (搗):
-/// 5088 → 5091 of 6637 there.
+/// 4 more characters right (倒 紀 組 縛) and lost 1 (綵); 110° and 100° lost one more (搗).
 pub const DASH_MIN_ANGLE_ERODED_DEG: f64 = 120.0;
 
 /// Least erosion by the pen rules before thinning, work px
