@@ -1572,8 +1572,8 @@ const CORNER_KNOB_MAX_SLOPE: f64 = 0.36;
 /// Longest flat piece, work px (of the 256 px work image), that a 折's corner re-reads as a 横
 /// running into it off thick ink (`corner_knob_direction`): the knob's press spans a few radii,
 /// so the end quarter of a longer piece measures the stroke's own shape, not the corner's (the
-/// re-read pieces of the unseen characters' gains as drawn and 1 or 2 px thinner are 22–76 px
-/// long; the losses as drawn 燭 蠹 119 and 126 px). Thick ink, where the whole corner bulges,
+/// re-read pieces of the unseen characters' gains as drawn and 1 or 2 px thinner are 22–76 work px
+/// long; the losses as drawn 燭 蠹 119 and 126 work px). Thick ink, where the whole corner bulges,
 /// has no such limit (session 21's rule).
 const CORNER_KNOB_MAX_LEN_PX: f64 = 100.0;
 

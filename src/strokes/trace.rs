@@ -214,7 +214,7 @@ pub fn far_in_line(a: [f64; 2], b: [f64; 2], fa: [f64; 2], fb: [f64; 2], max_off
     if fa[0].hypot(fa[1]) == 0.0 || fb[0].hypot(fb[1]) == 0.0 {
         return None;
     }
-    let tilt = fa[0].abs().atan2(fa[1].abs()).to_degrees();
+    let tilt = tilt_deg(fa);
     let dev = angle_between(fa, [-fb[0], -fb[1]]);
     (tilt <= FAR_INLINE_MAX_TILT_DEG
         && dev <= FAR_INLINE_MAX_DEV_DEG
@@ -374,7 +374,7 @@ pub fn branch_taper(g: &SkeletonGraph, dist: &[f32], e: usize, n: usize) -> Opti
 /// [`ENTRY_MIN_DEV_THICK_DEG`] on thick ink at a junction of four branches). See
 /// [`ENTRY_MIN_WIDER_PX`], [`ENTRY_MAX_TILT_DEG`]; the caller checks the branch lengths.
 pub fn entry_knob(da: [f64; 2], wa: f64, wb: f64, dev: f64, min_dev: f64) -> Option<f64> {
-    let tilt = da[0].abs().atan2(da[1].abs()).to_degrees();
+    let tilt = tilt_deg(da);
     if dev < min_dev || tilt > ENTRY_MAX_TILT_DEG {
         return None;
     }
@@ -576,7 +576,7 @@ pub fn branch_outer_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2
 /// the far ones ([`branch_far_dir`]), all work px with y down; `dev` the near deviation from
 /// straight on (degrees). The caller checks the junction's four branches and their lengths.
 pub fn entry_bend(da: [f64; 2], db: [f64; 2], fa: [f64; 2], fb: [f64; 2], dev: f64) -> Option<f64> {
-    let tilt = da[0].abs().atan2(da[1].abs()).to_degrees();
+    let tilt = tilt_deg(da);
     if dev < ENTRY_MIN_DEV_DEG
         || tilt > ENTRY_MAX_TILT_DEG
         || angle_between(fa, [-fb[0], -fb[1]]) > BEND_FAR_MAX_DEG
@@ -644,6 +644,12 @@ fn pie_then_down_pair_over(da: [f64; 2], db: [f64; 2], dev: f64, min_dev: f64) -
     dev > min_dev && dev < PAIR_MAX_DEG && pie_then_down([-up[0], -up[1]], down)
 }
 
+/// How far direction `v` (work px, y down) tilts from the vertical, degrees (0 straight up or
+/// down, 90 flat), whichever way it runs.
+fn tilt_deg(v: [f64; 2]) -> f64 {
+    v[0].abs().atan2(v[1].abs()).to_degrees()
+}
+
 /// At a junction of three branches whose third leaves to the right as a 横 (a frame's top-left
 /// corner: 鸟's 横折钩 and 竖折折钩 start where its short 撇 ends, 白 and 鬼 likewise), a 撇
 /// arriving from above and a 竖 leaving below are kept apart from this many degrees off
@@ -661,7 +667,7 @@ pub const HEAD_PIE_MIN_DEG: f64 = 20.0;
 /// ... and this many (a 撇 arriving from the upper right and ending there) is a stroke starting
 /// under the 撇's end, not one ending on the junction below: 子's 竖钩 starts under its 横撇's
 /// 撇 and crosses the 横 (好 孕 孟 籽), where the thicker pen presses the 竖钩 wider below the 横
-/// than above it (1.2–1.4 px at +2 px, bending 10–21°). The knob is not read there.
+/// than above it (1.25–1.4 work px at +2 px, bending 10–21°). The knob is not read there.
 pub const HEAD_PIE_MAX_DEG: f64 = 70.0;
 
 /// An entry knob [`junction_pairs`] did not read on thick ink ([`head_under_pie`]): junction,
@@ -685,7 +691,8 @@ pub struct HeadUnderPie {
 
 /// The upper branch `e` of an entry knob at junction `n`, if its other node is a junction or a
 /// corner where another branch leaves up to the right within [`HEAD_PIE_MIN_DEG`] to
-/// [`HEAD_PIE_MAX_DEG`] above the horizontal: that node and the branch's direction (degrees).
+/// [`HEAD_PIE_MAX_DEG`] above the horizontal: that node and the 撇 branch's direction leaving
+/// it, degrees above the horizontal (work px, y down).
 pub fn head_under_pie(g: &SkeletonGraph, e: usize, n: usize) -> Option<(usize, f64)> {
     let edge = &g.edges[e];
     let m = if edge.a == n { edge.b } else { edge.a };
@@ -697,7 +704,7 @@ pub fn head_under_pie(g: &SkeletonGraph, e: usize, n: usize) -> Option<(usize, f
         |&o| {
             let d = branch_dir(g, o, m);
             let up = (-d[1]).atan2(d[0]).to_degrees();
-            (d[0] > 0.0 && (HEAD_PIE_MIN_DEG..=HEAD_PIE_MAX_DEG).contains(&up)).then_some((m, up))
+            (HEAD_PIE_MIN_DEG..=HEAD_PIE_MAX_DEG).contains(&up).then_some((m, up))
         },
     )
 }
@@ -714,6 +721,12 @@ pub const CORNER_CROSS_BRANCHES: usize = 4;
 /// to the left at least this many degrees below the horizontal (a 横's left half runs flatter).
 pub const CORNER_CROSS_PIE_MIN_DEG: f64 = 20.0;
 
+/// Least deviation from straight on, degrees, of both wrong pairs at a crossed frame corner
+/// ([`corner_crossing`]: the 撇's upper part and the 竖 below, its lower part and the 横): a 竖
+/// crossing the corner runs straighter through it, and so does a 提 crossing a 竖 (扌). The
+/// same 20° as [`PIE_ON_CORNER_MIN_TURN_DEG`] at the three-branch corner.
+pub const CORNER_CROSS_MIN_DEV_DEG: f64 = 20.0;
+
 /// A frame corner a 撇 crosses, found by [`corner_crossing`]: junction, and the edges of the
 /// 撇's upper part, the frame's 竖, the 撇's lower part and the frame's 横.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -724,8 +737,6 @@ pub struct CornerCrossing {
     pub edges: [usize; 4],
     /// The same four as indices into the junction's branches.
     index: [usize; 4],
-    /// The 撇's two parts as indices into the junction's branches.
-    lower_index: [usize; 2],
     /// Deviation from straight on of the 撇's upper part and the 竖, degrees.
     pub down_dev_deg: f64,
     /// Deviation from straight on of the 撇's lower part and the 横, degrees.
@@ -738,11 +749,11 @@ pub struct CornerCrossing {
 /// reaching past the near window ([`knob_branch_reaches`]: the frame's 竖), one down to the
 /// left at least [`CORNER_CROSS_PIE_MIN_DEG`] below the horizontal and further from vertical
 /// (the 撇's lower part) and one flat to the right ([`flat_right`]: the frame's 横), and the
-/// upper part turns into the 竖 by at least [`PIE_ON_CORNER_MIN_TURN_DEG`] (a 竖 crossing runs
+/// upper part turns into the 竖 by at least [`CORNER_CROSS_MIN_DEV_DEG`] (a 竖 crossing runs
 /// straighter), and the lower part into the 横 likewise (a 提 crossing a 竖 runs straighter).
 /// Then the 撇's parts are the pair, and the 竖 and the 横 start there: the caller keeps the
 /// other two pairs apart.
-fn corner_crossing(
+pub fn corner_crossing(
     rays: &[([f64; 2], [f64; 2])],
     far: &[Option<[f64; 2]>],
     n: usize,
@@ -755,20 +766,19 @@ fn corner_crossing(
     if d.iter().any(|v| !v[0].hypot(v[1]).is_normal()) {
         return None;
     }
-    let tilt = |v: [f64; 2]| v[0].abs().atan2(v[1].abs()).to_degrees();
     let below = |v: [f64; 2]| v[1].atan2(-v[0]).to_degrees();
     let one = |f: &dyn Fn(usize) -> bool| {
         let m: Vec<usize> = (0..d.len()).filter(|&x| f(x)).collect();
         (m.len() == 1).then(|| m[0])
     };
     let r = one(&|x| flat_right(d[x]))?;
-    let dn = one(&|x| x != r && d[x][1] > 0.0 && tilt(d[x]) <= ENTRY_MAX_TILT_DEG)?;
+    let dn = one(&|x| x != r && d[x][1] > 0.0 && tilt_deg(d[x]) <= ENTRY_MAX_TILT_DEG)?;
     let l = one(&|x| {
         x != r
             && x != dn
             && d[x][0] < 0.0
             && d[x][1] > 0.0
-            && tilt(d[x]) > ENTRY_MAX_TILT_DEG
+            && tilt_deg(d[x]) > ENTRY_MAX_TILT_DEG
             && below(d[x]) >= CORNER_CROSS_PIE_MIN_DEG
     })?;
     let u = (0..d.len()).find(|&x| x != r && x != dn && x != l)?;
@@ -777,12 +787,11 @@ fn corner_crossing(
     }
     let dev = |a: usize, b: usize| angle_between(d[a], [-d[b][0], -d[b][1]]);
     let (down_dev_deg, flat_dev_deg) = (dev(u, dn), dev(l, r));
-    (down_dev_deg >= PIE_ON_CORNER_MIN_TURN_DEG && flat_dev_deg >= PIE_ON_CORNER_MIN_TURN_DEG).then_some(
+    (down_dev_deg >= CORNER_CROSS_MIN_DEV_DEG && flat_dev_deg >= CORNER_CROSS_MIN_DEV_DEG).then_some(
         CornerCrossing {
             node: n,
             edges: [br[u], br[dn], br[l], br[r]],
             index: [u, dn, l, r],
-            lower_index: [u, l],
             down_dev_deg,
             flat_dev_deg,
         },
@@ -1179,7 +1188,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         if g.thick_ink
             && k == CORNER_CROSS_BRANCHES
             && let Some(c) = corner_crossing(&rays, &far, n, &br)
-            && dev[c.lower_index[0]][c.lower_index[1]] < max_dev
+            && dev[c.index[0]][c.index[2]] < max_dev
         {
             for (a, b) in [(c.index[0], c.index[1]), (c.index[2], c.index[3])] {
                 for m in [&mut dev, &mut rank] {
