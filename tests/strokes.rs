@@ -256,6 +256,18 @@ fn ci_thin_a_corner_knob_does_not_turn_the_heng_of_a_heng_zhe() {
 }
 
 #[test]
+fn jun_thin_the_heel_of_a_shu_ti_corner_is_no_stroke() {
+    // 钧 1 px thinner: the skeleton of 钅's 竖提 reaches farther into the corner's sharp heel,
+    // 29.5 px from the junction, past the 26 px spur limit, and the 竖 ends there while the heel
+    // runs on into the 提: ten strokes. A branch on the outward bisector of a sharp corner on
+    // thin ink is judged on 1.5 times the limit (`spur_corner_heel`, graph::CORNER_HEEL_*):
+    // pruned, the corner joined as one 竖提, nine.
+    let (rc, ex) = extracted('钧', -1);
+    assert!(ex.decisions.iter().any(|d| d.rule == "spur_corner_heel"), "钧 -1 px: no spur_corner_heel");
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (9, 9), "钧 -1 px");
+}
+
+#[test]
 fn zhu_a_long_heng_wider_at_its_corner_keeps_its_direction() {
     // 燭 as drawn: a long flat piece (119 px) is wider at the corner it ends in, as drawn,
     // not from a corner's knob; it is not re-read by its shape off thick ink

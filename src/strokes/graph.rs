@@ -43,6 +43,18 @@ pub const ROUNDED_CORNER_TURN_DEG: f64 = 60.0;
 /// strokes thickened by d px end about d px wider.
 pub const TIP_RADIUS_FRAC: f64 = 2.5 / 256.0;
 
+/// Smallest shortfall of the line ends' half width below the usual pen's, work px, for
+/// [`SkeletonGraph::corner_heel_limit`]: only a thinner pen's skeleton reaches into a corner's heel.
+pub const CORNER_HEEL_MIN_DEFICIT_PX: f64 = 0.5;
+/// Turn between the two other branches at a corner-heel spur's junction, degrees.
+pub const CORNER_HEEL_TURN_DEG: std::ops::RangeInclusive<f64> = 110.0..=150.0;
+/// Largest angle between a corner-heel spur and its corner's outward bisector, degrees.
+pub const CORNER_HEEL_BISECTOR_DEG: f64 = 15.0;
+/// Largest angle of a corner-heel junction's arms from the axis they run along, degrees.
+pub const CORNER_HEEL_ARM_DEG: f64 = 25.0;
+/// A corner-heel spur's limit over the usual spur limit.
+pub const CORNER_HEEL_SPUR_RATIO: f64 = 1.5;
+
 /// Fewest free ends of the raw skeleton for [`SkeletonGraph::excess_radius`]: a frame (口) has
 /// only its corners' spurs as ends, whose radii say nothing about the pen.
 pub const EXCESS_MIN_ENDS: usize = 5;
@@ -723,6 +735,11 @@ impl SkeletonGraph {
                     let c = self.nodes[j].centre;
                     let len = ((tip[0] - c[0]).powi(2) + (tip[1] - c[1]).powi(2)).sqrt();
                     let limit = cfg.spur_length_ratio * self.node_width(j);
+                    let limit = if len >= limit {
+                        self.corner_heel_limit(e, j, limit, log).unwrap_or(limit)
+                    } else {
+                        limit
+                    };
                     // A spur stays inside the blob of its junction: its tip is still thick.
                     let kept = if len < limit {
                         self.dot_across_tip(e, j, t, limit, &mut kept_dots, log)
@@ -776,6 +793,83 @@ impl SkeletonGraph {
             }
         }
         changed
+    }
+
+    /// The spur limit, work px, for branch `e` from junction `j` when it runs into the outer
+    /// tip of a corner on thin ink: the junction has three branches, the other two (read
+    /// `limit` px along) turn by [`CORNER_HEEL_TURN_DEG`], `e` points within
+    /// [`CORNER_HEEL_BISECTOR_DEG`] of the corner's outward bisector, and the corner is a
+    /// 竖提/竖折's (arms up and to the right, heel down-left) or a 横折's (arms left and down,
+    /// heel up-right), each arm within [`CORNER_HEEL_ARM_DEG`] of its axis (twice that for the
+    /// second). A thinner pen's skeleton reaches farther into a sharp corner's heel (钅's 竖提),
+    /// past the usual limit: [`CORNER_HEEL_SPUR_RATIO`] times `limit`, logged when that prunes
+    /// it. None: the usual limit.
+    fn corner_heel_limit(&self, e: usize, j: usize, limit: f64, log: &mut Vec<Decision>) -> Option<f64> {
+        if !(self.pen_radius > self.median_radius + CORNER_HEEL_MIN_DEFICIT_PX) {
+            return None;
+        }
+        let nj = &self.nodes[j];
+        if nj.edges.len() != 3 {
+            return None;
+        }
+        let c = nj.centre;
+        let dir = |o: usize| -> Option<[f64; 2]> {
+            let px = self.oriented(o, j);
+            if px.is_empty() {
+                return None;
+            }
+            let q = px[(limit.round() as usize).min(px.len() - 1)];
+            let d = [q[0] as f64 - c[0], q[1] as f64 - c[1]];
+            let n = d[0].hypot(d[1]);
+            (n > 0.0).then(|| [d[0] / n, d[1] / n])
+        };
+        let others: Vec<usize> = nj.edges.iter().copied().filter(|&o| o != e).collect();
+        let [a, b] = others[..] else { return None };
+        if self.edges[a].a == self.edges[a].b || self.edges[b].a == self.edges[b].b {
+            return None;
+        }
+        let (da, db, ds) = (dir(a)?, dir(b)?, dir(e)?);
+        let opening = angle_between(da, db);
+        let turn = 180.0 - opening;
+        let out = [-(da[0] + db[0]), -(da[1] + db[1])];
+        let off = angle_between(ds, out);
+        // The heel of a 竖折/竖提 (down-left, the stroke's arms up and to the right) or of a
+        // 横折 (up-right, the arms to the left and down), image y down.
+        let near = |u: [f64; 2], v: [f64; 2], deg: f64| angle_between(u, v) <= deg;
+        let (up, down, left, right) = ([0.0, -1.0], [0.0, 1.0], [-1.0, 0.0], [1.0, 0.0]);
+        let vert_heel = off <= CORNER_HEEL_BISECTOR_DEG
+            && near(ds, [-1.0, 1.0], 2.0 * CORNER_HEEL_BISECTOR_DEG)
+            && ((near(da, up, CORNER_HEEL_ARM_DEG) && near(db, right, 2.0 * CORNER_HEEL_ARM_DEG))
+                || (near(db, up, CORNER_HEEL_ARM_DEG) && near(da, right, 2.0 * CORNER_HEEL_ARM_DEG)));
+        let heng_heel = off <= CORNER_HEEL_BISECTOR_DEG
+            && near(ds, [1.0, -1.0], 2.0 * CORNER_HEEL_BISECTOR_DEG)
+            && ((near(da, left, CORNER_HEEL_ARM_DEG) && near(db, down, 2.0 * CORNER_HEEL_ARM_DEG))
+                || (near(db, left, CORNER_HEEL_ARM_DEG) && near(da, down, 2.0 * CORNER_HEEL_ARM_DEG)));
+        if !(CORNER_HEEL_TURN_DEG.contains(&turn)
+            && off <= CORNER_HEEL_BISECTOR_DEG
+            && (vert_heel || heng_heel))
+        {
+            return None;
+        }
+        let t = self.other(e, j);
+        let tip = self.nodes[t].centre;
+        let len = (tip[0] - c[0]).hypot(tip[1] - c[1]);
+        let heel = limit * CORNER_HEEL_SPUR_RATIO;
+        if len < heel {
+            log.push(
+                Decision::new(
+                    Stage::Skeleton,
+                    "spur_corner_heel",
+                    vec![format!("N{j}")],
+                    lazy_text!(
+                        "branch of {len:.1} px at junction N{j} runs {off:.0}° off the outward bisector of a {turn:.0}° corner on ink thinner than the usual pen: a corner's heel, judged on {heel:.1} px ({CORNER_HEEL_SPUR_RATIO}× the spur limit)"
+                    ),
+                )
+                .distance(len)
+                .angle(turn),
+            );
+        }
+        Some(heel)
     }
 
     /// Whether the short branch `e` from junction `j` to the free end `t` (its tip under the
