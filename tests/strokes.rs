@@ -1041,3 +1041,21 @@ fn suo_di_a_flat_stroke_rounded_into_one_running_down_splits_at_the_corner() {
         );
     }
 }
+
+#[test]
+fn jue_turned_a_thin_stroke_off_a_corner_is_no_heel() {
+    // 橛 turned by the benchmark's ±1° angle of seed 0: a branch leaves a sharp corner on its
+    // outward bisector, longer than the spur limit, on ink the thin-pen gate reads as thinner
+    // than the usual pen, but it is a stroke of its own: barely a median radius wide a quarter
+    // along, where a corner's heel is still as wide as the corner's blob
+    // (graph::CORNER_HEEL_MIN_ROOT_RADII). It is not judged as a heel: 16 strokes, not 15.
+    let rc = load_char(&fixtures(), '橛').unwrap();
+    let deg = jitter_rotation_deg('橛', 1.0, 0);
+    let img = render_char_rotated(&rc, 256, deg);
+    let ex = extract_image(&DynamicImage::ImageLuma8(img), &ExtractionConfig::default()).unwrap();
+    assert!(
+        !ex.decisions.iter().any(|d| d.rule == "spur_corner_heel"),
+        "橛 turned {deg:.2}°: spur_corner_heel"
+    );
+    assert_eq!((rc.medians.len(), ex.strokes.len()), (16, 16), "橛 turned {deg:.2}°");
+}

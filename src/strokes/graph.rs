@@ -52,6 +52,9 @@ pub const CORNER_HEEL_TURN_DEG: std::ops::RangeInclusive<f64> = 110.0..=150.0;
 pub const CORNER_HEEL_BISECTOR_DEG: f64 = 15.0;
 /// Largest angle of a corner-heel junction's arms from the axis they run along, degrees.
 pub const CORNER_HEEL_ARM_DEG: f64 = 25.0;
+/// Smallest half width of a corner-heel spur a quarter of its length from the junction, median
+/// radii: a corner's heel starts inside the corner's blob, a thin stroke leaving it does not.
+pub const CORNER_HEEL_MIN_ROOT_RADII: f64 = 1.0;
 /// A corner-heel spur's limit over the usual spur limit.
 pub const CORNER_HEEL_SPUR_RATIO: f64 = 1.5;
 
@@ -736,7 +739,7 @@ impl SkeletonGraph {
                     let len = ((tip[0] - c[0]).powi(2) + (tip[1] - c[1]).powi(2)).sqrt();
                     let limit = cfg.spur_length_ratio * self.node_width(j);
                     let limit = if len >= limit {
-                        self.corner_heel_limit(e, j, limit, log).unwrap_or(limit)
+                        self.corner_heel_limit(e, j, limit, dist, w, log).unwrap_or(limit)
                     } else {
                         limit
                     };
@@ -801,11 +804,21 @@ impl SkeletonGraph {
     /// [`CORNER_HEEL_BISECTOR_DEG`] of the corner's outward bisector, and the corner is a
     /// 竖提/竖折's (arms up and to the right, heel down-left) or a 横折's (arms left and down,
     /// heel up-right), each arm within [`CORNER_HEEL_ARM_DEG`] of its axis (twice that for the
-    /// second). A thinner pen's skeleton reaches farther into a sharp corner's heel (钅's 竖提),
+    /// second), and `e` is still at least [`CORNER_HEEL_MIN_ROOT_RADII`] median radii wide a
+    /// quarter of its length from `j` (half widths `dist` of a `w` px wide work image). A
+    /// thinner pen's skeleton reaches farther into a sharp corner's heel (钅's 竖提),
     /// past the usual limit: [`CORNER_HEEL_SPUR_RATIO`] times `limit`, logged when that prunes
     /// it. None: the usual limit.
-    fn corner_heel_limit(&self, e: usize, j: usize, limit: f64, log: &mut Vec<Decision>) -> Option<f64> {
-        if !(self.pen_radius > self.median_radius + CORNER_HEEL_MIN_DEFICIT_PX) {
+    fn corner_heel_limit(
+        &self,
+        e: usize,
+        j: usize,
+        limit: f64,
+        dist: &[f32],
+        w: usize,
+        log: &mut Vec<Decision>,
+    ) -> Option<f64> {
+        if self.pen_radius <= self.median_radius + CORNER_HEEL_MIN_DEFICIT_PX {
             return None;
         }
         let nj = &self.nodes[j];
@@ -855,6 +868,13 @@ impl SkeletonGraph {
         let tip = self.nodes[t].centre;
         let len = (tip[0] - c[0]).hypot(tip[1] - c[1]);
         let heel = limit * CORNER_HEEL_SPUR_RATIO;
+        // A corner's heel starts inside the corner's blob, as wide as a stroke or wider; a thin
+        // stroke leaving the corner (a 点 or 撇 drawn thin) is narrower from the start.
+        let px = self.oriented(e, j);
+        let root = px.get(px.len() / 4).map_or(0.0, |&p| at(dist, w, p));
+        if root < CORNER_HEEL_MIN_ROOT_RADII * self.median_radius {
+            return None;
+        }
         if len < heel {
             log.push(
                 Decision::new(
@@ -862,7 +882,7 @@ impl SkeletonGraph {
                     "spur_corner_heel",
                     vec![format!("N{j}")],
                     lazy_text!(
-                        "branch of {len:.1} px at junction N{j} runs {off:.0}° off the outward bisector of a {turn:.0}° corner on ink thinner than the usual pen: a corner's heel, judged on {heel:.1} px ({CORNER_HEEL_SPUR_RATIO}× the spur limit)"
+                        "branch of {len:.1} px at junction N{j} runs {off:.0}° off the outward bisector of a {turn:.0}° corner on ink thinner than the usual pen: half width {root:.1} px a quarter along: a corner's heel, judged on {heel:.1} px ({CORNER_HEEL_SPUR_RATIO}× the spur limit)"
                     ),
                 )
                 .distance(len)
