@@ -850,12 +850,10 @@ impl SkeletonGraph {
         // 横折 (up-right, the arms to the left and down), image y down.
         let near = |u: [f64; 2], v: [f64; 2], deg: f64| angle_between(u, v) <= deg;
         let (up, down, left, right) = ([0.0, -1.0], [0.0, 1.0], [-1.0, 0.0], [1.0, 0.0]);
-        let vert_heel = off <= CORNER_HEEL_BISECTOR_DEG
-            && near(ds, [-1.0, 1.0], 2.0 * CORNER_HEEL_BISECTOR_DEG)
+        let vert_heel = near(ds, [-1.0, 1.0], 2.0 * CORNER_HEEL_BISECTOR_DEG)
             && ((near(da, up, CORNER_HEEL_ARM_DEG) && near(db, right, 2.0 * CORNER_HEEL_ARM_DEG))
                 || (near(db, up, CORNER_HEEL_ARM_DEG) && near(da, right, 2.0 * CORNER_HEEL_ARM_DEG)));
-        let heng_heel = off <= CORNER_HEEL_BISECTOR_DEG
-            && near(ds, [1.0, -1.0], 2.0 * CORNER_HEEL_BISECTOR_DEG)
+        let heng_heel = near(ds, [1.0, -1.0], 2.0 * CORNER_HEEL_BISECTOR_DEG)
             && ((near(da, left, CORNER_HEEL_ARM_DEG) && near(db, down, 2.0 * CORNER_HEEL_ARM_DEG))
                 || (near(db, left, CORNER_HEEL_ARM_DEG) && near(da, down, 2.0 * CORNER_HEEL_ARM_DEG)));
         if !(CORNER_HEEL_TURN_DEG.contains(&turn)
