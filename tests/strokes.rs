@@ -355,6 +355,23 @@ fn ji_zu_thick_eroded_a_dot_across_the_ti_tip_bends_further() {
 }
 
 #[test]
+fn hong_thick_eroded_a_ti_turning_back_into_the_dot_is_split() {
+    // 紅 2 px thicker (fixture from the npm data, outside the 801): on ink the pen rules eroded
+    // by graph::DASH_ERODED_MIN_PX, 糸's second 提 rises and its free end turns back up-left
+    // into the upper half of the 点 laid across its tip, within graph's serif zone, with no
+    // junction left; split there (graph::TIP_TURN_MIN_DEG), 紅 counts all its 9 strokes (8
+    // with the 点 run into the 提).
+    let (rc, ex) = extracted('紅', 2);
+    let turn = |d: &&scribe::strokes::decision::Decision| {
+        d.rule == "tip_turn_split"
+            && d.angle_deg.is_some_and(|a| a >= scribe::strokes::graph::TIP_TURN_MIN_DEG)
+    };
+    assert!(ex.decisions.iter().any(|d| turn(&d)), "紅 +2 px: no tip turn split");
+    let s = scored(&rc, &ex);
+    assert_eq!((rc.medians.len(), ex.strokes.len(), s.matched), (9, 9, 9), "紅 +2 px");
+}
+
+#[test]
 fn chun_sha_a_short_straight_dash_across_the_ti_tip_is_a_dot() {
     // 純 and 紗 (fixtures from the npm data, outside the 801): 纟's lower 点 crosses the 提's
     // tip as a dash of only 2.4–2.9 stroke radii, under graph::SHORT_DASH_RADII, but it runs

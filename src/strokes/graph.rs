@@ -1229,7 +1229,21 @@ impl SkeletonGraph {
             };
             let lo = keep(self.nodes[self.edges[e].a].kind);
             let hi = keep(self.nodes[self.edges[e].b].kind);
-            let best = find_corner(p, l, lo, hi);
+            let mut best = find_corner(p, l, lo, hi);
+            // On eroded ink a 提 whose free end turns back up-left into a 点 laid across its
+            // tip (traditional 糸) left no junction: split it inside the serif zone.
+            let eroded = self.eroded_px >= DASH_ERODED_MIN_PX;
+            let mut tip_turn = false;
+            if best.is_none() && eroded {
+                let (ka, kb) = (self.nodes[self.edges[e].a].kind, self.nodes[self.edges[e].b].kind);
+                if kb == NodeKind::End {
+                    best = find_tip_turn(p, l, lo, serif);
+                } else if ka == NodeKind::End {
+                    let rev: Vec<[i32; 2]> = p.iter().rev().copied().collect();
+                    best = find_tip_turn(&rev, l, hi, serif).map(|(i, t, s)| (p.len() - 1 - i, t, s));
+                }
+                tip_turn = best.is_some();
+            }
             if let Some((i, t, span)) = best {
                 // Refine: the pixel farthest from the chord between the two arms.
                 let (a, b) = (self.edges[e].a, self.edges[e].b);
@@ -1243,7 +1257,14 @@ impl SkeletonGraph {
                 self.add_edge(a, id, pix[..=i].to_vec());
                 self.add_edge(id, b, pix[i..].to_vec());
                 let (x, y) = (pix[i][0], pix[i][1]);
-                let (rule, text) = if span == l {
+                let (rule, text) = if tip_turn {
+                    (
+                        "tip_turn_split",
+                        lazy_text!(
+                            "the skeleton rises and turns {t:.0}° back up-left at ({x}, {y}), within {SERIF_RADII:.0} median radii of its free end, on ink the pen rules eroded: a 点 laid across a 提's tip with no junction left (traditional 糸), split there (corner N{id})"
+                        ),
+                    )
+                } else if span == l {
                     (
                         "corner_split",
                         lazy_text!("the skeleton turns {t:.0}° at ({x}, {y}): split there (corner N{id})"),
@@ -1319,6 +1340,44 @@ fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize,
             if t > LEFT_THEN_DOWN_TURN_DEG && best.is_none_or(|x| t > x.1) {
                 best = Some((i, t, l2));
             }
+        }
+    }
+    best
+}
+
+/// Least turn (degrees, over about half a stroke width) at which a rising piece that turns
+/// back up-left within [`SERIF_RADII`] median radii of its free end is split there on eroded
+/// ink ([`find_tip_turn`]): traditional 糸's 提 runs into the upper half of the 点 laid
+/// across its tip, and the erosion leaves no junction there (紅 級 紛 on the unseen set 2 px
+/// thicker: 98–117°). Over the unseen +2 px tuning split (helper thick7, on an earlier main),
+/// 95° / 100° (with a 5° rise) / 110° counted 8 / 5 / 0 more characters right and lost 1 / 1
+/// / 0. 乚's up-left hook turns less from a piece that does not rise.
+pub const TIP_TURN_MIN_DEG: f64 = 95.0;
+
+/// Least rise (degrees above the horizontal, rightwards) of the piece into the turn for
+/// [`find_tip_turn`]: a 提 rises to the right.
+pub const TIP_TURN_MIN_RISE_DEG: f64 = 0.0;
+
+/// A turn back up-left near the free end of the chain `p` (work px, running towards the free
+/// end at its last pixel), keeping `lo` pixels clear of its start and inside `serif` pixels of
+/// its free end: the piece over `l` px into the turn runs right and rises by at least
+/// [`TIP_TURN_MIN_RISE_DEG`], the piece out (up to `l` px, at least 2) runs up and left, and
+/// the turn is at least [`TIP_TURN_MIN_DEG`]. The sharpest such index, its turn and span.
+fn find_tip_turn(p: &[[i32; 2]], l: usize, lo: usize, serif: usize) -> Option<(usize, f64, usize)> {
+    let n = p.len();
+    let min_rise = TIP_TURN_MIN_RISE_DEG.to_radians().tan();
+    let mut best: Option<(usize, f64, usize)> = None;
+    let from = lo.max(l).max(n.saturating_sub(serif));
+    for i in from..n.saturating_sub(2) {
+        let (a, b, c) = (p[i - l], p[i], p[(i + l).min(n - 1)]);
+        let (ix, iy) = ((b[0] - a[0]) as f64, (b[1] - a[1]) as f64);
+        let (ox, oy) = ((c[0] - b[0]) as f64, (c[1] - b[1]) as f64);
+        if !(ix > 0.0 && -iy >= min_rise * ix && ox < 0.0 && oy < 0.0) {
+            continue;
+        }
+        let t = turn_deg(a, b, c);
+        if t >= TIP_TURN_MIN_DEG && best.is_none_or(|x| t > x.1) {
+            best = Some((i, t, l));
         }
     }
     best
