@@ -1349,9 +1349,10 @@ fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize,
 /// back up-left within [`SERIF_RADII`] median radii of its free end is split there on eroded
 /// ink ([`find_tip_turn`]): traditional 糸's 提 runs into the upper half of the 点 laid
 /// across its tip, and the erosion leaves no junction there (紅 級 紛 on the unseen set 2 px
-/// thicker: 98–117°). Over the unseen +2 px tuning split (helper thick7, on an earlier main),
-/// 95° / 100° (with a 5° rise) / 110° counted 8 / 5 / 0 more characters right and lost 1 / 1
-/// / 0. 乚's up-left hook turns less from a piece that does not rise.
+/// thicker: 98–117°). Over the unseen +2 px tuning split, 95° counted 5325 → 5334 of 7019;
+/// 90° one more (5335, not measured on the other rows); on an earlier main (helper thick7) 100°
+/// with a 5° rise gained 5 for 8 and 110° none. No 801 row (2 or 3 px thicker, turned) lost a
+/// character to a split 乚 hook.
 pub const TIP_TURN_MIN_DEG: f64 = 95.0;
 
 /// Least rise (degrees above the horizontal, rightwards) of the piece into the turn for
