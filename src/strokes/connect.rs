@@ -567,15 +567,13 @@ pub fn connect(
             rule.is_none_or(|(fw, _)| fw)
         })
         .collect();
-    // Which pieces were read from a thick end ([`PieceRule::FlatThickEnd`]) and which way they
-    // run read by their shape alone (`corner_knob_direction`).
-    let plain: Vec<Option<bool>> = basics
-        .iter()
-        .map(|b| match piece_rule(b, false, false, pad) {
-            Some((_, PieceRule::FlatThickEnd)) => piece_rule_plain(b),
-            _ => None,
-        })
-        .collect();
+    // Whether a piece was read from a thick end ([`PieceRule::FlatThickEnd`]) and, if so, which
+    // way it runs read by its shape alone (`corner_knob_direction`): asked only at a corner
+    // whose pair the direction rules keep apart.
+    let plain = |b: &BasicStroke| match piece_rule(b, false, false, pad) {
+        Some((_, PieceRule::FlatThickEnd)) => piece_rule_plain(b),
+        _ => None,
+    };
     let mut parent: Vec<usize> = (0..basics.len()).collect();
     // link[basic][end] = (other basic, other end, turn)
     let mut link: Vec<[Option<(EndRef, f64)>; 2]> = vec![[None, None]; basics.len()];
@@ -757,10 +755,12 @@ pub fn connect(
         // the two pieces run on as one stroke. Read on thick ink only (session 21), it left the
         // thinner rows' corners apart.
         if !natural_ok && !hook && g.nodes[n].kind == NodeKind::Corner {
-            let thick_at_joint = |r: EndRef| plain[r.basic].is_some() && natural[r.basic] != r.last;
+            let (qa, qb) = (plain(&basics[a.basic]), plain(&basics[b.basic]));
+            let q = |r: EndRef| if r.basic == a.basic { qa } else { qb };
+            let thick_at_joint = |r: EndRef| q(r).is_some() && natural[r.basic] != r.last;
             let (pa, pb) = (
-                if thick_at_joint(a) { plain[a.basic].unwrap_or(na) } else { na },
-                if thick_at_joint(b) { plain[b.basic].unwrap_or(nb) } else { nb },
+                if thick_at_joint(a) { qa.unwrap_or(na) } else { na },
+                if thick_at_joint(b) { qb.unwrap_or(nb) } else { nb },
             );
             let (ab, ba) = (pa == a.last && pb != b.last, pb == b.last && pa != a.last);
             // ... as the 横 of a 横折 or 横撇: the re-read piece runs into the corner and the
