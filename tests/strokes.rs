@@ -367,6 +367,25 @@ fn ji_zu_thick_eroded_a_dot_across_the_ti_tip_bends_further() {
 }
 
 #[test]
+fn kui_de_thick_kou_corner_rounded_into_its_bottom_heng_splits() {
+    // 喟 and 嘚 2 px thicker (fixtures from the npm data, outside the 801): the skeleton rounds
+    // 口's bottom-right corner, the 横折's 竖 into the bottom 横, to 58–59° over the wide
+    // span, under a rounded corner's limit, and the 横折 ran on round it into the 横. No
+    // stroke runs down and then flat to the left without rising (graph::down_then_left): split
+    // there, every stroke found.
+    for (ch, n) in [('喟', 12), ('嘚', 14)] {
+        let (rc, ex) = extracted(ch, 2);
+        assert!(
+            ex.decisions.iter().any(|d| d.rule == "down_then_left_split"
+                && d.angle_deg.is_some_and(|a| a > scribe::strokes::graph::DOWN_THEN_LEFT_TURN_DEG)),
+            "{ch} +2 px: no down_then_left_split"
+        );
+        let s = scored(&rc, &ex);
+        assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch} +2 px");
+    }
+}
+
+#[test]
 fn hong_thick_eroded_a_ti_turning_back_into_the_dot_is_split() {
     // 紅 2 px thicker (fixture from the npm data, outside the 801): on ink the pen rules eroded
     // by graph::DASH_ERODED_MIN_PX, 糸's second 提 rises and its free end turns back up-left

@@ -1360,6 +1360,7 @@ impl SkeletonGraph {
                 // Refine: the pixel farthest from the chord between the two arms.
                 let (a, b) = (self.edges[e].a, self.edges[e].b);
                 let pix = self.edges[e].pixels.clone();
+                let from_left = span != l && t <= ROUNDED_CORNER_TURN_DEG && left_then_down_at(&pix, i, span);
                 let i = refine_corner(&pix, i, l);
                 let id = self.nodes.len();
                 let mut node = make_node_r(NodeKind::Corner, vec![pix[i]], 0.0);
@@ -1380,6 +1381,13 @@ impl SkeletonGraph {
                     (
                         "corner_split",
                         lazy_text!("the skeleton turns {t:.0}° at ({x}, {y}): split there (corner N{id})"),
+                    )
+                } else if t <= ROUNDED_CORNER_TURN_DEG && !from_left {
+                    (
+                        "down_then_left_split",
+                        lazy_text!(
+                            "the skeleton turns {t:.0}° over {span} px at ({x}, {y}), under a rounded corner's {ROUNDED_CORNER_TURN_DEG:.0}°, but from a piece running down into a flat one running left, which no stroke does but a hook, which rises (口's 横折 into its bottom 横 on thick ink): split there (corner N{id})"
+                        ),
                     )
                 } else if t <= ROUNDED_CORNER_TURN_DEG {
                     (
@@ -1410,7 +1418,9 @@ impl SkeletonGraph {
 /// over `2 l` px beyond [`ROUNDED_CORNER_TURN_DEG`] (a rounded corner, clear of the ends by at
 /// least `2 l`); if there is none either, a turn over `2 l` px beyond
 /// [`LEFT_THEN_DOWN_TURN_DEG`] from a flat piece running left into one running down
-/// ([`left_then_down`]).
+/// ([`left_then_down`]); if there is none either, a turn over `2 l` px beyond
+/// [`DOWN_THEN_LEFT_TURN_DEG`] from a piece running down into a flat one running left
+/// ([`down_then_left`]).
 fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize, f64, usize)> {
     let n = p.len();
     let mut best: Option<(usize, f64, usize)> = None;
@@ -1454,7 +1464,57 @@ fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize,
             }
         }
     }
+    // A rounded corner from a piece running down into a flat one running left, not rising
+    // (口's 横折 into its bottom 横 read backwards, on thick ink): no stroke turns so but a
+    // hook, which rises.
+    if best.is_none() && n > lo2 + hi2 {
+        for i in lo2..n - hi2 {
+            let (a, b, c) = (p[i - l2], p[i], p[i + l2]);
+            if !(down_then_left(a, b, c) || down_then_left(c, b, a)) {
+                continue;
+            }
+            let t = turn_deg(a, b, c);
+            if t > DOWN_THEN_LEFT_TURN_DEG && best.is_none_or(|x| t > x.1) {
+                best = Some((i, t, l2));
+            }
+        }
+    }
     best
+}
+
+/// Turn (degrees, over the rounded corner's span) above which a piece running down into a
+/// flat one running left and not rising is split at a corner ([`down_then_left`]), below
+/// [`ROUNDED_CORNER_TURN_DEG`]: on ink 2 px thicker the skeleton rounds 口's bottom-right
+/// corner (the 横折's 竖 into the bottom 横, 喟 嘚 噍) to 50–60°, and as drawn some 口 and
+/// 弓 too (嗊 強). Measured on the unseen tuning split (count_exact, characters of 7019 gained,
+/// as drawn / 2 px thicker) at 42 / 46 / 50 / 55°: +33 / +21, +30 / +26, +30 / +23, +22 / +14;
+/// 50° as [`LEFT_THEN_DOWN_TURN_DEG`] (chosen before the sweep). Below 46° flat 撇 heads (乇 in
+/// 毫, 禾 in 魏) split more often.
+pub const DOWN_THEN_LEFT_TURN_DEG: f64 = 50.0;
+
+/// Largest lean (|dx| / dy, either way) of the piece into the corner that [`down_then_left`]
+/// reads as running down: about 20° off vertical.
+const DOWN_MAX_LEAN: f64 = 0.36;
+
+/// Steepest fall (dy / −dx, y down) of the piece out of the corner that [`down_then_left`]
+/// reads as running left flat: about 35° below the horizontal.
+const LEFT_MAX_FALL: f64 = 0.7;
+
+/// Steepest rise (−dy / −dx) of the piece out of the corner that [`down_then_left`] still
+/// reads as flat: about 10° above the horizontal (a hook rises 30° and more).
+const LEFT_MAX_RISE: f64 = 0.18;
+
+/// Whether the chain `a` → `b` → `c` (work px, y down) runs down into `b` (leaning at most
+/// [`DOWN_MAX_LEAN`] either way) and leaves it to the left, flat (falling at most
+/// [`LEFT_MAX_FALL`], rising at most [`LEFT_MAX_RISE`]), turning clockwise on screen: a 横
+/// that rises to the right, read backwards from the foot of the 竖 it closes. A hook leaves a
+/// 竖 rising to the left, a 竖撇 leaves it down to the left.
+fn down_then_left(a: [i32; 2], b: [i32; 2], c: [i32; 2]) -> bool {
+    let into = [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64];
+    let out = [(c[0] - b[0]) as f64, (c[1] - b[1]) as f64];
+    let down = into[1] > 0.0 && into[0].abs() <= DOWN_MAX_LEAN * into[1];
+    let flat_left = out[0] < 0.0 && out[1] <= LEFT_MAX_FALL * -out[0] && -out[1] <= LEFT_MAX_RISE * -out[0];
+    down && flat_left && into[0] * out[1] - into[1] * out[0] > 0.0
 }
 
 /// Least turn (degrees, over about half a stroke width) at which a rising piece that turns
@@ -1526,6 +1586,15 @@ fn left_then_down(a: [i32; 2], b: [i32; 2], c: [i32; 2]) -> bool {
     let flat_left = into[0] < 0.0 && into[1].abs() <= LEFT_FLAT_MAX_SLOPE * -into[0];
     let down = out[1] > 0.0 && out[0] <= DOWN_MAX_RIGHT_LEAN * out[1];
     flat_left && down && into[0] * out[1] - into[1] * out[0] < 0.0
+}
+
+/// Whether the rounded corner found at `i` over `span` px of the chain `p` was found by
+/// [`left_then_down`] (either way along the chain) rather than by [`down_then_left`].
+fn left_then_down_at(p: &[[i32; 2]], i: usize, span: usize) -> bool {
+    match (i.checked_sub(span).and_then(|k| p.get(k)), p.get(i), p.get(i + span)) {
+        (Some(&a), Some(&b), Some(&c)) => left_then_down(a, b, c) || left_then_down(c, b, a),
+        _ => true,
+    }
 }
 
 fn refine_corner(p: &[[i32; 2]], i: usize, l: usize) -> usize {
@@ -1886,6 +1955,41 @@ mod speed_tests {
         assert!(!left_then_down([0, 0], [10, 0], [10, 10]));
         assert!(!left_then_down([20, -10], [10, 0], [10, 10]));
         assert!(!left_then_down([20, 0], [10, 0], [20, 10]));
+    }
+
+    #[test]
+    fn down_then_left_reads_a_piece_down_turning_flat_left_clockwise() {
+        // Straight down (or leaning a little), then flat left or falling a little: yes.
+        assert!(down_then_left([10, 0], [10, 10], [0, 10]));
+        assert!(down_then_left([12, 0], [10, 10], [0, 13]));
+        assert!(down_then_left([10, 0], [10, 10], [0, 9]));
+        // A hook rises to the left, a 竖撇 leaves steeply down-left: no.
+        assert!(!down_then_left([10, 0], [10, 10], [0, 5]));
+        assert!(!down_then_left([10, 0], [10, 10], [5, 20]));
+        // Leaving to the right (竖折, 竖弯), or running in slanted (a 撇's head): no.
+        assert!(!down_then_left([10, 0], [10, 10], [20, 10]));
+        assert!(!down_then_left([0, 0], [10, 10], [0, 10]));
+        // Running up into the corner: no.
+        assert!(!down_then_left([10, 20], [10, 10], [0, 10]));
+    }
+
+    #[test]
+    fn a_piece_down_rounded_into_a_flat_one_left_is_a_corner_from_50_degrees() {
+        // 口's bottom-right corner on thick ink: the 横折's 竖 rounded 57° clockwise into the
+        // bottom 横 read backwards, falling leftwards: under 50° over the short span, under
+        // 60° over the wide one, but no stroke turns so: split, whichever way the chain runs.
+        let p = bent_chain([10.0, 0.0], 90.0, 24, 9.0, 57.0);
+        let (_, t, span) = find_corner(&p, 4, 4, 4).expect("a down-then-left corner");
+        assert!(span == 8 && t > DOWN_THEN_LEFT_TURN_DEG && t < ROUNDED_CORNER_TURN_DEG, "{t} {span}");
+        let rev: Vec<[i32; 2]> = p.iter().rev().copied().collect();
+        let (_, t, span) = find_corner(&rev, 4, 4, 4).expect("the same corner read backwards");
+        assert!(span == 8 && t > DOWN_THEN_LEFT_TURN_DEG && t < ROUNDED_CORNER_TURN_DEG, "{t} {span}");
+        // The same turn counter-clockwise (a 竖弯 rounded off to the right) is no corner.
+        let shu_wan = bent_chain([10.0, 0.0], 90.0, 24, 9.0, -57.0);
+        assert_ne!(find_corner(&shu_wan, 4, 4, 4).map(|c| c.2), Some(8));
+        // Nor a 撇 whose head runs 25° off vertical and flattens to the left.
+        let pie = bent_chain([10.0, 0.0], 115.0, 24, 9.0, 57.0);
+        assert_ne!(find_corner(&pie, 4, 4, 4).map(|c| c.2), Some(8));
     }
 
     #[test]
