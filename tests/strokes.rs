@@ -384,6 +384,21 @@ fn hong_thick_eroded_a_ti_turning_back_into_the_dot_is_split() {
 }
 
 #[test]
+fn jiu_liu_thick_a_ti_takes_no_hook_back_up_left() {
+    // 糾 and 留 2 px thicker (fixtures from the npm data, outside the 801): 糾's 点 laid across
+    // its second 提's tip is cut off the 提 (tip_turn_split) and 留's 点 leaves the tip of its
+    // 竖提 back up-left; each was joined to the 提 as its hook. A piece rising to the right up
+    // to connect::TI_BACK_MAX_RISE_DEG and joined at its other end takes no hook back up-left:
+    // 8 and 10 strokes, all matched (7 and 9 with the hook joined).
+    for (ch, n) in [('糾', 8), ('留', 10)] {
+        let (rc, ex) = extracted(ch, 2);
+        assert!(ex.decisions.iter().any(|d| d.rule == "no_hook_back_off_ti"), "{ch} +2 px: no refused hook");
+        let s = scored(&rc, &ex);
+        assert_eq!((rc.medians.len(), ex.strokes.len(), s.matched), (n, n, n), "{ch} +2 px");
+    }
+}
+
+#[test]
 fn chun_sha_a_short_straight_dash_across_the_ti_tip_is_a_dot() {
     // 純 and 紗 (fixtures from the npm data, outside the 801): 纟's lower 点 crosses the 提's
     // tip as a dash of only 2.4–2.9 stroke radii, under graph::SHORT_DASH_RADII, but it runs

@@ -15,7 +15,7 @@
 mod heng_gou;
 
 use super::decision::{Decision, Stage};
-use super::graph::{NodeKind, SkeletonGraph, angle_between};
+use super::graph::{DASH_ERODED_MIN_PX, NodeKind, SkeletonGraph, angle_between};
 use super::trace::{BasicStroke, PAIR_MAX_DEG};
 use super::{BasicRef, Stroke, dist, resample_step};
 use crate::lazy_text;
@@ -123,6 +123,28 @@ pub(crate) fn flat_then_up(into: [f64; 2], out: [f64; 2]) -> bool {
 pub(crate) fn flat_then_back_up(into: [f64; 2], out: [f64; 2]) -> bool {
     let flat = into[0] > 0.0 && into[1].abs() < 0.36 * into[0];
     flat && out[1] < 0.0 && out[0] < 0.0
+}
+
+/// Steepest rise (degrees above the horizontal, rightwards) of a piece that
+/// [`rise_then_back_up`] reads as a 提 taking no hook back up-left. 2 px thicker, the 点 at a
+/// 提's tip (traditional 糸 in 糾, cut off the 提 by `tip_turn_split`; 留's 竖提, 贸 餅 既) is
+/// a short piece leaving the tip back up-left; the 提 rises past [`flat_then_back_up`]'s 20°,
+/// and the 点 was joined to it as its hook. Over the unseen +2 px tuning split 35°, 45°, 60°
+/// and 75° all gained the same 5 of 7019 (5335 → 5340) and lost none. Asked only on ink the
+/// pen rules eroded by at least [`DASH_ERODED_MIN_PX`]: on every ink it cost the 801 2 px
+/// thinner, at 128 px and turned (seed 2) 2 characters each (慨 終 繕 餌 喲, hooks of 食 既 糸
+/// and 勺 that the reference joins).
+pub const TI_BACK_MAX_RISE_DEG: f64 = 45.0;
+
+/// Whether a piece running `into` a joint (image px, y down) rises to the right by up to
+/// [`TI_BACK_MAX_RISE_DEG`] and the next one leaves it `out` up and to the left: a 提 whose
+/// tip meets a 点 (traditional 糸), or 厶's dot at the end of a rising 撇折 (the caller also
+/// asks that the rising piece is joined at its other end: 心's 卧钩, free at its start, keeps
+/// its hook).
+pub(crate) fn rise_then_back_up(into: [f64; 2], out: [f64; 2]) -> bool {
+    let rise =
+        into[0] > 0.0 && into[1] < 0.0 && -into[1] <= TI_BACK_MAX_RISE_DEG.to_radians().tan() * into[0];
+    rise && out[1] < 0.0 && out[0] < 0.0
 }
 
 /// Whether a piece whose chord runs `into` a joint (image px, y down) is a 撇 (down-left, at
@@ -840,6 +862,25 @@ pub fn connect(
                         vec![format!("B{}", long.basic), format!("B{}", short.basic)],
                         lazy_text!(
                             "B{} would be a hook of B{} at N{n}, but B{} is a 撇 (down-left, well off vertical) and B{} leaves its foot back to the left, rising (turn {turn:.0}°): a 撇 takes no hook, two strokes",
+                            short.basic, long.basic, long.basic, short.basic
+                        ),
+                    )
+                    .at(at_px)
+                    .angle(turn),
+                );
+                continue;
+            }
+            // ... nor, on ink the pen rules eroded, off a 提 joined at its other end (traditional
+            // 糸's 点 at its tip).
+            let eroded = g.eroded_px >= DASH_ERODED_MIN_PX;
+            if eroded && !far_free && !flat_then_back_up(into, out) && rise_then_back_up(into, out) {
+                log.push(
+                    Decision::new(
+                        Stage::Connect,
+                        "no_hook_back_off_ti",
+                        vec![format!("B{}", long.basic), format!("B{}", short.basic)],
+                        lazy_text!(
+                            "B{} would be a hook of B{} at N{n}, but on ink the pen rules eroded B{} rises to the right (a 提, up to {TI_BACK_MAX_RISE_DEG:.0}°) from a joint at its other end and B{} leaves its tip back up-left (turn {turn:.0}°): a 提 takes no hook, the 点 at its tip is a stroke of its own (糸)",
                             short.basic, long.basic, long.basic, short.basic
                         ),
                     )
@@ -2107,5 +2148,17 @@ mod tests {
         assert!(!flat_then_back_up([100.0, 5.0], [-20.0, 20.0]));
         // A 竖钩's hook after a vertical piece is not this turn.
         assert!(!flat_then_back_up([2.0, 100.0], [-20.0, -5.0]));
+    }
+
+    #[test]
+    fn a_ti_does_not_turn_back_up_left_into_a_hook() {
+        // 糸's second 提 rises about 30° and the 点 at its tip leaves it back up-left.
+        assert!(rise_then_back_up([60.0, -35.0], [-6.0, -12.0]));
+        // Steeper than TI_BACK_MAX_RISE_DEG: not read as a 提 here.
+        assert!(!rise_then_back_up([20.0, -60.0], [-6.0, -12.0]));
+        // A 横折钩's 竖 runs down into its hook: not this turn.
+        assert!(!rise_then_back_up([5.0, 100.0], [-20.0, -10.0]));
+        // A 提 running on up-right: no turn back.
+        assert!(!rise_then_back_up([60.0, -35.0], [6.0, -12.0]));
     }
 }
