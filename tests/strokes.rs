@@ -313,6 +313,37 @@ fn kan_mo_thick_a_pie_crossing_a_frame_corner_runs_on_through_it() {
 }
 
 #[test]
+fn fu_qi_thick_a_rounded_entry_knob_keeps_the_stacked_shu_apart() {
+    // 赴 and 畦 1 px thicker (fixtures from the npm data, outside the 801): 土's 竖 ends on its
+    // bottom 横 and the next 竖 starts under it (龰 in 赴, the lower 土 in 畦). The thicker pen
+    // rounds the lower one's pressed start: it swings 11° aside and starts 0.7–1.1 px wider,
+    // under both the entry bend's and the entry knob's limits, so the two were traced as one
+    // 竖. Both signs together keep them apart (trace::knob_bend, `knob_bend`): 9 and 11 strokes
+    // all matched (8 and 10 without).
+    for (ch, n) in [('赴', 9), ('畦', 11)] {
+        let (rc, ex) = extracted(ch, 1);
+        assert!(ex.decisions.iter().any(|d| d.rule == "knob_bend"), "{ch} +1 px: no knob_bend");
+        let s = scored(&rc, &ex);
+        assert_eq!((rc.medians.len(), s.n_pred, s.matched), (n, n, n), "{ch} +1 px: {s:?}");
+    }
+}
+
+#[test]
+fn dan_yao_at_128_px_no_rounded_entry_knob_off_a_heng_or_under_a_free_head() {
+    // At 128 px the upsampled widths and bends pass knob_bend's limits at two real crossings:
+    // 担's 提 crossing its 竖钩 (not a 横: trace::heng_crossing) and a 竖 in 耀 whose upper
+    // branch runs up to a free end (its own head over the 横: trace::upper_from_junction).
+    // Neither is kept apart: 8 and 20 strokes (9 and 21 without the two guards).
+    for (ch, n) in [('担', 8), ('耀', 20)] {
+        let rc = load_char(&fixtures(), ch).unwrap();
+        let img = render_char(&rc, 128);
+        let ex = extract_image(&DynamicImage::ImageLuma8(img), &ExtractionConfig::default()).unwrap();
+        assert!(!ex.decisions.iter().any(|d| d.rule == "knob_bend"), "{ch} at 128 px: knob_bend");
+        assert_eq!((rc.medians.len(), ex.strokes.len()), (n, n), "{ch} at 128 px");
+    }
+}
+
+#[test]
 fn sui_feng_thick_a_pie_along_the_kou_side_crosses_its_corner_split() {
     // 碎 and 砜 1 px thicker (fixtures from the npm data, outside the 801): 石's 撇 runs down
     // along 口's left side past its top-left corner, leaving two junctions joined round the

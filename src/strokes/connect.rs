@@ -1567,7 +1567,7 @@ const CORNER_KNOB_MIN_DOWN: f64 = 0.5;
 /// Steepest flat piece (|dy| / |dx| of its chord, about 20°) that a 折's corner re-reads as a
 /// 横 running into it (`corner_knob_direction`): a 横 rises less, a 提 or a flat 撇 (which
 /// does start at its thick end) more.
-const CORNER_KNOB_MAX_SLOPE: f64 = 0.36;
+pub const CORNER_KNOB_MAX_SLOPE: f64 = 0.36;
 
 /// Longest flat piece, work px (of the 256 px work image), that a 折's corner re-reads as a 横
 /// running into it off thick ink (`corner_knob_direction`): the knob's press spans a few radii,

@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::connect::{PIE_THEN_DOWN_MIN_TURN_DEG, flat_right, pie_then_down};
+use super::connect::{CORNER_KNOB_MAX_SLOPE, PIE_THEN_DOWN_MIN_TURN_DEG, flat_right, pie_then_down};
 use super::decision::{Decision, Stage};
 use super::graph::{NodeKind, SkeletonGraph, angle_between, chain_length};
 use crate::glyph::Similarity;
@@ -405,6 +405,46 @@ pub const BEND_UPPER_MAX_DEG: f64 = 5.0;
 /// ... and the two lines further out deviate at most this much from straight on (degrees).
 pub const BEND_FAR_MAX_DEG: f64 = 6.0;
 
+/// A weaker entry bend still keeps a pair apart when the lower branch also starts a little
+/// wider ([`KNOB_BEND_MIN_WIDER_PX`]): the pair and the lower branch's own bend need only this
+/// much (degrees), the upper one's limit staying [`BEND_UPPER_MAX_DEG`] and the far lines'
+/// tightened to [`KNOB_BEND_FAR_MAX_DEG`]. A thicker pen rounds the lower 竖's pressed start (土
+/// over 龰 in 赴 赵 趕 趙, 圭 in 畦: 1 px thicker it bends 8.7–11.7° and is 0.7–1.2 px wider,
+/// under both [`BEND_LOWER_MIN_DEG`] and [`ENTRY_MIN_WIDER_PX`]); a 竖 crossing a 横 that bends
+/// as much below is not wider there (氟 錾: 8.1–8.7° and 0.2–0.5 px narrower). On any ink (it
+/// also fires on a few glyphs as drawn: 趟 尗).
+pub const KNOB_BEND_MIN_DEG: f64 = 8.0;
+
+/// ... and the lower branch's near half width exceeds the upper one's by at least this (work
+/// px; half of [`ENTRY_MIN_WIDER_PX`]; a wider one is [`entry_knob`]'s to judge) ...
+pub const KNOB_BEND_MIN_WIDER_PX: f64 = 0.5;
+
+/// ... and the two lines further out deviate at most this much from straight on (degrees; a
+/// stroke stacked under another is written on its line): with the weaker near signs a crossing
+/// whose far lines are a little out of line and bend on both sides (酞's 大 under its 横 1 px
+/// thicker: far lines 4.6° apart, the upper branch bending 4.6° too) is not taken; the unseen
+/// gains' far lines were 0–2.4° apart.
+pub const KNOB_BEND_FAR_MAX_DEG: f64 = 3.0;
+
+/// The stroke the two end and start on is a 横 too ([`knob_bend`]'s sign with
+/// [`upper_from_junction`]): the junction's other two branches leave it no steeper than a 横
+/// (`crossing`: their near directions, y down; [`CORNER_KNOB_MAX_SLOPE`], about 20°). Where
+/// 扌's 提 crosses its 竖钩 (担 at 128 px: 21° and 32°) the 竖钩 bends towards its hook below.
+pub fn heng_crossing(crossing: [[f64; 2]; 2]) -> bool {
+    crossing.iter().all(|d| d[1].abs() <= CORNER_KNOB_MAX_SLOPE * d[0].abs())
+}
+
+/// Whether the upper branch `e` of junction `n` comes from another junction ([`knob_bend`]'s
+/// last sign): the stroke ending on the 横 from above ran down through another crossing or
+/// joint first (土's 竖 through its upper 横 in 赴 畦, every unseen gain 1 px thicker). A free
+/// end just above the junction is a 竖's own head over the 横 it crosses (扌's 竖钩 in 担 at
+/// 128 px, whose upsampled width and bend pass the other limits).
+pub fn upper_from_junction(g: &SkeletonGraph, e: usize, n: usize) -> bool {
+    let edge = &g.edges[e];
+    let m = if edge.a == n { edge.b } else { edge.a };
+    g.nodes.get(m).is_some_and(|node| m != n && node.alive && node.kind == NodeKind::Junction)
+}
+
 /// Direction (work px) of branch `e` of junction `n` further out: from its first to its last
 /// pixel between one stroke width beyond the junction's edge and four median radii further;
 /// None if fewer than three pixels lie there.
@@ -576,16 +616,50 @@ pub fn branch_outer_dir(g: &SkeletonGraph, e: usize, n: usize) -> Option<[f64; 2
 /// the far ones ([`branch_far_dir`]), all work px with y down; `dev` the near deviation from
 /// straight on (degrees). The caller checks the junction's four branches and their lengths.
 pub fn entry_bend(da: [f64; 2], db: [f64; 2], fa: [f64; 2], fb: [f64; 2], dev: f64) -> Option<f64> {
+    bend_over(da, db, fa, fb, dev, ENTRY_MIN_DEV_DEG, BEND_LOWER_MIN_DEG, BEND_FAR_MAX_DEG)
+}
+
+/// The lower branch's bend (degrees) if the pair deviates at least `min_dev`, the lower
+/// branch bends at least `min_lower` and the far lines at most `max_far` from straight on, while
+/// the upper one stays within [`BEND_UPPER_MAX_DEG`] (other arguments as [`entry_bend`]).
+#[allow(clippy::too_many_arguments)]
+fn bend_over(
+    da: [f64; 2],
+    db: [f64; 2],
+    fa: [f64; 2],
+    fb: [f64; 2],
+    dev: f64,
+    min_dev: f64,
+    min_lower: f64,
+    max_far: f64,
+) -> Option<f64> {
     let tilt = tilt_deg(da);
-    if dev < ENTRY_MIN_DEV_DEG
-        || tilt > ENTRY_MAX_TILT_DEG
-        || angle_between(fa, [-fb[0], -fb[1]]) > BEND_FAR_MAX_DEG
-    {
+    if dev < min_dev || tilt > ENTRY_MAX_TILT_DEG || angle_between(fa, [-fb[0], -fb[1]]) > max_far {
         return None;
     }
     let (ka, kb) = (angle_between(da, fa), angle_between(db, fb));
     let (lower, upper) = if da[1] > 0.0 { (ka, kb) } else { (kb, ka) };
-    (lower >= BEND_LOWER_MIN_DEG && upper <= BEND_UPPER_MAX_DEG).then_some(lower)
+    (lower >= min_lower && upper <= BEND_UPPER_MAX_DEG).then_some(lower)
+}
+
+/// The lower branch's bend (degrees) if two steep branches are a stroke ending on a 横 and
+/// another starting under it by a weaker bend and a slightly wider start together
+/// ([`KNOB_BEND_MIN_DEG`], [`KNOB_BEND_MIN_WIDER_PX`]): arguments as [`entry_bend`], `wa`, `wb`
+/// the two near half widths ([`branch_near_width`], work px).
+pub fn knob_bend(
+    da: [f64; 2],
+    db: [f64; 2],
+    fa: [f64; 2],
+    fb: [f64; 2],
+    dev: f64,
+    wa: f64,
+    wb: f64,
+) -> Option<f64> {
+    let (down, up) = if da[1] > 0.0 { (wa, wb) } else { (wb, wa) };
+    if !(KNOB_BEND_MIN_WIDER_PX..ENTRY_MIN_WIDER_PX).contains(&(down - up)) {
+        return None;
+    }
+    bend_over(da, db, fa, fb, dev, KNOB_BEND_MIN_DEG, KNOB_BEND_MIN_DEG, KNOB_BEND_FAR_MAX_DEG)
 }
 
 /// A pair of branches [`junction_pairs`] kept apart by [`entry_knob`]: junction, the upper
@@ -620,6 +694,9 @@ pub struct EntryBend {
     pub dev_deg: f64,
     /// The lower branch's bend from its own line further out, degrees.
     pub bend_deg: f64,
+    /// Set when the bend is the weaker one of [`knob_bend`]: how much wider the lower branch
+    /// starts, work px.
+    pub wider_px: Option<f64>,
 }
 
 /// Whether two branches leaving a junction `da` and `db` (near directions, work px in the
@@ -1115,7 +1192,23 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                     (Some(fa), Some(fb))
                         if knob.is_none() && k == 4 && long[i] && long[j] && d < PAIR_MAX_DEG =>
                     {
-                        entry_bend(da, db, fa, fb, d)
+                        match entry_bend(da, db, fa, fb, d) {
+                            Some(b) => Some((b, None)),
+                            None => match (widths[i], widths[j]) {
+                                (Some(wa), Some(wb))
+                                    if upper_from_junction(g, upper, n)
+                                        && heng_crossing({
+                                            let mut o =
+                                                (0..k).filter(|&x| x != i && x != j).map(|x| rays[x].1);
+                                            [o.next().unwrap_or([0.0, 1.0]), o.next().unwrap_or([0.0, 1.0])]
+                                        }) =>
+                                {
+                                    knob_bend(da, db, fa, fb, d, wa, wb)
+                                        .map(|b| (b, Some(if da[1] > 0.0 { wa - wb } else { wb - wa })))
+                                }
+                                _ => None,
+                            },
+                        }
                     }
                     _ => None,
                 };
@@ -1123,8 +1216,8 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                     (Some(wider_px), _) => {
                         knobs.push(EntryKnob { node: n, upper, lower, dev_deg: d, wider_px })
                     }
-                    (None, Some(bend_deg)) => {
-                        bends.push(EntryBend { node: n, upper, lower, dev_deg: d, bend_deg })
+                    (None, Some((bend_deg, wider_px))) => {
+                        bends.push(EntryBend { node: n, upper, lower, dev_deg: d, bend_deg, wider_px })
                     }
                     (None, None)
                         if pie_then_down_pair_over(
@@ -1797,6 +1890,26 @@ fn log_shared_knobs(g: &SkeletonGraph, shared: &[EntryKnob], t: &Similarity, log
 /// Records every pair of branches kept apart by an entry bend.
 fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut Vec<Decision>) {
     for b in bends {
+        if let Some(wider) = b.wider_px {
+            let (node, bend_deg, wider_px) = (b.node, b.bend_deg, wider * t.scale);
+            log.push(
+                junction_decision(
+                    g,
+                    b.node,
+                    t,
+                    "knob_bend",
+                    lazy_text!(
+                        "junction N{}: the branches above and below run on in line further out, but the lower one swings {:.0}° aside just under the crossing stroke (at least {KNOB_BEND_MIN_DEG:.0}°) and starts {:.1} px wider (at least {KNOB_BEND_MIN_WIDER_PX:.1} px): a rounded entry knob (a stroke ends on it and another starts under it): not paired",
+                        node,
+                        bend_deg,
+                        wider_px
+                    ),
+                )
+                .angle(b.bend_deg)
+                .distance(wider_px),
+            );
+            continue;
+        }
         log.push(
             junction_decision(
                 g,
@@ -2493,6 +2606,44 @@ mod tests {
         // Too straight near the junction, or not steep: no rule.
         assert_eq!(entry_bend(up, [-0.1, 1.0], up_far, down_far, 5.7), None);
         assert_eq!(entry_bend([1.0, -0.2], [-1.0, 0.6], [1.0, -0.2], [-1.0, 0.2], dev), None);
+    }
+
+    #[test]
+    fn knob_bend_needs_a_weaker_bend_and_a_slightly_wider_start_together() {
+        // 赴 1 px thicker: the lower 竖 leaves 土's bottom 横 about 11° aside (under the entry
+        // bend's 12°) and 0.7 px wider (under the entry knob's 1.25 px); the far lines in line.
+        let (up, up_far) = ([0.0, -1.0], [0.0, -1.0]);
+        let (down, down_far) = ([-0.2, 1.0], [0.0, 1.0]);
+        let dev = angle_between(up, [-down[0], -down[1]]);
+        assert!(dev < ENTRY_MIN_DEV_DEG && dev > KNOB_BEND_MIN_DEG, "{dev}");
+        assert_eq!(entry_bend(up, down, up_far, down_far, dev), None);
+        let bend = knob_bend(up, down, up_far, down_far, dev, 4.0, 4.7).unwrap();
+        assert!((bend - 11.3).abs() < 0.5, "{bend}");
+        // The same seen from the lower branch (its width first).
+        assert!(knob_bend(down, up, down_far, up_far, dev, 4.7, 4.0).is_some());
+        // Not wider below, or the upper one wider: a crossing that bends (氟).
+        assert_eq!(knob_bend(up, down, up_far, down_far, dev, 4.0, 4.3), None);
+        assert_eq!(knob_bend(up, down, up_far, down_far, dev, 4.7, 4.0), None);
+        // Wider by a full knob: the entry knob's to judge.
+        assert_eq!(knob_bend(up, down, up_far, down_far, dev, 4.0, 5.5), None);
+        // Far lines a little out of line (酞: 4.6°): not taken on the weaker signs.
+        let up_aside = [0.08, -1.0];
+        assert!(entry_bend(up, [-0.25, 1.0], up_aside, down_far, 14.0).is_some());
+        assert_eq!(knob_bend(up, down, up_aside, down_far, dev, 4.0, 4.7), None);
+        // The upper branch bends as well: one 竖 crossing.
+        assert_eq!(knob_bend([0.1, -1.0], down, up_far, down_far, dev, 4.0, 4.7), None);
+        // Too straight near the junction.
+        assert_eq!(knob_bend(up, [-0.1, 1.0], up_far, down_far, 5.7, 4.0, 4.7), None);
+    }
+
+    #[test]
+    fn heng_crossing_takes_a_heng_not_a_ti() {
+        // 土's bottom 横, rising a little to the right.
+        assert!(heng_crossing([[-1.0, 0.05], [1.0, -0.15]]));
+        // 扌's 提 across its 竖钩 (担 at 128 px: 21° and 32°).
+        assert!(!heng_crossing([[-1.0, 0.38], [1.0, -0.62]]));
+        // A steep branch is no 横.
+        assert!(!heng_crossing([[-1.0, 0.0], [0.2, 1.0]]));
     }
 
     #[test]
