@@ -98,7 +98,7 @@ pub(super) fn crop_scale(
     times.distance_s += lap(t);
     let (skeleton, on) = super::thin::thin_runs_with_ink(&ink);
     // A thick pen's glyph is eroded to the usual width and thinned again (timed as thinning).
-    let (binary, distance, skeleton, skeleton_ink, pen) =
+    let (binary, distance, skeleton, skeleton_ink, pen, skeleton_median_radius_px) =
         super::pen::normalise_at(binary, distance, skeleton, on, cfg.work_size_px as f64);
     times.thin_s += lap(t);
     Ok(Glyph {
@@ -115,6 +115,7 @@ pub(super) fn crop_scale(
         deskew: f.deskew,
         pen,
         smoothed_scale,
+        skeleton_median_radius_px,
     })
 }
 

@@ -277,6 +277,11 @@ pub struct Glyph {
     /// When the small glyph's outline was smoothed before thinning ([`smooth`]): the crop's
     /// scale, input px per work px (before any deskew); None otherwise.
     pub smoothed_scale: Option<f64>,
+    /// The median half width ([`Self::distance`] as f64) over the pixels of [`Self::skeleton`],
+    /// work px, when the pen rules measured it on this very skeleton and distance map (their
+    /// 50th percentile); None when not measured or measured before an erosion or dilation. The
+    /// graph takes its median radius from it instead of selecting it again.
+    pub skeleton_median_radius_px: Option<f64>,
 }
 
 /// Luma of any image; 16-bit and float images are reduced to 8 bits.

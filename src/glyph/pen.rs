@@ -169,11 +169,17 @@ impl PenWidth {
 /// `distance` (half widths): the pen and the skeleton's 2nd-percentile half width; None when
 /// the skeleton has fewer than [`MIN_ENDS`] line ends.
 pub fn measure(skeleton: &Bitmap, distance: &[f32], work_px: f64) -> Option<(PenWidth, f64)> {
-    measure_at(skeleton, &skeleton.ink_indices(), distance, work_px)
+    measure_at(skeleton, &skeleton.ink_indices(), distance, work_px).map(|(pen, low2, _)| (pen, low2))
 }
 
-/// [`measure`] given the skeleton's [`Bitmap::ink_indices`] `on`.
-fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32], work_px: f64) -> Option<(PenWidth, f64)> {
+/// [`measure`] given the skeleton's [`Bitmap::ink_indices`] `on`; also the 2nd percentile and
+/// the median of the half widths at the skeleton's pixels.
+fn measure_at(
+    skeleton: &Bitmap,
+    on: &[usize],
+    distance: &[f32],
+    work_px: f64,
+) -> Option<(PenWidth, f64, f64)> {
     let mut ends: Vec<f64> = Vec::new();
     for &i in on {
         if neighbour_count(skeleton, i) == 1 {
@@ -197,7 +203,7 @@ fn measure_at(skeleton: &Bitmap, on: &[usize], distance: &[f32], work_px: f64) -
         dilated_px: 0.0,
         dilated_by_excess: false,
     };
-    Some((pen, low2))
+    Some((pen, low2, p50))
 }
 
 /// The usual pen's mean half width ([`PenWidth::mean_radius_px`], work px) for a skeleton of
@@ -406,21 +412,27 @@ pub fn normalise(
     work_px: f64,
 ) -> (Bitmap, Vec<f32>, Bitmap, PenWidth) {
     let on = skeleton.ink_indices();
-    let (b, d, s, _, pen) = normalise_at(binary, distance, skeleton, on, work_px);
+    let (b, d, s, _, pen, _) = normalise_at(binary, distance, skeleton, on, work_px);
     (b, d, s, pen)
 }
 
+/// The result of [`normalise_at`]: binary image, distance map, skeleton, its ink indices, the
+/// pen, and the median half width at the skeleton's pixels when measured on this skeleton.
+type Normalised = (Bitmap, Vec<f32>, Bitmap, Vec<usize>, PenWidth, Option<f64>);
+
 /// [`normalise`] given the skeleton's [`Bitmap::ink_indices`] `on`; also returns the indices
-/// of the skeleton it gives (`on` itself when nothing was eroded).
+/// of the skeleton it gives (`on` itself when nothing was eroded) and, when the glyph is left
+/// as it is, the median half width over `on` the measurement selected
+/// ([`super::Glyph::skeleton_median_radius_px`]).
 pub(super) fn normalise_at(
     binary: Bitmap,
     distance: Vec<f32>,
     skeleton: Bitmap,
     on: Vec<usize>,
     work_px: f64,
-) -> (Bitmap, Vec<f32>, Bitmap, Vec<usize>, PenWidth) {
-    let Some((mut pen, low2)) = measure_at(&skeleton, &on, &distance, work_px) else {
-        return (binary, distance, skeleton, on, PenWidth::default());
+) -> Normalised {
+    let Some((mut pen, low2, p50)) = measure_at(&skeleton, &on, &distance, work_px) else {
+        return (binary, distance, skeleton, on, PenWidth::default(), None);
     };
     let e = erosion_px(&pen, low2, work_px);
     let grow = if e > 0.0 { 0.0 } else { dilation_px(&pen, work_px) };
@@ -433,11 +445,11 @@ pub(super) fn normalise_at(
         pen.dilated_by_excess = !thin_at_ends(&pen, work_px);
         dilate(&binary, grow)
     } else {
-        return (binary, distance, skeleton, on, pen);
+        return (binary, distance, skeleton, on, pen, Some(p50));
     };
     let d = distance_transform(&b);
     let (s, s_on) = thin_with_ink(&b);
-    (b, d, s, s_on, pen)
+    (b, d, s, s_on, pen, None)
 }
 
 #[cfg(test)]
@@ -785,6 +797,35 @@ mod tests {
         let s = crate::strokes::score::score_char(&pred, &rc.medians_px(256), 12.8);
         assert_eq!((s.n_pred, s.matched), (s.n_gt, s.n_gt), "{ch}: {s:?}");
         (rc, ex)
+    }
+
+    /// The median half width the pen rules pass to the graph is the graph's own selection over
+    /// the prepared glyph's skeleton, bit for bit, on every fixture at several weights (None
+    /// exactly when the pen changed the ink, or measured nothing).
+    #[test]
+    fn skeleton_median_from_the_pen_is_the_graphs_selection() {
+        use crate::strokes::reference::{list_chars, load_char, render_char};
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hanzi");
+        let cfg = crate::profile::ExtractionConfig::default();
+        let (mut some, mut none) = (0, 0);
+        for ch in list_chars(&dir).unwrap() {
+            let rc = load_char(&dir, ch).unwrap();
+            for weight_px in [-2, 0, 3] {
+                let img = crate::strokes::degrade::change_weight(&render_char(&rc, 256), weight_px);
+                let g = super::super::prepare(&image::DynamicImage::ImageLuma8(img), &cfg).unwrap();
+                let changed = g.pen.eroded_px > 0.0 || g.pen.dilated_px > 0.0;
+                match g.skeleton_median_radius_px {
+                    Some(m) => {
+                        assert!(!changed, "{ch} {weight_px}");
+                        let want = crate::strokes::graph::median_radius_of(&g.skeleton_ink, &g.distance);
+                        assert_eq!(Some(m.to_bits()), want.map(f64::to_bits), "{ch} {weight_px}");
+                        some += 1;
+                    }
+                    None => none += 1,
+                }
+            }
+        }
+        assert!(some > 0 && none > 0, "{some} measured, {none} not");
     }
 
     /// 永 drawn 2 px thinner per side is dilated back (decision `thin_pen`) and keeps its 5

@@ -412,5 +412,6 @@ pub fn prepare(
         deskew: f.deskew,
         pen,
         smoothed_scale,
+        skeleton_median_radius_px: None,
     })
 }

@@ -313,7 +313,22 @@ impl SkeletonGraph {
         skel: &Bitmap,
         on: &[usize],
         dist: &[f32],
+        pen: [f64; 2],
+        cfg: &ExtractionConfig,
+        log: &mut Vec<Decision>,
+    ) -> Self {
+        Self::build_with_pen_median(skel, on, dist, pen, None, cfg, log)
+    }
+
+    /// [`Self::build_with_pen`] given, when known, the median of `dist` (as f64) over `on`
+    /// (`median`: e.g. [`crate::glyph::Glyph::skeleton_median_radius_px`], the pen rules'
+    /// selection on the same pixels); None: selected here.
+    pub fn build_with_pen_median(
+        skel: &Bitmap,
+        on: &[usize],
+        dist: &[f32],
         [thick_excess, eroded_px]: [f64; 2],
+        median: Option<f64>,
         cfg: &ExtractionConfig,
         log: &mut Vec<Decision>,
     ) -> Self {
@@ -321,11 +336,7 @@ impl SkeletonGraph {
         g.work_width = skel.width;
         g.thick_excess = thick_excess.max(0.0);
         g.eroded_px = eroded_px.max(0.0);
-        let mut radii: Vec<f64> = on.iter().map(|&i| dist[i] as f64).collect();
-        // The element a full sort would put in the middle (the order is total).
-        let mid = radii.len() / 2;
-        let median =
-            if radii.is_empty() { None } else { Some(*radii.select_nth_unstable_by(mid, f64::total_cmp).1) };
+        let median = median.or_else(|| median_radius_of(on, dist));
         g.median_radius = median.unwrap_or(1.0).max(1.0);
         let end_r = g.end_radius();
         g.excess_radius = g.end_excess(end_r, cfg, log);
@@ -1542,6 +1553,14 @@ fn refine_corner(p: &[[i32; 2]], i: usize, l: usize) -> usize {
         }
     }
     best.0.clamp(1, p.len() - 2)
+}
+
+/// The element a full sort of the half widths `dist[i]` (as f64) of the pixels `on` would put
+/// in the middle (the order is total); None for no pixel.
+pub(crate) fn median_radius_of(on: &[usize], dist: &[f32]) -> Option<f64> {
+    let mut radii: Vec<f64> = on.iter().map(|&i| dist[i] as f64).collect();
+    let mid = radii.len() / 2;
+    if radii.is_empty() { None } else { Some(*radii.select_nth_unstable_by(mid, f64::total_cmp).1) }
 }
 
 /// A cosine a little above cos([`CORNER_TURN_DEG`]): a turn whose cosine is above it is

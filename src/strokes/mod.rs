@@ -227,11 +227,12 @@ pub fn build_graph(
 ) -> graph::SkeletonGraph {
     let thick_ink = g.pen.excess_px() >= trace::TAPER_MIN_EXCESS_FRAC * cfg.work_size_px as f64;
     let left = if thick_ink { g.pen.excess_left_px() } else { 0.0 };
-    let mut graph = graph::SkeletonGraph::build_with_pen(
+    let mut graph = graph::SkeletonGraph::build_with_pen_median(
         &g.skeleton,
         &g.skeleton_ink,
         &g.distance,
         [left, g.pen.eroded_px],
+        g.skeleton_median_radius_px,
         cfg,
         log,
     );
