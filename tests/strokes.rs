@@ -139,6 +139,22 @@ fn zhu_a_stroke_end_touching_is_kept_apart_on_thick_ink_and_as_a_pie_tail_as_dra
 }
 
 #[test]
+fn yong_thick_heng_crossing_a_shu_runs_through_its_narrow_arm() {
+    // 傭 with every stroke 2 px thicker: 肀's 横折 crosses 庸's long 竖, and the 横's short left
+    // arm reads 54 % as wide where it leaves the crossing as at its own pressed start, under the
+    // taper rule's 55 % (trace::TAPER_MAX_RATIO). A flat pair straight through a steep one at a
+    // four-branch junction is a 横 crossing a 竖 (trace::heng_through_shu), so the 横折 is not
+    // cut there: thirteen strokes, all matched.
+    let (rc, ex) = extracted('傭', 2);
+    assert!(
+        ex.decisions.iter().any(|d| d.rule == "taper_heng_crossing"),
+        "傭 at +2 px: no taper_heng_crossing"
+    );
+    let s = scored(&rc, &ex);
+    assert_eq!((rc.medians.len(), s.n_pred, s.matched), (13, 13, 13), "傭 at +2 px: {s:?}");
+}
+
+#[test]
 fn ge_thick_stacked_verticals_keep_their_entry_knob_at_a_smaller_bend() {
     // 哥: the upper 可's 竖 ends on the lower 可's 横 and the lower 竖钩 starts under it with a
     // wider entry knob, at a four-branch junction. As drawn they

@@ -434,6 +434,40 @@ pub fn heng_crossing(crossing: [[f64; 2]; 2]) -> bool {
     crossing.iter().all(|d| d[1].abs() <= CORNER_KNOB_MAX_SLOPE * d[0].abs())
 }
 
+/// At a junction of four branches, a 横 crossing a 竖 ([`heng_through_shu`]): the two branches
+/// of the pair leave no steeper than a 横 ([`CORNER_KNOB_MAX_SLOPE`], about 20°) and the other two
+/// leave within this many degrees of vertical and run on into each other (straight within the
+/// pairing's limit). Such a 横 runs on through the 竖 even where one arm narrows into the
+/// junction on thick ink: a short arm's widest read further out is its own start (a 横's pressed
+/// entry), not a stroke's end pressed against the 竖 (肀's 横折 across 庸's 竖 in 傭 墉 慵 at +2 px:
+/// 54 % against the 55 % of [`TAPER_MAX_RATIO`]). Two strokes flat on each side of one 竖 and in
+/// line with each other are rare; a 竖 ending on a 横 and another starting under it (洼) is the
+/// steep pair, which this leaves to the taper rule.
+pub const TAPER_CROSS_SHU_MAX_TILT_DEG: f64 = 30.0;
+
+/// ... and the 横's two arms within this many degrees of straight on (a 横 bends little where it
+/// crosses; the limit of `ti_through_crossing`'s 提 in line). A pair bending more is as likely
+/// two strokes meeting the 竖 from each side (爿's 提 and the 横 beside it in 寤: 19°, tuning
+/// split of the unseen 8773 at +2 px).
+pub const TAPER_CROSS_HENG_MAX_DEG: f64 = 12.0;
+
+/// Whether branches `i`, `j` of a junction (`rays`: each branch's near start and direction, work
+/// px, y down) are a 横 crossing a 竖 ([`TAPER_CROSS_SHU_MAX_TILT_DEG`]); `max_dev`: the pairing's
+/// limit off straight, degrees. Only at a junction of four branches.
+pub fn heng_through_shu(rays: &[([f64; 2], [f64; 2])], i: usize, j: usize, max_dev: f64) -> bool {
+    if rays.len() != 4 {
+        return false;
+    }
+    let mut o = (0..4).filter(|&x| x != i && x != j).map(|x| rays[x].1);
+    let (Some(a), Some(b)) = (o.next(), o.next()) else { return false };
+    let steep = |v: [f64; 2]| tilt_deg(v) <= TAPER_CROSS_SHU_MAX_TILT_DEG;
+    heng_crossing([rays[i].1, rays[j].1])
+        && steep(a)
+        && steep(b)
+        && a[1] * b[1] < 0.0
+        && angle_between(a, [-b[0], -b[1]]) < max_dev
+}
+
 /// Whether the upper branch `e` of junction `n` comes from another junction ([`knob_bend`]'s
 /// last sign): the stroke ending on the 横 from above ran down through another crossing or
 /// joint first (土's 竖 through its upper 横 in 赴 畦, every unseen gain 1 px thicker). A free
@@ -1070,6 +1104,9 @@ pub struct Pairing {
     pub pie_downs: Vec<PieThenDown>,
     /// Pairs kept apart as a stroke's end touching ([`TAPER_MAX_RATIO`]).
     pub tapers: Vec<TaperTouch>,
+    /// Pairs the taper rule would have kept apart, paired as a 横 crossing a 竖
+    /// ([`heng_through_shu`]).
+    pub heng_crossings: Vec<TaperTouch>,
     /// Pairs whose near rays pass too far apart, allowed as their far lines run in line.
     pub far_lines: Vec<FarInLine>,
     /// Frame corners a 撇 crosses on thick ink ([`corner_crossing`]).
@@ -1096,6 +1133,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
     let mut feet = Vec::new();
     let mut pie_downs = Vec::new();
     let mut tapers = Vec::new();
+    let mut heng_crossings = Vec::new();
     let mut far_lines = Vec::new();
     let mut crossings = Vec::new();
     let mut pie_heads = Vec::new();
@@ -1246,9 +1284,18 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
                         outer_dev[j][i] = o;
                         rank[i][j] = d.min(o);
                         rank[j][i] = d.min(o);
-                        if let Some((t, o, ratio)) = tapered_pair(&taper, i, j)
-                            && d < max_dev
+                        let tapered = tapered_pair(&taper, i, j).filter(|_| d < max_dev);
+                        if let Some((t, o, ratio)) = tapered
+                            && d < TAPER_CROSS_HENG_MAX_DEG
+                            && heng_through_shu(&rays, i, j, max_dev)
                         {
+                            heng_crossings.push(TaperTouch {
+                                node: n,
+                                edges: [br[t], br[o]],
+                                ratio,
+                                dev_deg: d,
+                            });
+                        } else if let Some((t, o, ratio)) = tapered {
                             held.push(TaperTouch { node: n, edges: [t, o], ratio, dev_deg: d });
                         } else if read_tails
                             && d < max_dev
@@ -1316,6 +1363,7 @@ pub fn pairing(g: &SkeletonGraph, dist: &[f32]) -> Pairing {
         feet,
         pie_downs,
         tapers,
+        heng_crossings,
         far_lines,
         crossings,
         pie_heads,
@@ -1669,6 +1717,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
         feet,
         pie_downs,
         tapers,
+        heng_crossings,
         far_lines,
         crossings,
         pie_heads,
@@ -1678,6 +1727,7 @@ pub fn trace(g: &SkeletonGraph, dist: &[f32], t: &Similarity, log: &mut Vec<Deci
     log_far_lines(g, &far_lines, t, log);
     log_knobs(g, &knobs, t, log);
     log_tapers(g, &tapers, t, log);
+    log_heng_crossings(g, &heng_crossings, t, log);
     log_pie_downs(g, &pie_downs, t, log);
     log_shared_knobs(g, &shared, t, log);
     log_bends(g, &bends, t, log);
@@ -1988,6 +2038,26 @@ fn log_pie_downs(g: &SkeletonGraph, pie_downs: &[PieThenDown], t: &Similarity, l
                         "junction N{node}: the branch above arrives as a 撇 and the one below leaves downwards as a 竖, {dev:.0}° off straight: no stroke turns from a 撇 into a 竖, so they are not paired"
                     )
                 },
+            )
+            .angle(p.dev_deg),
+        );
+    }
+}
+
+/// Records every pair of branches the taper rule would have kept apart that runs on as a 横
+/// crossing a 竖 ([`heng_through_shu`]).
+fn log_heng_crossings(g: &SkeletonGraph, pairs: &[TaperTouch], t: &Similarity, log: &mut Vec<Decision>) {
+    for p in pairs {
+        let (node, dev, pct, [e, o]) = (p.node, p.dev_deg, 100.0 * p.ratio, p.edges);
+        log.push(
+            junction_decision(
+                g,
+                p.node,
+                t,
+                "taper_heng_crossing",
+                lazy_text!(
+                    "junction N{node}: branch E{e} is only {pct:.0} % as wide where it leaves the junction as further out, but it and E{o} run flat, {dev:.0}° off straight, across a steep pair running through: a 横 crossing a 竖, not a stroke's end touching, so they may pair"
+                ),
             )
             .angle(p.dev_deg),
         );
@@ -2634,6 +2704,22 @@ mod tests {
         assert_eq!(knob_bend([0.1, -1.0], down, up_far, down_far, dev, 4.0, 4.7), None);
         // Too straight near the junction.
         assert_eq!(knob_bend(up, [-0.1, 1.0], up_far, down_far, 5.7, 4.0, 4.7), None);
+    }
+
+    #[test]
+    fn heng_through_shu_takes_a_flat_pair_across_a_steep_one() {
+        let ray = |d: [f64; 2]| ([0.0, 0.0], d);
+        // 肀's 横 (branches 0, 2) across 庸's 竖 (branches 1, 3).
+        let rays = [ray([-1.0, 0.07]), ray([0.0, -1.0]), ray([1.0, -0.07]), ray([0.05, 1.0])];
+        assert!(heng_through_shu(&rays, 0, 2, 45.0));
+        // The 竖 as the pair: the other two are flat, not steep (洼's stacked 竖 stay the taper
+        // rule's).
+        assert!(!heng_through_shu(&rays, 1, 3, 45.0));
+        // The steep two both leave upwards: no 竖 running through.
+        let up = [ray([-1.0, 0.0]), ray([0.3, -1.0]), ray([1.0, 0.0]), ray([-0.3, -1.0])];
+        assert!(!heng_through_shu(&up, 0, 2, 45.0));
+        // Three branches: no crossing.
+        assert!(!heng_through_shu(&rays[..3], 0, 2, 45.0));
     }
 
     #[test]
