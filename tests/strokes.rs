@@ -329,6 +329,20 @@ fn fu_qi_thick_a_rounded_entry_knob_keeps_the_stacked_shu_apart() {
 }
 
 #[test]
+fn zhi_thick_the_heng_pie_corner_knob_is_left_out() {
+    // 之 1 px thicker (fixture from the npm data, outside the 801): at the 横撇's pressed corner
+    // the skeleton runs on past the turn into a knob 2.63 junction radii long, beyond the 竖提
+    // foot's 2.6, so the 横 paired straight through into the knob and the 撇 was a stroke of its
+    // own. The knob is left out as the corner's foot (trace::corner_knob_foot,
+    // `corner_knob_foot`) and the 横撇 is one stroke: 3 strokes all matched (4, 2 matched,
+    // without).
+    let (rc, ex) = extracted('之', 1);
+    assert!(ex.decisions.iter().any(|d| d.rule == "corner_knob_foot"), "之 +1 px: no corner_knob_foot");
+    let s = scored(&rc, &ex);
+    assert_eq!((rc.medians.len(), s.n_pred, s.matched), (3, 3, 3), "之 +1 px: {s:?}");
+}
+
+#[test]
 fn dan_yao_at_128_px_no_rounded_entry_knob_off_a_heng_or_under_a_free_head() {
     // At 128 px the upsampled widths and bends pass knob_bend's limits at two real crossings:
     // 担's 提 crossing its 竖钩 (not a 横: trace::heng_crossing) and a 竖 in 耀 whose upper

@@ -1016,6 +1016,60 @@ pub fn corner_foot(
     ok.then_some((ui, vi))
 }
 
+/// A 横撇's pressed corner, on ink a little thicker (之 乏 at +1 px), leaves a foot too: the
+/// 横 runs on into a knob right of the corner and the 撇 leaves down-left beside it, so the 横
+/// paired straight through into the knob and the 撇 was a stroke of its own. Read on any ink
+/// (the limits below keep it off thin ink's corners). This constant: the piece arriving from the left leaves the junction
+/// within this many degrees of straight left ([`corner_knob_foot`]).
+pub const KNOB_FOOT_ARRIVAL_MAX_TILT_DEG: f64 = 30.0;
+
+/// A 横撇's corner knob ([`corner_knob_foot`]) is at most this many junction radii long: the
+/// pressed corner reaches a little further past the turn than a 竖提's foot (之 at +1 px: 2.6).
+pub const KNOB_FOOT_MAX_LENGTH_RADII: f64 = 3.0;
+
+/// A 横撇's corner knob ([`corner_knob_foot`]) is at least this many junction radii long: a
+/// shorter free branch is a stroke's end trimmed round, not the corner's press.
+pub const KNOB_FOOT_MIN_LENGTH_RADII: f64 = 1.0;
+
+/// The turn at a 横撇's corner knob ([`corner_knob_foot`]) is sharper than a 竖提's: the 横 and
+/// the 撇 deviate from straight on by at least this many degrees (之 乏 144–158°; a 横 ending
+/// where a 撇 starts below it, 女 in 妍, about 110–120°).
+pub const KNOB_FOOT_MIN_TURN_DEG: f64 = 130.0;
+
+/// Whether a branch of a three-branch junction is the knob of a 横撇's pressed corner: the
+/// width and directions of [`corner_foot`] (in line with the arriving piece, pointing out of
+/// the corner), its own length limits ([`KNOB_FOOT_MIN_LENGTH_RADII`] to
+/// [`KNOB_FOOT_MAX_LENGTH_RADII`]) and a sharper turn ([`KNOB_FOOT_MIN_TURN_DEG`]); the
+/// arriving piece comes from the left ([`KNOB_FOOT_ARRIVAL_MAX_TILT_DEG`]) and the leaving one
+/// runs down (y down: `dy > 0`).
+/// Arguments and result as [`corner_foot`].
+pub fn corner_knob_foot(
+    dt: [f64; 2],
+    du: [f64; 2],
+    dv: [f64; 2],
+    len: f64,
+    width: f64,
+    node_radius: f64,
+    median_radius: f64,
+) -> Option<(usize, usize)> {
+    if !(KNOB_FOOT_MIN_LENGTH_RADII * node_radius..=KNOB_FOOT_MAX_LENGTH_RADII * node_radius).contains(&len)
+        || width < FOOT_MIN_WIDTH_RADII * median_radius
+    {
+        return None;
+    }
+    if [dt, du, dv].iter().any(|d| !d[0].hypot(d[1]).is_normal()) {
+        return None;
+    }
+    let dev = |a: [f64; 2], b: [f64; 2]| angle_between(a, [-b[0], -b[1]]);
+    let (up, side, ui, vi) = if dev(dt, du) <= dev(dt, dv) { (du, dv, 0, 1) } else { (dv, du, 1, 0) };
+    let ok = dev(dt, up) <= FOOT_MAX_IN_LINE_DEG
+        && dev(dt, side) <= FOOT_MAX_SIDE_DEG
+        && dev(up, side) >= KNOB_FOOT_MIN_TURN_DEG
+        && angle_between(up, [-1.0, 0.0]) <= KNOB_FOOT_ARRIVAL_MAX_TILT_DEG
+        && side[1] > 0.0;
+    ok.then_some((ui, vi))
+}
+
 /// The foot of a turning stroke that [`pairing`] left out of every pair ([`corner_foot`]):
 /// the tracer leaves its pixels out, so that the turn's two pieces end at the junction and the
 /// joining can make one stroke of them.
@@ -1033,6 +1087,10 @@ pub struct CornerFoot {
     pub length_px: f64,
     /// The turn's two pieces' deviation from straight on, degrees.
     pub turn_deg: f64,
+    /// Whether it is a 横撇's corner knob ([`corner_knob_foot`]: the piece
+    /// arrives from the left and the other leaves down), not a foot below a stroke arriving
+    /// from above.
+    pub knob: bool,
 }
 
 /// The pairing of the branches at every junction: `pairs[n]` lists, for each edge at junction
@@ -1393,16 +1451,26 @@ fn find_foot(
             1 => (0, 2),
             _ => (0, 1),
         };
-        let Some((a, l)) =
-            corner_foot(rays[t].1, rays[u].1, rays[v].1, len, width, g.nodes[n].radius, g.median_radius)
-        else {
+        let (r, mr) = (g.nodes[n].radius, g.median_radius);
+        let mut knob = false;
+        let Some((a, l)) = corner_foot(rays[t].1, rays[u].1, rays[v].1, len, width, r, mr).or_else(|| {
+            knob = true;
+            corner_knob_foot(rays[t].1, rays[u].1, rays[v].1, len, width, r, mr)
+        }) else {
             continue;
         };
         let (arrive, leave) = ([u, v][a], [u, v][l]);
         let (da, dl) = (rays[arrive].1, rays[leave].1);
         let turn_deg = angle_between(da, [-dl[0], -dl[1]]);
-        let foot =
-            CornerFoot { node: n, foot: e, arrive: br[arrive], leave: br[leave], length_px: len, turn_deg };
+        let foot = CornerFoot {
+            node: n,
+            foot: e,
+            arrive: br[arrive],
+            leave: br[leave],
+            length_px: len,
+            turn_deg,
+            knob,
+        };
         return Some((t, foot));
     }
     None
@@ -2017,18 +2085,18 @@ fn log_tapers(g: &SkeletonGraph, tapers: &[TaperTouch], t: &Similarity, log: &mu
 fn log_feet(g: &SkeletonGraph, feet: &[CornerFoot], t: &Similarity, log: &mut Vec<Decision>) {
     for f in feet {
         let (node, len, turn) = (f.node, f.length_px * t.scale, f.turn_deg);
-        log.push(
-            junction_decision(
-                g,
-                f.node,
-                t,
-                "corner_foot",
-                lazy_text!(
-                    "junction N{node}: the {len:.1} px branch that ends free there runs on from the stroke arriving from above into the ink of a sharp turn ({turn:.0}° off straight) to the stroke leaving to the right, and is as wide as the strokes: the turn's foot (竖提, 撇折), not a stroke; left out, so that the two pieces end at the junction and can be joined"
-                ),
+        let text = if f.knob {
+            lazy_text!(
+                "junction N{node}: the {len:.1} px branch that ends free there runs on from the stroke arriving from the left into the ink of a sharp turn ({turn:.0}° off straight) to the stroke leaving down, and is as wide as the strokes: a 横撇's pressed corner (之), not a stroke; left out, so that the two pieces end at the junction and can be joined"
             )
-            .angle(f.turn_deg)
-            .distance(f.length_px * t.scale),
+        } else {
+            lazy_text!(
+                "junction N{node}: the {len:.1} px branch that ends free there runs on from the stroke arriving from above into the ink of a sharp turn ({turn:.0}° off straight) to the stroke leaving to the right, and is as wide as the strokes: the turn's foot (竖提, 撇折), not a stroke; left out, so that the two pieces end at the junction and can be joined"
+            )
+        };
+        let rule = if f.knob { "corner_knob_foot" } else { "corner_foot" };
+        log.push(
+            junction_decision(g, f.node, t, rule, text).angle(f.turn_deg).distance(f.length_px * t.scale),
         );
     }
 }
@@ -2551,6 +2619,25 @@ mod tests {
     fn at(deg: f64) -> [f64; 2] {
         let r = deg.to_radians();
         [r.cos(), -r.sin()]
+    }
+
+    #[test]
+    fn a_heng_pie_corner_knob_is_a_foot() {
+        // 之 at +1 px, junction N6: the 横 arrives from the left (its branch leaves left), the
+        // knob runs on right 36.3 px (2.6 node radii) and the 撇 leaves down-left.
+        let (knob, heng, pie) = ([15.0, 2.0], [-15.0, 1.0], [-12.0, 10.0]);
+        assert_eq!(corner_knob_foot(knob, heng, pie, 36.3, 11.5, 13.8, 7.5), Some((0, 1)));
+        assert_eq!(corner_knob_foot(knob, pie, heng, 36.3, 11.5, 13.8, 7.5), Some((1, 0)));
+        // A 竖提's foot reads none of it: too long, and the 横 does not arrive from above.
+        assert_eq!(corner_foot(knob, heng, pie, 36.3, 11.5, 13.8, 7.5), None);
+        // A tiny free branch (4.8 px, 辭) is a trimmed end, not the corner's press.
+        assert_eq!(corner_knob_foot(knob, heng, pie, 5.6, 11.5, 13.8, 7.5), None);
+        // A 横 ending where a 撇 starts below it turns less (女 in 妍: about 112°).
+        let at = |deg: f64| [deg.to_radians().cos(), -deg.to_radians().sin()];
+        assert_eq!(corner_knob_foot(at(0.0), at(180.0), at(-112.0), 20.0, 8.0, 10.0, 6.5), None);
+        assert_eq!(corner_knob_foot(at(0.0), at(180.0), at(-140.0), 20.0, 8.0, 10.0, 6.5), Some((0, 1)));
+        // The leaving piece must run down: a knob with a stroke leaving up-left is no corner.
+        assert_eq!(corner_knob_foot(at(0.0), at(180.0), at(140.0), 20.0, 8.0, 10.0, 6.5), None);
     }
 
     #[test]
