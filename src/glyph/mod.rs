@@ -280,7 +280,8 @@ pub struct Glyph {
     /// The median half width ([`Self::distance`] as f64) over the pixels of [`Self::skeleton`],
     /// work px, when the pen rules measured it on this very skeleton and distance map (their
     /// 50th percentile); None when not measured or measured before an erosion or dilation. The
-    /// graph takes its median radius from it instead of selecting it again.
+    /// graph takes its median radius from it instead of selecting it again: code that changes
+    /// [`Self::skeleton`] or [`Self::distance`] after `prepare` must set it to None.
     pub skeleton_median_radius_px: Option<f64>,
 }
 

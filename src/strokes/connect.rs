@@ -315,15 +315,16 @@ fn frame_foot_pie(
     found.then_some((upper, lower))
 }
 
-/// Whether the tracer's pairing kept a pair of branches at junction `n` apart by an entry knob
-/// or an entry bend, or as a stroke's end touching there (`taper_touch`, on ink as drawn also
+/// Whether the tracer's pairing kept a pair of branches at junction `n` apart by an entry knob,
+/// an entry bend or a weaker bend with a slightly wider start (`knob_bend`), or as a stroke's end
+/// touching there (`taper_touch`, on ink as drawn also
 /// a 撇's tail: `trace::pie_tail`; its decisions in `log`): a stroke ends there and another
 /// starts under it, or runs past it.
 fn kept_apart_at(log: &[Decision], n: usize) -> bool {
     let node = format!("N{n}");
     log.iter().any(|d| {
         d.stage == Stage::Trace
-            && matches!(d.rule.as_str(), "entry_knob" | "entry_bend" | "taper_touch")
+            && matches!(d.rule.as_str(), "entry_knob" | "entry_bend" | "knob_bend" | "taper_touch")
             && d.subjects.first() == Some(&node)
     })
 }
@@ -2107,9 +2108,16 @@ mod tests {
             Decision::new(Stage::Trace, rule, vec![n.to_string()], lazy_text!("junction {node}"))
         };
         // 辫 at +1 px: the pairing kept the two pieces apart at N42 by the lower one's entry knob.
-        let log = vec![trace("entry_knob", "N42"), trace("entry_bend", "N7"), trace("taper_touch", "N9")];
+        let log = vec![
+            trace("entry_knob", "N42"),
+            trace("entry_bend", "N7"),
+            trace("taper_touch", "N9"),
+            trace("knob_bend", "N11"),
+        ];
         assert!(kept_apart_at(&log, 42));
         assert!(kept_apart_at(&log, 7));
+        // A weaker bend with a slightly wider start (土 over 龰 1 px thicker) is an entry knob too.
+        assert!(kept_apart_at(&log, 11));
         // A stroke's end touching there (thick ink): not one 撇 through it either.
         assert!(kept_apart_at(&log, 9));
         // Another junction's knob, or another rule at this one, does not count.

@@ -214,7 +214,8 @@ pub fn extract_glyph(
     })
 }
 
-/// The skeleton graph of a prepared glyph ([`graph::SkeletonGraph::build_with_pen`]), told
+/// The skeleton graph of a prepared glyph ([`graph::SkeletonGraph::build_with_pen_median`],
+/// given the pen rules' median skeleton radius when they measured one), told
 /// whether the glyph's ink is thicker than the usual pen's ([`graph::SkeletonGraph::thick_ink`]:
 /// its [`glyph::pen::PenWidth::excess_px`] at least [`trace::TAPER_MIN_EXCESS_FRAC`] of the work
 /// size) and, if so, by how much it still is after the pen rules

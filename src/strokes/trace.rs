@@ -409,14 +409,14 @@ pub const BEND_FAR_MAX_DEG: f64 = 6.0;
 /// wider ([`KNOB_BEND_MIN_WIDER_PX`]): the pair and the lower branch's own bend need only this
 /// much (degrees), the upper one's limit staying [`BEND_UPPER_MAX_DEG`] and the far lines'
 /// tightened to [`KNOB_BEND_FAR_MAX_DEG`]. A thicker pen rounds the lower 竖's pressed start (土
-/// over 龰 in 赴 赵 趕 趙, 圭 in 畦: 1 px thicker it bends 8.7–11.7° and is 0.7–1.2 px wider,
+/// over 龰 in 赴 赵 趕 趙, 圭 in 畦: 1 px thicker it bends 8.7–11.7° and is 0.6–1.2 px wider,
 /// under both [`BEND_LOWER_MIN_DEG`] and [`ENTRY_MIN_WIDER_PX`]); a 竖 crossing a 横 that bends
 /// as much below is not wider there (氟 錾: 8.1–8.7° and 0.2–0.5 px narrower). On any ink (it
 /// also fires on a few glyphs as drawn: 趟 尗).
 pub const KNOB_BEND_MIN_DEG: f64 = 8.0;
 
 /// ... and the lower branch's near half width exceeds the upper one's by at least this (work
-/// px; half of [`ENTRY_MIN_WIDER_PX`]; a wider one is [`entry_knob`]'s to judge) ...
+/// px; 0.4 of [`ENTRY_MIN_WIDER_PX`]; a wider one is [`entry_knob`]'s to judge) ...
 pub const KNOB_BEND_MIN_WIDER_PX: f64 = 0.5;
 
 /// ... and the two lines further out deviate at most this much from straight on (degrees; a
@@ -431,7 +431,8 @@ pub const KNOB_BEND_FAR_MAX_DEG: f64 = 3.0;
 /// (`crossing`: their near directions, y down; [`CORNER_KNOB_MAX_SLOPE`], about 20°). Where
 /// 扌's 提 crosses its 竖钩 (担 at 128 px: 21° and 32°) the 竖钩 bends towards its hook below.
 pub fn heng_crossing(crossing: [[f64; 2]; 2]) -> bool {
-    crossing.iter().all(|d| d[1].abs() <= CORNER_KNOB_MAX_SLOPE * d[0].abs())
+    // A zero direction (no pixels to read) is not a 横: `d[0]` must not vanish.
+    crossing.iter().all(|d| d[0] != 0.0 && d[1].abs() <= CORNER_KNOB_MAX_SLOPE * d[0].abs())
 }
 
 /// At a junction of four branches, a 横 crossing a 竖 ([`heng_through_shu`]): the two branches
@@ -455,13 +456,12 @@ pub const TAPER_CROSS_HENG_MAX_DEG: f64 = 12.0;
 /// px, y down) are a 横 crossing a 竖 ([`TAPER_CROSS_SHU_MAX_TILT_DEG`]); `max_dev`: the pairing's
 /// limit off straight, degrees. Only at a junction of four branches.
 pub fn heng_through_shu(rays: &[([f64; 2], [f64; 2])], i: usize, j: usize, max_dev: f64) -> bool {
-    if rays.len() != 4 {
-        return false;
-    }
-    let mut o = (0..4).filter(|&x| x != i && x != j).map(|x| rays[x].1);
+    let (4, Some(ri), Some(rj)) = (rays.len(), rays.get(i), rays.get(j)) else { return false };
+    let mut o = rays.iter().enumerate().filter(|&(x, _)| x != i && x != j).map(|(_, r)| r.1);
     let (Some(a), Some(b)) = (o.next(), o.next()) else { return false };
-    let steep = |v: [f64; 2]| tilt_deg(v) <= TAPER_CROSS_SHU_MAX_TILT_DEG;
-    heng_crossing([rays[i].1, rays[j].1])
+    // A zero direction reads as vertical to `tilt_deg`: it is no 竖.
+    let steep = |v: [f64; 2]| v[1] != 0.0 && tilt_deg(v) <= TAPER_CROSS_SHU_MAX_TILT_DEG;
+    heng_crossing([ri.1, rj.1])
         && steep(a)
         && steep(b)
         && a[1] * b[1] < 0.0
@@ -2010,6 +2010,7 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
     for b in bends {
         if let Some(wider) = b.wider_px {
             let (node, bend_deg, wider_px) = (b.node, b.bend_deg, wider * t.scale);
+            let min_wider_px = KNOB_BEND_MIN_WIDER_PX * t.scale;
             log.push(
                 junction_decision(
                     g,
@@ -2017,10 +2018,11 @@ fn log_bends(g: &SkeletonGraph, bends: &[EntryBend], t: &Similarity, log: &mut V
                     t,
                     "knob_bend",
                     lazy_text!(
-                        "junction N{}: the branches above and below run on in line further out, but the lower one swings {:.0}° aside just under the crossing stroke (at least {KNOB_BEND_MIN_DEG:.0}°) and starts {:.1} px wider (at least {KNOB_BEND_MIN_WIDER_PX:.1} px): a rounded entry knob (a stroke ends on it and another starts under it): not paired",
+                        "junction N{}: the branches above and below run on in line further out, but the lower one swings {:.0}° aside just under the crossing stroke (at least {KNOB_BEND_MIN_DEG:.0}°) and starts {:.1} px wider (at least {:.1} px): a rounded entry knob (a stroke ends on it and another starts under it): not paired",
                         node,
                         bend_deg,
-                        wider_px
+                        wider_px,
+                        min_wider_px
                     ),
                 )
                 .angle(b.bend_deg)
@@ -2700,7 +2702,7 @@ mod tests {
         assert_eq!(corner_knob_foot(knob, pie, heng, 36.3, 11.5, 13.8, 7.5), Some((1, 0)));
         // A 竖提's foot reads none of it: too long, and the 横 does not arrive from above.
         assert_eq!(corner_foot(knob, heng, pie, 36.3, 11.5, 13.8, 7.5), None);
-        // A tiny free branch (4.8 px, 辭) is a trimmed end, not the corner's press.
+        // A tiny free branch (5.6 px; 辭's was 4.8) is a trimmed end, not the corner's press.
         assert_eq!(corner_knob_foot(knob, heng, pie, 5.6, 11.5, 13.8, 7.5), None);
         // A 横 ending where a 撇 starts below it turns less (女 in 妍: about 112°).
         let at = |deg: f64| [deg.to_radians().cos(), -deg.to_radians().sin()];
