@@ -1015,6 +1015,23 @@ pub const FOOT_MAX_LENGTH_RADII: f64 = 2.6;
 /// measured 1.05–1.55 for the feet, 0.45–0.82 for the tapering ends that otherwise look alike).
 pub const FOOT_MIN_WIDTH_RADII: f64 = 1.0;
 
+/// Degrees by which two branches leaving one junction (directions, y down) deviate from
+/// running straight on into each other.
+fn off_straight_deg(a: [f64; 2], b: [f64; 2]) -> f64 {
+    angle_between(a, [-b[0], -b[1]])
+}
+
+/// The two other branches of a foot's junction ([`corner_foot`], [`corner_knob_foot`]) as
+/// (arriving piece, leaving piece, their indices 0 for `du` or 1 for `dv`): the arriving one is
+/// the one the foot `dt` continues more nearly straight. None if any branch has no direction
+/// (`angle_between` would read 0° to every other).
+fn foot_pieces(dt: [f64; 2], du: [f64; 2], dv: [f64; 2]) -> Option<([f64; 2], [f64; 2], usize, usize)> {
+    if [dt, du, dv].iter().any(|d| !d[0].hypot(d[1]).is_normal()) {
+        return None;
+    }
+    Some(if off_straight_deg(dt, du) <= off_straight_deg(dt, dv) { (du, dv, 0, 1) } else { (dv, du, 1, 0) })
+}
+
 /// Whether a branch of a three-branch junction is the foot of a turning stroke: `dt` is its
 /// direction leaving the junction, `du` and `dv` the other two branches' (all work px, y
 /// down), `len` its length and `width` its mean half width (work px), `node_radius` the
@@ -1034,17 +1051,11 @@ pub fn corner_foot(
     if len > FOOT_MAX_LENGTH_RADII * node_radius || width < FOOT_MIN_WIDTH_RADII * median_radius {
         return None;
     }
-    // A branch without a direction has no angle to any other (`angle_between` would read 0°).
-    if [dt, du, dv].iter().any(|d| !d[0].hypot(d[1]).is_normal()) {
-        return None;
-    }
-    let dev = |a: [f64; 2], b: [f64; 2]| angle_between(a, [-b[0], -b[1]]);
-    // The arriving piece is the one the foot continues more nearly straight.
-    let (up, side, ui, vi) = if dev(dt, du) <= dev(dt, dv) { (du, dv, 0, 1) } else { (dv, du, 1, 0) };
+    let (up, side, ui, vi) = foot_pieces(dt, du, dv)?;
     let leave = -side[1].atan2(side[0]).to_degrees();
-    let ok = dev(dt, up) <= FOOT_MAX_IN_LINE_DEG
-        && dev(dt, side) <= FOOT_MAX_SIDE_DEG
-        && dev(up, side) >= FOOT_MIN_TURN_DEG
+    let ok = off_straight_deg(dt, up) <= FOOT_MAX_IN_LINE_DEG
+        && off_straight_deg(dt, side) <= FOOT_MAX_SIDE_DEG
+        && off_straight_deg(up, side) >= FOOT_MIN_TURN_DEG
         && angle_between(up, [0.0, -1.0]) <= FOOT_ARRIVAL_MAX_TILT_DEG
         && (FOOT_LEAVE_MIN_DEG..=FOOT_LEAVE_MAX_DEG).contains(&leave);
     ok.then_some((ui, vi))
@@ -1053,8 +1064,9 @@ pub fn corner_foot(
 /// A 横撇's pressed corner, on ink a little thicker (之 乏 at +1 px), leaves a foot too: the
 /// 横 runs on into a knob right of the corner and the 撇 leaves down-left beside it, so the 横
 /// paired straight through into the knob and the 撇 was a stroke of its own. Read on any ink
-/// (the limits below keep it off thin ink's corners). This constant: the piece arriving from the left leaves the junction
-/// within this many degrees of straight left ([`corner_knob_foot`]).
+/// (the limits below keep it off thin ink's corners). This constant: the piece arriving from
+/// the left leaves the junction within this many degrees of straight left, measured from the
+/// horizontal ([`corner_knob_foot`]; `tilt_deg` measures from the vertical).
 pub const KNOB_FOOT_ARRIVAL_MAX_TILT_DEG: f64 = 30.0;
 
 /// A 横撇's corner knob ([`corner_knob_foot`]) is at most this many junction radii long: the
@@ -1091,14 +1103,10 @@ pub fn corner_knob_foot(
     {
         return None;
     }
-    if [dt, du, dv].iter().any(|d| !d[0].hypot(d[1]).is_normal()) {
-        return None;
-    }
-    let dev = |a: [f64; 2], b: [f64; 2]| angle_between(a, [-b[0], -b[1]]);
-    let (up, side, ui, vi) = if dev(dt, du) <= dev(dt, dv) { (du, dv, 0, 1) } else { (dv, du, 1, 0) };
-    let ok = dev(dt, up) <= FOOT_MAX_IN_LINE_DEG
-        && dev(dt, side) <= FOOT_MAX_SIDE_DEG
-        && dev(up, side) >= KNOB_FOOT_MIN_TURN_DEG
+    let (up, side, ui, vi) = foot_pieces(dt, du, dv)?;
+    let ok = off_straight_deg(dt, up) <= FOOT_MAX_IN_LINE_DEG
+        && off_straight_deg(dt, side) <= FOOT_MAX_SIDE_DEG
+        && off_straight_deg(up, side) >= KNOB_FOOT_MIN_TURN_DEG
         && angle_between(up, [-1.0, 0.0]) <= KNOB_FOOT_ARRIVAL_MAX_TILT_DEG
         && side[1] > 0.0;
     ok.then_some((ui, vi))
