@@ -1504,11 +1504,13 @@ fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize,
 pub const DOWN_THEN_LEFT_TURN_DEG: f64 = 50.0;
 
 /// Largest lean (|dx| / dy, either way) of the piece into the corner that [`down_then_left`]
-/// reads as running down: about 20° off vertical.
+/// reads as running down: about 20° off vertical (the value of [`left_then_down`]'s
+/// [`DOWN_MAX_RIGHT_LEAN`], which limits a lean to the right only).
 const DOWN_MAX_LEAN: f64 = 0.36;
 
 /// Steepest fall (dy / −dx, y down) of the piece out of the corner that [`down_then_left`]
-/// reads as running left flat: about 35° below the horizontal.
+/// reads as running left flat: about 35° below the horizontal (the value of
+/// [`left_then_down`]'s [`LEFT_FLAT_MAX_SLOPE`], there either way).
 const LEFT_MAX_FALL: f64 = 0.7;
 
 /// Steepest rise (−dy / −dx) of the piece out of the corner that [`down_then_left`] still

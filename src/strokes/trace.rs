@@ -1112,8 +1112,8 @@ pub fn corner_knob_foot(
     ok.then_some((ui, vi))
 }
 
-/// The foot of a turning stroke that [`pairing`] left out of every pair ([`corner_foot`]):
-/// the tracer leaves its pixels out, so that the turn's two pieces end at the junction and the
+/// The foot of a turning stroke that [`pairing`] left out of every pair ([`corner_foot`], or a
+/// 横撇's corner knob: [`corner_knob_foot`]): the tracer leaves its pixels out, so that the turn's two pieces end at the junction and the
 /// joining can make one stroke of them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CornerFoot {
@@ -1480,8 +1480,8 @@ fn long_branch(px: &[[i32; 2]]) -> bool {
 }
 
 /// The foot of a turning stroke among the three branches `br` of junction `n` (`rays`: their
-/// [`branch_ray`]s), if one ends free and passes [`corner_foot`]: its index in `br` and what
-/// was found.
+/// [`branch_ray`]s), if one ends free and passes [`corner_foot`] (or else [`corner_knob_foot`]):
+/// its index in `br` and what was found.
 fn find_foot(
     g: &SkeletonGraph,
     dist: &[f32],
