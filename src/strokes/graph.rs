@@ -1464,31 +1464,13 @@ fn find_corner(p: &[[i32; 2]], l: usize, lo: usize, hi: usize) -> Option<(usize,
     // A rounded corner from a flat piece running left into a steeper one running down (斤's
     // first 撇 into its 竖撇, 厂's 横 under its 撇 read backwards): no stroke steepens so.
     if best.is_none() && n > lo2 + hi2 {
-        for i in lo2..n - hi2 {
-            let (a, b, c) = (p[i - l2], p[i], p[i + l2]);
-            if !(left_then_down(a, b, c) || left_then_down(c, b, a)) {
-                continue;
-            }
-            let t = turn_deg(a, b, c);
-            if t > LEFT_THEN_DOWN_TURN_DEG && best.is_none_or(|x| t > x.1) {
-                best = Some((i, t, l2));
-            }
-        }
+        best = shaped_corner(p, l2, lo2, hi2, left_then_down, LEFT_THEN_DOWN_TURN_DEG);
     }
     // A rounded corner from a piece running down into a flat one running left, not rising
     // (口's 横折 into its bottom 横 read backwards, on thick ink): no stroke turns so but a
     // hook, which rises.
     if best.is_none() && n > lo2 + hi2 {
-        for i in lo2..n - hi2 {
-            let (a, b, c) = (p[i - l2], p[i], p[i + l2]);
-            if !(down_then_left(a, b, c) || down_then_left(c, b, a)) {
-                continue;
-            }
-            let t = turn_deg(a, b, c);
-            if t > DOWN_THEN_LEFT_TURN_DEG && best.is_none_or(|x| t > x.1) {
-                best = Some((i, t, l2));
-            }
-        }
+        best = shaped_corner(p, l2, lo2, hi2, down_then_left, DOWN_THEN_LEFT_TURN_DEG);
     }
     best
 }
@@ -1543,6 +1525,32 @@ pub const TIP_TURN_MIN_DEG: f64 = 95.0;
 /// Least rise (degrees above the horizontal, rightwards) of the piece into the turn for
 /// [`find_tip_turn`]: a 提 rises to the right.
 pub const TIP_TURN_MIN_RISE_DEG: f64 = 0.0;
+
+/// The sharpest turn over `l2` px (pixel `i`, turn in degrees, `l2`) at a pixel of `p` from
+/// `lo2` to `n - hi2` (the caller checks `n > lo2 + hi2`) where the chain has the shape
+/// `shape` read either way and turns more than `min_turn_deg` ([`find_corner`]'s shaped
+/// rounded corners).
+fn shaped_corner(
+    p: &[[i32; 2]],
+    l2: usize,
+    lo2: usize,
+    hi2: usize,
+    shape: fn([i32; 2], [i32; 2], [i32; 2]) -> bool,
+    min_turn_deg: f64,
+) -> Option<(usize, f64, usize)> {
+    let mut best: Option<(usize, f64, usize)> = None;
+    for i in lo2..p.len() - hi2 {
+        let (a, b, c) = (p[i - l2], p[i], p[i + l2]);
+        if !(shape(a, b, c) || shape(c, b, a)) {
+            continue;
+        }
+        let t = turn_deg(a, b, c);
+        if t > min_turn_deg && best.is_none_or(|x| t > x.1) {
+            best = Some((i, t, l2));
+        }
+    }
+    best
+}
 
 /// A turn back up-left near the free end of the chain `p` (work px, running towards the free
 /// end at its last pixel), keeping `lo` pixels clear of its start and inside `serif` pixels of
